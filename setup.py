@@ -1,0 +1,42 @@
+"""ament_python package: `colcon build` puts the executables in lib/slam_bench (for `ros2 run`);
+`pip install` puts the same entry points in the environment's bin/."""
+from pathlib import Path
+
+from setuptools import find_packages, setup
+
+PACKAGE = "slam_bench"
+NODE_EXECUTABLES = {
+    "orchestrate": "slam_bench.cli.main:orchestrate_main",
+    "player": "slam_bench.nodes.player:main",
+    "recorder": "slam_bench.nodes.recorder:main",
+    "evaluator": "slam_bench.nodes.evaluator:main",
+    "monitor": "slam_bench.nodes.monitor:main",
+    "odom_slam": "slam_bench.nodes.odom_slam_node:main",
+    "tiny_slam": "slam_bench.nodes.tiny_slam_node:main",
+    "hector_slam": "slam_bench.nodes.hector_slam_node:main",
+}
+
+
+def _requirements() -> list[str]:
+    lines = Path(__file__).with_name("requirements.txt").read_text().splitlines()
+    return [line for line in lines if line.strip() and not line.startswith("#")]
+
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    package_data={PACKAGE: ["data/*", "report/assets/*"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", [str(p) for p in sorted(Path("config").glob("*.yaml"))]),
+    ],
+    install_requires=_requirements(),
+    zip_safe=False,
+    python_requires=">=3.10",
+    entry_points={
+        "console_scripts": ["slam-bench = slam_bench.cli.main:main"]
+        + [f"{name} = {target}" for name, target in NODE_EXECUTABLES.items()],
+    },
+)

@@ -1,0 +1,1 @@
+"""Sequence readers (by file content), converter and the synthetic generator; no rclpy."""

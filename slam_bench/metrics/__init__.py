@@ -1,0 +1,1 @@
+"""Trajectory and map metrics on plain arrays (the paper's section on quality)."""

@@ -1,0 +1,1 @@
+"""Benchmark matrix: config, isolated supervised runs, executors. Starts nodes; no rclpy."""

@@ -1,0 +1,1 @@
+"""HTML report built from a results folder alone."""
