@@ -1,0 +1,75 @@
+"""What one benchmark run is, as plain picklable data, so any executor (local processes,
+Dask workers) can carry it: `execute_run(spec) -> RunResult` in orchestration/run.py is the
+single function every executor calls.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class AlgorithmSpec:
+    name: str
+    command: list[str]  # argv of the SLAM under test (resolved: builtins become python -m ...)
+    parameters: dict[str, Any] = field(default_factory=dict)  # written to a ROS params file
+    remappings: dict[str, str] = field(default_factory=dict)
+    pose_topic: str = "/slam/pose"
+    pose_type: str = "PoseStamped"  # PoseStamped | PoseWithCovarianceStamped | Odometry
+    map_topic: str = "/map"
+    env: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SequenceSpec:
+    name: str
+    path: str  # a file the readers accept (prepared: a synthetic sequence is generated first)
+    reader_options: dict[str, Any] = field(default_factory=dict)  # topics, frames, preset
+    reference: str | None = None  # TUM file
+    relations: str | None = None  # Kümmerle relations file
+    floorplan: str | None = None  # map YAML of the ground-truth floor plan
+    input_sha256: dict[str, str] = field(default_factory=dict)  # path -> sha256
+
+
+@dataclass(frozen=True)
+class Limits:
+    startup_timeout_s: float = 30.0  # SLAM must subscribe to /scan within this
+    stall_timeout_sim_s: float = 30.0  # no map or pose for this much sim time = stalled
+    wall_timeout_s: float = 1800.0
+    final_map_grace_s: float = 10.0  # after the last scan, wait this long for the final map
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    sequence: SequenceSpec
+    algorithm: AlgorithmSpec
+    iteration: int  # 1-based
+    output_dir: str  # the run's own folder (layout.run_dir)
+    domain_id: int  # ROS_DOMAIN_ID, unique among concurrent runs
+    rate: float = 0.0  # playback rate factor; 0 = as fast as the SLAM keeps up
+    start_offset_s: float = 0.0
+    duration_s: float | None = None
+    seed: int = 0
+    limits: Limits = field(default_factory=Limits)
+    metric_parameters: dict[str, Any] = field(default_factory=dict)
+    config_hash: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class RunResult:
+    sequence: str
+    algorithm: str
+    iteration: int
+    status: str  # layout.STATUS_OK | STATUS_FAILED | STATUS_TIMEOUT
+    reason: str | None
+    dir: str
+    metrics: dict[str, Any] = field(default_factory=dict)
+    resources: dict[str, Any] = field(default_factory=dict)
+    wall_time_s: float = 0.0
+    exit_codes: dict[str, int | None] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
