@@ -17,6 +17,7 @@ if [ ! -f "$STAMP" ] || [ "$ROOT/requirements-test.txt" -nt "$STAMP" ] || [ "$RO
   "$VENV/bin/pip" install -q --no-deps -e "$ROOT"
   touch "$STAMP"
 fi
+"$ROOT/scripts/build-tf2-msgs.sh"
 
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
