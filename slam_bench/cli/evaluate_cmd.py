@@ -1,0 +1,63 @@
+"""`slam-bench evaluate`: the metrics of one map (and trajectory) without running anything,
+e.g. to score a map made elsewhere or to recompute a run after changing a parameter."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from slam_bench.metrics.trajectory.alignment import ALIGNMENTS
+from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--map", required=True, metavar="MAP", help="map_server YAML or a PGM")
+    parser.add_argument("--trajectory", metavar="EST.tum", help="estimated trajectory (TUM)")
+    parser.add_argument("--reference", metavar="REF.tum", help="reference trajectory (TUM)")
+    parser.add_argument("--relations", metavar="FILE", help="Kümmerle relations file")
+    parser.add_argument(
+        "--alignment", choices=ALIGNMENTS, help="alignment before ATE (default se2)"
+    )
+    parser.add_argument(
+        "--max-gap", type=float, metavar="S",
+        help="longest estimate gap (s) to interpolate over, for every metric (default 0.5)",
+    )
+    parser.add_argument("--rpe-delta", type=float, metavar="D", help="RPE stretch (default 1)")
+    parser.add_argument("--rpe-unit", choices=DELTA_UNITS, help="unit of --rpe-delta (default m)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="folder for the result files")
+
+
+def _params(args: argparse.Namespace) -> dict:
+    """Only what the user set: the defaults live in slam_bench.metrics.evaluate."""
+    params: dict = {"ate": {}, "rpe": {}, "relations": {}}
+    if args.alignment is not None:
+        params["ate"]["alignment"] = args.alignment
+    if args.max_gap is not None:
+        for group in ("ate", "rpe", "relations"):
+            params[group]["max_gap_s"] = args.max_gap
+    if args.rpe_delta is not None:
+        params["rpe"]["delta"] = args.rpe_delta
+    if args.rpe_unit is not None:
+        params["rpe"]["delta_unit"] = args.rpe_unit
+    return params
+
+
+def run(args: argparse.Namespace) -> int:
+    from slam_bench.metrics.evaluate import evaluate_files
+
+    m = evaluate_files(
+        args.map, args.out, trajectory=args.trajectory, reference=args.reference,
+        relations=args.relations, params=_params(args),
+    )
+    for key in ("ate_rmse", "occupied_proportion", "corners", "enclosed_areas"):
+        print(f"{key}: {'n/a' if m[key] is None else m[key]}")
+    if m["relations"] is not None:
+        r = m["relations"]
+        print(
+            f"relations: {r['translation_mean']:.4f} ± {r['translation_std']:.4f} m, "
+            f"{r['rotation_mean_deg']:.3f} ± {r['rotation_std_deg']:.3f} deg "
+            f"({r['n_used']} used, {r['n_outside']} outside)"
+        )
+    for note in m["notes"]:
+        print(f"note: {note}", file=sys.stderr)
+    print(f"written to {args.out}")
+    return 0

@@ -1,0 +1,38 @@
+"""Line-oriented numeric text files (TUM, relations): one parser so every malformed line is
+reported the same way, as `file:line: problem`."""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from pathlib import Path
+
+from slam_bench.errors import InputError
+
+
+def numeric_rows(path: Path, ncols: int, what: str) -> Iterator[tuple[int, list[float]]]:
+    """(line number, values) for each data line; `#` comments and blank lines are skipped."""
+    try:
+        fh = open(path, encoding="utf-8", errors="strict")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open {what} file ({exc.strerror or exc})") from None
+    with fh:
+        lineno = 0
+        try:
+            for lineno, line in enumerate(fh, start=1):
+                text = line.strip()
+                if not text or text.startswith("#"):
+                    continue
+                parts = text.replace(",", " ").split()
+                if len(parts) != ncols:
+                    raise InputError(
+                        f"{path}:{lineno}: {what} line has {len(parts)} fields, expected {ncols}"
+                    )
+                try:
+                    values = [float(p) for p in parts]
+                except ValueError:
+                    raise InputError(f"{path}:{lineno}: {what} line has a non-numeric field") from None
+                if not all(math.isfinite(v) for v in values):
+                    raise InputError(f"{path}:{lineno}: {what} line has a non-finite value")
+                yield lineno, values
+        except UnicodeDecodeError:
+            raise InputError(f"{path}:{lineno + 1}: not a text {what} file") from None

@@ -1,0 +1,217 @@
+"""Message sources over bag files: (topic, bag time, decoded message) streams, one per pass.
+
+Three sources share one interface so the Sequence builder never knows which it has:
+- ROS 1 bags through rosbags' rosbag1 reader (the index);
+- ROS 2 bags (sqlite3 or MCAP; a directory with metadata.yaml, or a bare storage file)
+  through rosbags' rosbag2 reader;
+- ROS 1 bags whose index rosbags refuses, through ros1_chunk_scan (record walk).
+rosbags.highlevel.AnyReader is not used because it tells ROS 1 from ROS 2 by the '.bag'
+suffix, and open_sequence decides by content; the typestore is built the way AnyReader builds
+it (from the message definitions the bag carries), over the distribution's store so that
+types a bag omits (e.g. an old 'roslib/Header' definition) still resolve. The ROS 1 store
+lacks tf2_msgs; a ROS 1 bag's own definition of tf2_msgs/TFMessage fills the gap.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Collection, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+from rosbags.typesys.msg import normalize_msgtype
+
+from slam_bench.datasets.fast_multiecho import MULTI_ECHO_MD5, decode_ros1_first_echo
+from slam_bench.datasets.ros1_chunk_scan import Ros1ChunkScan
+from slam_bench.errors import InputError
+
+
+def _flat(exc: object) -> str:
+    """An exception's text on one line (the InputError contract)."""
+    return " ".join(str(exc).split())
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    name: str
+    msgtype: str  # normalised: pkg/msg/Type
+    count: int
+
+
+def _types_from_def(fmt: Any, text: str, msgtype: str) -> dict[str, Any]:
+    if fmt == MessageDefinitionFormat.MSG:
+        return dict(get_types_from_msg(text, msgtype))
+    if fmt == MessageDefinitionFormat.IDL:
+        sep = "=" * 80 + "\n"
+        if text.startswith(f"{sep}IDL: "):
+            out: dict[str, Any] = {}
+            for part in text.split(sep)[1:]:
+                _hdr, idl = part.split("\n", 1)
+                out.update(get_types_from_idl(idl))
+            return out
+        return dict(get_types_from_idl(text))
+    return {}
+
+
+def build_typestore(defs: list[tuple[Any, str, str]], ros2: bool) -> Any:
+    """Typestore = the distribution's store plus the (format, text, msgtype) definitions given;
+    where a bag's definition conflicts with the store, the bag's own wins."""
+    base = Stores.ROS2_JAZZY if ros2 else Stores.ROS1_NOETIC
+    typs: dict[str, Any] = {}
+    for fmt, text, msgtype in defs:
+        typs.update(_types_from_def(fmt, text, msgtype))
+    store = get_typestore(base)
+    try:
+        store.register(typs)
+        return store
+    except Exception:  # conflicting definition: bag's own over a copy of the store's
+        merged = dict(get_typestore(base).fielddefs)
+        merged.update(typs)
+        store = get_typestore(Stores.EMPTY)
+        store.register(merged)
+        return store
+
+
+class BagSource:
+    """Base: `topics` in connection order, `messages(topics)` re-reads the file each call."""
+
+    path: Path
+    format: str
+    notes: list[str]
+    topics: dict[str, TopicInfo]
+
+    def messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Any]]:
+        raise NotImplementedError
+
+    def _decode(self, decode: Any, raw: bytes, msgtype: str, topic: str) -> Any:
+        try:
+            return decode(raw, msgtype)
+        except Exception as exc:  # rosbags raises several types for a bad payload
+            raise InputError(f"{self.path}: cannot decode a {msgtype} message on {topic} ({_flat(exc)})") from None
+
+    def _ros1_decoder(self, msgtype: str, md5sum: str) -> Any:
+        """rosbags' deserializer, or the fast first-echo one for a standard MultiEchoLaserScan."""
+        if msgtype == "sensor_msgs/msg/MultiEchoLaserScan" and md5sum == MULTI_ECHO_MD5:
+            return lambda raw, _t: decode_ros1_first_echo(raw)
+        return self.typestore.deserialize_ros1
+
+    def describe_topics(self) -> str:
+        return ", ".join(f"{t.name} [{t.msgtype}]" for t in self.topics.values()) or "none"
+
+
+@contextmanager
+def _storage_path(path: Path, suffix: str) -> Iterator[Path]:
+    """rosbags picks a bare ROS 2 storage plugin by suffix; give it the right one by symlink."""
+    if path.is_dir() or path.suffix == suffix:
+        yield path
+        return
+    with tempfile.TemporaryDirectory(prefix="slam_bench_bag_") as tmp:
+        link = Path(tmp) / f"bag{suffix}"
+        os.symlink(path.resolve(), link)
+        yield link
+
+
+class RosbagsSource(BagSource):
+    """ROS 1 or ROS 2 bag read through rosbags' own readers and index."""
+
+    def __init__(self, path: Path, fmt: str, storage_suffix: str = "") -> None:
+        self.path, self.format, self.notes = path, fmt, []
+        self._ros2 = fmt == "ros2bag"
+        self._suffix = storage_suffix
+        with self._reader() as reader:
+            conns = list(reader.connections)
+            self.topics = {}
+            for c in conns:
+                old = self.topics.get(c.topic)
+                self.topics[c.topic] = TopicInfo(c.topic, c.msgtype, c.msgcount + (old.count if old else 0))
+            defs = [(c.msgdef.format, c.msgdef.data, c.msgtype) for c in conns]
+        self.typestore = build_typestore(defs, self._ros2)
+        self._decoder = self.typestore.deserialize_cdr if self._ros2 else self.typestore.deserialize_ros1
+
+    @contextmanager
+    def _reader(self) -> Iterator[Any]:
+        if self._ros2:
+            from rosbags.rosbag2 import Reader
+        else:
+            from rosbags.rosbag1 import Reader
+        with _storage_path(self.path, self._suffix) as p:
+            reader = Reader(p)
+            reader.open()
+            try:
+                yield reader
+            finally:
+                reader.close()
+
+    def messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Any]]:
+        wanted = set(topics)
+        try:
+            with self._reader() as reader:
+                conns = [c for c in reader.connections if c.topic in wanted]
+                if not conns:
+                    return
+                decoders = {
+                    c.id: self._decoder if self._ros2 else self._ros1_decoder(c.msgtype, c.digest) for c in conns
+                }
+                for conn, t, raw in reader.messages(connections=conns):
+                    yield conn.topic, t, self._decode(decoders[conn.id], raw, conn.msgtype, conn.topic)
+        except InputError:
+            raise
+        except Exception as exc:
+            raise InputError(f"{self.path}: bag became unreadable while reading ({type(exc).__name__}: {_flat(exc)})") from None
+
+
+class ChunkScanSource(BagSource):
+    """ROS 1 bag read by walking its records (see ros1_chunk_scan)."""
+
+    def __init__(self, path: Path, why: str) -> None:
+        self.path, self.format = path, "ros1bag"
+        self._scan = Ros1ChunkScan(path)
+        self._conns = {cid: c for cid, c in self._scan.connections.items()}
+        self.topics = {}
+        for cid, c in self._conns.items():
+            msgtype = normalize_msgtype(c.msgtype)
+            old = self.topics.get(c.topic)
+            self.topics[c.topic] = TopicInfo(c.topic, msgtype, self._scan.counts.get(cid, 0) + (old.count if old else 0))
+        defs = [(MessageDefinitionFormat.MSG, c.msgdef, normalize_msgtype(c.msgtype)) for c in self._conns.values() if c.msgdef]
+        self.typestore = build_typestore(defs, ros2=False)
+        r = self._scan.report
+        self.notes = [
+            f"ROS 1 bag read by walking its records, not through its index: rosbags refused it ({why}); "
+            f"{r.chunks} chunks, {r.messages} messages, {r.fixed_index_records} INDEX_DATA v1 records "
+            "taken as 12 x count bytes instead of their declared length; messages in file order"
+        ]
+
+    def messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Any]]:
+        wanted = {cid for cid, c in self._conns.items() if c.topic in set(topics)}
+        if not wanted:
+            return
+        types = {cid: normalize_msgtype(self._conns[cid].msgtype) for cid in wanted}
+        decoders = {cid: self._ros1_decoder(types[cid], self._conns[cid].md5sum) for cid in wanted}
+        for cid, t, raw in self._scan.messages(wanted):
+            c = self._conns[cid]
+            yield c.topic, t, self._decode(decoders[cid], raw, types[cid], c.topic)
+
+
+def open_source(path: Path, fmt: str, storage_suffix: str = "") -> BagSource:
+    """The right source for a bag whose format was sniffed; ROS 1 falls back to the walker."""
+    if fmt == "ros2bag":
+        try:
+            return RosbagsSource(path, fmt, storage_suffix)
+        except InputError:
+            raise
+        except Exception as exc:
+            raise InputError(f"{path}: unreadable ROS 2 bag ({type(exc).__name__}: {_flat(exc)})") from None
+    try:
+        return RosbagsSource(path, fmt)
+    except InputError:
+        raise
+    except Exception as exc:
+        why = f"{type(exc).__name__}: {_flat(exc)}" if str(exc) else type(exc).__name__
+    try:
+        return ChunkScanSource(path, why)
+    except InputError as exc:
+        raise InputError(f"{exc} (rosbags also refused it: {why})") from None

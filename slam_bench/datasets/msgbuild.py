@@ -1,0 +1,93 @@
+"""Build ROS messages (ROS 1 or ROS 2 shapes) from core types, for the bag writers.
+
+The two shapes differ only in std_msgs/Header.seq (ROS 1); stamps are split into
+sec/nanosec without float rounding (bagmsg.split_stamp).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from slam_bench.core.types import LaserScan, OdomSample
+from slam_bench.datasets.bagmsg import split_stamp
+
+
+class Msgs:
+    """Message builders over one typestore (ROS 1 or ROS 2: the shapes differ only in seq)."""
+
+    def __init__(self, store: Any, ros1: bool) -> None:
+        self.t = store.types
+        self.ros1 = ros1
+        self.seq = 0
+
+    def time(self, stamp: float) -> Any:
+        sec, nanosec = split_stamp(stamp)
+        return self.t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+
+    def header(self, stamp: float, frame: str) -> Any:
+        self.seq += 1
+        kw = {"seq": self.seq} if self.ros1 else {}
+        return self.t["std_msgs/msg/Header"](stamp=self.time(stamp), frame_id=frame, **kw)
+
+    def pose(self, x: float, y: float, yaw: float) -> Any:
+        t = self.t
+        return t["geometry_msgs/msg/Pose"](
+            position=t["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+            orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)),
+        )
+
+    def transform(self, stamp: float, parent: str, child: str, x: float, y: float, yaw: float) -> Any:
+        t = self.t
+        return t["geometry_msgs/msg/TransformStamped"](
+            header=self.header(stamp, parent),
+            child_frame_id=child,
+            transform=t["geometry_msgs/msg/Transform"](
+                translation=t["geometry_msgs/msg/Vector3"](x=x, y=y, z=0.0),
+                rotation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)),
+            ),
+        )
+
+    def tf(self, transforms: list[Any], msgtype: str = "tf2_msgs/msg/TFMessage") -> Any:
+        return self.t[msgtype](transforms=transforms)
+
+    def scan(self, s: LaserScan, frame: str) -> Any:
+        n = len(s.ranges)
+        return self.t["sensor_msgs/msg/LaserScan"](
+            header=self.header(s.stamp, frame),
+            angle_min=s.angle_min,
+            angle_max=s.angle_min + s.angle_increment * (n - 1),
+            angle_increment=s.angle_increment,
+            time_increment=0.0,
+            scan_time=0.0,
+            range_min=s.range_min,
+            range_max=s.range_max,
+            ranges=np.asarray(s.ranges, dtype=np.float32),
+            intensities=np.zeros(0, dtype=np.float32),
+        )
+
+    def odometry(self, o: OdomSample, parent: str, child: str) -> Any:
+        t = self.t
+        cov = np.zeros(36, dtype=np.float64)
+        return t["nav_msgs/msg/Odometry"](
+            header=self.header(o.stamp, parent),
+            child_frame_id=child,
+            pose=t["geometry_msgs/msg/PoseWithCovariance"](pose=self.pose(o.x, o.y, o.yaw), covariance=cov),
+            twist=t["geometry_msgs/msg/TwistWithCovariance"](
+                twist=t["geometry_msgs/msg/Twist"](
+                    linear=t["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+                    angular=t["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+                ),
+                covariance=cov,
+            ),
+        )
+
+    def path(self, stamps: Any, xy: Any, yaw: Any, frame: str) -> Any:
+        """nav_msgs/Path, one PoseStamped per pose, stamped with the pose's own time."""
+        t = self.t
+        poses = [
+            t["geometry_msgs/msg/PoseStamped"](header=self.header(float(s), frame), pose=self.pose(float(p[0]), float(p[1]), float(a)))
+            for s, p, a in zip(stamps, xy, yaw)
+        ]
+        return t["nav_msgs/msg/Path"](header=self.header(float(stamps[0]), frame), poses=poses)

@@ -1,0 +1,200 @@
+"""Evaluate one run's files: the final map and, where given, the trajectory against a reference
+and/or Kümmerle relations. Shared by `slam-bench evaluate` and the ROS evaluator node, so a
+run's metrics are the same whichever way they were computed.
+
+Every input is read before anything is written: a missing or malformed file raises InputError
+(naming the file) and leaves DIR as it was. A metric that cannot be computed on valid input
+(too few poses in common with the reference, an all-unknown map) is reported as null with a
+note, and the other metrics are still written.
+
+Parameters (`params`, every group and key optional; defaults in DEFAULT_PARAMS) have the
+shape of metrics.json "parameters", so a run's recorded parameters can be fed back in:
+  ate:       alignment "se2"|"none", max_gap_s (s: longest estimate gap to interpolate over)
+  rpe:       delta, delta_unit "m"|"frames", all_pairs, max_gap_s
+  relations: max_gap_s
+  occupied_proportion, corners, enclosed_areas: passed to
+             slam_bench.metrics.maps.compute_map_metrics (which validates them)
+"""
+from __future__ import annotations
+
+import copy
+import numbers
+from pathlib import Path
+from typing import Any
+
+from slam_bench.core.types import Relation, Trajectory
+from slam_bench.errors import ConfigError, SlamBenchError
+from slam_bench.metrics.trajectory import DEFAULT_MAX_GAP_S, ate, relation_errors, rpe
+from slam_bench.metrics.trajectory.alignment import ALIGNMENTS
+from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
+from slam_bench.results import layout
+from slam_bench.results.atomic import write_json, write_text
+
+DEFAULT_PARAMS: dict[str, dict[str, Any]] = {
+    "ate": {"alignment": "se2", "max_gap_s": DEFAULT_MAX_GAP_S},
+    "rpe": {"delta": 1.0, "delta_unit": "m", "all_pairs": True, "max_gap_s": DEFAULT_MAX_GAP_S},
+    "relations": {"max_gap_s": DEFAULT_MAX_GAP_S},
+}
+MAP_KEYS = ("occupied_proportion", "corners", "enclosed_areas")
+_TEXT_FILES = {
+    "ate_rmse": layout.RMSE_TXT,
+    "occupied_proportion": layout.OCCUPIED_TXT,
+    "corners": layout.CORNERS_TXT,
+    "enclosed_areas": layout.ENCLOSED_TXT,
+}
+
+
+def merge_params(params: dict | None) -> dict[str, dict[str, Any]]:
+    """DEFAULT_PARAMS overlaid with `params` (map groups kept as given); unknown or ill-typed
+    trajectory keys are a ConfigError."""
+    merged: dict[str, dict[str, Any]] = copy.deepcopy(DEFAULT_PARAMS)
+    known = (*merged, *MAP_KEYS)
+    for group, values in (params or {}).items():
+        if group not in known:
+            raise ConfigError(
+                f"evaluate params: unknown group {group!r} (known: {', '.join(known)})"
+            )
+        if not isinstance(values, dict):
+            raise ConfigError(f"evaluate params: {group!r} must be a mapping")
+        if group in MAP_KEYS:
+            merged[group] = dict(values)
+            continue
+        unknown = set(values) - set(merged[group])
+        if unknown:
+            raise ConfigError(f"evaluate params: unknown key(s) {sorted(unknown)} in {group!r}")
+        merged[group].update(values)
+    if merged["ate"]["alignment"] not in ALIGNMENTS:
+        raise ConfigError(f"evaluate params: ate.alignment must be one of {ALIGNMENTS}")
+    if merged["rpe"]["delta_unit"] not in DELTA_UNITS:
+        raise ConfigError(f"evaluate params: rpe.delta_unit must be one of {DELTA_UNITS}")
+    for group in ("ate", "rpe", "relations"):
+        gap = merged[group]["max_gap_s"]
+        if not isinstance(gap, (int, float)) or isinstance(gap, bool) or gap < 0:
+            raise ConfigError(f"evaluate params: {group}.max_gap_s must be a number >= 0")
+    delta = merged["rpe"]["delta"]
+    if not isinstance(delta, (int, float)) or isinstance(delta, bool) or delta <= 0:
+        raise ConfigError("evaluate params: rpe.delta must be a number > 0")
+    if merged["rpe"]["delta_unit"] == "frames" and float(delta) != int(delta):
+        raise ConfigError("evaluate params: rpe.delta in frames must be an integer")
+    return merged
+
+
+def _trajectory_metrics(
+    estimate: Trajectory,
+    reference: Trajectory | None,
+    relations: list[Relation] | None,
+    p: dict[str, dict[str, Any]],
+    notes: list[str],
+) -> dict[str, Any]:
+    out: dict[str, Any] = {"ate_rmse": None, "ate": None, "rpe": None, "relations": None}
+    if reference is not None:
+        try:
+            res = ate(estimate, reference, p["ate"]["alignment"], p["ate"]["max_gap_s"])
+            out["ate"], out["ate_rmse"] = res.as_dict(), res.rmse
+            if res.n_unmatched:
+                notes.append(
+                    f"ate: {res.n_unmatched} of {len(reference)} reference poses have no estimate "
+                    "pose at their time (outside its span or in a gap) and were not compared"
+                )
+        except SlamBenchError as exc:
+            notes.append(f"ate not computed: {exc}")
+        try:
+            r = p["rpe"]
+            out["rpe"] = rpe(
+                estimate, reference, r["delta"], r["delta_unit"], bool(r["all_pairs"]),
+                r["max_gap_s"],
+            ).as_dict()
+        except SlamBenchError as exc:
+            notes.append(f"rpe not computed: {exc}")
+    if relations is not None:
+        try:
+            rel = relation_errors(estimate, relations, p["relations"]["max_gap_s"])
+            out["relations"] = rel.as_dict()
+            if rel.n_outside:
+                notes.append(
+                    f"relations: {rel.n_outside} of {len(relations)} relations have an endpoint "
+                    "outside the estimate's time span (or in a gap) and were not evaluated"
+                )
+        except SlamBenchError as exc:
+            notes.append(f"relations not computed: {exc}")
+    return out
+
+
+def _map_metrics(grid: Any, map_params: dict, notes: list[str]) -> tuple[dict[str, Any], dict]:
+    from slam_bench.metrics import maps
+
+    values: dict[str, Any] = {k: None for k in MAP_KEYS}
+    try:
+        res = maps.compute_map_metrics(grid, map_params or None)
+    except ConfigError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - keep the trajectory metrics; say why in notes
+        notes.append(f"map metrics not computed: {type(exc).__name__}: {exc}")
+        return values, dict(map_params)
+    for k in MAP_KEYS:
+        values[k] = res.get(k)
+        if values[k] is None:
+            notes.append(f"{k} not computed")
+    notes.extend(str(n) for n in res.get("notes", []))
+    return values, dict(res.get("parameters", {}))
+
+
+def _number_text(value: float | int) -> str:
+    """Just the number: counts as integers (numpy's too), the rest as round-trip floats."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        return f"{int(value)}\n"
+    return f"{float(value)!r}\n"
+
+
+def evaluate_files(
+    map_path: Path | str,
+    out_dir: Path | str,
+    trajectory: Path | str | None = None,
+    reference: Path | str | None = None,
+    relations: Path | str | None = None,
+    params: dict | None = None,
+) -> dict:
+    """Compute every metric the inputs allow, write the text files and metrics.json into
+    out_dir, and return the metrics.json content."""
+    from slam_bench.datasets.relations import read_relations
+    from slam_bench.datasets.tum import read_tum
+    from slam_bench.metrics.maps import load_map
+
+    p = merge_params(params)
+    if trajectory is None and (reference is not None or relations is not None):
+        raise ConfigError("evaluate: a reference or relations file needs a trajectory to evaluate")
+
+    # Read everything first: a bad file stops here, before anything is written.
+    grid = load_map(Path(map_path))
+    est = read_tum(Path(trajectory)) if trajectory is not None else None
+    ref = read_tum(Path(reference)) if reference is not None else None
+    rels = read_relations(Path(relations)) if relations is not None else None
+
+    notes: list[str] = []
+    metrics: dict[str, Any] = {"ate_rmse": None, "ate": None, "rpe": None, "relations": None}
+    if est is not None:
+        if ref is None and rels is None:
+            notes.append("trajectory given without a reference or relations: no trajectory metric")
+        metrics.update(_trajectory_metrics(est, ref, rels, p, notes))
+    map_params = {k: p[k] for k in MAP_KEYS if k in p}
+    map_values, map_parameters = _map_metrics(grid, map_params, notes)
+    metrics.update(map_values)
+
+    parameters: dict[str, Any] = {}
+    if ref is not None:
+        parameters["ate"], parameters["rpe"] = dict(p["ate"]), dict(p["rpe"])
+    if rels is not None:
+        parameters["relations"] = dict(p["relations"])
+    parameters.update(map_parameters)
+    metrics["parameters"] = parameters
+    metrics["notes"] = notes
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for key, name in _TEXT_FILES.items():
+        if metrics[key] is None:
+            (out / name).unlink(missing_ok=True)  # a stale number from an earlier evaluation
+        else:
+            write_text(out / name, _number_text(metrics[key]))
+    write_json(out / layout.METRICS_JSON, metrics)  # last: its presence means "complete"
+    return metrics
