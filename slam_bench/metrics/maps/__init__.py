@@ -1,0 +1,51 @@
+"""The paper's map-quality metrics (SPEC 3.1-3.3) and map file I/O.
+
+Public API: load_map, write_map, map_image, compute_map_metrics, occupied_proportion,
+count_corners, count_enclosed_areas, and the parameter dataclasses OccupiedParams,
+CornerParams, EnclosedParams (defaults documented in params.py).
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.errors import ConfigError
+from slam_bench.metrics.maps.corners import count_corners
+from slam_bench.metrics.maps.enclosed import count_enclosed_areas
+from slam_bench.metrics.maps.io import load_map, write_map
+from slam_bench.metrics.maps.occupied import occupied_proportion
+from slam_bench.metrics.maps.params import (SECTIONS, CornerParams, EnclosedParams,
+                                            OccupiedParams, as_dict, build)
+from slam_bench.metrics.maps.render import map_image
+
+__all__ = ["load_map", "write_map", "map_image", "compute_map_metrics", "occupied_proportion",
+           "count_corners", "count_enclosed_areas", "OccupiedParams", "CornerParams",
+           "EnclosedParams"]
+
+
+def compute_map_metrics(grid: OccupancyGrid,
+                        params: Mapping[str, Mapping[str, Any]] | None = None) -> dict:
+    """All three metrics with the parameters used and notes on degenerate maps.
+
+    `params` has the same shape as the returned "parameters": {"occupied_proportion": {...},
+    "corners": {...}, "enclosed_areas": {...}}, each section optional, each key optional.
+    """
+    if params is not None and not isinstance(params, Mapping):
+        raise ConfigError(f"map metric parameters: expected a mapping, got {params!r}")
+    for key in params or {}:
+        if key not in SECTIONS:
+            raise ConfigError(f"map metric parameters: unknown metric '{key}'"
+                              f" (known: {', '.join(SECTIONS)})")
+    params = params or {}
+    occ_p = build(OccupiedParams, params.get("occupied_proportion"), "occupied_proportion")
+    cor_p = build(CornerParams, params.get("corners"), "corners")
+    enc_p = build(EnclosedParams, params.get("enclosed_areas"), "enclosed_areas")
+    notes: list[str] = []
+    return {
+        "occupied_proportion": occupied_proportion(grid, occ_p, notes),
+        "corners": count_corners(grid, cor_p, notes),
+        "enclosed_areas": count_enclosed_areas(grid, enc_p, notes),
+        "parameters": {"occupied_proportion": as_dict(occ_p), "corners": as_dict(cor_p),
+                       "enclosed_areas": as_dict(enc_p)},
+        "notes": notes,
+    }
