@@ -1,0 +1,135 @@
+"""Trajectory figures: per sequence the reference and each algorithm's median run (by ATE),
+per run its own track; over the ground-truth floor plan where the sequence has one, else (run
+pages) over the run's own final map, which shares the estimate's frame."""
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from slam_bench.core.types import Trajectory
+from slam_bench.datasets.tum import read_tum
+from slam_bench.errors import InputError
+from slam_bench.metrics.trajectory import associate, fit_se2
+from slam_bench.report import aggregate as agg
+from slam_bench.report.loading import Results, RunRecord, SequenceInfo
+from slam_bench.report.map_images import MapInfo, crop_known, try_read_map
+from slam_bench.report.plots import TrackLine, align_for_display, trajectory_plot
+from slam_bench.results import layout
+
+REFERENCE_COLOUR = "#000000"
+
+
+def read_reference(info: SequenceInfo) -> tuple[Trajectory | None, str | None]:
+    if info.reference is None:
+        return None, None
+    return _reference(str(info.reference), _stamp(info.reference))
+
+
+def _stamp(path: Path) -> tuple[int, int]:
+    """(mtime, size): a cache key that changes when the file does."""
+    try:
+        st = Path(path).stat()
+        return st.st_mtime_ns, st.st_size
+    except OSError:
+        return 0, -1
+
+
+@lru_cache(maxsize=16)
+def _reference(path: str, _stamp: tuple[int, int]) -> tuple[Trajectory | None, str | None]:
+    """Cached: every run page of a sequence draws the same reference."""
+    try:
+        return read_tum(path), None
+    except InputError as exc:
+        return None, f"reference unreadable: {exc}"
+
+
+def _floorplan(path: str) -> tuple[MapInfo | None, str | None]:
+    return _floorplan_cached(path, _stamp(Path(path)))
+
+
+@lru_cache(maxsize=16)
+def _floorplan_cached(path: str, _stamp: tuple[int, int]) -> tuple[MapInfo | None, str | None]:
+    return try_read_map(Path(path))
+
+
+def run_track(run: RunRecord, reference: Trajectory | None) -> tuple[np.ndarray | None, str]:
+    """(xy of the run in the reference frame where it can be aligned, how it was placed)."""
+    path = run.file(layout.TRAJECTORY)
+    if path is None:
+        return None, "no trajectory.tum"
+    try:
+        est = read_tum(path)
+    except InputError as exc:
+        return None, str(exc)
+    if reference is None:
+        return align_for_display(est, None)[:, :2], "map frame (no reference)"
+    ate = run.metrics.get("ate") if isinstance(run.metrics.get("ate"), dict) else {}
+    method = ate.get("alignment", "se2")
+    if method == "none":
+        return align_for_display(est, None)[:, :2], "unaligned (alignment: none)"
+    tf = ate.get("transform")
+    if isinstance(tf, dict) and all(isinstance(tf.get(k), (int, float)) for k in ("x", "y", "yaw")):
+        return align_for_display(est, np.array([tf["x"], tf["y"], tf["yaw"]]))[:, :2], \
+            "SE(2)-aligned with the ATE transform"
+    assoc = associate(est, reference)
+    if assoc.n_matched < 3:
+        return align_for_display(est, None)[:, :2], "unaligned (too few matched poses)"
+    transform = fit_se2(assoc.estimate[:, :2], assoc.reference[:, :2])
+    return align_for_display(est, transform)[:, :2], "SE(2)-aligned onto the reference"
+
+
+def sequence_plot(results: Results, sequence: str, path: Path) -> list[str]:
+    """Write the sequence's trajectory figure; returns notes for the caption."""
+    info = results.sequences[sequence]
+    reference, ref_note = read_reference(info)
+    notes = [ref_note] if ref_note else []
+    floor, floor_note = _floorplan(str(info.floorplan)) if info.floorplan else (None, None)
+    if floor_note:
+        notes.append(f"floor plan unreadable: {floor_note}")
+    lines: list[TrackLine] = []
+    if reference is not None:
+        lines.append(TrackLine("reference", reference.xy, REFERENCE_COLOUR, "--", 1.6))
+    colours = agg.colours(results.algorithms)
+    for alg in results.algorithms:
+        run = agg.representative_run(results, sequence, alg)
+        if run is None:
+            if results.cell(sequence, alg):
+                notes.append(f"{alg}: no ok run to draw")
+            continue
+        xy, how = run_track(run, reference)
+        if xy is None:
+            notes.append(f"{alg} run-{run.iteration}: {how}")
+            continue
+        pick = "median ATE" if run.metric("ate_rmse") is not None else "first ok"
+        lines.append(TrackLine(f"{alg} (run-{run.iteration}, {pick})", xy, colours[alg]))
+    where = "over the ground-truth floor plan" if floor is not None else "no floor plan"
+    frame = "estimates SE(2)-aligned onto the reference" if reference is not None else \
+        "estimates in their own map frames (no reference)"
+    trajectory_plot(lines, floor.grid if floor else None, f"{sequence}: trajectories ({where})",
+                    path, note=frame + ("; " + "; ".join(notes) if notes else ""))
+    return notes
+
+
+def run_plot(results: Results, run: RunRecord, path: Path) -> tuple[bool, str]:
+    """Write one run's trajectory figure: (written, how it is drawn or why it is not)."""
+    info = results.sequences[run.sequence]
+    reference, _ = read_reference(info)
+    xy, how = run_track(run, reference)
+    if xy is None:
+        return False, how
+    colour = agg.colours(results.algorithms)[run.algorithm]
+    lines = [TrackLine(f"{run.algorithm} run-{run.iteration}", xy, colour)]
+    if reference is not None:
+        lines.insert(0, TrackLine("reference", reference.xy, REFERENCE_COLOUR, "--", 1.6))
+    floor = None
+    if info.floorplan is not None and reference is not None:
+        m, _ = _floorplan(str(info.floorplan))
+        floor = m.grid if m else None
+    if floor is None and reference is None:
+        own, _ = try_read_map(run.file(layout.FINAL_MAP_YAML))
+        floor = crop_known(own.grid) if own else None
+        how += "; over the run's own final map" if own else ""
+    trajectory_plot(lines, floor, f"{run.label}: trajectory", path, note=how)
+    return True, how
