@@ -11,6 +11,7 @@ from PIL import Image
 
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.errors import InputError
+from slam_bench.metrics.maps import map_image
 from slam_bench.metrics.maps.io import load_map
 from slam_bench.results.atomic import write_bytes
 
@@ -53,11 +54,8 @@ def crop_known(grid: OccupancyGrid, margin_m: float = CROP_MARGIN_M) -> Occupanc
 
 
 def grid_image(grid: OccupancyGrid) -> np.ndarray:
-    """uint8 grey image, top row = highest y: free white, darker = more likely occupied,
-    unknown white."""
-    p = grid.probabilities()
-    grey = np.where(np.isnan(p), 255.0, 255.0 * (1.0 - np.clip(p, 0.0, 1.0)))
-    return np.ascontiguousarray(np.flipud(grey.round().astype(np.uint8)))
+    """uint8 grey image, top row = highest y, unknown white (the paper's rendering)."""
+    return np.ascontiguousarray(map_image(grid, unknown_white=True))
 
 
 def row_scale(maps: list[MapInfo], max_px: int = THUMB_MAX_PX) -> float:
