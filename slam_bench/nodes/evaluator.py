@@ -1,0 +1,200 @@
+"""The evaluator: live metrics on topics while a run goes, the full evaluation when it ends.
+
+`python -m slam_bench.nodes.evaluator --output-dir RUN_DIR [--reference TUM] [--relations FILE]
+ [--params JSON] [--pose-topic T] [--pose-type TYPE] [--map-topic /map] [--period 1.0]`
+
+Live (every --period wall seconds, latched, under /slam_bench/):
+  ate_rmse (std_msgs/Float64, only with a reference: ATE of the poses so far),
+  occupied_proportion (Float64, of the latest map), map_update_rate (Float64, maps per
+  sim-time second over the last updates), scans_processed (std_msgs/Int64, poses received),
+  status (std_msgs/String, all of the above as JSON plus sim time and counts).
+On SIGINT/SIGTERM (run.py sends it once the recorder has flushed) it runs
+metrics.evaluate.evaluate_files on the run folder (map.yaml, trajectory.tum) and exits:
+0 when metrics.json was written, 1 when the evaluation failed (one line on stderr).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+import rclpy.utilities
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import Float64, Int64, String
+
+from slam_bench.core.types import Trajectory
+from slam_bench.errors import SlamBenchError
+from slam_bench.nodes import lifecycle, qos
+from slam_bench.nodes.lifecycle import ReadyAnnouncer
+from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_stamp, pose_msg_class, stamped_pose_from_msg
+from slam_bench.results import layout
+
+TOPIC_PREFIX = "/slam_bench/"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="evaluator", description="live and final SLAM metrics")
+    p.add_argument("--output-dir", required=True, help="the run folder")
+    p.add_argument("--reference", default=None, help="reference trajectory (TUM)")
+    p.add_argument("--relations", default=None, help="Kümmerle relations file")
+    p.add_argument("--params", default="{}", help="JSON metric parameters (evaluate_files params)")
+    p.add_argument("--pose-topic", default="/slam/pose")
+    p.add_argument("--pose-type", default="PoseStamped")
+    p.add_argument("--map-topic", default="/map")
+    p.add_argument("--period", type=float, default=1.0, help="wall s between live updates")
+    p.add_argument("--no-final", action="store_true", help="live metrics only")
+    return p
+
+
+def occupied_fraction(grid: Any) -> float | None:
+    """The paper's occupied proportion (threshold = mean of all cells); None until the map
+    metrics module provides it."""
+    try:
+        from slam_bench.metrics.maps import occupied_proportion
+    except ImportError:
+        return None
+    return float(occupied_proportion(grid))
+
+
+class EvaluatorNode(Node):
+    def __init__(self, args: argparse.Namespace) -> None:
+        super().__init__("slam_bench_evaluator")
+        self.args = args
+        self.reference: Trajectory | None = None
+        if args.reference:
+            from slam_bench.datasets.tum import read_tum
+
+            self.reference = read_tum(Path(args.reference))
+        self.stamps: list[float] = []
+        self.xy: list[tuple[float, float]] = []
+        self.yaw: list[float] = []
+        self.map_stamps: deque[float] = deque(maxlen=10)
+        self.maps_received = 0
+        self.latest_map: OccupancyGridMsg | None = None
+        self.map_dirty = False
+        self.values: dict[str, Any] = {"ate_rmse": None, "occupied_proportion": None,
+                                       "map_update_rate": None, "scans_processed": 0}
+        self.wall_start = time.monotonic()
+        self.pubs = {
+            "ate_rmse": self.create_publisher(Float64, TOPIC_PREFIX + "ate_rmse", qos.latched_qos()),
+            "occupied_proportion": self.create_publisher(
+                Float64, TOPIC_PREFIX + "occupied_proportion", qos.latched_qos()),
+            "map_update_rate": self.create_publisher(
+                Float64, TOPIC_PREFIX + "map_update_rate", qos.latched_qos()),
+            "scans_processed": self.create_publisher(
+                Int64, TOPIC_PREFIX + "scans_processed", qos.latched_qos()),
+        }
+        self.status_pub = self.create_publisher(String, qos.EVALUATOR_STATUS_TOPIC, qos.latched_qos())
+        self.pose_sub = self.create_subscription(pose_msg_class(args.pose_type), args.pose_topic, self._on_pose,
+                                 qos.sensor_qos())
+        self.ready = ReadyAnnouncer(self, "evaluator", self.pose_sub)
+        self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos())
+        self.create_timer(args.period, self.update, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_pose(self, msg: Any) -> None:
+        t, p = stamped_pose_from_msg(msg)
+        self.stamps.append(t)
+        self.xy.append((p.x, p.y))
+        self.yaw.append(p.yaw)
+
+    def _on_map(self, msg: OccupancyGridMsg) -> None:
+        self.maps_received += 1
+        self.map_stamps.append(msg_to_stamp(msg.header.stamp))
+        self.latest_map = msg
+        self.map_dirty = True
+
+    def update(self) -> None:
+        """Recompute what changed and publish every live value (cheap: at most once a period)."""
+        v = self.values
+        v["scans_processed"] = len(self.stamps)
+        if self.reference is not None and len(self.stamps) >= 3:
+            v["ate_rmse"] = self._ate()
+        if self.map_dirty and self.latest_map is not None:
+            self.map_dirty = False
+            v["occupied_proportion"] = occupied_fraction(msg_to_grid(self.latest_map))
+        if len(self.map_stamps) >= 2 and self.map_stamps[-1] > self.map_stamps[0]:
+            v["map_update_rate"] = (len(self.map_stamps) - 1) / (self.map_stamps[-1] - self.map_stamps[0])
+        for key, pub in self.pubs.items():
+            if v[key] is None:
+                continue
+            pub.publish(Int64(data=int(v[key])) if key == "scans_processed" else Float64(data=float(v[key])))
+        status = {**v, "maps_received": self.maps_received,
+                  "sim_time": self.stamps[-1] if self.stamps else None,  # of the latest pose
+                  "wall_elapsed_s": round(time.monotonic() - self.wall_start, 1),
+                  "has_reference": self.reference is not None,
+                  "run_dir": str(self.args.output_dir)}
+        self.status_pub.publish(String(data=json.dumps(status)))
+
+    def _ate(self) -> float | None:
+        from slam_bench.metrics.trajectory import ate
+
+        est = Trajectory(np.array(self.stamps), np.array(self.xy), np.array(self.yaw)).sorted_by_time()
+        try:
+            return float(ate(est, self.reference).rmse)
+        except SlamBenchError:
+            return None  # too few poses inside the reference's time span so far
+
+
+def final_evaluation(args: argparse.Namespace) -> dict:
+    """evaluate_files on the run folder the recorder has just flushed."""
+    from slam_bench.metrics.evaluate import evaluate_files
+
+    run_dir = Path(args.output_dir)
+    map_yaml = run_dir / layout.FINAL_MAP_YAML
+    if not map_yaml.is_file():
+        raise SlamBenchError(f"{map_yaml}: no final map (the SLAM published no /map)")
+    traj = run_dir / layout.TRAJECTORY
+    has_traj = traj.is_file()
+    return evaluate_files(
+        map_yaml, run_dir,
+        trajectory=traj if has_traj else None,
+        reference=args.reference if has_traj else None,
+        relations=args.relations if has_traj else None,
+        params=json.loads(args.params) or None,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv if argv is None else argv
+    args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    try:
+        json.loads(args.params)
+        pose_msg_class(args.pose_type)
+    except (ValueError, SlamBenchError) as exc:
+        print(f"evaluator: error: {exc}", file=sys.stderr)
+        return 2
+    stop = lifecycle.init_ros(argv)
+    node = None
+    try:
+        node = EvaluatorNode(args)
+        lifecycle.spin_until(node, stop)
+        lifecycle.drain(node, lambda: len(node.stamps) + node.maps_received)
+        node.update()
+    except SlamBenchError as exc:
+        print(f"evaluator: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        lifecycle.shutdown(node)
+    if args.no_final:
+        return 0
+    try:
+        t0 = time.perf_counter()
+        metrics = final_evaluation(args)
+        print(f"evaluator: metrics.json written in {time.perf_counter() - t0:.2f} s "
+              f"(ate_rmse={metrics.get('ate_rmse')})")
+    except SlamBenchError as exc:
+        print(f"evaluator: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,13 @@
+"""`odom_slam`: the dead-reckoning baseline as a ROS 2 node (see nodes/slam_node.py)."""
+from __future__ import annotations
+
+from slam_bench.nodes.slam_node import run_slam_node
+from slam_bench.slam.odom_slam import DEFAULTS, from_params
+
+
+def main() -> None:
+    run_slam_node("odom_slam", from_params, DEFAULTS)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,526 @@
+"""The player: replays a sequence to the SLAM under test, drives sim time, watches the answers.
+
+`python -m slam_bench.nodes.player --sequence PATH [--reader-options JSON] [--rate R]
+ [--start-offset S] [--duration D] [--pose-topic T] [--pose-type TYPE] [--stats-out FILE] ...`
+
+- Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
+  (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports.
+- /clock follows the stamps but never goes back: clock = max(clock so far, stamp). Message
+  stamps stay the recorded ones, so the trajectory can be compared with the reference on the
+  sequence's own clock, while sim-time timers and TF buffers downstream never see time jump
+  backwards (a log whose stamps go back, like intel-raw-part, shows it only in the headers).
+- Rate R > 0: R times real time. Rate 0: lockstep, as fast as the SLAM keeps up: before each
+  scan it waits for the SLAM's pose of the previous scan (a pose stamped with that scan's
+  stamp, or any later-stamped pose), at most --scan-timeout seconds (the first scan gets
+  --startup-timeout, for just-in-time compilers). Odometry between two scans is sent before
+  that wait, so the SLAM can interpolate odometry at the scan stamp.
+- Starts once the SLAM's /scan subscription is matched (polling, no fixed sleep); then waits
+  a bounded while (--soft-wait) for the /odom subscription, the pose publisher and the
+  "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
+  so no early message is lost.
+- Stall: no pose or map for --stall-timeout-sim seconds of sim time (or, in lockstep, of wall
+  time) ends the playback with state "stalled".
+- End: a latched std_msgs/String on /slam_bench/player/status, JSON {state, scans_published,
+  last_stamp, ...}; the same JSON plus latencies goes to --stats-out. It then keeps /clock
+  advancing at real-time pace for --linger seconds (so sim-time map timers in the SLAM still
+  fire), or until SIGINT/SIGTERM, and exits 0 (3 when stalled, 4 on start-up timeout,
+  2 on bad input).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+import rclpy.utilities
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan as LaserScanMsg
+from std_msgs.msg import Int64, String
+
+from slam_bench.core.types import LaserScan, OdomSample, Pose2D
+from slam_bench.errors import SlamBenchError
+from slam_bench.nodes import lifecycle, qos
+from slam_bench.nodes.ros_conversions import (
+    msg_to_ns,
+    odom_to_msg,
+    pose_msg_class,
+    scan_to_msg,
+    stamp_to_msg,
+    stamp_to_ns,
+)
+from slam_bench.results.atomic import write_json
+
+EXIT_OK, EXIT_INPUT, EXIT_STALLED, EXIT_STARTUP = 0, 2, 3, 4
+CLOCK_MIN_STEP_S = 0.025
+MAP_STORE_WAIT_S = 3.0
+
+
+def _cdr_header_stamp_ns(raw: bytes) -> int:
+    """Header stamp of a serialized message that starts with std_msgs/Header (OccupancyGrid),
+    read without deserializing megabytes: 4-byte encapsulation, then int32 sec, uint32 nanosec."""
+    if len(raw) < 12:
+        return -1
+    endian = "<" if raw[1] & 1 else ">"
+    sec, nsec = struct.unpack_from(endian + "iI", raw, 4)
+    return sec * 1_000_000_000 + nsec
+
+try:  # tf2_msgs is not on PyPI: /tf only where a full ROS 2 install provides it.
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+except ImportError:  # pragma: no cover - depends on the installation
+    TFMessage = None  # type: ignore[assignment,misc]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="player", description="replay a laser sequence to a SLAM")
+    p.add_argument("--sequence", required=True, help="sequence file (bag, CARMEN log, ...)")
+    p.add_argument("--reader-options", default="{}", help="JSON keyword arguments of open_sequence")
+    p.add_argument("--rate", type=float, default=0.0, help="real-time factor; 0 = lockstep")
+    p.add_argument("--start-offset", type=float, default=0.0, help="seconds skipped at the start")
+    p.add_argument("--duration", type=float, default=None, help="seconds played (default: all)")
+    p.add_argument("--scan-topic", default="/scan")
+    p.add_argument("--odom-topic", default="/odom")
+    p.add_argument("--pose-topic", default="/slam/pose")
+    p.add_argument("--pose-type", default="PoseStamped",
+                   help="PoseStamped | PoseWithCovarianceStamped | Odometry")
+    p.add_argument("--map-topic", default="/map")
+    p.add_argument("--odom-frame", default="odom")
+    p.add_argument("--base-frame", default="base_link")
+    p.add_argument("--laser-frame", default=None, help="frame_id of the scans (default: the reader's)")
+    p.add_argument("--startup-timeout", type=float, default=30.0,
+                   help="wall s for the SLAM to subscribe to /scan (and for its first pose)")
+    p.add_argument("--soft-wait", type=float, default=5.0,
+                   help="wall s to wait for /odom, pose and map peers once /scan is matched")
+    p.add_argument("--wait-ready", default="",
+                   help="comma-separated harness nodes (recorder,evaluator) whose ready topic "
+                        "to wait for (soft) before playing")
+    p.add_argument("--scan-timeout", type=float, default=10.0, help="lockstep: wall s per scan")
+    p.add_argument("--stall-timeout-sim", type=float, default=30.0,
+                   help="no pose or map for this long (sim s; wall s in lockstep) = stalled")
+    p.add_argument("--linger", type=float, default=0.0,
+                   help="after the end, keep /clock advancing this many wall s (or until SIGINT)")
+    p.add_argument("--stats-out", default=None, help="JSON file for the playback statistics")
+    return p
+
+
+class PlayerNode(Node):
+    """Publishers of the replayed streams and the watchers of the SLAM's answers."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        super().__init__("slam_bench_player")
+        self.scan_pub = self.create_publisher(LaserScanMsg, args.scan_topic, qos.sensor_qos())
+        self.odom_pub = self.create_publisher(Odometry, args.odom_topic, qos.sensor_qos())
+        self.clock_pub = self.create_publisher(Clock, "/clock", qos.clock_qos())
+        self.status_pub = self.create_publisher(String, qos.PLAYER_STATUS_TOPIC, qos.latched_qos())
+        self.tf_pub = self.tf_static_pub = None
+        if TFMessage is not None:
+            self.tf_pub = self.create_publisher(TFMessage, "/tf", qos.sensor_qos(100))
+            self.tf_static_pub = self.create_publisher(TFMessage, "/tf_static", qos.latched_qos())
+        self.pose_sub = self.create_subscription(
+            pose_msg_class(args.pose_type), args.pose_topic, self._on_pose, qos.sensor_qos())
+        self.map_sub = self.create_subscription(
+            OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True)
+        self.cond = threading.Condition()
+        self.ready: set[str] = set()
+        # Stamp (ns) of the last map the recorder has stored, when it is waited for; of the last
+        # map this player saw; and the one stamp it gave up waiting for (the recorder missed it).
+        self.map_written_ns: int | None = None
+        self.map_seen_ns = -1
+        self.map_given_up_ns = -1
+        if "recorder" in args.wait_ready.split(","):
+            self.map_written_ns = -1
+            self.create_subscription(Int64, qos.MAPS_WRITTEN_TOPIC, self._on_written, qos.latched_qos())
+        for name in filter(None, args.wait_ready.split(",")):
+            self.create_subscription(String, qos.ready_topic(name),
+                                     lambda _m, n=name: self.ready.add(n), qos.latched_qos())
+        self.sent_wall: dict[int, float] = {}  # scan stamp ns -> perf_counter at publish
+        self.latencies_s: list[float] = []
+        self.answered: set[int] = set()
+        self.max_pose_ns_since_publish = -1
+        self.poses_received = 0
+        self.maps_received = 0
+        self.last_activity_wall = time.monotonic()
+        self.last_activity_clock: float | None = None
+        self.clock = -float("inf")
+        self.clock_published = -float("inf")
+        self.clock_messages = 0
+
+    # --- watchers (executor thread) -----------------------------------------------------
+    def _on_pose(self, msg: Any) -> None:
+        now = time.perf_counter()
+        ns = msg_to_ns(msg.header.stamp)
+        with self.cond:
+            sent = self.sent_wall.pop(ns, None)
+            if sent is not None:
+                self.latencies_s.append(now - sent)
+                self.answered.add(ns)
+            self.max_pose_ns_since_publish = max(self.max_pose_ns_since_publish, ns)
+            self.poses_received += 1
+            self._activity()
+            self.cond.notify_all()
+
+    def _on_written(self, msg: Int64) -> None:
+        with self.cond:
+            self.map_written_ns = max(int(msg.data), self.map_written_ns or -1)
+            self.cond.notify_all()
+
+    def _on_map(self, raw: bytes) -> None:
+        ns = _cdr_header_stamp_ns(raw)
+        with self.cond:
+            self.map_seen_ns = max(self.map_seen_ns, ns)
+            self.maps_received += 1
+            self._activity()
+            self.cond.notify_all()
+
+    def _activity(self) -> None:
+        self.last_activity_wall = time.monotonic()
+        self.last_activity_clock = self.clock
+
+    # --- publishing (main thread) --------------------------------------------------------
+    def advance_clock(self, stamp: float, force: bool = True) -> None:
+        """Move sim time forward (never back). Unforced moves (odometry events) are published
+        at most every CLOCK_MIN_STEP_S of sim time, as `ros2 bag play --clock` does at 40 Hz:
+        every subscriber pays per /clock message, and scans always carry their own."""
+        self.clock = max(self.clock, stamp)
+        due = self.clock - self.clock_published
+        if due <= 0 or (not force and due < CLOCK_MIN_STEP_S):
+            return
+        self.clock_published = self.clock
+        self.clock_messages += 1
+        msg = Clock()
+        msg.clock = stamp_to_msg(self.clock)
+        self.clock_pub.publish(msg)
+
+    def publish_scan(self, scan: LaserScan, frame_id: str | None) -> None:
+        ns = stamp_to_ns(scan.stamp)
+        msg = scan_to_msg(scan, frame_id)
+        with self.cond:
+            self.sent_wall[ns] = time.perf_counter()
+            self.max_pose_ns_since_publish = -1
+        self.scan_pub.publish(msg)
+
+    def publish_odom(self, odom: OdomSample, odom_frame: str, base_frame: str) -> None:
+        msg = odom_to_msg(odom, odom_frame, base_frame)
+        self.odom_pub.publish(msg)
+        if self.tf_pub is not None:
+            self.tf_pub.publish(TFMessage(transforms=[_transform(msg.header.stamp, odom_frame, base_frame, msg.pose.pose)]))
+
+    def publish_static_laser(self, laser_pose: Pose2D, base_frame: str, laser_frame: str) -> None:
+        if self.tf_static_pub is None:
+            return
+        from geometry_msgs.msg import Pose
+
+        from slam_bench.nodes.ros_conversions import set_pose
+
+        pose = Pose()
+        set_pose(pose, laser_pose.x, laser_pose.y, laser_pose.yaw)
+        stamp = stamp_to_msg(max(self.clock, 0.0))
+        self.tf_static_pub.publish(TFMessage(transforms=[_transform(stamp, base_frame, laser_frame, pose)]))
+
+    def publish_status(self, status: dict[str, Any]) -> None:
+        self.status_pub.publish(String(data=json.dumps(status)))
+
+    def wait_answer(self, ns: int, timeout_s: float, stop: lifecycle.StopFlag) -> bool:
+        """Lockstep: wait until the pose of the scan stamped `ns` (or a later one) arrives."""
+        deadline = time.monotonic() + timeout_s
+        with self.cond:
+            while not (ns in self.answered or self.max_pose_ns_since_publish >= ns):
+                left = deadline - time.monotonic()
+                if left <= 0 or stop.is_set():
+                    return False
+                self.cond.wait(min(left, 0.1))
+            self.answered.discard(ns)
+            # Lockstep also waits (briefly) for the recorder to store the newest map, so "as
+            # fast as possible" does not outrun it and drop map updates (a SLAM keeps only a
+            # few). A map the recorder never gets (it missed it) is waited for once, not per scan.
+            map_deadline = time.monotonic() + MAP_STORE_WAIT_S
+            while (self.map_written_ns is not None and self.map_written_ns < self.map_seen_ns
+                   and self.map_seen_ns != self.map_given_up_ns):
+                left = map_deadline - time.monotonic()
+                if left <= 0 or stop.is_set():
+                    self.map_given_up_ns = self.map_seen_ns
+                    break
+                self.cond.wait(min(left, 0.1))
+            return True
+
+
+def _transform(stamp: Any, parent: str, child: str, pose: Any) -> Any:
+    t = TransformStamped()
+    t.header.stamp = stamp
+    t.header.frame_id = parent
+    t.child_frame_id = child
+    t.transform.translation.x = pose.position.x
+    t.transform.translation.y = pose.position.y
+    t.transform.rotation = pose.orientation
+    return t
+
+
+class Playback:
+    """The replay loop and its bookkeeping (main thread)."""
+
+    def __init__(self, node: PlayerNode, args: argparse.Namespace, stop: lifecycle.StopFlag) -> None:
+        self.node, self.args, self.stop = node, args, stop
+        self.state = "starting"
+        self.reason: str | None = None
+        self.scans_published = 0
+        self.odom_published = 0
+        self.scans_timed_out = 0
+        self.first_stamp: float | None = None
+        self.last_stamp: float | None = None
+        self.first_clock: float | None = None
+        self.wall_start = 0.0
+        self.wall_end = 0.0
+
+    def wait_for_peers(self) -> bool:
+        """Hard: the SLAM's /scan subscription. Soft: /odom, pose publisher, pose/map subscribers."""
+        a, n = self.args, self.node
+        deadline = time.monotonic() + a.startup_timeout
+        while n.scan_pub.get_subscription_count() < 1:
+            if time.monotonic() > deadline or self.stop.is_set():
+                return False
+            time.sleep(0.01)
+        soft_deadline = min(deadline, time.monotonic() + a.soft_wait)
+        wanted = set(filter(None, a.wait_ready.split(",")))
+        checks = [
+            lambda: n.odom_pub.get_subscription_count() >= 1,
+            lambda: n.pose_sub.get_publisher_count() >= 1,
+            lambda: wanted <= n.ready,
+        ]
+        while not all(c() for c in checks) and time.monotonic() < soft_deadline:
+            if self.stop.is_set():
+                return False
+            time.sleep(0.01)
+        missing = [i for i, c in enumerate(checks) if not c()]
+        if missing:
+            names = ["/odom subscriber", "pose publisher", f"ready of {sorted(wanted - n.ready)}"]
+            n.get_logger().warning("starting without: " + ", ".join(names[i] for i in missing))
+        return True
+
+    def run(self, events: Any, laser_pose: Pose2D) -> int:
+        a, n = self.args, self.node
+        n.publish_status(self.summary())
+        if not self.wait_for_peers():
+            self.state, self.reason = "startup_timeout", (
+                f"the SLAM did not subscribe to {a.scan_topic} within {a.startup_timeout:g} s")
+            return EXIT_STARTUP
+        self.state = "playing"
+        n.publish_status(self.summary())
+        self._write_stats()
+        lockstep = a.rate <= 0
+        outstanding: int | None = None
+        window_start = window_end = None
+        pre_window_odom: OdomSample | None = None
+        clock0 = wall0 = None
+        last_status = time.monotonic()
+        for ev in events:
+            if self.stop.is_set():
+                self.state, self.reason = "interrupted", "signal"
+                return EXIT_OK
+            if window_start is None:
+                window_start = ev.stamp + a.start_offset
+                window_end = None if a.duration is None else window_start + a.duration
+            if ev.stamp < window_start:
+                if isinstance(ev, OdomSample):
+                    pre_window_odom = ev
+                continue
+            if window_end is not None and ev.stamp > window_end:
+                break
+            if clock0 is None:
+                clock0, wall0 = ev.stamp, time.monotonic()
+                self.first_clock, self.wall_start = clock0, wall0
+                n.advance_clock(ev.stamp)
+                n.publish_static_laser(laser_pose, a.base_frame, a.laser_frame or "laser")
+                if pre_window_odom is not None:
+                    n.publish_odom(pre_window_odom, a.odom_frame, a.base_frame)
+                    self.odom_published += 1
+                    n.last_activity_clock = n.clock
+            if isinstance(ev, LaserScan) and lockstep and outstanding is not None:
+                timeout = a.startup_timeout if self.scans_published == 1 else a.scan_timeout
+                if not n.wait_answer(outstanding, timeout, self.stop):
+                    self.scans_timed_out += 1
+            if not lockstep:
+                target = wall0 + (max(ev.stamp, n.clock) - clock0) / a.rate
+                delay = target - time.monotonic()
+                if delay > 0:
+                    self.stop.event.wait(delay)
+            if self._stalled(lockstep):
+                return EXIT_STALLED
+            n.advance_clock(ev.stamp, force=isinstance(ev, LaserScan))
+            if n.last_activity_clock is None:
+                n.last_activity_clock = n.clock
+            if isinstance(ev, LaserScan):
+                n.publish_scan(ev, a.laser_frame)
+                outstanding = stamp_to_ns(ev.stamp)
+                self.scans_published += 1
+                self.first_stamp = ev.stamp if self.first_stamp is None else self.first_stamp
+                self.last_stamp = ev.stamp
+                if time.monotonic() - last_status >= 1.0:
+                    n.publish_status(self.summary())
+                    last_status = time.monotonic()
+            else:
+                n.publish_odom(ev, a.odom_frame, a.base_frame)
+                self.odom_published += 1
+        if lockstep and outstanding is not None:
+            timeout = a.startup_timeout if self.scans_published == 1 else a.scan_timeout
+            if not n.wait_answer(outstanding, timeout, self.stop):
+                self.scans_timed_out += 1
+        elif outstanding is not None:
+            self._wait_backlog()
+        self.wall_end = time.monotonic()
+        if self.scans_published == 0:
+            self.state, self.reason = "finished", "no scans in the played window"
+        else:
+            self.state = "finished"
+        return EXIT_OK
+
+    def _wait_backlog(self) -> None:
+        """Rate mode: a SLAM slower than the rate is still working through its queue when the
+        last scan goes out; wait for its poses while they keep coming (at most --scan-timeout
+        without one), so the statistics cover every scan."""
+        n = self.node
+        with n.cond:
+            while n.sent_wall and not self.stop.is_set():
+                if time.monotonic() - n.last_activity_wall > self.args.scan_timeout:
+                    break
+                n.cond.wait(0.1)
+
+    def _stalled(self, lockstep: bool) -> bool:
+        a, n = self.args, self.node
+        if n.last_activity_clock is None:
+            return False
+        sim_idle = n.clock - n.last_activity_clock
+        wall_idle = time.monotonic() - n.last_activity_wall
+        if sim_idle > a.stall_timeout_sim or (lockstep and wall_idle > a.stall_timeout_sim
+                                               and self.scans_published > 1):
+            self.wall_end = time.monotonic()
+            self.state = "stalled"
+            self.reason = (f"no pose or map for {sim_idle:.1f} s of sim time "
+                           f"({wall_idle:.1f} s wall) after {self.scans_published} scans")
+            return True
+        return False
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "state": self.state,
+            "reason": self.reason,
+            "scans_published": self.scans_published,
+            "odom_published": self.odom_published,
+            "first_stamp": self.first_stamp,
+            "last_stamp": self.last_stamp,
+            "last_clock": self.node.clock if self.node.clock > -float("inf") else None,
+        }
+
+    def stats(self) -> dict[str, Any]:
+        n = self.node
+        with n.cond:
+            lat = np.array(n.latencies_s, dtype=np.float64) * 1e3
+            poses, maps = n.poses_received, n.maps_received
+        wall = max(0.0, (self.wall_end or time.monotonic()) - self.wall_start) if self.wall_start else 0.0
+        duration = (n.clock - self.first_clock) if self.first_clock is not None else 0.0
+        return {
+            **self.summary(),
+            "rate": self.args.rate,
+            "scans_timed_out": self.scans_timed_out,
+            "clock_messages": n.clock_messages,
+            "poses_received": poses,
+            "maps_received": maps,
+            "sequence_duration_s": duration,
+            "playback_wall_s": wall,
+            "real_time_factor": (duration / wall) if wall > 0 else None,
+            "per_scan_latency_ms": {
+                "median": float(np.median(lat)) if len(lat) else None,
+                "p95": float(np.percentile(lat, 95)) if len(lat) else None,
+                "mean": float(lat.mean()) if len(lat) else None,
+                "max": float(lat.max()) if len(lat) else None,
+                "n": int(len(lat)),
+            },
+        }
+
+    def _write_stats(self) -> None:
+        if self.args.stats_out:
+            write_json(Path(self.args.stats_out), self.stats())
+
+    def finish(self) -> None:
+        self._write_stats()
+        self.node.publish_status(self.summary())
+
+    def linger(self) -> None:
+        """Keep sim time moving at real-time pace after the end, until --linger s or a signal."""
+        n, end = self.node, time.monotonic() + self.args.linger
+        base = n.clock if n.clock > -float("inf") else 0.0
+        t0 = time.monotonic()
+        while not self.stop.is_set() and time.monotonic() < end:
+            n.advance_clock(base + (time.monotonic() - t0))
+            self.stop.event.wait(0.1)
+
+
+def _open(args: argparse.Namespace) -> Any:
+    from slam_bench.datasets.open import open_sequence
+
+    try:
+        options = json.loads(args.reader_options)
+    except ValueError as exc:
+        raise SlamBenchError(f"--reader-options is not valid JSON: {exc}") from None
+    if not isinstance(options, dict):
+        raise SlamBenchError("--reader-options must be a JSON object")
+    return open_sequence(args.sequence, **options)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv if argv is None else argv
+    ros_argv = rclpy.utilities.remove_ros_args(argv)
+    args = build_parser().parse_args(ros_argv[1:])
+    try:
+        seq = _open(args)
+        pose_msg_class(args.pose_type)
+    except (SlamBenchError, TypeError) as exc:
+        print(f"player: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    stop = lifecycle.init_ros(argv)
+    node = PlayerNode(args)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor, stop), daemon=True)
+    spinner.start()
+    playback = Playback(node, args, stop)
+    code = EXIT_OK
+    try:
+        code = playback.run(seq.events(), seq.laser_pose)
+        playback.finish()
+        st = playback.stats()
+        node.get_logger().info(
+            f"{st['state']}: {st['scans_published']} scans, {st['poses_received']} poses, "
+            f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}")
+        if code == EXIT_OK and playback.state == "finished":
+            playback.linger()
+    except SlamBenchError as exc:
+        playback.state, playback.reason = "failed", str(exc)
+        playback.finish()
+        print(f"player: error: {exc}", file=sys.stderr)
+        code = EXIT_INPUT
+    finally:
+        stop.set()
+        spinner.join(timeout=2.0)
+        executor.shutdown(timeout_sec=0.5)
+        lifecycle.shutdown(node)
+    return code
+
+
+def _spin(executor: SingleThreadedExecutor, stop: lifecycle.StopFlag) -> None:
+    while not stop.is_set() and rclpy.ok():
+        executor.spin_once(timeout_sec=0.05)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""QoS profiles of the harness topics, in one place so publishers and subscribers always match.
+
+- sensor data (/scan, /odom, pose outputs): reliable, volatile, deep queue: the harness must
+  not lose a scan or a pose between two processes on the same machine (reliable loses none).
+- /map: reliable + transient local (SPEC §6), so a late subscriber still gets the last map.
+- status topics: reliable + transient local depth 1, i.e. "latched": the last state is what
+  a late joiner needs (end of sequence, live metrics).
+"""
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+SENSOR_DEPTH = 1000
+
+
+def sensor_qos(depth: int = SENSOR_DEPTH, reliable: bool = True) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def map_qos(depth: int = 1) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
+def latched_qos() -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
+def clock_qos() -> QoSProfile:
+    """/clock as rclpy's time source subscribes to it (depth 1 is enough: only the last counts)."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=10,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+# Topic names of the harness's own channel (SPEC §6: live metrics under /slam_bench/).
+PLAYER_STATUS_TOPIC = "/slam_bench/player/status"
+EVALUATOR_STATUS_TOPIC = "/slam_bench/status"
+MAPS_WRITTEN_TOPIC = "/slam_bench/recorder/map_written"  # std_msgs/Int64 stamp ns, latched
+
+
+def ready_topic(node: str) -> str:
+    """Latched topic on which a harness node says its pose subscription is matched to the
+    SLAM's publisher; the player waits for it so the first poses are not lost."""
+    return f"/slam_bench/{node}/ready"

@@ -1,0 +1,154 @@
+"""Conversions between the plain core types and ROS 2 messages, written once for every node.
+
+Fast paths matter here (measured, see notes/ros2-from-pypi.md): array fields are assigned as
+`array.array` built from raw bytes, which costs microseconds, where assigning a numpy array
+costs ~100 µs per LaserScan and far more per OccupancyGrid.
+"""
+from __future__ import annotations
+
+import array
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose, PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import LaserScan as LaserScanMsg
+
+from slam_bench.core.geometry import quaternion_to_yaw
+from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.types import LaserScan, OdomSample, Pose2D
+from slam_bench.errors import ConfigError
+
+POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry")
+
+
+def stamp_to_msg(stamp: float) -> Time:
+    """Float seconds -> builtin_interfaces/Time (rounded to the nanosecond, never negative)."""
+    ns = max(0, int(round(stamp * 1e9)))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_to_ns(stamp: float) -> int:
+    """The integer key a stamp round-trips to through a message header."""
+    return max(0, int(round(stamp * 1e9)))
+
+
+def msg_to_ns(t: Time) -> int:
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def msg_to_stamp(t: Time) -> float:
+    return int(t.sec) + int(t.nanosec) * 1e-9
+
+
+def scan_to_msg(scan: LaserScan, frame_id: str | None = None) -> LaserScanMsg:
+    msg = LaserScanMsg()
+    msg.header.stamp = stamp_to_msg(scan.stamp)
+    msg.header.frame_id = frame_id or scan.frame_id
+    msg.angle_min = float(scan.angle_min)
+    msg.angle_increment = float(scan.angle_increment)
+    msg.angle_max = float(scan.angle_max)
+    msg.range_min = float(scan.range_min)
+    msg.range_max = float(scan.range_max)
+    msg.ranges = array.array("f", np.ascontiguousarray(scan.ranges, dtype=np.float32).tobytes())
+    return msg
+
+
+def msg_to_scan(msg: LaserScanMsg) -> LaserScan:
+    ranges = np.frombuffer(msg.ranges, dtype=np.float32) if len(msg.ranges) else np.zeros(0, np.float32)
+    return LaserScan(
+        stamp=msg_to_stamp(msg.header.stamp),
+        ranges=ranges,
+        angle_min=float(msg.angle_min),
+        angle_increment=float(msg.angle_increment),
+        range_min=float(msg.range_min),
+        range_max=float(msg.range_max),
+        frame_id=msg.header.frame_id,
+    )
+
+
+def set_pose(pose: Pose, x: float, y: float, yaw: float) -> None:
+    pose.position.x = float(x)
+    pose.position.y = float(y)
+    pose.position.z = 0.0
+    pose.orientation.x = 0.0
+    pose.orientation.y = 0.0
+    pose.orientation.z = math.sin(yaw / 2.0)
+    pose.orientation.w = math.cos(yaw / 2.0)
+
+
+def pose_from_msg(pose: Pose) -> Pose2D:
+    q = pose.orientation
+    return Pose2D(float(pose.position.x), float(pose.position.y), quaternion_to_yaw(q.x, q.y, q.z, q.w))
+
+
+def odom_to_msg(sample: OdomSample, odom_frame: str, base_frame: str) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp = stamp_to_msg(sample.stamp)
+    msg.header.frame_id = odom_frame
+    msg.child_frame_id = base_frame
+    set_pose(msg.pose.pose, sample.x, sample.y, sample.yaw)
+    return msg
+
+
+def msg_to_odom(msg: Odometry) -> OdomSample:
+    p = pose_from_msg(msg.pose.pose)
+    return OdomSample(msg_to_stamp(msg.header.stamp), p.x, p.y, p.yaw)
+
+
+def pose_stamped(pose: Pose2D, stamp: Time, frame_id: str) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    set_pose(msg.pose, pose.x, pose.y, pose.yaw)
+    return msg
+
+
+def pose_msg_class(pose_type: str) -> type:
+    """The message class of a pose output type name (PoseStamped | PoseWithCovarianceStamped | Odometry)."""
+    classes = {
+        "PoseStamped": PoseStamped,
+        "PoseWithCovarianceStamped": PoseWithCovarianceStamped,
+        "Odometry": Odometry,
+    }
+    if pose_type not in classes:
+        raise ConfigError(f"pose_type {pose_type!r} is not one of {', '.join(POSE_TYPES)}")
+    return classes[pose_type]
+
+
+def stamped_pose_from_msg(msg: PoseStamped | PoseWithCovarianceStamped | Odometry) -> tuple[float, Pose2D]:
+    """(stamp, planar pose) of any of the accepted pose output messages."""
+    if isinstance(msg, PoseStamped):
+        pose = msg.pose
+    else:  # PoseWithCovarianceStamped and Odometry both carry pose.pose
+        pose = msg.pose.pose
+    return msg_to_stamp(msg.header.stamp), pose_from_msg(pose)
+
+
+def grid_to_msg(grid: OccupancyGrid, frame_id: str, stamp: Time | None = None) -> OccupancyGridMsg:
+    msg = OccupancyGridMsg()
+    msg.header.stamp = stamp if stamp is not None else stamp_to_msg(grid.stamp)
+    msg.header.frame_id = frame_id
+    msg.info.map_load_time = msg.header.stamp
+    msg.info.resolution = float(grid.resolution)
+    msg.info.width = grid.width
+    msg.info.height = grid.height
+    set_pose(msg.info.origin, grid.origin_x, grid.origin_y, grid.origin_yaw)
+    msg.data = array.array("b", np.ascontiguousarray(grid.data, dtype=np.int8).tobytes())
+    return msg
+
+
+def msg_to_grid(msg: OccupancyGridMsg) -> OccupancyGrid:
+    h, w = int(msg.info.height), int(msg.info.width)
+    data = np.frombuffer(msg.data, dtype=np.int8) if h * w else np.zeros(0, np.int8)
+    origin = pose_from_msg(msg.info.origin)
+    return OccupancyGrid(
+        data=data.reshape(h, w).copy(),
+        resolution=float(f"{msg.info.resolution:.7g}"),  # float32 on the wire: 0.05, not 0.0500000007
+        origin_x=origin.x,
+        origin_y=origin.y,
+        origin_yaw=origin.yaw,
+        stamp=msg_to_stamp(msg.header.stamp),
+    )

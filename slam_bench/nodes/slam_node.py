@@ -1,0 +1,314 @@
+"""The generic ROS 2 node around a built-in SLAM core, and the contract every SLAM under test meets.
+
+SLAM under test: the contract
+-----------------------------
+A SLAM under test is any executable: a command line, plus a ROS 2 parameters file, plus
+remappings. slam_bench starts it in its own process group with its own ROS_DOMAIN_ID and
+nothing in the harness depends on which algorithm it is. It must:
+
+- consume `/scan` (sensor_msgs/LaserScan, reliable) and, if it uses odometry, `/odom`
+  (nav_msgs/Odometry, `odom` -> `base_link`, reliable), both remappable;
+- run on simulated time: the harness always passes `use_sim_time: true` and drives `/clock`
+  from the recorded stamps. The clock never goes backwards; message stamps are the recorded
+  ones (a log whose stamps go back shows that in the headers, never in `/clock`);
+- publish its map on `/map` (nav_msgs/OccupancyGrid, reliable + transient local), as often
+  as it likes; the harness stores every update and uses the last one for the metrics. After
+  the last scan the clock keeps advancing at real-time pace for a grace period so sim-time
+  map timers still fire; a latched std_msgs/String on `/slam_bench/player/status` with JSON
+  `{"state": "finished", ...}` announces the end of the sequence for SLAMs that want to
+  publish a final map at once;
+- publish its pose estimate of the base frame in the map frame, one of
+  geometry_msgs/PoseStamped, geometry_msgs/PoseWithCovarianceStamped or nav_msgs/Odometry
+  (the run's `pose_type`, on the run's `pose_topic`), stamped with the stamp of the scan it
+  belongs to (or a map -> odom TF where tf2_msgs exists). Publishing one pose per scan,
+  stamped with that scan's stamp, lets the player replay as fast as the SLAM keeps up
+  (rate 0, lockstep) and measure per-scan latency; a SLAM that does not should be run at a
+  fixed rate (rate > 0);
+- the laser's pose on the base comes as the parameter `laser_pose: [x, y, yaw]` (and on
+  `/tf_static` where tf2_msgs exists);
+- exit on SIGINT. The harness sends SIGINT, then SIGTERM, then SIGKILL.
+
+The built-in SLAMs all run through `run_slam_node` below: it declares ROS parameters from
+the core's defaults, subscribes `/scan` and `/odom`, interpolates odometry at the scan stamp,
+calls `core.process(scan, odom_pose)`, publishes a PoseStamped (frame `map`, the scan's stamp)
+on `/slam/pose` for every scan, and `/map` every `map_publish_period_s` of sim time (by scan
+stamps) and once more when the player announces the end.
+
+Parameters every built-in node has, besides its core's: laser_pose [x, y, yaw] (base ->
+laser), map_publish_period_s (2.0), scan_topic (/scan), odom_topic (/odom), pose_topic
+(/slam/pose), map_topic (/map), map_frame (map), odom_frame (odom), odom_wait_s (0.5: once no odometry has arrived for this
+long, wall time, a scan waiting for the odometry after its stamp is processed with the
+odometry available), warmup (true: run a throw-away core on fake scans before subscribing,
+so JIT compilation is not counted in the first scan's latency), wait_for_pose_subscribers
+(0; the harness sets 3: subscribe to /scan only once that many readers of the pose are
+matched, so no pose is lost), use_sim_time. `core_factory` receives a dict with every parameter
+(core defaults overridden by the parameters file, plus the common ones above; laser_pose
+as a list of three floats).
+"""
+from __future__ import annotations
+
+import bisect
+from collections import deque
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+from rclpy.clock import Clock, ClockType
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import LaserScan as LaserScanMsg
+from std_msgs.msg import String
+
+from slam_bench.core.types import Pose2D
+from slam_bench.nodes import lifecycle, qos
+from slam_bench.nodes.ros_conversions import (
+    grid_to_msg,
+    msg_to_scan,
+    msg_to_stamp,
+    pose_from_msg,
+    pose_stamped,
+    stamp_to_msg,
+)
+from slam_bench.slam.base import SlamCore
+
+COMMON_DEFAULTS: dict[str, Any] = {
+    "laser_pose": [0.0, 0.0, 0.0],
+    "map_publish_period_s": 2.0,
+    "scan_topic": "/scan",
+    "odom_topic": "/odom",
+    "pose_topic": "/slam/pose",
+    "map_topic": "/map",
+    "map_frame": "map",
+    "odom_frame": "odom",
+    "odom_wait_s": 0.5,
+    "warmup": True,
+    "wait_for_pose_subscribers": 0,
+}
+
+ODOM_BUFFER = 4000  # samples kept for interpolation (40 s of 100 Hz odometry)
+MAX_PENDING_SCANS = 200  # scans waiting for odometry before the oldest goes without
+WARMUP_BEAMS = 360
+
+
+def _warm_up(core_factory: Callable[[dict], SlamCore], params: dict[str, Any]) -> None:
+    """Run a throw-away core on two fake scans before subscribing, so just-in-time compilation
+    (numba kernels: seconds) happens before the first real scan, not inside its latency."""
+    import numpy as np
+
+    from slam_bench.core.types import LaserScan
+
+    core = core_factory(params)
+    angles = np.linspace(-np.pi, np.pi, WARMUP_BEAMS, endpoint=False)
+    ranges = (4.0 + np.cos(3 * angles)).astype(np.float32)  # a closed, non-circular room
+    for i, odom in enumerate((Pose2D(0.0, 0.0, 0.0), Pose2D(0.05, 0.0, 0.01))):
+        core.process(LaserScan(stamp=float(i), ranges=ranges, angle_min=float(angles[0]),
+                               angle_increment=float(angles[1] - angles[0]), range_min=0.1,
+                               range_max=30.0), odom)
+    core.occupancy_grid()
+
+
+class OdomBuffer:
+    """Odometry samples sorted by stamp; pose of the base at any stamp by interpolation."""
+
+    def __init__(self, capacity: int = ODOM_BUFFER) -> None:
+        self.capacity = capacity
+        self.stamps: list[float] = []
+        self.poses: list[Pose2D] = []
+
+    def add(self, stamp: float, pose: Pose2D) -> None:
+        i = bisect.bisect_right(self.stamps, stamp)
+        self.stamps.insert(i, stamp)
+        self.poses.insert(i, pose)
+        if len(self.stamps) > self.capacity:
+            del self.stamps[: len(self.stamps) - self.capacity]
+            del self.poses[: len(self.poses) - self.capacity]
+
+    def latest_stamp(self) -> float | None:
+        return self.stamps[-1] if self.stamps else None
+
+    def at(self, t: float) -> Pose2D | None:
+        """Linear interpolation (yaw along the short arc); clamped to the ends."""
+        if not self.stamps:
+            return None
+        i = bisect.bisect_left(self.stamps, t)
+        if i <= 0:
+            return self.poses[0]
+        if i >= len(self.stamps):
+            return self.poses[-1]
+        t0, t1 = self.stamps[i - 1], self.stamps[i]
+        a, b = self.poses[i - 1], self.poses[i]
+        if t1 <= t0:
+            return b
+        f = (t - t0) / (t1 - t0)
+        dyaw = math.atan2(math.sin(b.yaw - a.yaw), math.cos(b.yaw - a.yaw))
+        yaw = a.yaw + f * dyaw
+        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+        return Pose2D(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), yaw)
+
+
+def _coerce(name: str, value: Any, default: Any) -> Any:
+    """A parameters file may say 1 where the default is 1.0 (or [0, 0, 0] for floats): accept
+    numbers across int/float, reject anything else of the wrong type."""
+    if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(default, list) and default and isinstance(default[0], float):
+        try:
+            return [float(v) for v in value]
+        except (TypeError, ValueError):
+            raise SystemExit(f"parameter {name}: expected a list of numbers, got {value!r}") from None
+    if isinstance(default, list):
+        return list(value)
+    if default is not None and value is not None and type(value) is not type(default):
+        raise SystemExit(f"parameter {name}: expected {type(default).__name__}, got {value!r}")
+    return value
+
+
+class SlamNode(Node):
+    """Wraps a SlamCore: scans + interpolated odometry in, pose per scan and periodic map out."""
+
+    def __init__(self, node_name: str, core_factory: Callable[[dict], SlamCore],
+                 defaults: dict[str, Any]) -> None:
+        super().__init__(node_name)
+        merged = {**COMMON_DEFAULTS, **defaults}
+        self.params: dict[str, Any] = {}
+        for name, default in merged.items():
+            value = self.declare_parameter(
+                name, default, ParameterDescriptor(dynamic_typing=True)).value
+            self.params[name] = _coerce(name, value, default)
+        lp = list(self.params["laser_pose"])
+        if len(lp) != 3:
+            raise SystemExit(f"{node_name}: parameter laser_pose must be [x, y, yaw], got {lp}")
+        self.params["laser_pose"] = [float(v) for v in lp]
+        if bool(self.params["warmup"]):
+            _warm_up(core_factory, dict(self.params))
+        self.core = core_factory(dict(self.params))
+        self.map_period = float(self.params["map_publish_period_s"])
+        self.odom_wait_s = float(self.params["odom_wait_s"])
+        self.map_frame = str(self.params["map_frame"])
+
+        self.odom = OdomBuffer()
+        self.odom_seen = False
+        self.last_odom_wall = 0.0
+        self.odom_absent = False  # set once scans have waited odom_wait_s and none ever came
+        # scans waiting for the odometry after their stamp: (scan, wall time received), in order
+        self.pending: deque[tuple[LaserScanMsg, float]] = deque()
+        self.last_map_stamp: float | None = None
+        self.last_scan_stamp: float | None = None
+        self.scans_processed = 0
+        self.odom_fallbacks = 0  # scans processed without odometry at or after their stamp
+        self.finished = False
+        self.process_time_s = 0.0
+
+        self.pose_pub = self.create_publisher(PoseStamped, self.params["pose_topic"], qos.sensor_qos())
+        self.map_pub = self.create_publisher(OccupancyGridMsg, self.params["map_topic"], qos.map_qos(3))
+        self._wait_for_pose_subscribers(int(self.params["wait_for_pose_subscribers"]))
+        self.create_subscription(LaserScanMsg, self.params["scan_topic"], self._on_scan, qos.sensor_qos())
+        self.create_subscription(Odometry, self.params["odom_topic"], self._on_odom, qos.sensor_qos())
+        self.create_subscription(String, qos.PLAYER_STATUS_TOPIC, self._on_status, qos.latched_qos())
+        self.create_timer(0.05, self._on_wall_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _wait_for_pose_subscribers(self, n: int, timeout_s: float = 10.0) -> None:
+        """Only subscribe to /scan (which starts the player) once the pose publisher has
+        matched `n` subscriptions (the recorder's, the evaluator's, the player's): a reliable
+        volatile publisher drops what it sends before a reader is matched on its side."""
+        deadline = time.monotonic() + timeout_s
+        while self.pose_pub.get_subscription_count() < n and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if self.pose_pub.get_subscription_count() < n:
+            self.get_logger().warning(
+                f"only {self.pose_pub.get_subscription_count()} of {n} pose subscribers matched")
+
+    # --- inputs -------------------------------------------------------------------------
+    # A scan is processed once odometry at or after its stamp has arrived (so the pose is
+    # interpolated, not held), in arrival order. When the SLAM falls behind, /scan and /odom
+    # messages queue separately and the executor may hand over several scans before the odometry
+    # that covers them: they wait in `pending` rather than being processed with stale odometry.
+    def _on_odom(self, msg: Odometry) -> None:
+        self.odom.add(msg_to_stamp(msg.header.stamp), pose_from_msg(msg.pose.pose))
+        self.odom_seen = True
+        self.odom_absent = False
+        self.last_odom_wall = time.monotonic()
+        self._process_ready()
+
+    def _on_scan(self, msg: LaserScanMsg) -> None:
+        self.pending.append((msg, time.monotonic()))
+        if len(self.pending) > MAX_PENDING_SCANS:
+            self._process_head(fallback=True)
+        self._process_ready()
+
+    def _on_wall_tick(self) -> None:
+        """Give up waiting only when the odometry stream itself has gone quiet (ended, or the
+        sequence has none after some point); while odometry still flows, a backlog is just a
+        slow SLAM and the scans keep waiting for their interpolation."""
+        now = time.monotonic()
+        while (self.pending and now - self.pending[0][1] >= self.odom_wait_s
+               and now - self.last_odom_wall >= self.odom_wait_s):
+            if not self.odom_seen:
+                self.odom_absent = True  # a sequence without odometry: stop waiting for it
+            self._process_head(fallback=True)
+        self._process_ready()
+
+    def _process_ready(self) -> None:
+        latest = self.odom.latest_stamp()
+        while self.pending and (self.odom_absent or (
+                latest is not None and latest >= msg_to_stamp(self.pending[0][0].header.stamp))):
+            self._process_head(fallback=False)
+
+    def _on_status(self, msg: String) -> None:
+        try:
+            state = json.loads(msg.data).get("state")
+        except (ValueError, AttributeError):
+            return
+        if state == "finished" and not self.finished:
+            self.finished = True
+            while self.pending:
+                self._process_head(fallback=True)
+            self.publish_map(final=True)
+
+    # --- processing -----------------------------------------------------------------------
+    def _process_head(self, fallback: bool) -> None:
+        msg, _ = self.pending.popleft()
+        if fallback and self.odom_seen:
+            self.odom_fallbacks += 1
+        scan = msg_to_scan(msg)
+        odom = self.odom.at(scan.stamp) if self.odom_seen else None
+        t0 = time.perf_counter()
+        pose = self.core.process(scan, odom)
+        self.process_time_s += time.perf_counter() - t0
+        self.pose_pub.publish(pose_stamped(pose, msg.header.stamp, self.map_frame))
+        self.scans_processed += 1
+        self.last_scan_stamp = scan.stamp
+        if self.last_map_stamp is None or scan.stamp - self.last_map_stamp >= self.map_period:
+            self.publish_map()
+
+    def publish_map(self, final: bool = False) -> None:
+        if self.scans_processed == 0:
+            return
+        grid = self.core.occupancy_grid()
+        stamp = self.last_scan_stamp or 0.0
+        if final:
+            stamp = max(stamp, self.get_clock().now().nanoseconds * 1e-9)
+        self.map_pub.publish(grid_to_msg(grid, self.map_frame, stamp=stamp_to_msg(stamp)))
+        self.last_map_stamp = self.last_scan_stamp
+
+
+def run_slam_node(node_name: str, core_factory: Callable[[dict], SlamCore],
+                  defaults: dict[str, Any]) -> None:
+    """main() of a built-in SLAM node: spin until SIGINT/SIGTERM, then exit 0."""
+    stop = lifecycle.init_ros(sys.argv)
+    node = None
+    try:
+        node = SlamNode(node_name, core_factory, defaults)
+        lifecycle.spin_until(node, stop)
+        node.get_logger().info(
+            f"{node.scans_processed} scans processed, {node.process_time_s:.2f} s in the core, "
+            f"{node.odom_fallbacks} without odometry after their stamp"
+        )
+    finally:
+        lifecycle.shutdown(node)

@@ -1,0 +1,196 @@
+"""Child processes of a run: each in its own process group, logged to files, reaped with rusage,
+torn down SIGINT -> SIGTERM -> SIGKILL so nothing outlives the run.
+
+Why not plain Popen.wait: os.wait4 also returns the child's exact CPU time and peak RSS, which
+the resource figures need even for a process that has already exited (a sampler cannot see it
+any more). Popen is only used to spawn; its returncode is set from our own wait4.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from slam_bench.errors import RunError
+
+SHM_DIR = Path("/dev/shm")
+
+
+@dataclass
+class ManagedProcess:
+    name: str
+    argv: list[str]
+    env: dict[str, str]
+    log_dir: Path
+    cwd: Path | None = None
+    popen: subprocess.Popen | None = None
+    returncode: int | None = None
+    started_wall: float | None = None  # time.monotonic()
+    ended_wall: float | None = None
+    cpu_seconds: float | None = None
+    peak_rss_bytes: int | None = None
+    signals_sent: list[str] = field(default_factory=list)
+
+    @property
+    def stdout_path(self) -> Path:
+        return self.log_dir / f"{self.name}.stdout.log"
+
+    @property
+    def stderr_path(self) -> Path:
+        return self.log_dir / f"{self.name}.stderr.log"
+
+    @property
+    def pid(self) -> int | None:
+        return self.popen.pid if self.popen is not None else None
+
+    def start(self) -> "ManagedProcess":
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
+            try:
+                self.popen = subprocess.Popen(
+                    self.argv, stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=self.env,
+                    cwd=self.cwd, start_new_session=True, close_fds=True,
+                )
+            except OSError as exc:
+                raise RunError(f"cannot start {self.name} ({self.argv[0]}): {exc.strerror}") from None
+        self.started_wall = time.monotonic()
+        return self
+
+    def poll(self) -> int | None:
+        """Exit code once the process has ended (reaps it and records its rusage)."""
+        if self.returncode is not None or self.popen is None:
+            return self.returncode
+        try:
+            pid, status, usage = os.wait4(self.popen.pid, os.WNOHANG)
+        except ChildProcessError:
+            pid, status, usage = self.popen.pid, 0, None
+        if pid == 0:
+            return None
+        self.returncode = os.waitstatus_to_exitcode(status) if usage is not None else 0
+        self.popen.returncode = self.returncode  # keep Popen from reaping it again
+        self.ended_wall = time.monotonic()
+        if usage is not None:
+            self.cpu_seconds = round(usage.ru_utime + usage.ru_stime, 3)
+            self.peak_rss_bytes = int(usage.ru_maxrss) * 1024  # Linux reports KiB
+        return self.returncode
+
+    def alive(self) -> bool:
+        return self.popen is not None and self.poll() is None
+
+    def wait(self, timeout_s: float) -> int | None:
+        deadline = time.monotonic() + timeout_s
+        while self.alive():
+            if time.monotonic() >= deadline:
+                return None
+            time.sleep(0.02)
+        return self.returncode
+
+    def send(self, sig: signal.Signals) -> None:
+        """Signal the whole process group (the leader may have spawned helpers)."""
+        if self.popen is None:
+            return
+        try:
+            os.killpg(self.popen.pid, sig)
+            self.signals_sent.append(sig.name)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    def stop(self, int_wait_s: float = 5.0, term_wait_s: float = 3.0) -> int | None:
+        """SIGINT, then SIGTERM, then SIGKILL; then SIGKILL whatever is left in the group."""
+        if self.popen is None:
+            return None
+        for sig, wait_s in ((signal.SIGINT, int_wait_s), (signal.SIGTERM, term_wait_s),
+                            (signal.SIGKILL, 5.0)):
+            if not self.alive():
+                break
+            self.send(sig)
+            self.wait(wait_s)
+        self.kill_group()
+        return self.returncode
+
+    def kill_group(self) -> None:
+        """Leftovers of the group (children of a launcher) must not outlive the run."""
+        if self.popen is None:
+            return
+        try:
+            os.killpg(self.popen.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        self.poll()
+
+    def stderr_tail(self, lines: int = 5, max_chars: int = 600) -> str:
+        """The last lines of stderr, on one line (for a run's reason)."""
+        try:
+            text = self.stderr_path.read_bytes()[-8192:].decode("utf-8", "replace")
+        except OSError:
+            return ""
+        tail = [ln.strip() for ln in text.splitlines() if ln.strip()][-lines:]
+        return " | ".join(tail)[-max_chars:]
+
+    def describe(self) -> dict:
+        wall = None
+        if self.started_wall is not None and self.ended_wall is not None:
+            wall = round(self.ended_wall - self.started_wall, 3)
+        return {
+            "argv": self.argv, "pid": self.pid, "exit_code": self.returncode,
+            "wall_time_s": wall, "cpu_seconds": self.cpu_seconds,
+            "peak_rss_bytes": self.peak_rss_bytes, "signals_sent": self.signals_sent,
+            "stdout": str(self.stdout_path), "stderr": str(self.stderr_path),
+        }
+
+
+def shm_files_in_use() -> set[str]:
+    """Every /dev/shm path some live process has open or mapped (read from /proc)."""
+    used: set[str] = set()
+    for entry in os.scandir("/proc"):
+        if not entry.name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry.name}/maps", encoding="utf-8", errors="replace") as fh:
+                for line in fh:
+                    i = line.find("/dev/shm/")
+                    if i >= 0:
+                        used.add(line[i:].strip().removesuffix(" (deleted)"))
+        except OSError:
+            pass
+        try:
+            for fd in os.scandir(f"/proc/{entry.name}/fd"):
+                try:
+                    target = os.readlink(fd.path)
+                except OSError:
+                    continue
+                if target.startswith("/dev/shm/"):
+                    used.add(target)
+        except OSError:
+            pass
+    return used
+
+
+def clean_fastdds_shm(created_after: float) -> list[str]:
+    """Remove Fast DDS shared-memory files our processes left behind.
+
+    Fast DDS names them by random ids and ports, not pids, so "ours" means: created after the
+    run started (`created_after`, a time.time()) and not open or mapped by any live process.
+    Files of concurrent runs that are still alive are in use, hence kept.
+    """
+    try:
+        candidates = [p for p in SHM_DIR.iterdir()
+                      if p.name.startswith(("fastrtps_", "sem.fastrtps_"))]
+    except OSError:
+        return []
+    if not candidates:
+        return []
+    used = shm_files_in_use()
+    removed = []
+    for path in candidates:
+        try:
+            if path.stat().st_mtime < created_after or str(path) in used:
+                continue
+            path.unlink()
+            removed.append(path.name)
+        except OSError:
+            continue
+    return removed

@@ -1,0 +1,419 @@
+"""One benchmark run: start the nodes, supervise them, tear them down, write run.json and
+resources.json. `execute_run(spec)` is the single function every executor calls.
+
+Processes (each in its own process group, ROS_DOMAIN_ID = spec.domain_id, discovery on
+localhost, logs in logs/<name>.stdout.log / .stderr.log), started in this order:
+recorder, evaluator, SLAM, player (the player itself waits until the SLAM subscribes).
+
+Outcomes (never raised; recorded in run.json and the RunResult):
+- the player never starts playing (SLAM never subscribes to /scan): failed, "startup timeout";
+- the SLAM (or a harness node) exits during the run: failed, exit code + stderr tail;
+- no pose or map for stall_timeout_sim_s of sim time (the player sees it): timeout, "stalled";
+- wall_timeout_s exceeded: timeout; stop_event set: failed, "stopped";
+- the sequence ends: wait up to final_map_grace_s for a map stamped at or after the last scan,
+  then SIGINT recorder (it flushes), evaluator (it computes metrics.json), SLAM, in that order;
+  ok if a trajectory, a final map and metrics.json exist, failed otherwise.
+Teardown always sends SIGINT, SIGTERM, SIGKILL to each group and removes the Fast DDS
+shared-memory files the run's processes left behind.
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import shutil
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from slam_bench.errors import SlamBenchError
+from slam_bench.orchestration.builtins import is_builtin_command
+from slam_bench.orchestration.params_file import write_params_file
+from slam_bench.orchestration.processes import ManagedProcess, clean_fastdds_shm
+from slam_bench.orchestration.run_spec import RunResult, RunSpec
+from slam_bench.results import layout
+from slam_bench.results.atomic import write_json
+
+PLAYER_STATS = "player.stats.json"  # in logs/
+RECORDER_STATE = "recorder.state.json"  # in logs/ (nodes/recorder.py STATE_FILE)
+RECORDER_PARTIAL = "recorder.trajectory.partial.tum"
+PARAMS_FILE = "slam.params.yaml"  # in logs/
+POLL_S = 0.05
+HARNESS_POSE_READERS = 3  # recorder, evaluator, player
+RECORDER_FLUSH_S = 60.0
+EVALUATOR_S = 180.0
+
+_RESULT_FILES = (layout.TRAJECTORY, layout.FINAL_MAP_PGM, layout.FINAL_MAP_YAML, layout.MAP_GIF,
+                 layout.RMSE_TXT, layout.OCCUPIED_TXT, layout.CORNERS_TXT, layout.ENCLOSED_TXT,
+                 layout.METRICS_JSON, layout.RESOURCES_JSON, layout.RUN_JSON)
+
+
+class _Outcome:
+    """First failure wins: later symptoms of the same failure must not overwrite its reason."""
+
+    def __init__(self) -> None:
+        self.status: str | None = None
+        self.reason: str | None = None
+
+    def fail(self, status: str, reason: str) -> None:
+        if self.status is None:
+            self.status, self.reason = status, reason
+
+    @property
+    def failed(self) -> bool:
+        return self.status is not None
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _child_env(spec: RunSpec) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update({str(k): str(v) for k, v in spec.algorithm.env.items()})
+    env["ROS_DOMAIN_ID"] = str(spec.domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONUNBUFFERED"] = "1"
+    # `python -m slam_bench.nodes.*` must import this very slam_bench, installed or not.
+    import slam_bench
+
+    root = str(Path(slam_bench.__file__).resolve().parents[1])
+    paths = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env["PYTHONPATH"] = os.pathsep.join([root, *[p for p in paths if p != root]])
+    return env
+
+
+def _laser_pose(spec: RunSpec) -> list[float]:
+    """The laser's pose on the base, which the SLAM gets as the laser_pose parameter."""
+    from slam_bench.datasets.open import open_sequence
+
+    seq = open_sequence(spec.sequence.path, **spec.sequence.reader_options)
+    lp = seq.laser_pose
+    return [float(lp.x), float(lp.y), float(lp.yaw)]
+
+
+def _node(module: str) -> list[str]:
+    return [sys.executable, "-m", f"slam_bench.nodes.{module}"]
+
+
+def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str, list[str]]:
+    """argv of the four processes, in start order."""
+    alg, seq, lim = spec.algorithm, spec.sequence, spec.limits
+    logs = run_dir / layout.LOGS_DIR
+    # The harness nodes need no sim time (they read stamps from the messages): without it they
+    # do not subscribe to /clock, which the player publishes once per event.
+    topics = ["--pose-topic", alg.pose_topic, "--pose-type", alg.pose_type, "--map-topic", alg.map_topic]
+    evaluator = [*_node("evaluator"), "--output-dir", str(run_dir), *topics,
+                 "--params", json.dumps(spec.metric_parameters)]
+    if seq.reference:
+        evaluator += ["--reference", str(seq.reference)]
+    if seq.relations:
+        evaluator += ["--relations", str(seq.relations)]
+    slam = list(alg.command) + ["--ros-args", "--params-file", str(params_path)]
+    for src, dst in alg.remappings.items():
+        slam += ["-r", f"{src}:={dst}"]
+    player = [*_node("player"), "--sequence", str(seq.path),
+              "--reader-options", json.dumps(seq.reader_options), "--rate", repr(float(spec.rate)),
+              "--start-offset", repr(float(spec.start_offset_s)), *topics,
+              "--startup-timeout", repr(float(lim.startup_timeout_s)),
+              "--stall-timeout-sim", repr(float(lim.stall_timeout_sim_s)),
+              "--scan-timeout", repr(min(10.0, float(lim.stall_timeout_sim_s))),
+              "--linger", repr(float(lim.final_map_grace_s)),
+              "--wait-ready", "recorder,evaluator",
+              "--stats-out", str(logs / PLAYER_STATS)]
+    if spec.duration_s is not None:
+        player += ["--duration", repr(float(spec.duration_s))]
+    return {
+        "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics],
+        "evaluator": evaluator,
+        "slam": slam,
+        "player": player,
+    }
+
+
+def _clear_previous(run_dir: Path) -> None:
+    """A re-run into the same folder must not leave stale files that look like results."""
+    for name in _RESULT_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    shutil.rmtree(run_dir / layout.MAPS_DIR, ignore_errors=True)
+    for name in (PLAYER_STATS, RECORDER_STATE, RECORDER_PARTIAL):
+        (run_dir / layout.LOGS_DIR / name).unlink(missing_ok=True)
+
+
+class _Supervisor:
+    """Runs the processes of one run and decides its outcome."""
+
+    def __init__(self, spec: RunSpec, stop_event: threading.Event | None) -> None:
+        self.spec = spec
+        self.stop_event = stop_event
+        self.run_dir = Path(spec.output_dir)
+        self.logs = self.run_dir / layout.LOGS_DIR
+        self.outcome = _Outcome()
+        self.procs: dict[str, ManagedProcess] = {}
+        self.samplers: dict[str, Any] = {}
+        self.sampled: dict[str, dict] = {}
+        self.t0 = time.monotonic()
+        self.unix0 = time.time()
+        self.timings: dict[str, float | None] = {}
+        self.shm_removed: list[str] = []
+
+    # --- helpers ------------------------------------------------------------------------
+    def elapsed(self) -> float:
+        return time.monotonic() - self.t0
+
+    def player_stats(self) -> dict[str, Any] | None:
+        return _read_json(self.logs / PLAYER_STATS)
+
+    def recorder_state(self) -> dict[str, Any] | None:
+        return _read_json(self.logs / RECORDER_STATE)
+
+    def _start(self, name: str, argv: list[str], env: dict[str, str]) -> ManagedProcess:
+        proc = ManagedProcess(name, argv, env, self.logs, cwd=self.run_dir).start()
+        self.procs[name] = proc
+        try:
+            from slam_bench.orchestration.resources import ProcessTreeSampler
+        except ImportError:  # resources.py is optional: rusage still gives CPU and peak RSS
+            return proc
+        self.samplers[name] = ProcessTreeSampler(proc.pid, 0.5).start()
+        return proc
+
+    def _check_limits(self) -> bool:
+        """True (and the outcome set) when the run must end now for an outside reason."""
+        if self.stop_event is not None and self.stop_event.is_set():
+            self.outcome.fail(layout.STATUS_FAILED, "stopped by the orchestrator")
+            return True
+        limit = self.spec.limits.wall_timeout_s
+        if self.elapsed() > limit:
+            self.outcome.fail(layout.STATUS_TIMEOUT, f"wall-clock limit of {limit:g} s reached")
+            return True
+        return False
+
+    def _check_crashes(self, names: tuple[str, ...]) -> bool:
+        for name in names:
+            proc = self.procs.get(name)
+            if proc is None:
+                continue
+            code = proc.poll()
+            if code is not None:
+                who = "the SLAM" if name == "slam" else f"the {name}"
+                tail = proc.stderr_tail()
+                self.outcome.fail(layout.STATUS_FAILED,
+                                  f"{who} exited with code {code} during the run"
+                                  + (f": {tail}" if tail else ""))
+                return True
+        return False
+
+    # --- phases -------------------------------------------------------------------------
+    def start_all(self) -> None:
+        spec = self.spec
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.logs.mkdir(parents=True, exist_ok=True)
+        _clear_previous(self.run_dir)
+        params: dict[str, Any] = {"laser_pose": _laser_pose(spec)}
+        if is_builtin_command(spec.algorithm.command):
+            params["wait_for_pose_subscribers"] = HARNESS_POSE_READERS
+        params.update(spec.algorithm.parameters)
+        params_path = write_params_file(self.logs / PARAMS_FILE, params)
+        cmds = build_commands(spec, self.run_dir, params_path)
+        env = _child_env(spec)
+        for name in ("recorder", "evaluator"):
+            self._start(name, cmds[name], env)
+        self._start("slam", cmds["slam"], env)
+        self.timings["slam_started_s"] = round(self.elapsed(), 3)
+        self._start("player", cmds["player"], env)
+
+    def wait_playback(self) -> bool:
+        """Until the sequence has been played; False when the run failed on the way."""
+        lim = self.spec.limits
+        started = False
+        backstop = lim.startup_timeout_s + 30.0  # the player's own timeout should fire first
+        while True:
+            if self._check_limits():
+                return False
+            stats = self.player_stats()
+            state = stats.get("state") if stats else None
+            if not started and state in ("playing", "finished"):
+                started = True
+                self.timings["playback_started_s"] = round(self.elapsed(), 3)
+            if state == "finished":
+                self.timings["playback_finished_s"] = round(self.elapsed(), 3)
+                return True
+            code = self.procs["player"].poll()
+            if code is not None:
+                return self._player_ended(code, self.player_stats() or {})
+            if self._check_crashes(("slam", "recorder", "evaluator")):
+                return False
+            if not started and self.elapsed() > backstop:
+                self.outcome.fail(layout.STATUS_FAILED,
+                                  f"startup timeout: playback did not start within {backstop:g} s")
+                return False
+            time.sleep(POLL_S)
+
+    def _player_ended(self, code: int, stats: dict[str, Any]) -> bool:
+        state, why = stats.get("state"), stats.get("reason")
+        if code == 0 and state == "finished":
+            self.timings["playback_finished_s"] = round(self.elapsed(), 3)
+            return True
+        if state == "startup_timeout" or code == 4:
+            self._check_crashes(("slam",))  # a SLAM that died at start says more than a timeout
+            self.outcome.fail(layout.STATUS_FAILED, f"startup timeout: {why or 'no /scan subscriber'}")
+        elif state == "stalled" or code == 3:
+            self._check_crashes(("slam",))
+            self.outcome.fail(layout.STATUS_TIMEOUT, f"stalled: {why or 'no pose or map'}")
+        else:
+            tail = self.procs["player"].stderr_tail()
+            self.outcome.fail(layout.STATUS_FAILED, f"the player exited with code {code}"
+                              + (f": {tail}" if tail else ""))
+        return False
+
+    def wait_final_map(self) -> None:
+        """Up to final_map_grace_s for a map stamped at or after the last scan played, and for
+        the recorder to have every pose the player saw."""
+        stats = self.player_stats() or {}
+        last = stats.get("last_stamp")
+        poses = int(stats.get("poses_received") or 0)
+        deadline = time.monotonic() + self.spec.limits.final_map_grace_s
+        while time.monotonic() < deadline:
+            if self._check_limits() or self._check_crashes(("slam",)):
+                return
+            st = self.recorder_state() or {}
+            stamp = st.get("last_map_stamp")
+            if (last is None or (stamp is not None and stamp >= last - 1e-6)) \
+                    and int(st.get("poses") or 0) >= poses:
+                self.timings["final_map_s"] = round(self.elapsed(), 3)
+                return
+            time.sleep(POLL_S)
+        self.timings["final_map_s"] = None  # none arrived: the last map published is used
+
+    def teardown(self) -> None:
+        """Player, recorder (flush), evaluator (metrics), SLAM; then anything left."""
+        quick = self.stop_event is not None and self.stop_event.is_set()
+        t = time.monotonic()
+        waits = {"player": 5.0, "recorder": RECORDER_FLUSH_S, "evaluator": 10.0 if quick else EVALUATOR_S,
+                 "slam": 5.0}
+        for name in ("player", "recorder", "evaluator", "slam"):
+            proc = self.procs.get(name)
+            if proc is None:
+                continue
+            if name == "evaluator" and not (self.run_dir / layout.FINAL_MAP_YAML).is_file():
+                waits[name] = 10.0
+            proc.stop(int_wait_s=waits[name])
+            self._stop_sampler(name)
+        for proc in self.procs.values():
+            proc.kill_group()
+        self.timings["teardown_s"] = round(time.monotonic() - t, 3)
+        self.shm_removed = clean_fastdds_shm(self.unix0)
+
+    def _stop_sampler(self, name: str) -> None:
+        sampler = self.samplers.pop(name, None)
+        if sampler is not None:
+            try:
+                self.sampled[name] = sampler.stop()
+            except Exception:  # a sampler problem must not lose the run's results
+                self.sampled[name] = {}
+
+    # --- results ------------------------------------------------------------------------
+    def check_outputs(self) -> None:
+        """Promote the streamed trajectory if the recorder could not flush; judge the files."""
+        traj = self.run_dir / layout.TRAJECTORY
+        partial = self.logs / RECORDER_PARTIAL
+        if not traj.is_file() and partial.is_file() and partial.stat().st_size > 0:
+            shutil.copyfile(partial, traj)
+        if self.outcome.failed:
+            return
+        if not traj.is_file() or traj.stat().st_size == 0:
+            self.outcome.fail(layout.STATUS_FAILED,
+                              f"the SLAM published no pose on {self.spec.algorithm.pose_topic}")
+        elif not (self.run_dir / layout.FINAL_MAP_YAML).is_file():
+            self.outcome.fail(layout.STATUS_FAILED,
+                              f"the SLAM published no map on {self.spec.algorithm.map_topic}")
+        elif not (self.run_dir / layout.METRICS_JSON).is_file():
+            ev = self.procs.get("evaluator")
+            tail = ev.stderr_tail() if ev else ""
+            self.outcome.fail(layout.STATUS_FAILED, "evaluation failed" + (f": {tail}" if tail else ""))
+
+    def resources(self) -> dict[str, Any]:
+        stats = self.player_stats() or {}
+        rec = self.recorder_state() or {}
+        slam = self.procs.get("slam")
+        sampled = self.sampled.get("slam", {})
+        cpu = [v for v in (slam.cpu_seconds if slam else None, sampled.get("cpu_seconds")) if v is not None]
+        rss = [v for v in (slam.peak_rss_bytes if slam else None, sampled.get("peak_rss_bytes")) if v]
+        harness = {n: self.procs[n].cpu_seconds for n in ("player", "recorder", "evaluator")
+                   if n in self.procs}
+        harness_total = sum(v for v in harness.values() if v is not None) if harness else None
+        slam_cpu = max(cpu) if cpu else None
+        lat = stats.get("per_scan_latency_ms") or {}
+        return {
+            "wall_time_s": round(self.elapsed(), 3),
+            "cpu_seconds": slam_cpu,
+            "peak_rss_bytes": max(rss) if rss else None,
+            "cpu_percent": sampled.get("cpu_percent", []),
+            "per_scan_latency_ms": {"median": lat.get("median"), "p95": lat.get("p95"),
+                                    "n": lat.get("n", 0)},
+            "scans_processed": rec.get("poses", 0),
+            "sequence_duration_s": stats.get("sequence_duration_s"),
+            "real_time_factor": stats.get("real_time_factor"),
+            "harness_cpu_seconds": harness_total,
+            # beyond layout.py's keys (additive):
+            "harness_cpu_by_process": harness,
+            "harness_cpu_fraction_of_slam": (round(harness_total / slam_cpu, 4)
+                                             if harness_total is not None and slam_cpu else None),
+            "scans_published": stats.get("scans_published"),
+            "scans_timed_out": stats.get("scans_timed_out"),
+            "playback_wall_s": stats.get("playback_wall_s"),
+            "rate": self.spec.rate,
+        }
+
+    def write_run_json(self, status: str, reason: str | None, resources: dict[str, Any]) -> None:
+        spec = self.spec
+        write_json(self.run_dir / layout.RUN_JSON, {
+            "status": status,
+            "reason": reason,
+            "sequence": spec.sequence.name,
+            "algorithm": spec.algorithm.name,
+            "iteration": spec.iteration,
+            "domain_id": spec.domain_id,
+            "started": datetime.datetime.fromtimestamp(self.unix0, datetime.timezone.utc).isoformat(),
+            "wall_time_s": resources["wall_time_s"],
+            "timings": self.timings,
+            "exit_codes": {n: p.returncode for n, p in self.procs.items()},
+            "commands": {n: p.argv for n, p in self.procs.items()},
+            "processes": {n: p.describe() for n, p in self.procs.items()},
+            "player": self.player_stats(),
+            "recorder": self.recorder_state(),
+            "shm_files_removed": len(self.shm_removed),
+            "spec": spec.to_dict(),
+        })
+
+
+def execute_run(spec: RunSpec, stop_event: threading.Event | None = None) -> RunResult:
+    """Run one SLAM on one sequence once; every failure is recorded, never raised."""
+    sup = _Supervisor(spec, stop_event)
+    try:
+        sup.start_all()
+        if sup.wait_playback():
+            sup.wait_final_map()
+    except SlamBenchError as exc:  # bad input or config (one line, names the file or key)
+        sup.outcome.fail(layout.STATUS_FAILED, str(exc))
+    except Exception as exc:  # a harness problem: the run is failed, the matrix goes on
+        sup.outcome.fail(layout.STATUS_FAILED, f"harness error: {type(exc).__name__}: {exc}")
+    finally:
+        sup.teardown()
+    sup.check_outputs()
+    status = sup.outcome.status or layout.STATUS_OK
+    resources = sup.resources()
+    write_json(sup.run_dir / layout.RESOURCES_JSON, resources)
+    sup.write_run_json(status, sup.outcome.reason, resources)
+    metrics = _read_json(sup.run_dir / layout.METRICS_JSON) or {}
+    return RunResult(
+        sequence=spec.sequence.name, algorithm=spec.algorithm.name, iteration=spec.iteration,
+        status=status, reason=sup.outcome.reason, dir=str(sup.run_dir), metrics=metrics,
+        resources=resources, wall_time_s=resources["wall_time_s"],
+        exit_codes={n: p.returncode for n, p in sup.procs.items()},
+    )

@@ -1,0 +1,53 @@
+"""The odometry baseline: no scan matching at all, the map built from dead reckoning.
+
+Every benchmark needs the floor that a real SLAM must beat: its trajectory error is the
+odometry drift, and its map shows how blurred walls get without correction. The map frame is
+the odometry frame (map -> odom is the identity); with no odometry the pose stays where it
+was last.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from slam_bench.core.geometry import as_array, as_pose, compose
+from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.mapper import LogOddsMapper
+
+DEFAULTS: dict[str, Any] = {
+    "resolution": 0.05,
+    "max_range": 0.0,  # 0 = no-return beams clear nothing (the mapper's None)
+}
+
+
+class OdomSlam:
+    """SlamCore: pose = odometry pose, map = log-odds mapping along it."""
+
+    def __init__(self, resolution: float = 0.05, laser_pose: Pose2D = Pose2D(0.0, 0.0, 0.0),
+                 max_range: float | None = None) -> None:
+        self.mapper = LogOddsMapper(resolution=resolution, max_range=max_range)
+        self.laser_pose = as_array(laser_pose)
+        self.pose = Pose2D(0.0, 0.0, 0.0)
+        self.stamp = 0.0
+
+    def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
+        if odom is not None:
+            self.pose = odom
+        self.stamp = scan.stamp
+        laser_in_world = as_pose(compose(as_array(self.pose), self.laser_pose))
+        self.mapper.integrate(laser_in_world, scan)
+        return self.pose
+
+    def occupancy_grid(self) -> OccupancyGrid:
+        return self.mapper.to_occupancy_grid(self.stamp)
+
+
+def from_params(params: dict[str, Any]) -> OdomSlam:
+    """Build the core from the ROS parameters (see nodes/slam_node.py for the common ones)."""
+    lp = params.get("laser_pose", [0.0, 0.0, 0.0])
+    max_range = float(params.get("max_range", 0.0))
+    return OdomSlam(
+        resolution=float(params.get("resolution", 0.05)),
+        laser_pose=Pose2D(float(lp[0]), float(lp[1]), float(lp[2])),
+        max_range=max_range if max_range > 0 else None,
+    )
