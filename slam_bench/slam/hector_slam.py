@@ -1,0 +1,119 @@
+"""hectorSLAM's 2D mapping (Kohlbrecher et al. 2011) as a SlamCore.
+
+A pyramid of log-odds occupancy grids (level i has 2^i times the cell size of level 0);
+each scan is matched by Gauss-Newton from the coarsest level to the finest, starting from
+the previous pose (or the odometry prediction when use_odometry is true, an addition to the
+paper, which needs no odometry), and the maps are updated only after the pose moved enough
+since the last update. Defaults are hector_mapping's: 3 levels, update factors 0.9 / 0.4,
+update thresholds 0.4 m / 0.9 rad, laser range 0.4-30 m, 3 iterations on coarse levels and 5
+on the finest; resolution 5 cm is the benchmark's common value (hector's default is 2.5 cm).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative, wrap_angle
+from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.hector_kernels import gauss_newton
+from slam_bench.slam.mapper import LogOddsMapper
+from slam_bench.slam.scan_points import split_beams
+
+DEFAULTS: dict[str, Any] = {
+    "resolution": 0.05,  # m, finest level (hector_mapping map_resolution 0.025)
+    "levels": 3,  # hector_mapping map_multi_res_levels
+    "update_factor_occupied": 0.9,  # probability, hector_mapping
+    "update_factor_free": 0.4,  # probability, hector_mapping
+    "map_update_distance_thresh": 0.4,  # m, hector_mapping
+    "map_update_angle_thresh": 0.9,  # rad, hector_mapping
+    "laser_min_dist": 0.4,  # m, hector_mapping
+    "laser_max_dist": 30.0,  # m, hector_mapping
+    "iterations_coarse": 3,  # Gauss-Newton iterations on every level but the finest (hector)
+    "iterations_fine": 5,  # on the finest level (hector)
+    "max_dtheta": 0.2,  # rad, clamp of one heading step (hector)
+    "use_odometry": True,  # odometry as the initial guess; false = pure scan matching
+    "initial_size_m": 20.0,
+    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
+}
+
+
+def _logit(p: float) -> float:
+    return math.log(p / (1.0 - p))
+
+
+class HectorSlam:
+    """SlamCore: process(scan, odom) -> base pose in the map frame."""
+
+    def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        p = merge_params("hector_slam", DEFAULTS, params, kwargs)
+        self.params = p
+        self.laser_pose = as_array(p["laser_pose"])
+        l_occ = _logit(float(p["update_factor_occupied"]))
+        l_free = _logit(float(p["update_factor_free"]))
+        self.maps = [
+            LogOddsMapper(
+                resolution=float(p["resolution"]) * 2**i, l_occ=l_occ, l_free=l_free,
+                # hector bounds only the occupied side, at 50; the free side likewise here
+                l_min=-50.0, l_max=50.0, max_range=None,
+                initial_size_m=float(p["initial_size_m"]), grow_margin_m=5.0 * 2**i,
+            )
+            for i in range(int(p["levels"]))
+        ]
+        self.pose: np.ndarray | None = None  # base in map
+        self.last_odom: np.ndarray | None = None
+        self.last_update_laser: np.ndarray | None = None
+        self.last_residual = float("nan")
+        self.map_updates = 0
+
+    def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
+        beams = split_beams(scan, float(self.params["laser_min_dist"]),
+                            float(self.params["laser_max_dist"]))
+        odom_a = as_array(odom) if odom is not None else None
+        if self.pose is None:
+            self.pose = odom_a.copy() if odom_a is not None else np.zeros(3)
+            laser = compose(self.pose, self.laser_pose)
+            self._update_maps(laser, beams.hits)
+        else:
+            pred = self.pose
+            if (bool(self.params["use_odometry"]) and odom_a is not None
+                    and self.last_odom is not None):
+                pred = compose(self.pose, relative(self.last_odom, odom_a))
+            laser = compose(pred, self.laser_pose)
+            if len(beams.hits) >= 3:
+                laser = self._match(laser, np.ascontiguousarray(beams.hits))
+            self.pose = compose(laser, inverse(self.laser_pose))
+            assert self.last_update_laser is not None
+            moved = relative(self.last_update_laser, laser)
+            if (math.hypot(moved[0], moved[1]) > float(self.params["map_update_distance_thresh"])
+                    or abs(moved[2]) > float(self.params["map_update_angle_thresh"])):
+                self._update_maps(laser, beams.hits)
+        if odom_a is not None:
+            self.last_odom = odom_a
+        return as_pose(self.pose)
+
+    def occupancy_grid(self) -> OccupancyGrid:
+        return self.maps[0].to_occupancy_grid()
+
+    def _match(self, laser: np.ndarray, hits: np.ndarray) -> np.ndarray:
+        x, y, th = float(laser[0]), float(laser[1]), float(laser[2])
+        for level in range(len(self.maps) - 1, -1, -1):
+            m = self.maps[level]
+            iters = int(self.params["iterations_fine" if level == 0 else "iterations_coarse"])
+            x, y, th, self.last_residual = gauss_newton(
+                m.logodds, m.origin_x, m.origin_y, m.resolution, hits, x, y, th, iters,
+                float(self.params["max_dtheta"]),
+            )
+        return np.array([x, y, float(wrap_angle(th))])
+
+    def _update_maps(self, laser: np.ndarray, hits: np.ndarray) -> None:
+        if len(hits) == 0:
+            return
+        is_hit = np.ones(len(hits), dtype=np.bool_)
+        for m in self.maps:
+            m.integrate_points(laser, hits, is_hit)
+        self.last_update_laser = laser.copy()
+        self.map_updates += 1

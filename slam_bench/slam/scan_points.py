@@ -1,0 +1,43 @@
+"""Scan beams as points: the one place the range convention of core/types.py is applied
+for the SLAM cores, so every core treats no-return and invalid beams the same way."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slam_bench.core.types import LaserScan
+
+
+@dataclass(frozen=True)
+class Beams:
+    """Beams of one scan in the laser frame.
+
+    hits: (n, 2) end points of valid returns, in metres.
+    no_return_dirs: (m, 2) unit directions of beams with no return (inf or >= range_max);
+    beams that are NaN or shorter than range_min are errors and appear in neither.
+    """
+
+    hits: np.ndarray
+    hit_ranges: np.ndarray
+    no_return_dirs: np.ndarray
+
+
+def split_beams(scan: LaserScan, min_range: float = 0.0, max_range: float | None = None) -> Beams:
+    """Valid returns within [max(range_min, min_range), min(range_max, max_range)) as hits;
+    no-return beams as directions. A valid return beyond `max_range` counts as no return
+    (the core clears up to its cap but does not trust the far hit)."""
+    r = np.asarray(scan.ranges, dtype=np.float64)
+    a = scan.angles().astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(r) & (r >= scan.range_min) & (r < scan.range_max) & (r > 0.0)
+        no_return = (np.isposinf(r)) | (np.isfinite(r) & (r >= scan.range_max))
+        if max_range is not None:
+            far = valid & (r >= max_range)
+            valid &= ~far
+            no_return |= far
+        valid &= r >= min_range
+    c, s = np.cos(a), np.sin(a)
+    hits = np.stack([r[valid] * c[valid], r[valid] * s[valid]], axis=1)
+    dirs = np.stack([c[no_return], s[no_return]], axis=1)
+    return Beams(hits=hits, hit_ranges=r[valid], no_return_dirs=dirs)

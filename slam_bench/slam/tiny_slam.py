@@ -1,0 +1,146 @@
+"""tinySLAM / CoreSLAM (Steux & El Hamzaoui, ICARCV 2010) as a SlamCore.
+
+One grid of uint16 cells; each scan is matched by random-mutation hill climbing
+("Monte-Carlo search") around the odometry prediction, scoring a pose by the mean map value
+under the scan's hits, then integrated with the "hole" profile. No loop closure (the paper's
+core loop). Defaults are the original's (CoreSLAM / its Python port BreezySLAM): hole
+width 600 mm, sigma_xy 100 mm, sigma_theta 20 deg, 1000 search iterations; resolution 5 cm is
+the benchmark's common resolution (the original used 1 cm cells). Deliberate departures, each
+a parameter: map quality 20 instead of 50 (see DEFAULTS), bilinear map lookup in the
+distance, and an early end of the search once the sigmas are sub-millimetre.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative
+from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.grid_growth import growth_padding
+from slam_bench.slam.scan_points import Beams, split_beams
+from slam_bench.slam import tiny_kernels as tk
+
+DEFAULTS: dict[str, Any] = {
+    "resolution": 0.05,  # m per cell (benchmark-wide; CoreSLAM used 1 cm)
+    "hole_width": 0.6,  # m, CoreSLAM TS_HOLE_WIDTH 600 mm
+    # blend weight out of 256. CoreSLAM's TS_MAP_QUALITY is 50; with scans at
+    # 40 Hz x 1040 beams it lets the map follow each scan's error (measured on the default
+    # synthetic sequence: 0.5 rad heading drift in 1000 scans, ATE 2.6 m); 20 does not.
+    "quality": 20,
+    "sigma_xy": 0.1,  # m, CoreSLAM / BreezySLAM 100 mm
+    "sigma_theta": math.radians(20.0),  # rad, CoreSLAM / BreezySLAM 20 deg
+    "max_iterations": 1000,  # mutations per scan, CoreSLAM / BreezySLAM 1000
+    "failures_to_halve": 50,  # failed mutations in a row before both sigmas halve
+    # m, stop the search once sigma_xy has halved below this; 0 = never (ours: with 50
+    # failures per halving, 1000 mutations end at 1e-7 m, far below any use; 1 mm halves the
+    # per-scan time at the same accuracy)
+    "min_sigma_xy": 0.001,
+    "bilinear": True,  # interpolate the map in the distance (see tiny_kernels.scan_distance)
+    "min_range": 0.0,  # m, beams shorter than this are ignored
+    "max_range": 0.0,  # m, cap for trusting returns and clearing no-return beams; 0 = off
+    "initial_size_m": 20.0,
+    "grow_margin_m": 5.0,
+    "seed": 0,
+    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
+}
+
+
+class TinySlam:
+    """SlamCore: process(scan, odom) -> base pose in the map frame."""
+
+    def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        p = merge_params("tiny_slam", DEFAULTS, params, kwargs)
+        self.params = p
+        self.resolution = float(p["resolution"])
+        self.inv_res = 1.0 / self.resolution
+        self.laser_pose = as_array(p["laser_pose"])
+        self.max_range = float(p["max_range"]) if float(p["max_range"]) > 0 else None
+        n = max(1, int(math.ceil(float(p["initial_size_m"]) * self.inv_res)))
+        self.grid = np.full((n, n), tk.UNKNOWN, dtype=np.uint16)
+        self.touched = np.zeros((n, n), dtype=np.bool_)
+        self.origin_x = self.origin_y = -0.5 * n * self.resolution
+        self.margin = max(1, int(math.ceil(float(p["grow_margin_m"]) * self.inv_res)))
+        self.rng = np.random.default_rng(int(p["seed"]))
+        self.pose: np.ndarray | None = None  # base in map
+        self.last_odom: np.ndarray | None = None
+        self.last_score = float("nan")
+        self.last_tried = 0
+
+    # --- SlamCore ---------------------------------------------------------------------------
+    def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
+        beams = split_beams(scan, float(self.params["min_range"]), self.max_range)
+        odom_a = as_array(odom) if odom is not None else None
+        if self.pose is None:
+            self.pose = odom_a.copy() if odom_a is not None else np.zeros(3)
+            laser = compose(self.pose, self.laser_pose)
+        else:
+            pred = self.pose
+            if odom_a is not None and self.last_odom is not None:
+                pred = compose(self.pose, relative(self.last_odom, odom_a))
+            laser = compose(pred, self.laser_pose)
+            if len(beams.hits):
+                laser = self._search(laser, beams.hits)
+            self.pose = compose(laser, inverse(self.laser_pose))
+        if odom_a is not None:
+            self.last_odom = odom_a
+        self._integrate(laser, beams)
+        return as_pose(self.pose)
+
+    def occupancy_grid(self) -> OccupancyGrid:
+        return OccupancyGrid(
+            data=tk.to_percent(self.grid, self.touched), resolution=self.resolution,
+            origin_x=self.origin_x, origin_y=self.origin_y,
+        )
+
+    # --- internals --------------------------------------------------------------------------
+    def _search(self, laser: np.ndarray, hits: np.ndarray) -> np.ndarray:
+        noise = self.rng.standard_normal((int(self.params["max_iterations"]), 3))
+        x, y, th, score, self.last_tried = tk.monte_carlo_search(
+            self.grid, self.inv_res, self.origin_x, self.origin_y,
+            np.ascontiguousarray(hits), float(laser[0]), float(laser[1]), float(laser[2]),
+            float(self.params["sigma_xy"]), float(self.params["sigma_theta"]), noise,
+            int(self.params["failures_to_halve"]), bool(self.params["bilinear"]),
+            float(self.params["min_sigma_xy"]),
+        )
+        self.last_score = score
+        return np.array([x, y, math.atan2(math.sin(th), math.cos(th))])
+
+    def _integrate(self, laser: np.ndarray, beams: Beams) -> None:
+        ends = [beams.hits]
+        ranges = [beams.hit_ranges]
+        is_hit = [np.ones(len(beams.hits), dtype=np.bool_)]
+        if self.max_range is not None and len(beams.no_return_dirs):
+            ends.append(beams.no_return_dirs * self.max_range)
+            ranges.append(np.full(len(beams.no_return_dirs), self.max_range))
+            is_hit.append(np.zeros(len(beams.no_return_dirs), dtype=np.bool_))
+        ends_a = np.concatenate(ends, axis=0)
+        if len(ends_a) == 0:
+            return
+        ranges_a = np.concatenate(ranges)
+        # the ray of a hit runs half a hole beyond it: that end must fit in the grid too
+        ext = ends_a * ((ranges_a + 0.5 * float(self.params["hole_width"])) / ranges_a)[:, None]
+        c, s = math.cos(laser[2]), math.sin(laser[2])
+        world = np.column_stack([laser[0] + c * ext[:, 0] - s * ext[:, 1],
+                                 laser[1] + s * ext[:, 0] + c * ext[:, 1]])
+        self._ensure_contains(np.vstack([world, laser[None, :2]]))
+        tk.update_map(
+            self.grid, self.touched, self.inv_res, self.origin_x, self.origin_y,
+            float(laser[0]), float(laser[1]), float(laser[2]), np.ascontiguousarray(ends_a),
+            np.ascontiguousarray(ranges_a), np.concatenate(is_hit),
+            float(self.params["hole_width"]), int(self.params["quality"]),
+        )
+
+    def _ensure_contains(self, xy: np.ndarray) -> None:
+        cells = np.column_stack([(xy[:, 0] - self.origin_x) * self.inv_res,
+                                 (xy[:, 1] - self.origin_y) * self.inv_res])
+        pad = growth_padding(cells, self.grid.shape, self.margin)
+        if pad is None:
+            return
+        self.grid = np.pad(self.grid, pad, constant_values=tk.UNKNOWN)
+        self.touched = np.pad(self.touched, pad, constant_values=False)
+        self.origin_x -= pad[1][0] * self.resolution
+        self.origin_y -= pad[0][0] * self.resolution
