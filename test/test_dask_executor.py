@@ -1,0 +1,136 @@
+"""The Dask executor on a loopback LocalCluster: the same matrix gives the same statuses and
+(within run-to-run variation) the same metrics as the local executor; a stop reaches the runs
+on the workers; a worker that cannot see the output folder says so."""
+from __future__ import annotations
+
+import io
+import json
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import psutil
+import pytest
+import yaml
+
+from slam_bench.orchestration.config import DOMAIN_BASE_ENV, load_config
+from slam_bench.orchestration.orchestrate import orchestrate
+from slam_bench.results import layout
+
+FAULTY = Path(__file__).resolve().parent / "fixtures" / "faulty_slam.py"
+DOMAIN_BASE = 62  # this file's ROS_DOMAIN_IDs: 62..63
+LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 5, "wall_timeout_s": 120,
+          "final_map_grace_s": 2}
+
+
+@pytest.fixture(autouse=True)
+def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(DOMAIN_BASE_ENV, str(DOMAIN_BASE))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                                  processes=True, dashboard_address=None) as c:
+        yield c
+
+
+def config(tmp_path: Path, **top) -> Path:
+    import sys
+
+    doc = {"iterations": 2, "jobs": 2, "limits": LIMITS,
+           "sequences": [{"name": "synth", "synthetic": {"length": 6, "seed": 7}}],
+           "algorithms": [{"name": "odom", "builtin": "odom_slam"},
+                          {"name": "crash", "command": [sys.executable, str(FAULTY), "crash",
+                                                       "--after", "10"]}],
+           **top}
+    path = tmp_path / "bench.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def runs_of(out: Path) -> dict[tuple[str, int], dict]:
+    doc = json.loads((out / layout.RESULTS_JSON).read_text())
+    return {(r["algorithm"], r["iteration"]): r for r in doc["runs"]}
+
+
+def test_cluster_listens_on_loopback_only(cluster) -> None:
+    pids = [psutil.Process().pid] + [p.pid for p in psutil.Process().children(recursive=True)]
+    listening = [c.laddr.ip for c in psutil.net_connections(kind="inet")
+                 if c.status == psutil.CONN_LISTEN and c.pid in pids]
+    assert listening and set(listening) <= {"127.0.0.1"}
+
+
+def test_dask_matches_local(tmp_path: Path, cluster) -> None:
+    cfg = load_config(config(tmp_path))
+    local_out, dask_out = tmp_path / "local", tmp_path / "dask"
+    log = io.StringIO()
+    assert orchestrate(cfg, local_out, out=log, report=False) == 0, log.getvalue()
+    dcfg = cfg.with_overrides(executor="dask", scheduler=cluster.scheduler_address)
+    assert orchestrate(dcfg, dask_out, out=log, report=False) == 0, log.getvalue()
+    local, remote = runs_of(local_out), runs_of(dask_out)
+    assert set(local) == set(remote) and len(local) == 4
+    for key, lr in local.items():
+        rr = remote[key]
+        assert lr["status"] == rr["status"], (key, lr["reason"], rr["reason"])
+        assert rr["dir"] == f"synth/{key[0]}/run-{key[1]}"
+        assert (dask_out / rr["dir"] / layout.RUN_JSON).is_file()  # written by the worker
+    for k in (1, 2):
+        lm, rm = local["odom", k]["metrics"], remote["odom", k]["metrics"]
+        assert lm["ate_rmse"] == pytest.approx(rm["ate_rmse"], rel=0.2, abs=0.02)
+        assert lm["occupied_proportion"] == pytest.approx(rm["occupied_proportion"], rel=0.2)
+        assert "code 3" in remote["crash", k]["reason"]
+    domains = {json.loads((dask_out / r["dir"] / layout.RUN_JSON).read_text())["domain_id"]
+               for r in remote.values()}
+    assert domains <= {DOMAIN_BASE, DOMAIN_BASE + 1}
+
+
+def test_stop_reaches_runs_on_workers(tmp_path: Path, cluster) -> None:
+    """Rate 1 makes each run last ~10 s; the stop comes 6 s in."""
+    cfg = load_config(config(tmp_path, rate=1, iterations=2)).with_overrides(
+        executor="dask", scheduler=cluster.scheduler_address)
+    stop = threading.Event()
+    timer = threading.Timer(6.0, stop.set)
+    timer.start()
+    t0 = time.monotonic()
+    log = io.StringIO()
+    try:
+        orchestrate(cfg, tmp_path / "out", stop_event=stop, out=log, report=False)
+    finally:
+        timer.cancel()
+    runs = runs_of(tmp_path / "out")
+    stopped = [r for r in runs.values() if r["reason"] and "stopped" in r["reason"]]
+    assert stopped, log.getvalue()
+    assert time.monotonic() - t0 < 40
+    assert not any(key[1] == 2 and key[0] == "crash" for key in runs)  # never launched
+    workers = psutil.Process().children(recursive=True)
+    slam = [p for p in workers if any("slam_bench.nodes" in a for a in _cmdline(p))]
+    assert slam == []
+
+
+def _cmdline(p: psutil.Process) -> list[str]:
+    try:
+        return p.cmdline()
+    except psutil.Error:
+        return []
+
+
+def test_worker_without_the_output_folder_fails_the_run(tmp_path: Path, cluster) -> None:
+    from distributed import Client
+
+    from slam_bench.orchestration.executor_dask import remote_execute
+    from slam_bench.orchestration.matrix import expand
+    from slam_bench.orchestration.prepare import prepare_sequence
+
+    cfg = load_config(config(tmp_path))
+    prepared = {s.name: prepare_sequence(s, tmp_path / "out") for s in cfg.sequences}
+    spec = expand(cfg, prepared, tmp_path / "elsewhere" / "out")[0].spec
+    spec = replace(spec, output_dir=str(tmp_path / "not-mounted" / "synth" / "odom" / "run-1"),
+                   domain_id=DOMAIN_BASE)
+    with Client(cluster) as client:
+        result = client.submit(remote_execute, spec, None, pure=False).result(timeout=60)
+    assert result.status == "failed"
+    assert "not reachable from Dask worker" in result.reason
