@@ -79,6 +79,16 @@ def merge_params(params: dict | None) -> dict[str, dict[str, Any]]:
     return merged
 
 
+def check_params(params: dict | None) -> None:
+    """Raise ConfigError for any parameter the evaluation would reject, before a run starts
+    (the orchestrator calls this while reading the config, so a typo costs no run time)."""
+    from slam_bench.metrics.maps.params import SECTIONS, build
+
+    merged = merge_params(params)
+    for section, cls in SECTIONS.items():
+        build(cls, merged.get(section), section)
+
+
 def _trajectory_metrics(
     estimate: Trajectory,
     reference: Trajectory | None,

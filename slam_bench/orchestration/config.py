@@ -24,7 +24,7 @@ EXECUTORS = ("local", "dask")
 POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry")
 ATE_ALIGNMENTS = ("se2", "none")
 MAP_METRICS = ("occupied_proportion", "corners", "enclosed_areas")
-METRIC_SECTIONS = (*MAP_METRICS, "ate")
+METRIC_SECTIONS = (*MAP_METRICS, "ate", "rpe", "relations")
 DOMAIN_ID_MAX = 101  # highest ROS_DOMAIN_ID whose ports are safe on Linux (port formula)
 DOMAIN_BASE_ENV = "SLAM_BENCH_DOMAIN_BASE"
 DEFAULT_DOMAIN_BASE = 10
@@ -230,8 +230,8 @@ def _limits(value: Any, label: str) -> Limits:
 
 
 def _metrics(value: Any, label: str) -> dict[str, dict[str, Any]]:
-    """Map-metric parameters pass through to the evaluator (which documents and checks them);
-    the trajectory options are checked here because the harness itself uses them."""
+    """Every metric parameter is checked here, by the evaluator's own rules, so a typo fails
+    before any run starts; the trajectory options get friendlier messages of their own."""
     if value is None:
         return {}
     section = _mapping(value, label, "metrics")
@@ -253,6 +253,12 @@ def _metrics(value: Any, label: str) -> dict[str, dict[str, Any]]:
                 params["max_gap_s"] = _positive_float(params["max_gap_s"], label,
                                                       f"{where}.max_gap_s")
         out[name] = dict(params)
+    from slam_bench.metrics.evaluate import check_params
+
+    try:
+        check_params(out)
+    except ConfigError as exc:
+        raise ConfigError(f"{label}: metrics: {exc}") from None
     return out
 
 
