@@ -1,7 +1,11 @@
 """The evaluator: live metrics on topics while a run goes, the full evaluation when it ends.
 
 `python -m slam_bench.nodes.evaluator --output-dir RUN_DIR [--reference TUM] [--relations FILE]
- [--params JSON] [--pose-topic T] [--pose-type TYPE] [--map-topic /map] [--period 1.0]`
+ [--params JSON] [--pose-topic T] [--pose-type TYPE] [--map-topic /map] [--period 1.0]
+ [--poses-from FILE]`
+
+Poses come from the pose output (pose_sources.py, any pose type), or with --poses-from from the
+TUM file the recorder streams (a benchmark run does that: one pose subscriber fewer per scan).
 
 Live (every --period wall seconds, latched, under /slam_bench/):
   ate_rmse (std_msgs/Float64, only with a reference: ATE of the poses so far),
@@ -28,13 +32,17 @@ import rclpy.utilities
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Int64, String
 
-from slam_bench.core.types import Trajectory
+from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.errors import SlamBenchError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.lifecycle import ReadyAnnouncer
-from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_stamp, pose_msg_class, stamped_pose_from_msg
+from slam_bench.nodes.pose_sources import PoseSource, add_frame_args, frames_from_args, validate_pose_type
+from slam_bench.nodes.cdr import header_stamp_ns
+from slam_bench.nodes.ros_conversions import msg_to_grid, ns_to_stamp
+from slam_bench.nodes.tum_tail import TumTail
 from slam_bench.results import layout
 
 TOPIC_PREFIX = "/slam_bench/"
@@ -47,8 +55,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--relations", default=None, help="Kümmerle relations file")
     p.add_argument("--params", default="{}", help="JSON metric parameters (evaluate_files params)")
     p.add_argument("--pose-topic", default="/slam/pose")
-    p.add_argument("--pose-type", default="PoseStamped")
+    p.add_argument("--pose-type", default="PoseStamped",
+                   help="PoseStamped | PoseWithCovarianceStamped | Odometry | tf")
+    add_frame_args(p)
     p.add_argument("--map-topic", default="/map")
+    p.add_argument("--poses-from", default=None,
+                   help="live poses from this TUM file another node appends to (the recorder's "
+                        "stream) instead of subscribing to the pose output")
     p.add_argument("--period", type=float, default=1.0, help="wall s between live updates")
     p.add_argument("--no-final", action="store_true", help="live metrics only")
     return p
@@ -66,19 +79,21 @@ def occupied_fraction(grid: Any) -> float | None:
 
 class EvaluatorNode(Node):
     def __init__(self, args: argparse.Namespace) -> None:
-        super().__init__("slam_bench_evaluator")
+        super().__init__("slam_bench_evaluator", **qos.HARNESS_NODE_OPTIONS)
         self.args = args
         self.reference: Trajectory | None = None
         if args.reference:
             from slam_bench.datasets.tum import read_tum
 
             self.reference = read_tum(Path(args.reference))
-        self.stamps: list[float] = []
-        self.xy: list[tuple[float, float]] = []
-        self.yaw: list[float] = []
+        self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
+        if self.tail is not None:  # the same lists, filled by the tail instead of _on_pose
+            self.stamps, self.xy, self.yaw = self.tail.stamps, self.tail.xy, self.tail.yaw
+        else:
+            self.stamps, self.xy, self.yaw = [], [], []
         self.map_stamps: deque[float] = deque(maxlen=10)
         self.maps_received = 0
-        self.latest_map: OccupancyGridMsg | None = None
+        self.latest_map: bytes | None = None  # serialized: deserialized only when used
         self.map_dirty = False
         self.values: dict[str, Any] = {"ate_rmse": None, "occupied_proportion": None,
                                        "map_update_rate": None, "scans_processed": 0}
@@ -93,33 +108,52 @@ class EvaluatorNode(Node):
                 Int64, TOPIC_PREFIX + "scans_processed", qos.latched_qos()),
         }
         self.status_pub = self.create_publisher(String, qos.EVALUATOR_STATUS_TOPIC, qos.latched_qos())
-        self.pose_sub = self.create_subscription(pose_msg_class(args.pose_type), args.pose_topic, self._on_pose,
-                                 qos.sensor_qos())
-        self.ready = ReadyAnnouncer(self, "evaluator", self.pose_sub)
-        self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos())
+        self.poses: PoseSource | None = None
+        if self.tail is None:
+            self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_pose=self._on_pose,
+                                    frames=frames_from_args(args))
+        self.ready = ReadyAnnouncer(self, "evaluator",
+                                    self.poses.matched if self.poses is not None else lambda: True)
+        self._ate_at = -1  # number of poses the live ATE was last computed on
+        self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(),
+                                 raw=True)
         self.create_timer(args.period, self.update, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _on_pose(self, msg: Any) -> None:
-        t, p = stamped_pose_from_msg(msg)
-        self.stamps.append(t)
+    def _on_pose(self, ns: int, p: Pose2D) -> None:
+        self.stamps.append(ns_to_stamp(ns))
         self.xy.append((p.x, p.y))
         self.yaw.append(p.yaw)
 
-    def _on_map(self, msg: OccupancyGridMsg) -> None:
+    def _on_map(self, raw: bytes) -> None:
         self.maps_received += 1
-        self.map_stamps.append(msg_to_stamp(msg.header.stamp))
-        self.latest_map = msg
+        self.map_stamps.append(ns_to_stamp(header_stamp_ns(raw)))
+        self.latest_map = raw
         self.map_dirty = True
+
+    def progress(self) -> int:
+        """What drain() watches: messages handled so far."""
+        return (self.poses.received if self.poses is not None else 0) + self.maps_received
+
+    def finish_poses(self) -> None:
+        """The end: every pose the run produced is in (tf: the last stamp is final now)."""
+        if self.poses is not None:
+            self.poses.flush()
+        if self.tail is not None:
+            self.tail.poll()
 
     def update(self) -> None:
         """Recompute what changed and publish every live value (cheap: at most once a period)."""
+        if self.tail is not None:
+            self.tail.poll()
         v = self.values
         v["scans_processed"] = len(self.stamps)
-        if self.reference is not None and len(self.stamps) >= 3:
+        if self.reference is not None and len(self.stamps) >= 3 and len(self.stamps) != self._ate_at:
+            self._ate_at = len(self.stamps)  # ATE over all poses: only when there are new ones
             v["ate_rmse"] = self._ate()
         if self.map_dirty and self.latest_map is not None:
             self.map_dirty = False
-            v["occupied_proportion"] = occupied_fraction(msg_to_grid(self.latest_map))
+            msg = deserialize_message(self.latest_map, OccupancyGridMsg)
+            v["occupied_proportion"] = occupied_fraction(msg_to_grid(msg))
         if len(self.map_stamps) >= 2 and self.map_stamps[-1] > self.map_stamps[0]:
             v["map_update_rate"] = (len(self.map_stamps) - 1) / (self.map_stamps[-1] - self.map_stamps[0])
         for key, pub in self.pubs.items():
@@ -167,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
         json.loads(args.params)
-        pose_msg_class(args.pose_type)
+        validate_pose_type(args.pose_type)
     except (ValueError, SlamBenchError) as exc:
         print(f"evaluator: error: {exc}", file=sys.stderr)
         return 2
@@ -176,7 +210,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         node = EvaluatorNode(args)
         lifecycle.spin_until(node, stop)
-        lifecycle.drain(node, lambda: len(node.stamps) + node.maps_received)
+        lifecycle.drain(node, node.progress)
+        node.finish_poses()
         node.update()
     except SlamBenchError as exc:
         print(f"evaluator: error: {exc}", file=sys.stderr)

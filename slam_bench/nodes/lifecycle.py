@@ -93,23 +93,23 @@ def shutdown(node: Node | None) -> None:
 
 
 class ReadyAnnouncer:
-    """Publishes "ready" (latched) on qos.ready_topic(name) once `subscription` is matched to
-    at least one publisher: discovery between two nodes varies from ms to seconds, and poses
-    published before the match would be lost (volatile durability)."""
+    """Publishes "ready" (latched) on qos.ready_topic(name) once `matched()` says the pose
+    subscription is matched to the SLAM's publisher: discovery between two nodes varies from ms
+    to seconds, and poses published before the match would be lost (volatile durability)."""
 
-    def __init__(self, node: Node, name: str, subscription: object) -> None:
+    def __init__(self, node: Node, name: str, matched: Callable[[], bool]) -> None:
         from std_msgs.msg import String
 
         from slam_bench.nodes import qos
 
-        self._sub = subscription
+        self._matched = matched
         self._msg = String(data="ready")
         self._pub = node.create_publisher(String, qos.ready_topic(name), qos.latched_qos())
         self._timer = node.create_timer(0.02, self._check, clock=_steady_clock())
         self.done = False
 
     def _check(self) -> None:
-        if not self.done and self._sub.get_publisher_count() >= 1:
+        if not self.done and self._matched():
             self._pub.publish(self._msg)
             self.done = True
             self._timer.cancel()

@@ -13,7 +13,12 @@
   scan it waits for the SLAM's pose of the previous scan (a pose stamped with that scan's
   stamp, or any later-stamped pose), at most --scan-timeout seconds (the first scan gets
   --startup-timeout, for just-in-time compilers). Odometry between two scans is sent before
-  that wait, so the SLAM can interpolate odometry at the scan stamp.
+  that wait, so the SLAM can interpolate odometry at the scan stamp. With --pose-type tf the
+  answer is a map->odom transform on /tf stamped at or after the scan's stamp: right for a SLAM
+  that stamps map->odom with the scan it has processed; one that republishes map->odom at a
+  fixed rate with the current time answers every scan at once, so run it with rate > 0.
+- /tf_static: base_link -> the scans' frame (--laser-frame, else the first scan's frame_id) at
+  the sequence's laser_pose, latched, just before the first scan.
 - Starts once the SLAM's /scan subscription is matched (polling, no fixed sleep); then waits
   a bounded while (--soft-wait) for the /odom subscription, the pose publisher and the
   "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
@@ -30,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import struct
 import sys
 import threading
 import time
@@ -50,33 +54,18 @@ from std_msgs.msg import Int64, String
 
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
 from slam_bench.errors import SlamBenchError
-from slam_bench.nodes import lifecycle, qos
-from slam_bench.nodes.ros_conversions import (
-    msg_to_ns,
-    odom_to_msg,
-    pose_msg_class,
-    scan_to_msg,
-    stamp_to_msg,
-    stamp_to_ns,
-)
+from slam_bench.nodes import cdr, lifecycle, qos
+from slam_bench.nodes.cdr import header_stamp_ns
+from slam_bench.nodes.pose_sources import TF_POSE_TYPE, PoseSource, add_frame_args, validate_pose_type
+from slam_bench.nodes.ros_conversions import stamp_to_ns
+from slam_bench.nodes.tf_pose import TfFrames
 from slam_bench.results.atomic import write_json
 
 EXIT_OK, EXIT_INPUT, EXIT_STALLED, EXIT_STARTUP = 0, 2, 3, 4
 CLOCK_MIN_STEP_S = 0.025
 MAP_STORE_WAIT_S = 3.0
 
-
-def _cdr_header_stamp_ns(raw: bytes) -> int:
-    """Header stamp of a serialized message that starts with std_msgs/Header (OccupancyGrid),
-    read without deserializing megabytes: 4-byte encapsulation, then int32 sec, uint32 nanosec."""
-    if len(raw) < 12:
-        return -1
-    endian = "<" if raw[1] & 1 else ">"
-    sec, nsec = struct.unpack_from(endian + "iI", raw, 4)
-    return sec * 1_000_000_000 + nsec
-
-try:  # tf2_msgs is not on PyPI: /tf only where a full ROS 2 install provides it.
-    from geometry_msgs.msg import TransformStamped
+try:  # tf2_msgs is not on PyPI (setup generates it): /tf only where it imports.
     from tf2_msgs.msg import TFMessage
 except ImportError:  # pragma: no cover - depends on the installation
     TFMessage = None  # type: ignore[assignment,misc]
@@ -93,10 +82,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--odom-topic", default="/odom")
     p.add_argument("--pose-topic", default="/slam/pose")
     p.add_argument("--pose-type", default="PoseStamped",
-                   help="PoseStamped | PoseWithCovarianceStamped | Odometry")
+                   help="PoseStamped | PoseWithCovarianceStamped | Odometry | tf")
     p.add_argument("--map-topic", default="/map")
     p.add_argument("--odom-frame", default="odom")
     p.add_argument("--base-frame", default="base_link")
+    add_frame_args(p, odom_and_base=False)
     p.add_argument("--laser-frame", default=None, help="frame_id of the scans (default: the reader's)")
     p.add_argument("--startup-timeout", type=float, default=30.0,
                    help="wall s for the SLAM to subscribe to /scan (and for its first pose)")
@@ -118,7 +108,7 @@ class PlayerNode(Node):
     """Publishers of the replayed streams and the watchers of the SLAM's answers."""
 
     def __init__(self, args: argparse.Namespace) -> None:
-        super().__init__("slam_bench_player")
+        super().__init__("slam_bench_player", **qos.HARNESS_NODE_OPTIONS)
         self.scan_pub = self.create_publisher(LaserScanMsg, args.scan_topic, qos.sensor_qos())
         self.odom_pub = self.create_publisher(Odometry, args.odom_topic, qos.sensor_qos())
         self.clock_pub = self.create_publisher(Clock, "/clock", qos.clock_qos())
@@ -127,8 +117,9 @@ class PlayerNode(Node):
         if TFMessage is not None:
             self.tf_pub = self.create_publisher(TFMessage, "/tf", qos.sensor_qos(100))
             self.tf_static_pub = self.create_publisher(TFMessage, "/tf_static", qos.latched_qos())
-        self.pose_sub = self.create_subscription(
-            pose_msg_class(args.pose_type), args.pose_topic, self._on_pose, qos.sensor_qos())
+        self.tf_answers = args.pose_type == TF_POSE_TYPE
+        self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_answer=self._on_answer,
+                                frames=TfFrames(args.map_frame, args.odom_frame, args.base_frame))
         self.map_sub = self.create_subscription(
             OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True)
         self.cond = threading.Condition()
@@ -157,14 +148,17 @@ class PlayerNode(Node):
         self.clock_messages = 0
 
     # --- watchers (executor thread) -----------------------------------------------------
-    def _on_pose(self, msg: Any) -> None:
+    def _on_answer(self, ns: int) -> None:
         now = time.perf_counter()
-        ns = msg_to_ns(msg.header.stamp)
         with self.cond:
-            sent = self.sent_wall.pop(ns, None)
-            if sent is not None:
-                self.latencies_s.append(now - sent)
-                self.answered.add(ns)
+            # A pose answers the scan of its stamp; a map->odom transform every scan up to its
+            # stamp (a TF publisher need not stamp with the scan's stamp exactly).
+            stamps = [k for k in self.sent_wall if k <= ns] if self.tf_answers else [ns]
+            for k in stamps:
+                sent = self.sent_wall.pop(k, None)
+                if sent is not None:
+                    self.latencies_s.append(now - sent)
+                    self.answered.add(k)
             self.max_pose_ns_since_publish = max(self.max_pose_ns_since_publish, ns)
             self.poses_received += 1
             self._activity()
@@ -176,7 +170,7 @@ class PlayerNode(Node):
             self.cond.notify_all()
 
     def _on_map(self, raw: bytes) -> None:
-        ns = _cdr_header_stamp_ns(raw)
+        ns = header_stamp_ns(raw)
         with self.cond:
             self.map_seen_ns = max(self.map_seen_ns, ns)
             self.maps_received += 1
@@ -198,35 +192,31 @@ class PlayerNode(Node):
             return
         self.clock_published = self.clock
         self.clock_messages += 1
-        msg = Clock()
-        msg.clock = stamp_to_msg(self.clock)
-        self.clock_pub.publish(msg)
+        self.clock_pub.publish(cdr.clock(stamp_to_ns(self.clock)))
 
+    # The streams go out as CDR bytes built by cdr.py (what rclpy would serialize, tested):
+    # filling message objects cost most of the player's per-event CPU.
     def publish_scan(self, scan: LaserScan, frame_id: str | None) -> None:
         ns = stamp_to_ns(scan.stamp)
-        msg = scan_to_msg(scan, frame_id)
+        raw = cdr.laser_scan(ns, frame_id or scan.frame_id, scan.angle_min, scan.angle_max,
+                             scan.angle_increment, scan.range_min, scan.range_max, scan.ranges)
         with self.cond:
             self.sent_wall[ns] = time.perf_counter()
             self.max_pose_ns_since_publish = -1
-        self.scan_pub.publish(msg)
+        self.scan_pub.publish(raw)
 
     def publish_odom(self, odom: OdomSample, odom_frame: str, base_frame: str) -> None:
-        msg = odom_to_msg(odom, odom_frame, base_frame)
-        self.odom_pub.publish(msg)
+        ns = stamp_to_ns(odom.stamp)
+        self.odom_pub.publish(cdr.odometry(ns, odom_frame, base_frame, odom.x, odom.y, odom.yaw))
         if self.tf_pub is not None:
-            self.tf_pub.publish(TFMessage(transforms=[_transform(msg.header.stamp, odom_frame, base_frame, msg.pose.pose)]))
+            self.tf_pub.publish(cdr.tf_message(ns, odom_frame, base_frame, odom.x, odom.y, odom.yaw))
 
     def publish_static_laser(self, laser_pose: Pose2D, base_frame: str, laser_frame: str) -> None:
         if self.tf_static_pub is None:
             return
-        from geometry_msgs.msg import Pose
-
-        from slam_bench.nodes.ros_conversions import set_pose
-
-        pose = Pose()
-        set_pose(pose, laser_pose.x, laser_pose.y, laser_pose.yaw)
-        stamp = stamp_to_msg(max(self.clock, 0.0))
-        self.tf_static_pub.publish(TFMessage(transforms=[_transform(stamp, base_frame, laser_frame, pose)]))
+        self.tf_static_pub.publish(cdr.tf_message(
+            stamp_to_ns(max(self.clock, 0.0)), base_frame, laser_frame,
+            laser_pose.x, laser_pose.y, laser_pose.yaw))
 
     def publish_status(self, status: dict[str, Any]) -> None:
         self.status_pub.publish(String(data=json.dumps(status)))
@@ -253,17 +243,6 @@ class PlayerNode(Node):
                     break
                 self.cond.wait(min(left, 0.1))
             return True
-
-
-def _transform(stamp: Any, parent: str, child: str, pose: Any) -> Any:
-    t = TransformStamped()
-    t.header.stamp = stamp
-    t.header.frame_id = parent
-    t.child_frame_id = child
-    t.transform.translation.x = pose.position.x
-    t.transform.translation.y = pose.position.y
-    t.transform.rotation = pose.orientation
-    return t
 
 
 class Playback:
@@ -294,7 +273,7 @@ class Playback:
         wanted = set(filter(None, a.wait_ready.split(",")))
         checks = [
             lambda: n.odom_pub.get_subscription_count() >= 1,
-            lambda: n.pose_sub.get_publisher_count() >= 1,
+            n.poses.matched,
             lambda: wanted <= n.ready,
         ]
         while not all(c() for c in checks) and time.monotonic() < soft_deadline:
@@ -340,7 +319,6 @@ class Playback:
                 clock0, wall0 = ev.stamp, time.monotonic()
                 self.first_clock, self.wall_start = clock0, wall0
                 n.advance_clock(ev.stamp)
-                n.publish_static_laser(laser_pose, a.base_frame, a.laser_frame or "laser")
                 if pre_window_odom is not None:
                     n.publish_odom(pre_window_odom, a.odom_frame, a.base_frame)
                     self.odom_published += 1
@@ -360,6 +338,8 @@ class Playback:
             if n.last_activity_clock is None:
                 n.last_activity_clock = n.clock
             if isinstance(ev, LaserScan):
+                if self.scans_published == 0:
+                    n.publish_static_laser(laser_pose, a.base_frame, a.laser_frame or ev.frame_id)
                 n.publish_scan(ev, a.laser_frame)
                 outstanding = stamp_to_ns(ev.stamp)
                 self.scans_published += 1
@@ -483,7 +463,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(ros_argv[1:])
     try:
         seq = _open(args)
-        pose_msg_class(args.pose_type)
+        validate_pose_type(args.pose_type)
     except (SlamBenchError, TypeError) as exc:
         print(f"player: error: {exc}", file=sys.stderr)
         return EXIT_INPUT

@@ -50,6 +50,11 @@ def clock_qos() -> QoSProfile:
     )
 
 
+# Node options of the harness's own nodes (player, recorder, evaluator): they take argparse
+# options, not ROS parameters, so no parameter services. Each service is one more entity in
+# every executor wait, i.e. per message received.
+HARNESS_NODE_OPTIONS = {"start_parameter_services": False}
+
 # Topic names of the harness's own channel (SPEC §6: live metrics under /slam_bench/).
 PLAYER_STATUS_TOPIC = "/slam_bench/player/status"
 EVALUATOR_STATUS_TOPIC = "/slam_bench/status"

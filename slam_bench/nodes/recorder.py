@@ -4,8 +4,9 @@
  [--map-topic /map] [--map-mode scale|trinary]`
 
 - every /map update -> maps/map_NNNN.pgm + .yaml (map_server format, its stamp in the YAML);
-- every pose -> a line streamed to logs/recorder.trajectory.partial.tum as it arrives (so a
-  killed run keeps what it had), and trajectory.tum written atomically at the end;
+- every pose (pose_sources.py: a pose message, or map->odom TF composed with the player's
+  odom->base_link) -> a line streamed to logs/recorder.trajectory.partial.tum (flushed every
+  0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
 - at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (every
   update on one canvas, downscaled), then exit 0;
 - logs/recorder.state.json (atomic, after each map and at the end): counts and the last map
@@ -17,6 +18,7 @@ probabilities the SLAM published, which "trinary" would collapse to three values
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -31,10 +33,12 @@ from rclpy.node import Node
 from std_msgs.msg import Int64
 
 from slam_bench.core.occupancy import OccupancyGrid
-from slam_bench.core.types import Trajectory
+from slam_bench.core.types import Pose2D, Trajectory
+from slam_bench.errors import ConfigError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.lifecycle import ReadyAnnouncer
-from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, pose_msg_class, stamped_pose_from_msg
+from slam_bench.nodes.pose_sources import PoseSource, add_frame_args, frames_from_args, validate_pose_type
+from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, ns_to_stamp
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 
@@ -47,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output-dir", required=True, help="the run folder")
     p.add_argument("--pose-topic", default="/slam/pose")
     p.add_argument("--pose-type", default="PoseStamped",
-                   help="PoseStamped | PoseWithCovarianceStamped | Odometry")
+                   help="PoseStamped | PoseWithCovarianceStamped | Odometry | tf")
+    add_frame_args(p)
     p.add_argument("--map-topic", default="/map")
     p.add_argument("--map-mode", default="scale", choices=("scale", "trinary"))
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
@@ -58,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 class RecorderNode(Node):
     def __init__(self, args: argparse.Namespace) -> None:
-        super().__init__("slam_bench_recorder")
+        super().__init__("slam_bench_recorder", **qos.HARNESS_NODE_OPTIONS)
         self.args = args
         self.dir = Path(args.output_dir)
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
@@ -70,9 +75,9 @@ class RecorderNode(Node):
         self.frames: list[dict[str, Any]] = []  # per map update: name, origin, size, resolution
         self.last_grid: OccupancyGrid | None = None
         self.map_write_s = 0.0
-        self.pose_sub = self.create_subscription(pose_msg_class(args.pose_type), args.pose_topic, self._on_pose,
-                                 qos.sensor_qos())
-        self.ready = ReadyAnnouncer(self, "recorder", self.pose_sub)
+        self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_pose=self._on_pose,
+                                frames=frames_from_args(args))
+        self.ready = ReadyAnnouncer(self, "recorder", self.poses.matched)
         self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5))
         # the stamp (ns) of each map once it is on disk: a lockstep player waits for it
         self.written_pub = self.create_publisher(Int64, qos.MAPS_WRITTEN_TOPIC, qos.latched_qos())
@@ -80,20 +85,23 @@ class RecorderNode(Node):
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def progress(self) -> int:
-        return len(self.stamps) + len(self.frames)
+        return self.poses.received + len(self.frames)
+
+    def _counts(self) -> tuple[int, int, int]:
+        return (self.poses.received, len(self.stamps), len(self.frames))
 
     def _on_tick(self) -> None:
-        if self._state_written != (len(self.stamps), len(self.frames)):
+        if self._state_written != self._counts():
+            self.stream.flush()
             self.write_state(done=False)
 
-    def _on_pose(self, msg: Any) -> None:
-        t, p = stamped_pose_from_msg(msg)
+    def _on_pose(self, ns: int, p: Pose2D) -> None:
+        t = ns_to_stamp(ns)
         self.stamps.append(t)
         self.xy.append((p.x, p.y))
         self.yaw.append(p.yaw)
-        qz, qw = np.sin(p.yaw / 2.0), np.cos(p.yaw / 2.0)
-        self.stream.write(f"{t:.9f} {p.x!r} {p.y!r} 0 0 0 {float(qz)!r} {float(qw)!r}\n")
-        self.stream.flush()
+        self.stream.write(f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d} {p.x!r} {p.y!r} 0 0 0 "
+                          f"{math.sin(p.yaw / 2.0)!r} {math.cos(p.yaw / 2.0)!r}\n")
 
     def _on_map(self, msg: OccupancyGridMsg) -> None:
         from slam_bench.metrics.maps import write_map
@@ -117,12 +125,15 @@ class RecorderNode(Node):
         self.written_pub.publish(Int64(data=msg_to_ns(msg.header.stamp)))
 
     def write_state(self, done: bool) -> None:
-        self._state_written = (len(self.stamps), len(self.frames))
+        self._state_written = self._counts()
         write_json(self.dir / layout.LOGS_DIR / STATE_FILE, {
             "done": done,
             "maps": len(self.frames),
             "last_map_stamp": self.frames[-1]["stamp"] if self.frames else None,
-            "poses": len(self.stamps),
+            # pose messages (or map->odom transforms) received, comparable with the player's
+            # poses_received; trajectory_poses: what trajectory.tum holds so far
+            "poses": self.poses.received,
+            "trajectory_poses": len(self.stamps),
             "last_pose_stamp": self.stamps[-1] if self.stamps else None,
             "map_write_s": round(self.map_write_s, 3),
         })
@@ -132,6 +143,7 @@ class RecorderNode(Node):
         from slam_bench.datasets.tum import write_tum
         from slam_bench.metrics.maps import write_map
 
+        self.poses.flush()  # "tf": the last map->odom stamp is final now
         self.stream.close()
         if self.stamps:
             write_tum(self.dir / layout.TRAJECTORY,
@@ -206,7 +218,11 @@ def write_gif(run_dir: Path, frames: list[dict[str, Any]], max_px: int, max_fram
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    pose_msg_class(args.pose_type)
+    try:
+        validate_pose_type(args.pose_type)
+    except ConfigError as exc:
+        print(f"recorder: error: {exc}", file=sys.stderr)
+        return 2
     stop = lifecycle.init_ros(argv)
     node = None
     try:

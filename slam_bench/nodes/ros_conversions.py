@@ -21,7 +21,8 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
 from slam_bench.errors import ConfigError
 
-POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry")
+# Pose outputs that are one message each; pose_sources.POSE_TYPES adds "tf" (map -> odom).
+MESSAGE_POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry")
 
 
 def stamp_to_msg(stamp: float) -> Time:
@@ -37,6 +38,11 @@ def stamp_to_ns(stamp: float) -> int:
 
 def msg_to_ns(t: Time) -> int:
     return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def ns_to_stamp(ns: int) -> float:
+    """Integer ns -> float seconds, rounded exactly as msg_to_stamp rounds a header stamp."""
+    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
 
 
 def msg_to_stamp(t: Time) -> float:
@@ -114,17 +120,8 @@ def pose_msg_class(pose_type: str) -> type:
         "Odometry": Odometry,
     }
     if pose_type not in classes:
-        raise ConfigError(f"pose_type {pose_type!r} is not one of {', '.join(POSE_TYPES)}")
+        raise ConfigError(f"pose_type {pose_type!r} is not one of {', '.join(MESSAGE_POSE_TYPES)}")
     return classes[pose_type]
-
-
-def stamped_pose_from_msg(msg: PoseStamped | PoseWithCovarianceStamped | Odometry) -> tuple[float, Pose2D]:
-    """(stamp, planar pose) of any of the accepted pose output messages."""
-    if isinstance(msg, PoseStamped):
-        pose = msg.pose
-    else:  # PoseWithCovarianceStamped and Odometry both carry pose.pose
-        pose = msg.pose.pose
-    return msg_to_stamp(msg.header.stamp), pose_from_msg(pose)
 
 
 def grid_to_msg(grid: OccupancyGrid, frame_id: str, stamp: Time | None = None) -> OccupancyGridMsg:

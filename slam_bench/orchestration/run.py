@@ -41,7 +41,7 @@ RECORDER_STATE = "recorder.state.json"  # in logs/ (nodes/recorder.py STATE_FILE
 RECORDER_PARTIAL = "recorder.trajectory.partial.tum"
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
-HARNESS_POSE_READERS = 3  # recorder, evaluator, player
+HARNESS_POSE_READERS = 2  # recorder, player (the evaluator follows the recorder's stream)
 RECORDER_FLUSH_S = 60.0
 EVALUATOR_S = 180.0
 
@@ -108,8 +108,11 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     # The harness nodes need no sim time (they read stamps from the messages): without it they
     # do not subscribe to /clock, which the player publishes once per event.
     topics = ["--pose-topic", alg.pose_topic, "--pose-type", alg.pose_type, "--map-topic", alg.map_topic]
+    # The evaluator's live ATE reads the poses the recorder streams rather than subscribing to
+    # them: one pose subscriber fewer, ~0.5 ms of CPU less per scan.
     evaluator = [*_node("evaluator"), "--output-dir", str(run_dir), *topics,
-                 "--params", json.dumps(spec.metric_parameters)]
+                 "--params", json.dumps(spec.metric_parameters),
+                 "--poses-from", str(logs / RECORDER_PARTIAL)]
     if seq.reference:
         evaluator += ["--reference", str(seq.reference)]
     if seq.relations:
@@ -217,6 +220,9 @@ class _Supervisor:
         params: dict[str, Any] = {"laser_pose": _laser_pose(spec)}
         if is_builtin_command(spec.algorithm.command):
             params["wait_for_pose_subscribers"] = HARNESS_POSE_READERS
+            # Iterations of a stochastic SLAM (tiny_slam's Monte-Carlo search) must differ by
+            # their random draws, not only by timing; nodes without a seed never declare it.
+            params["seed"] = spec.seed
         params.update(spec.algorithm.parameters)
         params_path = write_params_file(self.logs / PARAMS_FILE, params)
         cmds = build_commands(spec, self.run_dir, params_path)

@@ -1,0 +1,42 @@
+"""Follow a TUM trajectory file another process is appending to (the recorder's stream).
+
+The evaluator's live ATE reads the poses this way in a benchmark run rather than subscribing to
+the SLAM's pose output itself: every subscriber of a topic pays ~0.5 ms of CPU per message in
+rclpy + Fast DDS here, once per scan, and the recorder already has every pose.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+
+class TumTail:
+    """New complete lines of a growing TUM file, parsed into stamps, xy and yaw lists."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.offset = 0
+        self.stamps: list[float] = []
+        self.xy: list[tuple[float, float]] = []
+        self.yaw: list[float] = []
+
+    def poll(self) -> int:
+        """Read what was appended since the last call; returns the number of new poses.
+        A line still being written (no newline yet) is left for the next call."""
+        try:
+            with open(self.path, "rb") as fh:
+                fh.seek(self.offset)
+                chunk = fh.read()
+        except FileNotFoundError:
+            return 0
+        end = chunk.rfind(b"\n") + 1
+        self.offset += end
+        before = len(self.stamps)
+        for line in chunk[:end].decode("utf-8", "replace").splitlines():
+            f = line.split()
+            if len(f) != 8 or f[0].startswith("#"):
+                continue
+            self.stamps.append(float(f[0]))
+            self.xy.append((float(f[1]), float(f[2])))
+            self.yaw.append(2.0 * math.atan2(float(f[6]), float(f[7])))
+        return len(self.stamps) - before
