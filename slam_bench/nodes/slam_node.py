@@ -40,7 +40,7 @@ laser), map_publish_period_s (2.0), scan_topic (/scan), odom_topic (/odom), pose
 long, wall time, a scan waiting for the odometry after its stamp is processed with the
 odometry available), warmup (true: run a throw-away core on fake scans before subscribing,
 so JIT compilation is not counted in the first scan's latency), wait_for_pose_subscribers
-(0; the harness sets 3: subscribe to /scan only once that many readers of the pose are
+(0; the harness sets 2: subscribe to /scan only once that many readers of the pose are
 matched, so no pose is lost), use_sim_time. `core_factory` receives a dict with every parameter
 (core defaults overridden by the parameters file, plus the common ones above; laser_pose
 as a list of three floats).

@@ -21,7 +21,7 @@ from slam_bench.errors import ConfigError
 from slam_bench.orchestration.run_spec import Limits
 
 EXECUTORS = ("local", "dask")
-POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry")
+POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry", "tf")
 ATE_ALIGNMENTS = ("se2", "none")
 MAP_METRICS = ("occupied_proportion", "corners", "enclosed_areas")
 METRIC_SECTIONS = (*MAP_METRICS, "ate", "rpe", "relations")

@@ -333,8 +333,9 @@ class _Supervisor:
         if self.outcome.failed:
             return
         if not traj.is_file() or traj.stat().st_size == 0:
-            self.outcome.fail(layout.STATUS_FAILED,
-                              f"the SLAM published no pose on {self.spec.algorithm.pose_topic}")
+            alg = self.spec.algorithm
+            where = "/tf (map -> odom)" if alg.pose_type == "tf" else alg.pose_topic
+            self.outcome.fail(layout.STATUS_FAILED, f"the SLAM published no pose on {where}")
         elif not (self.run_dir / layout.FINAL_MAP_YAML).is_file():
             self.outcome.fail(layout.STATUS_FAILED,
                               f"the SLAM published no map on {self.spec.algorithm.map_topic}")

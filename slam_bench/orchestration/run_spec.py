@@ -15,7 +15,7 @@ class AlgorithmSpec:
     parameters: dict[str, Any] = field(default_factory=dict)  # written to a ROS params file
     remappings: dict[str, str] = field(default_factory=dict)
     pose_topic: str = "/slam/pose"
-    pose_type: str = "PoseStamped"  # PoseStamped | PoseWithCovarianceStamped | Odometry
+    pose_type: str = "PoseStamped"  # PoseStamped | PoseWithCovarianceStamped | Odometry | tf
     map_topic: str = "/map"
     env: dict[str, str] = field(default_factory=dict)
 

@@ -10,8 +10,6 @@ from typing import Any, Mapping
 
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.errors import ConfigError
-from slam_bench.metrics.maps.corners import count_corners
-from slam_bench.metrics.maps.enclosed import count_enclosed_areas
 from slam_bench.metrics.maps.io import load_map, write_map
 from slam_bench.metrics.maps.occupied import occupied_proportion
 from slam_bench.metrics.maps.params import (SECTIONS, CornerParams, EnclosedParams,
@@ -36,6 +34,9 @@ def compute_map_metrics(grid: OccupancyGrid,
         if key not in SECTIONS:
             raise ConfigError(f"map metric parameters: unknown metric '{key}'"
                               f" (known: {', '.join(SECTIONS)})")
+    from slam_bench.metrics.maps.corners import count_corners
+    from slam_bench.metrics.maps.enclosed import count_enclosed_areas
+
     params = params or {}
     occ_p = build(OccupiedParams, params.get("occupied_proportion"), "occupied_proportion")
     cor_p = build(CornerParams, params.get("corners"), "corners")
@@ -49,3 +50,15 @@ def compute_map_metrics(grid: OccupancyGrid,
                        "enclosed_areas": as_dict(enc_p)},
         "notes": notes,
     }
+
+
+def __getattr__(name: str) -> Any:
+    """count_corners / count_enclosed_areas load OpenCV kernels and numba on first use only:
+    the recorder, which imports this package for write_map, never pays for them."""
+    if name == "count_corners":
+        from slam_bench.metrics.maps.corners import count_corners
+        return count_corners
+    if name == "count_enclosed_areas":
+        from slam_bench.metrics.maps.enclosed import count_enclosed_areas
+        return count_enclosed_areas
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
