@@ -1,0 +1,69 @@
+"""Where every result file lives. The report reads only what this module names.
+
+DIR/
+  results.json                      aggregate of every run (schema below)
+  runs.sqlite                       run index (status, config hash, input sha256s, metrics)
+  report/index.html                 the HTML report (+ report/runs/<seq>/<alg>/run-<k>.html)
+  sequences/<sequence>/             prepared inputs (e.g. the synthetic bag, floorplan.yaml/pgm,
+                                    reference.tum)
+  <sequence>/<algorithm>/run-<k>/   one run (k starts at 1):
+    run.json                        status, reason, exit codes, timings, command lines
+    trajectory.tum                  estimated pose per scan (TUM: t x y z qx qy qz qw)
+    maps/map_<NNNN>.pgm + .yaml     every /map update (map_server conventions, stamp in YAML)
+    map.pgm + map.yaml              the final map
+    map_evolution.gif
+    rmse.txt                        only where a reference exists (ATE RMSE, metres)
+    occupied_proportion.txt, corners.txt, enclosed_areas.txt   (each just the number)
+    metrics.json                    every metric with its parameters (keys below)
+    resources.json                  CPU s, peak RSS, cpu % series, per-scan latency, RTF
+    logs/<process>.stdout.log, logs/<process>.stderr.log
+
+metrics.json keys: ate_rmse (float|null), ate {rmse, mean, median, std, max, n_matched,
+alignment}, rpe {...}|null, relations {translation_mean, translation_std, rotation_mean,
+rotation_std, n_used, n_outside}|null, occupied_proportion, corners, enclosed_areas,
+parameters {<metric>: {...}}, notes [str].
+
+resources.json keys: wall_time_s, cpu_seconds, peak_rss_bytes, cpu_percent [[t, pct]...],
+per_scan_latency_ms {median, p95, n}, scans_processed, sequence_duration_s, real_time_factor,
+harness_cpu_seconds.
+
+results.json: {schema: 1, created, config, config_hash, machine, software,
+  sequences: {name: {sources: [{path, sha256}], has_reference, has_relations, floorplan,
+                     reference}},
+  runs: [{sequence, algorithm, iteration, status: "ok"|"failed"|"timeout", reason, dir,
+          metrics, resources, wall_time_s}]}
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+RESULTS_JSON = "results.json"
+RUN_INDEX_DB = "runs.sqlite"
+REPORT_DIR = "report"
+SEQUENCES_DIR = "sequences"
+
+RUN_JSON = "run.json"
+TRAJECTORY = "trajectory.tum"
+MAPS_DIR = "maps"
+FINAL_MAP_PGM = "map.pgm"
+FINAL_MAP_YAML = "map.yaml"
+MAP_GIF = "map_evolution.gif"
+RMSE_TXT = "rmse.txt"
+OCCUPIED_TXT = "occupied_proportion.txt"
+CORNERS_TXT = "corners.txt"
+ENCLOSED_TXT = "enclosed_areas.txt"
+METRICS_JSON = "metrics.json"
+RESOURCES_JSON = "resources.json"
+LOGS_DIR = "logs"
+
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+STATUS_TIMEOUT = "timeout"
+
+
+def run_dir(root: Path, sequence: str, algorithm: str, iteration: int) -> Path:
+    return Path(root) / sequence / algorithm / f"run-{iteration}"
+
+
+def map_update_name(index: int) -> str:
+    return f"map_{index:04d}"
