@@ -1,9 +1,11 @@
 """Child processes of a run: each in its own process group, logged to files, reaped with rusage,
 torn down SIGINT -> SIGTERM -> SIGKILL so nothing outlives the run.
 
-Why not plain Popen.wait: os.wait4 also returns the child's exact CPU time and peak RSS, which
-the resource figures need even for a process that has already exited (a sampler cannot see it
-any more). Popen is only used to spawn; its returncode is set from our own wait4.
+Why not plain Popen.wait: os.wait4 also returns the child's exact CPU time, which the resource
+figures need even for a process that has already exited (a sampler cannot see it any more).
+Its ru_maxrss is kept in run.json for reference only: Linux starts it from the parent's RSS at
+fork, so it is not the child's own peak (resources.py measures that). Popen is only used to
+spawn; its returncode is set from our own wait4.
 """
 from __future__ import annotations
 

@@ -3,6 +3,13 @@
 A SLAM executable may be a shell wrapper, a launcher or spawn helpers, so we sample the whole
 process tree. Children that exit between samples would take their CPU time with them, so the
 last CPU times seen for every (pid, create_time) are kept and summed at the end.
+
+Peak memory: each process's kernel high-water mark (VmHWM in /proc/<pid>/status, exact since
+its exec, between samples too) is kept, and the peak of the tree is the larger of the summed
+high-water marks (exact for a one-process SLAM, an upper bound for a tree) and the largest
+summed RSS sample. Not wait4's ru_maxrss: on Linux a child inherits its parent's high-water
+mark at fork and keeps it across exec, so every run would report at least the orchestrator's
+own size.
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ class ProcessTreeSampler:
         self.interval_s = interval_s
         self._cpu_seen: dict[_ProcKey, float] = {}
         self._peak_rss = 0
+        self._hwm_seen: dict[_ProcKey, int] = {}
         self._series: list[list[float]] = []
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -50,7 +58,7 @@ class ProcessTreeSampler:
         with self._lock:
             return {
                 "cpu_seconds": round(sum(self._cpu_seen.values()), 3),
-                "peak_rss_bytes": int(self._peak_rss),
+                "peak_rss_bytes": int(max(self._peak_rss, sum(self._hwm_seen.values()))),
                 "cpu_percent": [list(p) for p in self._series],
             }
 
@@ -83,6 +91,8 @@ class ProcessTreeSampler:
                 cpu = float(times.user + times.system)
                 # Never go backwards (a zombie may report 0).
                 self._cpu_seen[key] = max(cpu, self._cpu_seen.get(key, 0.0))
+                self._hwm_seen[key] = max(_high_water_mark(proc.pid) or rss,
+                                          self._hwm_seen.get(key, 0))
                 rss_total += rss
             self._peak_rss = max(self._peak_rss, rss_total)
             now = time.monotonic()
@@ -93,6 +103,18 @@ class ProcessTreeSampler:
                 self._series.append([round(now - self._t0, 3), round(max(pct, 0.0), 1)])
                 self._last_t = now
                 self._last_cpu = cpu_total
+
+
+def _high_water_mark(pid: int) -> int | None:
+    """Peak resident set size of `pid` since its exec, in bytes (Linux), else None."""
+    try:
+        with open(f"/proc/{pid}/status", "rb") as fh:
+            for line in fh:
+                if line.startswith(b"VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
 
 
 def machine_info() -> dict[str, Any]:

@@ -350,7 +350,9 @@ class _Supervisor:
         slam = self.procs.get("slam")
         sampled = self.sampled.get("slam", {})
         cpu = [v for v in (slam.cpu_seconds if slam else None, sampled.get("cpu_seconds")) if v is not None]
-        rss = [v for v in (slam.peak_rss_bytes if slam else None, sampled.get("peak_rss_bytes")) if v]
+        # Only the sampler's figure: wait4's ru_maxrss starts from the orchestrator's own RSS
+        # (inherited at fork), see orchestration/resources.py.
+        rss = [v for v in (sampled.get("peak_rss_bytes"),) if v]
         harness = {n: self.procs[n].cpu_seconds for n in ("player", "recorder", "evaluator")
                    if n in self.procs}
         harness_total = sum(v for v in harness.values() if v is not None) if harness else None
