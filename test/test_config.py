@@ -313,3 +313,14 @@ def test_prepare_corrupt_bag_is_a_reason_not_an_exception(tmp_path: Path) -> Non
     prep = prepare_sequence(SequenceConfig(name="broken", path=bag), tmp_path)
     assert prep.spec is None and prep.error and "\n" not in prep.error
     assert "broken.bag" in prep.error
+
+
+def test_a_scheduler_in_the_file_selects_the_dask_executor(tmp_path) -> None:
+    from slam_bench.orchestration.config import load_config
+
+    cfg_path = tmp_path / "bench.yaml"
+    cfg_path.write_text("scheduler: tcp://127.0.0.1:8786\n"
+                        "sequences: [{name: s, synthetic: {length: 5}}]\n"
+                        "algorithms: [odom_slam]\n")
+    cfg = load_config(cfg_path)
+    assert cfg.executor == "dask" and cfg.scheduler == "tcp://127.0.0.1:8786"
