@@ -29,7 +29,8 @@ nothing in the harness depends on which algorithm it is. It must:
 - exit on SIGINT. The harness sends SIGINT, then SIGTERM, then SIGKILL.
 
 The built-in SLAMs all run through `run_slam_node` below: it declares ROS parameters from
-the core's defaults, subscribes `/scan` and `/odom`, interpolates odometry at the scan stamp,
+the core's defaults, subscribes `/scan` and `/odom`, interpolates odometry at the scan stamp
+(between the samples next to the scan in log order, where stamps go back: see OdomBuffer),
 calls `core.process(scan, odom_pose)`, publishes a PoseStamped (frame `map`, the scan's stamp)
 on `/slam/pose` for every scan, and `/map` every `map_publish_period_s` of sim time (by scan
 stamps) and once more when the player announces the end.
@@ -48,20 +49,20 @@ as a list of three floats).
 from __future__ import annotations
 
 import bisect
-from collections import deque
 import json
 import math
 import sys
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from rclpy.clock import Clock, ClockType
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
 from sensor_msgs.msg import LaserScan as LaserScanMsg
 from std_msgs.msg import String
 
@@ -114,42 +115,94 @@ def _warm_up(core_factory: Callable[[dict], SlamCore], params: dict[str, Any]) -
 
 
 class OdomBuffer:
-    """Odometry samples sorted by stamp; pose of the base at any stamp by interpolation."""
+    """Odometry samples in arrival order (the log order: one reliable, in-order topic) and the
+    odometry of each scan, found by a cursor that moves forward scan by scan.
+
+    A scan stamped t is paired with the first odometry after the previous scan's that either has
+    stamp t exactly or brackets t (s[i-1] <= t < s[i]: linear interpolation); a scan stamped
+    before odometry that only goes forward from there (a late scan) by stamp. With monotonic
+    stamps that is the usual interpolation at the scan stamp; where the log's stamps go back
+    (intel-raw-part), it is the odometry next to the scan in log order, not a neighbour by stamp
+    from another part of the log. The answer depends only on the samples up to the pair found,
+    which arrive in order, so it does not depend on when the later samples arrive: a scan that
+    comes before its odometry (another topic, no order between them) waits for it.
+    """
 
     def __init__(self, capacity: int = ODOM_BUFFER) -> None:
         self.capacity = capacity
         self.stamps: list[float] = []
         self.poses: list[Pose2D] = []
+        self.base = 0  # global index of stamps[0] (older samples were dropped)
+        self.cursor = -1  # global index of the sample the last paired scan starts at
 
     def add(self, stamp: float, pose: Pose2D) -> None:
-        i = bisect.bisect_right(self.stamps, stamp)
-        self.stamps.insert(i, stamp)
-        self.poses.insert(i, pose)
+        self.stamps.append(stamp)
+        self.poses.append(pose)
         if len(self.stamps) > self.capacity:
-            del self.stamps[: len(self.stamps) - self.capacity]
-            del self.poses[: len(self.poses) - self.capacity]
+            # Drop what is before the cursor (kept: the cursor's sample, a lower bound); a
+            # buffer that is all ahead of the cursor still may not grow without bound.
+            keep_from = max(self.cursor - self.base, 0)
+            drop = min(keep_from, len(self.stamps) - self.capacity)
+            if len(self.stamps) - drop > 4 * self.capacity:
+                drop = len(self.stamps) - 4 * self.capacity
+            if drop > 0:
+                del self.stamps[:drop]
+                del self.poses[:drop]
+                self.base += drop
 
-    def latest_stamp(self) -> float | None:
-        return self.stamps[-1] if self.stamps else None
+    def pair(self, t: float) -> Pose2D | None:
+        """The odometry of the next scan (stamp t), moving the cursor; None while the odometry
+        that pairs with it has not arrived yet."""
+        c = self.cursor - self.base  # local index of the cursor (may be < 0: dropped or none)
+        if 0 <= c < len(self.stamps) and self.stamps[c] == t:
+            return self.poses[c]  # same odometry as the previous scan (same stamp)
+        for i in range(max(c + 1, 0), len(self.stamps)):
+            s = self.stamps[i]
+            if s == t:
+                self.cursor = self.base + i
+                return self.poses[i]
+            if i == c + 1 and c >= 0 and t < self.stamps[c] <= s:
+                # The scan's stamp is before odometry that goes on forward: a late scan, not a
+                # step back of the whole log. Interpolate by stamp, as without steps back.
+                return self.at(t)
+            if i == 0 and self.cursor < 0 and self.base == 0:
+                if t < s:  # before the first odometry sample: hold it, cursor stays
+                    return self.poses[0]
+                continue
+            if i >= 1 and i - 1 >= c and self.stamps[i - 1] <= t < s:
+                self.cursor = self.base + i - 1
+                return _interpolate(self.stamps[i - 1], self.poses[i - 1], s, self.poses[i], t)
+        return None
 
     def at(self, t: float) -> Pose2D | None:
-        """Linear interpolation (yaw along the short arc); clamped to the ends."""
+        """Fallback when no pair will come (odometry ended or stopped, or a scan stamped before
+        the odometry already passed): interpolation over the samples sorted by stamp (stable:
+        log order among equal stamps), clamped to the ends. The cursor does not move."""
         if not self.stamps:
             return None
-        i = bisect.bisect_left(self.stamps, t)
+        order = sorted(range(len(self.stamps)), key=self.stamps.__getitem__)
+        stamps = [self.stamps[k] for k in order]
+        i = bisect.bisect_left(stamps, t)
         if i <= 0:
-            return self.poses[0]
-        if i >= len(self.stamps):
-            return self.poses[-1]
-        t0, t1 = self.stamps[i - 1], self.stamps[i]
-        a, b = self.poses[i - 1], self.poses[i]
-        if t1 <= t0:
-            return b
-        f = (t - t0) / (t1 - t0)
-        dyaw = math.atan2(math.sin(b.yaw - a.yaw), math.cos(b.yaw - a.yaw))
-        yaw = a.yaw + f * dyaw
-        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
-        return Pose2D(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), yaw)
+            return self.poses[order[0]]
+        if i >= len(stamps):
+            return self.poses[order[-1]]
+        return _interpolate(stamps[i - 1], self.poses[order[i - 1]], stamps[i], self.poses[order[i]], t)
+
+
+def _interpolate(t0: float, a: Pose2D, t1: float, b: Pose2D, t: float) -> Pose2D:
+    """Linear interpolation between two poses (yaw along the short arc)."""
+    if t1 <= t0:
+        return b
+    if t == t0:
+        return a
+    if t == t1:
+        return b
+    f = (t - t0) / (t1 - t0)
+    dyaw = math.atan2(math.sin(b.yaw - a.yaw), math.cos(b.yaw - a.yaw))
+    yaw = a.yaw + f * dyaw
+    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    return Pose2D(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), yaw)
 
 
 def _coerce(name: str, value: Any, default: Any) -> Any:
@@ -225,10 +278,13 @@ class SlamNode(Node):
                 f"only {self.pose_pub.get_subscription_count()} of {n} pose subscribers matched")
 
     # --- inputs -------------------------------------------------------------------------
-    # A scan is processed once odometry at or after its stamp has arrived (so the pose is
-    # interpolated, not held), in arrival order. When the SLAM falls behind, /scan and /odom
-    # messages queue separately and the executor may hand over several scans before the odometry
-    # that covers them: they wait in `pending` rather than being processed with stale odometry.
+    # A scan is processed once the odometry that pairs with it has arrived (OdomBuffer.pair:
+    # at its stamp exactly, or the two samples around it, the first such after the previous
+    # scan's in log order), so the pose is interpolated, not held, also where stamps go back;
+    # scans in arrival order. /scan and /odom are separate topics with no order between them:
+    # the executor may hand over a scan before odometry sent before it, or several scans before
+    # the odometry that covers them: they wait in `pending` rather than being processed with
+    # stale odometry or a neighbour by stamp from elsewhere in the log.
     def _on_odom(self, msg: Odometry) -> None:
         self.odom.add(msg_to_stamp(msg.header.stamp), pose_from_msg(msg.pose.pose))
         self.odom_seen = True
@@ -255,10 +311,14 @@ class SlamNode(Node):
         self._process_ready()
 
     def _process_ready(self) -> None:
-        latest = self.odom.latest_stamp()
-        while self.pending and (self.odom_absent or (
-                latest is not None and latest >= msg_to_stamp(self.pending[0][0].header.stamp))):
-            self._process_head(fallback=False)
+        while self.pending:
+            if self.odom_absent:
+                self._process_head(fallback=False)
+                continue
+            odom = self.odom.pair(msg_to_stamp(self.pending[0][0].header.stamp))
+            if odom is None:
+                return  # its odometry has not arrived yet
+            self._process_head(fallback=False, odom=odom)
 
     def _on_status(self, msg: String) -> None:
         try:
@@ -272,12 +332,15 @@ class SlamNode(Node):
             self.publish_map(final=True)
 
     # --- processing -----------------------------------------------------------------------
-    def _process_head(self, fallback: bool) -> None:
+    def _process_head(self, fallback: bool, odom: Pose2D | None = None) -> None:
+        """Process the oldest pending scan with `odom` (its paired odometry), or, when falling
+        back, with whatever odometry is there (interpolated by stamp, see OdomBuffer.at)."""
         msg, _ = self.pending.popleft()
         if fallback and self.odom_seen:
             self.odom_fallbacks += 1
         scan = msg_to_scan(msg)
-        odom = self.odom.at(scan.stamp) if self.odom_seen else None
+        if odom is None and self.odom_seen:
+            odom = self.odom.pair(scan.stamp) or self.odom.at(scan.stamp)
         t0 = time.perf_counter()
         pose = self.core.process(scan, odom)
         self.process_time_s += time.perf_counter() - t0
