@@ -13,12 +13,12 @@ from pathlib import Path
 import psutil
 import pytest
 import yaml
+from orchestrate_helpers import FAULTY, pin_domains
 
-from slam_bench.orchestration.config import DOMAIN_BASE_ENV, load_config
+from slam_bench.orchestration.config import load_config
 from slam_bench.orchestration.orchestrate import orchestrate
 from slam_bench.results import layout
 
-FAULTY = Path(__file__).resolve().parent / "fixtures" / "faulty_slam.py"
 DOMAIN_BASE = 62  # this file's ROS_DOMAIN_IDs: 62..63
 LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 5, "wall_timeout_s": 120,
           "final_map_grace_s": 2}
@@ -26,8 +26,7 @@ LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 5, "wall_timeout_s": 1
 
 @pytest.fixture(autouse=True)
 def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(DOMAIN_BASE_ENV, str(DOMAIN_BASE))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    pin_domains(monkeypatch, DOMAIN_BASE)
 
 
 @pytest.fixture(scope="module")

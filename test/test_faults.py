@@ -16,15 +16,14 @@ from pathlib import Path
 
 import psutil
 import pytest
-import yaml
+from orchestrate_helpers import FAULTY, pin_domains, write_config
 
-from slam_bench.orchestration.config import DOMAIN_BASE_ENV, load_config
+from slam_bench.orchestration.config import load_config
 from slam_bench.orchestration.orchestrate import orchestrate
 from slam_bench.orchestration.processes import shm_files_in_use
 from slam_bench.results import layout
 
 REPO = Path(__file__).resolve().parents[1]
-FAULTY = Path(__file__).resolve().parent / "fixtures" / "faulty_slam.py"
 DOMAIN_BASE = 56  # this file's ROS_DOMAIN_IDs: 56..57
 LIMITS = {"startup_timeout_s": 20, "stall_timeout_sim_s": 4, "wall_timeout_s": 90,
           "final_map_grace_s": 2}
@@ -33,19 +32,11 @@ SYNTH = {"name": "synth", "synthetic": {"length": 6, "seed": 5}}
 
 @pytest.fixture(autouse=True)
 def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(DOMAIN_BASE_ENV, str(DOMAIN_BASE))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    pin_domains(monkeypatch, DOMAIN_BASE)
 
 
 def faulty(mode: str, *extra: str) -> dict:
     return {"name": f"faulty_{mode}", "command": [sys.executable, str(FAULTY), mode, *extra]}
-
-
-def write_config(folder: Path, doc: dict) -> Path:
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "bench.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
 
 
 def alive(pid: int) -> bool:

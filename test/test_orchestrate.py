@@ -11,15 +11,14 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
+from orchestrate_helpers import pin_domains, write_config
 
 from slam_bench.errors import ConfigError
-from slam_bench.orchestration.config import DOMAIN_BASE_ENV, load_config
+from slam_bench.orchestration.config import load_config
 from slam_bench.orchestration.orchestrate import orchestrate
 from slam_bench.results import layout
 
 REPO = Path(__file__).resolve().parents[1]
-FAULTY = Path(__file__).resolve().parent / "fixtures" / "faulty_slam.py"
 DOMAIN_BASE = 50  # this file's ROS_DOMAIN_IDs: 50..51
 
 SHORT_LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 10, "wall_timeout_s": 120,
@@ -28,15 +27,7 @@ SHORT_LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 10, "wall_timeou
 
 @pytest.fixture(autouse=True)
 def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(DOMAIN_BASE_ENV, str(DOMAIN_BASE))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-
-
-def write_config(folder: Path, doc: dict) -> Path:
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "bench.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
+    pin_domains(monkeypatch, DOMAIN_BASE)
 
 
 def count_scans(bag: Path) -> int:
