@@ -27,12 +27,17 @@ def numeric_rows(path: Path, ncols: int, what: str) -> Iterator[tuple[int, list[
                     raise InputError(
                         f"{path}:{lineno}: {what} line has {len(parts)} fields, expected {ncols}"
                     )
-                try:
-                    values = [float(p) for p in parts]
-                except ValueError:
-                    raise InputError(f"{path}:{lineno}: {what} line has a non-numeric field") from None
-                if not all(math.isfinite(v) for v in values):
-                    raise InputError(f"{path}:{lineno}: {what} line has a non-finite value")
-                yield lineno, values
+                yield lineno, parse_floats(path, lineno, what, parts)
         except UnicodeDecodeError:
             raise InputError(f"{path}:{lineno + 1}: not a text {what} file") from None
+
+
+def parse_floats(path: Path, lineno: int, what: str, tokens: list[str]) -> list[float]:
+    """The fields of one line as finite floats, or InputError naming file:line."""
+    try:
+        values = [float(t) for t in tokens]
+    except ValueError:
+        raise InputError(f"{path}:{lineno}: {what} line has a non-numeric field") from None
+    if not all(math.isfinite(v) for v in values):
+        raise InputError(f"{path}:{lineno}: {what} line has a non-finite value")
+    return values

@@ -45,6 +45,7 @@ import numpy as np
 
 from slam_bench.core.geometry import relative
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D, Sequence, SequenceMeta, SourceFile
+from slam_bench.datasets._text import parse_floats
 from slam_bench.errors import InputError
 
 DEFAULT_MAX_RANGE = 50.0
@@ -97,16 +98,6 @@ def _lines(path: Path) -> Iterator[tuple[int, list[str]]]:
         raise InputError(f"{path}: unreadable CARMEN log ({exc})") from None
 
 
-def _floats(path: Path, lineno: int, kind: str, tokens: list[str]) -> list[float]:
-    try:
-        values = [float(t) for t in tokens]
-    except ValueError:
-        raise InputError(f"{path}:{lineno}: malformed {kind} line (non-numeric field)") from None
-    if not all(math.isfinite(v) for v in values):
-        raise InputError(f"{path}:{lineno}: malformed {kind} line (non-finite value)")
-    return values
-
-
 @dataclass
 class _Laser:
     """One laser line, parsed: everything but the range values stays cheap to build."""
@@ -126,17 +117,17 @@ def _parse_laser(path: Path, lineno: int, tokens: list[str]) -> _Laser:
         if kind == "FLASER":
             n = int(tokens[1])
             rest_at = 2 + n
-            rest = _floats(path, lineno, kind, tokens[rest_at : rest_at + 7])
+            rest = parse_floats(path, lineno, kind, tokens[rest_at : rest_at + 7])
             if n <= 0 or len(rest) < 7:
                 raise ValueError
             return _Laser(rest[6], n, tokens[2:rest_at], tuple(rest[0:3]), tuple(rest[3:6]))
         # ROBOTLASER1 type start fov res maxrange accuracy remission_mode n r.. m rem.. lx ly lth
         #             rx ry rth tv rv fsafe ssafe turn_axis timestamp host logger_ts
-        head = _floats(path, lineno, kind, tokens[2:7])
+        head = parse_floats(path, lineno, kind, tokens[2:7])
         n = int(tokens[8])
         m = int(tokens[9 + n])
         rest_at = 10 + n + m
-        rest = _floats(path, lineno, kind, tokens[rest_at : rest_at + 12])
+        rest = parse_floats(path, lineno, kind, tokens[rest_at : rest_at + 12])
         if n <= 0 or m < 0 or len(rest) < 12:
             raise ValueError
         return _Laser(
@@ -149,7 +140,7 @@ def _parse_laser(path: Path, lineno: int, tokens: list[str]) -> _Laser:
 
 def _parse_odom(path: Path, lineno: int, tokens: list[str]) -> OdomSample:
     # ODOM x y theta tv rv accel timestamp host logger_timestamp
-    v = _floats(path, lineno, "ODOM", tokens[1:8])
+    v = parse_floats(path, lineno, "ODOM", tokens[1:8])
     if len(v) < 7:
         raise InputError(f"{path}:{lineno}: malformed ODOM line (too few fields)")
     return OdomSample(v[6], v[0], v[1], v[2])
