@@ -32,12 +32,8 @@ def map_qos(depth: int = 1) -> QoSProfile:
 
 
 def latched_qos() -> QoSProfile:
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
-    )
+    """Status topics: the last value reaches late joiners, exactly like the map."""
+    return map_qos(depth=1)
 
 
 def clock_qos() -> QoSProfile:
