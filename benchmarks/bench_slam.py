@@ -166,8 +166,8 @@ def accuracy(result: dict, seq: Sequence, relations) -> dict:
         relations = on_scan_stamps(relations, traj.stamps)
         r = relation_errors(traj.sorted_by_time(), relations)
         out["relations_used"] = r.n_used
-        out["rel_trans_m"] = f"{np.mean(r.translation_errors):.3f} ± {np.std(r.translation_errors):.3f}"
-        out["rel_rot_rad"] = f"{np.mean(r.rotation_errors):.4f} ± {np.std(r.rotation_errors):.4f}"
+        out["rel_trans_m"] = f"{r.translation_mean:.3f} ± {r.translation_std:.3f}"
+        out["rel_rot_rad"] = f"{r.rotation_mean:.4f} ± {r.rotation_std:.4f}"
     return out
 
 

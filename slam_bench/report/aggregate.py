@@ -28,17 +28,6 @@ def metric(key: str) -> Getter:
     return lambda r: r.metric(key)
 
 
-def nested(key: str, sub: str) -> Getter:
-    """A number inside a metrics.json object (e.g. relations.translation_mean)."""
-
-    def get(r: RunRecord) -> float | None:
-        obj = r.metrics.get(key)
-        v = obj.get(sub) if isinstance(obj, dict) else None
-        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
-
-    return get
-
-
 def deep(*keys: str) -> Getter:
     """A number several objects deep in metrics.json (e.g. rpe.translation.rmse)."""
 
@@ -53,10 +42,10 @@ def deep(*keys: str) -> Getter:
 
 def rotation_deg(r: RunRecord) -> float | None:
     """Kümmerle rotation error in degrees (metrics.json stores radians, and maybe degrees)."""
-    deg = nested("relations", "rotation_mean_deg")(r)
+    deg = deep("relations", "rotation_mean_deg")(r)
     if deg is not None:
         return deg
-    rad = nested("relations", "rotation_mean")(r)
+    rad = deep("relations", "rotation_mean")(r)
     return None if rad is None else math.degrees(rad)
 
 

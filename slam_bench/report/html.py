@@ -2,6 +2,7 @@
 so names and log lines from a results folder can never inject markup into the report."""
 from __future__ import annotations
 
+import functools
 import html as _html
 import os
 from collections.abc import Iterable
@@ -51,9 +52,15 @@ def href(from_dir: Path, target: Path) -> str:
     return "/".join(quote(part) for part in Path(rel).parts)
 
 
+@functools.cache
+def _stylesheet() -> str:
+    """Read once per process: every run page inlines it."""
+    return (ASSETS / "report.css").read_text(encoding="utf-8")
+
+
 def page(title: str, body: object, subtitle: object = None) -> str:
     """A whole self-contained document: the stylesheet is inlined, nothing is fetched."""
-    css = (ASSETS / "report.css").read_text(encoding="utf-8")
+    css = _stylesheet()
     return (
         "<!DOCTYPE html>\n"
         + el(

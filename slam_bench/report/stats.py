@@ -54,7 +54,3 @@ def median_index(values: list[float]) -> int:
     order = sorted(range(len(values)), key=lambda i: values[i])
     return order[(len(order) - 1) // 2]
 
-
-def percentile(values: Iterable[float], q: float) -> float | None:
-    vals = [float(v) for v in values if v is not None and math.isfinite(float(v))]
-    return float(np.percentile(vals, q)) if vals else None

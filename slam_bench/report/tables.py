@@ -92,7 +92,7 @@ def relations_section(results: Results) -> Markup:
         return el("p", "No sequence has Kümmerle relations.", class_="note")
     return Markup(
         el("h3", "Translation error")
-        + comparison_table(results, seqs, agg.nested("relations", "translation_mean"),
+        + comparison_table(results, seqs, agg.deep("relations", "translation_mean"),
                            "relations-translation-table", "mean relation translation error, m")
         + el("h3", "Rotation error")
         + comparison_table(results, seqs, agg.rotation_deg, "relations-rotation-table",
