@@ -6,6 +6,7 @@ was computed from.
 from __future__ import annotations
 
 import hashlib
+import os
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -15,16 +16,27 @@ from slam_bench.errors import InputError
 _BLOCK = 1 << 20
 
 
+# (resolved path, size, mtime_ns) -> digest. The orchestrator opens every input several times
+# (generation, preparation, each run's laser pose); a multi-gigabyte bag is read once per
+# process, and a file that changed (other size or mtime) is hashed again.
+_DIGESTS: dict[tuple[str, int, int], str] = {}
+
+
 def sha256_file(path: Path | str) -> str:
     """Hex SHA-256 of one file, read in 1 MiB blocks."""
-    digest = hashlib.sha256()
     try:
+        st = os.stat(path)
+        key = (os.path.realpath(path), st.st_size, st.st_mtime_ns)
+        if key in _DIGESTS:
+            return _DIGESTS[key]
+        digest = hashlib.sha256()
         with open(path, "rb") as fh:
             while block := fh.read(_BLOCK):
                 digest.update(block)
     except OSError as exc:
         raise InputError(f"{path}: cannot read file ({exc.strerror or exc})") from None
-    return digest.hexdigest()
+    _DIGESTS[key] = digest.hexdigest()
+    return _DIGESTS[key]
 
 
 def source_files(paths: Iterable[Path | str]) -> list[SourceFile]:

@@ -13,7 +13,7 @@ import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from slam_bench.core.types import Sequence
+from slam_bench.core.types import Sequence, SourceFile
 from slam_bench.datasets.carmen import is_carmen_text, read_carmen
 from slam_bench.datasets.hashing import source_files
 from slam_bench.datasets.presets import get_preset
@@ -106,11 +106,13 @@ def open_sequence(
     relations: Path | str | None = None,
     name: str | None = None,
     max_range: float | None = None,
+    hash_sources: bool = True,
 ) -> Sequence:
     """Open any supported laser log (file, ROS 2 bag directory or dataset folder).
 
     Topic/frame arguments apply to bags, `max_range` (metres) replaces every scan's
     range_max, `reference` (TUM) and `relations` override the ones found in a folder.
+    `hash_sources=False` leaves the sha256 of meta.sources empty (for replays).
     """
     path = Path(path)
     if not path.exists():
@@ -126,7 +128,8 @@ def open_sequence(
     if sniffed is None:
         raise InputError(f"{path}: unrecognised format (not a ROS 1/ROS 2 bag, MCAP or CARMEN log)")
     used = [log] + [p for p in (ref_path, rel_path) if p is not None]
-    sources = source_files(used)
+    # A replay needs the streams, not the digests: the orchestrator already recorded them.
+    sources = source_files(used) if hash_sources else [SourceFile(str(p), "") for p in used]
     seq_name = name or (path.name if path.is_dir() else path.name.split(".")[0]) or path.name
     if sniffed.kind == "carmen":
         seq = read_carmen(log, name=seq_name, sources=sources, max_range=max_range)

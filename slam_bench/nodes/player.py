@@ -454,7 +454,7 @@ def _open(args: argparse.Namespace) -> Any:
         raise SlamBenchError(f"--reader-options is not valid JSON: {exc}") from None
     if not isinstance(options, dict):
         raise SlamBenchError("--reader-options must be a JSON object")
-    return open_sequence(args.sequence, **options)
+    return open_sequence(args.sequence, hash_sources=False, **options)
 
 
 def main(argv: list[str] | None = None) -> int:
