@@ -42,8 +42,8 @@ from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, ns_to_stamp
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 
-STATE_FILE = "recorder.state.json"  # in logs/
-PARTIAL_TRAJECTORY = "recorder.trajectory.partial.tum"  # in logs/
+STATE_FILE = layout.RECORDER_STATE  # in logs/
+PARTIAL_TRAJECTORY = layout.RECORDER_PARTIAL_TRAJECTORY  # in logs/
 
 
 def build_parser() -> argparse.ArgumentParser:
