@@ -67,16 +67,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def occupied_fraction(grid: Any) -> float | None:
-    """The paper's occupied proportion (threshold = mean of all cells); None until the map
-    metrics module provides it."""
-    try:
-        from slam_bench.metrics.maps import occupied_proportion
-    except ImportError:
-        return None
-    return float(occupied_proportion(grid))
-
-
 class EvaluatorNode(Node):
     def __init__(self, args: argparse.Namespace) -> None:
         super().__init__("slam_bench_evaluator", **qos.HARNESS_NODE_OPTIONS)
@@ -152,8 +142,10 @@ class EvaluatorNode(Node):
             v["ate_rmse"] = self._ate()
         if self.map_dirty and self.latest_map is not None:
             self.map_dirty = False
+            from slam_bench.metrics.maps import occupied_proportion  # first map only pays it
+
             msg = deserialize_message(self.latest_map, OccupancyGridMsg)
-            v["occupied_proportion"] = occupied_fraction(msg_to_grid(msg))
+            v["occupied_proportion"] = float(occupied_proportion(msg_to_grid(msg)))
         if len(self.map_stamps) >= 2 and self.map_stamps[-1] > self.map_stamps[0]:
             v["map_update_rate"] = (len(self.map_stamps) - 1) / (self.map_stamps[-1] - self.map_stamps[0])
         for key, pub in self.pubs.items():

@@ -18,7 +18,7 @@ from sensor_msgs.msg import LaserScan as LaserScanMsg
 
 from slam_bench.core.geometry import quaternion_to_yaw
 from slam_bench.core.occupancy import OccupancyGrid
-from slam_bench.core.types import LaserScan, OdomSample, Pose2D
+from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.errors import ConfigError
 
 # Pose outputs that are one message each; pose_sources.POSE_TYPES adds "tf" (map -> odom).
@@ -88,20 +88,6 @@ def set_pose(pose: Pose, x: float, y: float, yaw: float) -> None:
 def pose_from_msg(pose: Pose) -> Pose2D:
     q = pose.orientation
     return Pose2D(float(pose.position.x), float(pose.position.y), quaternion_to_yaw(q.x, q.y, q.z, q.w))
-
-
-def odom_to_msg(sample: OdomSample, odom_frame: str, base_frame: str) -> Odometry:
-    msg = Odometry()
-    msg.header.stamp = stamp_to_msg(sample.stamp)
-    msg.header.frame_id = odom_frame
-    msg.child_frame_id = base_frame
-    set_pose(msg.pose.pose, sample.x, sample.y, sample.yaw)
-    return msg
-
-
-def msg_to_odom(msg: Odometry) -> OdomSample:
-    p = pose_from_msg(msg.pose.pose)
-    return OdomSample(msg_to_stamp(msg.header.stamp), p.x, p.y, p.yaw)
 
 
 def pose_stamped(pose: Pose2D, stamp: Time, frame_id: str) -> PoseStamped:

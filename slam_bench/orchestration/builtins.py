@@ -14,12 +14,6 @@ BUILTINS: dict[str, str] = {
     "tiny_slam": "slam_bench.nodes.tiny_slam_node",
     "hector_slam": "slam_bench.nodes.hector_slam_node",
 }
-BUILTIN_POSE_TOPIC = "/slam/pose"
-BUILTIN_POSE_TYPE = "PoseStamped"
-
-
-def is_builtin(name: str) -> bool:
-    return name in BUILTINS
 
 
 def builtin_command(name: str) -> list[str]:

@@ -32,13 +32,14 @@ from slam_bench.errors import SlamBenchError
 from slam_bench.orchestration.builtins import is_builtin_command
 from slam_bench.orchestration.params_file import write_params_file
 from slam_bench.orchestration.processes import ManagedProcess, clean_fastdds_shm
+from slam_bench.orchestration.resources import ProcessTreeSampler
 from slam_bench.orchestration.run_spec import RunResult, RunSpec
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 
-PLAYER_STATS = "player.stats.json"  # in logs/
-RECORDER_STATE = "recorder.state.json"  # in logs/ (nodes/recorder.py STATE_FILE)
-RECORDER_PARTIAL = "recorder.trajectory.partial.tum"
+PLAYER_STATS = layout.PLAYER_STATS  # in logs/
+RECORDER_STATE = layout.RECORDER_STATE
+RECORDER_PARTIAL = layout.RECORDER_PARTIAL_TRAJECTORY
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
 HARNESS_POSE_READERS = 2  # recorder, player (the evaluator follows the recorder's stream)
@@ -178,10 +179,6 @@ class _Supervisor:
     def _start(self, name: str, argv: list[str], env: dict[str, str]) -> ManagedProcess:
         proc = ManagedProcess(name, argv, env, self.logs, cwd=self.run_dir).start()
         self.procs[name] = proc
-        try:
-            from slam_bench.orchestration.resources import ProcessTreeSampler
-        except ImportError:  # resources.py is optional: rusage still gives CPU and peak RSS
-            return proc
         self.samplers[name] = ProcessTreeSampler(proc.pid, 0.5).start()
         return proc
 
