@@ -56,9 +56,9 @@ from slam_bench.core.types import LaserScan, OdomSample, Pose2D
 from slam_bench.errors import SlamBenchError
 from slam_bench.nodes import cdr, lifecycle, qos
 from slam_bench.nodes.cdr import header_stamp_ns
-from slam_bench.nodes.pose_sources import TF_POSE_TYPE, PoseSource, add_frame_args, validate_pose_type
+from slam_bench.nodes.pose_sources import (TF_POSE_TYPE, PoseSource, add_frame_args,
+                                           frames_from_args, validate_pose_type)
 from slam_bench.nodes.ros_conversions import stamp_to_ns
-from slam_bench.nodes.tf_pose import TfFrames
 from slam_bench.results.atomic import write_json
 
 EXIT_OK, EXIT_INPUT, EXIT_STALLED, EXIT_STARTUP = 0, 2, 3, 4
@@ -84,9 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pose-type", default="PoseStamped",
                    help="PoseStamped | PoseWithCovarianceStamped | Odometry | tf")
     p.add_argument("--map-topic", default="/map")
-    p.add_argument("--odom-frame", default="odom")
-    p.add_argument("--base-frame", default="base_link")
-    add_frame_args(p, odom_and_base=False)
+    add_frame_args(p)
     p.add_argument("--laser-frame", default=None, help="frame_id of the scans (default: the reader's)")
     p.add_argument("--startup-timeout", type=float, default=30.0,
                    help="wall s for the SLAM to subscribe to /scan (and for its first pose)")
@@ -119,7 +117,7 @@ class PlayerNode(Node):
             self.tf_static_pub = self.create_publisher(TFMessage, "/tf_static", qos.latched_qos())
         self.tf_answers = args.pose_type == TF_POSE_TYPE
         self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_answer=self._on_answer,
-                                frames=TfFrames(args.map_frame, args.odom_frame, args.base_frame))
+                                frames=frames_from_args(args))
         self.map_sub = self.create_subscription(
             OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True)
         self.cond = threading.Condition()

@@ -49,13 +49,13 @@ def validate_pose_type(pose_type: str) -> None:
         raise ConfigError(f"pose_type {pose_type!r} is not one of {', '.join(POSE_TYPES)}")
 
 
-def add_frame_args(p: argparse.ArgumentParser, odom_and_base: bool = True) -> None:
-    """The frames of pose type "tf" (map -> odom from the SLAM, odom -> base from the player)."""
+def add_frame_args(p: argparse.ArgumentParser) -> None:
+    """The frames of pose type "tf" (map -> odom from the SLAM, odom -> base from the player);
+    the player also publishes its odometry in the odom and base frames given here."""
     d = TfFrames()
     p.add_argument("--map-frame", default=d.map_frame, help="pose type tf: the SLAM's map frame")
-    if odom_and_base:  # the player has its own (the frames it publishes odometry in)
-        p.add_argument("--odom-frame", default=d.odom_frame, help="pose type tf: the odometry frame")
-        p.add_argument("--base-frame", default=d.base_frame, help="pose type tf: the robot's base frame")
+    p.add_argument("--odom-frame", default=d.odom_frame, help="the odometry frame")
+    p.add_argument("--base-frame", default=d.base_frame, help="the robot's base frame")
 
 
 def frames_from_args(args: argparse.Namespace) -> TfFrames:
