@@ -55,8 +55,10 @@ def test_the_run_itself_is_ok(monitored_run) -> None:
 
 def test_monitor_shows_live_metrics_that_change(monitored_run) -> None:
     _, stdout, stderr = monitored_run
-    # Each update is one line (not a tty): "player <state> ... | scans N  maps M  ATE ..."
-    metric_lines = [line.split(" | ", 1)[1] for line in stdout.splitlines() if " | " in line]
+    # Each update is one line (not a tty): "player <state> ... | scans N  maps M  ATE ...";
+    # updates that arrive before the evaluator's first status read "player ... | metrics -".
+    metric_lines = [part for line in stdout.splitlines() if " | " in line
+                    and (part := line.split(" | ", 1)[1]) != "metrics -"]
     assert metric_lines, f"no metric lines; stdout={stdout!r} stderr={stderr!r}"
     scans = [int(re.match(r"scans\s+(\d+)", line).group(1)) for line in metric_lines]
     assert len(set(scans)) >= 2, f"the scan count never changed: {scans}"
