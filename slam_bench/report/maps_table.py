@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from slam_bench.report import aggregate as agg
+from slam_bench.report import file_cache
 from slam_bench.report.html import Markup, el, href
 from slam_bench.report.loading import Results
 from slam_bench.report.map_images import (
@@ -13,7 +14,6 @@ from slam_bench.report.map_images import (
     row_scale,
     save_png,
     scaled_image,
-    try_read_map,
 )
 from slam_bench.report.paths import images_dir, run_page
 from slam_bench.results import layout
@@ -29,7 +29,7 @@ def maps_table(results: Results, index_dir: Path, report_dir: Path) -> Markup:
         for alg, run in picks.items():
             if run is None:
                 continue
-            m, why = try_read_map(run.file(layout.FINAL_MAP_YAML))
+            m, why = file_cache.map_file(run.file(layout.FINAL_MAP_YAML))
             if m is None:
                 problems[alg] = why or "no final map"
             else:

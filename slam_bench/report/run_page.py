@@ -6,10 +6,10 @@ import json
 import shutil
 from pathlib import Path
 
-from slam_bench.report import trajectories
+from slam_bench.report import file_cache, trajectories
 from slam_bench.report.html import Markup, el, href, page
 from slam_bench.report.loading import Results, RunRecord
-from slam_bench.report.map_images import crop_known, grid_image, save_png, try_read_map
+from slam_bench.report.map_images import crop_known, grid_image, save_png
 from slam_bench.report.paths import run_assets, run_page
 from slam_bench.report.tables import fmt
 from slam_bench.results import layout
@@ -125,7 +125,7 @@ def _trajectory(results: Results, run: RunRecord, assets: Path, here: Path) -> M
 
 def _maps(run: RunRecord, assets: Path, here: Path) -> Markup:
     parts = []
-    m, why = try_read_map(run.file(layout.FINAL_MAP_YAML))
+    m, why = file_cache.map_file(run.file(layout.FINAL_MAP_YAML))
     if m is not None:
         img = assets / "map.png"
         w, h = save_png(grid_image(crop_known(m.grid)), img)

@@ -3,18 +3,17 @@ per run its own track; over the ground-truth floor plan where the sequence has o
 pages) over the run's own final map, which shares the estimate's frame."""
 from __future__ import annotations
 
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from slam_bench.core.types import Trajectory
-from slam_bench.datasets.tum import read_tum
 from slam_bench.errors import InputError
-from slam_bench.metrics.trajectory import associate, fit_se2
+from slam_bench.metrics.trajectory import ate
 from slam_bench.report import aggregate as agg
+from slam_bench.report import file_cache
 from slam_bench.report.loading import Results, RunRecord, SequenceInfo
-from slam_bench.report.map_images import MapInfo, crop_known, try_read_map
+from slam_bench.report.map_images import crop_known
 from slam_bench.report.plots import TrackLine, align_for_display, trajectory_plot
 from slam_bench.results import layout
 
@@ -24,59 +23,29 @@ REFERENCE_COLOUR = "#000000"
 def read_reference(info: SequenceInfo) -> tuple[Trajectory | None, str | None]:
     if info.reference is None:
         return None, None
-    return _reference(str(info.reference), _stamp(info.reference))
-
-
-def _stamp(path: Path) -> tuple[int, int]:
-    """(mtime, size): a cache key that changes when the file does."""
-    try:
-        st = Path(path).stat()
-        return st.st_mtime_ns, st.st_size
-    except OSError:
-        return 0, -1
-
-
-@lru_cache(maxsize=16)
-def _reference(path: str, _stamp: tuple[int, int]) -> tuple[Trajectory | None, str | None]:
-    """Cached: every run page of a sequence draws the same reference."""
-    try:
-        return read_tum(path), None
-    except InputError as exc:
-        return None, f"reference unreadable: {exc}"
-
-
-def _floorplan(path: str) -> tuple[MapInfo | None, str | None]:
-    return _floorplan_cached(path, _stamp(Path(path)))
-
-
-@lru_cache(maxsize=16)
-def _floorplan_cached(path: str, _stamp: tuple[int, int]) -> tuple[MapInfo | None, str | None]:
-    return try_read_map(Path(path))
+    reference, why = file_cache.trajectory_file(info.reference)
+    return reference, (f"reference unreadable: {why}" if why else None)
 
 
 def run_track(run: RunRecord, reference: Trajectory | None) -> tuple[np.ndarray | None, str]:
     """(xy of the run in the reference frame where it can be aligned, how it was placed)."""
-    path = run.file(layout.TRAJECTORY)
-    if path is None:
-        return None, "no trajectory.tum"
-    try:
-        est = read_tum(path)
-    except InputError as exc:
-        return None, str(exc)
+    est, why = file_cache.trajectory_file(run.file(layout.TRAJECTORY))
+    if est is None:
+        return None, why or "no trajectory.tum"
     if reference is None:
         return align_for_display(est, None)[:, :2], "map frame (no reference)"
-    ate = run.metrics.get("ate") if isinstance(run.metrics.get("ate"), dict) else {}
-    method = ate.get("alignment", "se2")
+    recorded = run.metrics.get("ate") if isinstance(run.metrics.get("ate"), dict) else {}
+    method = recorded.get("alignment", "se2")
     if method == "none":
         return align_for_display(est, None)[:, :2], "unaligned (alignment: none)"
-    tf = ate.get("transform")
+    tf = recorded.get("transform")
     if isinstance(tf, dict) and all(isinstance(tf.get(k), (int, float)) for k in ("x", "y", "yaw")):
         return align_for_display(est, np.array([tf["x"], tf["y"], tf["yaw"]]))[:, :2], \
             "SE(2)-aligned with the ATE transform"
-    assoc = associate(est, reference)
-    if assoc.n_matched < 3:
-        return align_for_display(est, None)[:, :2], "unaligned (too few matched poses)"
-    transform = fit_se2(assoc.estimate[:, :2], assoc.reference[:, :2])
+    try:  # metrics.json lacks the transform (an older or failed evaluation): redo the ATE fit
+        transform = ate(est, reference, alignment="se2").transform
+    except InputError as exc:
+        return align_for_display(est, None)[:, :2], f"unaligned ({exc})"
     return align_for_display(est, transform)[:, :2], "SE(2)-aligned onto the reference"
 
 
@@ -85,7 +54,7 @@ def sequence_plot(results: Results, sequence: str, path: Path) -> list[str]:
     info = results.sequences[sequence]
     reference, ref_note = read_reference(info)
     notes = [ref_note] if ref_note else []
-    floor, floor_note = _floorplan(str(info.floorplan)) if info.floorplan else (None, None)
+    floor, floor_note = file_cache.map_file(info.floorplan) if info.floorplan else (None, None)
     if floor_note:
         notes.append(f"floor plan unreadable: {floor_note}")
     lines: list[TrackLine] = []
@@ -125,10 +94,10 @@ def run_plot(results: Results, run: RunRecord, path: Path) -> tuple[bool, str]:
         lines.insert(0, TrackLine("reference", reference.xy, REFERENCE_COLOUR, "--", 1.6))
     floor = None
     if info.floorplan is not None and reference is not None:
-        m, _ = _floorplan(str(info.floorplan))
+        m, _ = file_cache.map_file(info.floorplan)
         floor = m.grid if m else None
     if floor is None and reference is None:
-        own, _ = try_read_map(run.file(layout.FINAL_MAP_YAML))
+        own, _ = file_cache.map_file(run.file(layout.FINAL_MAP_YAML))
         floor = crop_known(own.grid) if own else None
         how += "; over the run's own final map" if own else ""
     trajectory_plot(lines, floor, f"{run.label}: trajectory", path, note=how)
