@@ -1,5 +1,6 @@
 """Per-scan speed and accuracy of the built-in cores (tiny, hector, odometry baseline),
-without ROS: the cores are fed in log order exactly as the node would feed them.
+without ROS: each core gets the scans and odometry exactly as the SLAM node would (same
+message precision, same odometry pairing), so its poses equal a harness run's.
 
     .venv/bin/python benchmarks/bench_slam.py --sequence synthetic
     .venv/bin/python benchmarks/bench_slam.py --sequence ../shared/datasets/intel-raw-part \
@@ -13,9 +14,7 @@ relations are given, the Kümmerle relation error (translation m, rotation rad, 
 from __future__ import annotations
 
 import argparse
-import bisect
 import json
-import math
 import sys
 import tempfile
 import time
@@ -26,102 +25,42 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from slam_bench.core.geometry import as_array, compose  # noqa: E402
-from slam_bench.core.types import LaserScan, OdomSample, Pose2D, Sequence, Trajectory  # noqa: E402
-from slam_bench.slam.mapper import LogOddsMapper  # noqa: E402
-
-
-class OdomBaseline:
-    """Dead reckoning + LogOddsMapper: the floor every SLAM must beat."""
-
-    def __init__(self, laser_pose: Pose2D, resolution: float = 0.05) -> None:
-        self.laser_pose = as_array(laser_pose)
-        self.mapper = LogOddsMapper(resolution=resolution)
-
-    def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
-        pose = odom if odom is not None else Pose2D(0.0, 0.0, 0.0)
-        lp = compose(as_array(pose), self.laser_pose)
-        self.mapper.integrate(Pose2D(*map(float, lp)), scan)
-        return pose
-
-    def occupancy_grid(self):
-        return self.mapper.to_occupancy_grid()
+from slam_bench.core.types import Pose2D, Sequence, Trajectory  # noqa: E402
+from slam_bench.core.wire import as_received  # noqa: E402
+from slam_bench.slam.odom_pairing import pair_in_log_order  # noqa: E402
 
 
 def make_core(name: str, laser_pose: Pose2D, overrides: dict):
-    lp = [laser_pose.x, laser_pose.y, laser_pose.yaw]
     if name == "tiny":
         from slam_bench.slam.tiny_slam import TinySlam
-        return TinySlam(laser_pose=lp, **overrides)
+        return TinySlam(laser_pose=laser_pose, **overrides)
     if name == "hector":
         from slam_bench.slam.hector_slam import HectorSlam
-        return HectorSlam(laser_pose=lp, **overrides)
+        return HectorSlam(laser_pose=laser_pose, **overrides)
     if name == "odom":
-        return OdomBaseline(laser_pose)
+        from slam_bench.slam.odom_slam import OdomSlam
+        return OdomSlam(laser_pose=laser_pose, **overrides)
     raise SystemExit(f"unknown algorithm {name!r}")
 
 
-class OdomAt:
-    """Odometry at a scan stamp, the way the node gets it: interpolated between the samples
-    around the stamp when stamps are monotonic, else the latest sample in log order."""
-
-    def __init__(self) -> None:
-        self.stamps: list[float] = []
-        self.poses: list[np.ndarray] = []
-
-    def add(self, o: OdomSample) -> None:
-        self.stamps.append(o.stamp)
-        self.poses.append(np.array([o.x, o.y, o.yaw]))
-
-    def at(self, t: float) -> Pose2D | None:
-        if not self.stamps:
-            return None
-        monotonic = len(self.stamps) < 2 or self.stamps[-1] >= self.stamps[-2]
-        if not monotonic or t >= self.stamps[-1]:
-            p = self.poses[-1]
-            return Pose2D(float(p[0]), float(p[1]), float(p[2]))
-        i = bisect.bisect_left(self.stamps, t)
-        if i == 0:
-            p = self.poses[0]
-            return Pose2D(float(p[0]), float(p[1]), float(p[2]))
-        t0, t1 = self.stamps[i - 1], self.stamps[i]
-        a, b = self.poses[i - 1], self.poses[i]
-        f = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
-        dyaw = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
-        return Pose2D(float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1])),
-                      float(a[2] + f * dyaw))
-
-
 def run(seq: Sequence, name: str, limit: int | None, overrides: dict) -> dict:
-    """Feed one core; odometry samples up to the scan's stamp (and the same-stamp sample
-    after it) are known when the scan is processed."""
+    """Feed one core the sequence as the node gets it (core/wire.py: the float32 fields of a
+    LaserScan message, yaw through a quaternion) with the node's odometry pairing
+    (slam/odom_pairing.py), streaming: one scan in memory at a time."""
     core = make_core(name, seq.laser_pose, overrides)
-    odom = OdomAt()
     stamps, poses, times, cpu = [], [], [], []  # wall and CPU time per scan
-    events = list(seq.events())
-    scan_idx = [i for i, e in enumerate(events) if isinstance(e, LaserScan)]
-    if limit:
-        scan_idx = scan_idx[:limit]
-    j = 0
-    for i in scan_idx:
-        while j < i:  # everything logged before the scan
-            if isinstance(events[j], OdomSample):
-                odom.add(events[j])
-            j += 1
-        j = i + 1  # the node waits for odometry at or after the scan stamp
-        while (j < len(events) and isinstance(events[j], OdomSample)
-               and (not odom.stamps or odom.stamps[-1] < events[i].stamp)):
-            odom.add(events[j])
-            j += 1
-        scan = events[i]
-        o = odom.at(scan.stamp)
+    beams = 0
+    for scan, odom in pair_in_log_order(as_received(seq.events())):
+        if limit and len(stamps) >= limit:
+            break
         c0 = time.thread_time()
         t0 = time.perf_counter()
-        p = core.process(scan, o)
+        p = core.process(scan, odom)
         times.append(time.perf_counter() - t0)
         cpu.append(time.thread_time() - c0)
         stamps.append(scan.stamp)
         poses.append((p.x, p.y, p.yaw))
+        beams = len(scan.ranges)
     poses_a = np.array(poses)
     traj = Trajectory(np.array(stamps), poses_a[:, :2], poses_a[:, 2])
     t = np.array(times[1:]) * 1e3  # the first scan only initialises the map
@@ -130,7 +69,7 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict) -> dict:
     return {
         "algorithm": name,
         "scans": len(stamps),
-        "beams": int(len(events[scan_idx[0]].ranges)),
+        "beams": beams,
         "median_ms": float(np.median(t)),
         "p95_ms": float(np.percentile(t, 95)),
         "mean_ms": float(np.mean(t)),

@@ -5,7 +5,6 @@ SLAM node in. Two hector_slam runs give the same trajectory.tum, equal to the co
 in log order; odom_slam's trajectory is exactly the paired odometry."""
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -14,8 +13,8 @@ import numpy as np
 import pytest
 from room_scans import simulate
 
-from slam_bench.core.geometry import quaternion_to_yaw
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
+from slam_bench.core.wire import as_received
 from slam_bench.datasets.open import open_sequence
 from slam_bench.orchestration.builtins import builtin_command
 from slam_bench.orchestration.run import execute_run
@@ -26,6 +25,7 @@ from slam_bench.orchestration.run_spec import (
     SequenceSpec,
 )
 from slam_bench.results import layout
+from slam_bench.slam.odom_pairing import OdomBuffer, pair_in_log_order
 
 DOMAINS = {("hector_slam", 1): 46, ("hector_slam", 2): 47, ("odom_slam", 1): 48}  # this file's
 N_SCANS = 150
@@ -95,9 +95,9 @@ def _trajectory(result) -> np.ndarray:
 
 
 def _offline(clf: Path, algorithm: str) -> np.ndarray:
-    """The core fed in log order, each scan with the odometry of its own ODOM line, through
-    the same representation the messages have (LaserScan angles are float32, yaw goes
-    through a quaternion)."""
+    """The core fed offline, as the benchmarks feed it: the log's events as the node receives
+    them (core/wire.py: float32 scan fields, yaw through a quaternion, stamps through
+    sec/nanosec), each scan with the odometry the node's pairing gives it."""
     seq = open_sequence(clf)
     core = None
     if algorithm == "hector_slam":
@@ -105,18 +105,11 @@ def _offline(clf: Path, algorithm: str) -> np.ndarray:
 
         lp = seq.laser_pose
         core = HectorSlam(laser_pose=[lp.x, lp.y, lp.yaw])
-    f32 = lambda v: float(np.float32(v))
-    odom, rows = None, []
-    for ev in seq.events():
-        if isinstance(ev, OdomSample):
-            odom = Pose2D(ev.x, ev.y, quaternion_to_yaw(0.0, 0.0, math.sin(ev.yaw / 2), math.cos(ev.yaw / 2)))
-            continue
-        assert isinstance(ev, LaserScan) and odom is not None
-        scan = dataclasses.replace(ev, angle_min=f32(ev.angle_min), angle_increment=f32(ev.angle_increment),
-                                   range_min=f32(ev.range_min), range_max=f32(ev.range_max),
-                                   ranges=np.asarray(ev.ranges, dtype=np.float32))
+    rows = []
+    for scan, odom in pair_in_log_order(as_received(seq.events())):
+        assert odom is not None
         p = core.process(scan, odom) if core is not None else odom
-        rows.append((ev.stamp, p.x, p.y, p.yaw))
+        rows.append((scan.stamp, p.x, p.y, p.yaw))
     return np.array(rows)
 
 
@@ -153,8 +146,6 @@ def test_odom_slam_is_the_paired_odometry(runs, clf: Path) -> None:
 def _buffer_pairs(events: list, arrival_seed: int) -> list:
     """Feed OdomBuffer as the node sees a lockstep replay: the odometry sent so far arrives in
     order but at random points relative to the scans (another topic)."""
-    from slam_bench.nodes.slam_node import OdomBuffer
-
     rnd = np.random.default_rng(arrival_seed)
     buf, queue, out = OdomBuffer(), [], []
 
@@ -200,11 +191,32 @@ def test_buffer_interpolates_at_the_scan_stamp_on_monotonic_logs() -> None:
 
 def test_buffer_late_scan_is_interpolated_by_stamp() -> None:
     """A scan stamped before odometry that goes on forward (not a step back of the whole log)."""
-    from slam_bench.nodes.slam_node import OdomBuffer
-
     buf = OdomBuffer()
     for k in range(10):
         buf.add(0.1 * k, Pose2D(float(k), 0.0, 0.0))
     assert buf.pair(0.55).x == pytest.approx(5.5)
     assert buf.pair(0.25).x == pytest.approx(2.5)  # late: by stamp, the cursor stays
     assert buf.pair(0.65).x == pytest.approx(6.5)
+
+
+def test_offline_pairing_is_the_buffer_fed_in_log_order() -> None:
+    """pair_in_log_order (benchmarks, offline checks) gives each scan the same odometry as the
+    node's buffer whatever the arrival order; a scan after all odometry gets the buffer's fallback."""
+    events, seq_events = [], []
+    for k, t in enumerate(_stamps()):
+        events += [("odom", t, Pose2D(0.1 * k, 0.0, 0.0)), ("scan", t, None)]
+        seq_events += [OdomSample(t, 0.1 * k, 0.0, 0.0),
+                       LaserScan(t, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0)]
+    stamps = _stamps()
+    tail = max(stamps) + 1.0  # no odometry after it will come: the latest by stamp is held
+    seq_events.append(LaserScan(tail, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0))
+    pairs = list(pair_in_log_order(seq_events))
+    assert [s.stamp for s, _ in pairs] == [e.stamp for e in seq_events if isinstance(e, LaserScan)]
+    assert [o.x for _, o in pairs[:-1]] == [p.x for p in _buffer_pairs(events, 0)]
+    assert pairs[-1][1].x == pytest.approx(0.1 * stamps.index(max(stamps)))
+
+
+def test_offline_pairing_without_odometry_gives_none() -> None:
+    scans = [LaserScan(0.1 * k, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0) for k in range(250)]
+    pairs = list(pair_in_log_order(scans))
+    assert len(pairs) == 250 and all(o is None for _, o in pairs)

@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from slam_bench.core import wire
+
 DOMAIN = 84
 DURATION_S = 2.0
 
@@ -84,7 +86,7 @@ def test_odom_to_base_link_is_the_sequence_odometry(received, synthetic) -> None
     assert len(tfs) == len(odom) > 50
     for t, o in zip(tfs, odom):
         assert (t.header.frame_id, t.child_frame_id) == ("odom", "base_link")
-        assert t.header.stamp.sec * 1_000_000_000 + t.header.stamp.nanosec == round(o.stamp * 1e9)
+        assert t.header.stamp.sec * 1_000_000_000 + t.header.stamp.nanosec == wire.stamp_to_ns(o.stamp)
         tr = t.transform
         assert (tr.translation.x, tr.translation.y, tr.translation.z) == pytest.approx((o.x, o.y, 0.0), abs=1e-12)
         assert tr.rotation.x == tr.rotation.y == 0.0
@@ -102,7 +104,7 @@ def test_base_link_to_laser_is_the_static_laser_pose(received, synthetic) -> Non
     t = static[0]
     assert t.header.frame_id == "base_link"
     assert t.child_frame_id == first_scan.frame_id == received["scan"][0].header.frame_id
-    assert t.header.stamp.sec * 1_000_000_000 + t.header.stamp.nanosec == round(first_scan.stamp * 1e9)
+    assert t.header.stamp.sec * 1_000_000_000 + t.header.stamp.nanosec == wire.stamp_to_ns(first_scan.stamp)
     lp = seq.laser_pose
     assert (t.transform.translation.x, t.transform.translation.y) == pytest.approx((lp.x, lp.y), abs=1e-12)
     assert _yaw(t.transform.rotation) == pytest.approx(lp.yaw, abs=1e-12)
@@ -114,7 +116,7 @@ def test_scans_are_the_sequence_scans(received, synthetic) -> None:
     scans = list(open_sequence(synthetic.bag, preset="mit_stata").scans())
     assert len(received["scan"]) > 50
     for msg, scan in zip(received["scan"], scans):
-        assert msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec == round(scan.stamp * 1e9)
+        assert msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec == wire.stamp_to_ns(scan.stamp)
         assert msg.angle_min == pytest.approx(scan.angle_min, rel=1e-6)
         assert msg.angle_increment == pytest.approx(scan.angle_increment, rel=1e-6)
         assert msg.range_max == pytest.approx(scan.range_max, rel=1e-6)

@@ -3,6 +3,8 @@ so the composition convention is written once: compose(a, b) is "b expressed in 
 moved into the world", i.e. a ⊕ b."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from slam_bench.core.types import Pose2D
@@ -47,9 +49,13 @@ def as_pose(a: np.ndarray) -> Pose2D:
 
 
 def yaw_to_quaternion(yaw: np.ndarray | float) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """(qz, qw) of a rotation about z; qx = qy = 0."""
+    """(qz, qw) of a rotation about z; qx = qy = 0. A Python float stays a float (math, as
+    every message converter and file writer uses it), an array stays an array."""
+    if isinstance(yaw, (float, int)):
+        return math.sin(yaw / 2.0), math.cos(yaw / 2.0)
     return np.sin(np.asarray(yaw) / 2.0), np.cos(np.asarray(yaw) / 2.0)
 
 
 def quaternion_to_yaw(qx: float, qy: float, qz: float, qw: float) -> float:
-    return float(np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)))
+    """Yaw of a quaternion (its rotation about z; roll and pitch are ignored in 2D)."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))

@@ -9,11 +9,11 @@ Intensities are dropped: no metric here uses them.
 """
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from slam_bench.core.geometry import quaternion_to_yaw
 from slam_bench.core.types import LaserScan, OdomSample, Trajectory
 from slam_bench.datasets.tfchain import norm_frame, stamp_seconds
 
@@ -25,23 +25,8 @@ PATH = "nav_msgs/msg/Path"
 TF_TYPES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
 
 
-def split_stamp(stamp: float) -> tuple[int, int]:
-    """(sec, nanosec) of float seconds without going through stamp * 1e9, whose float64
-    rounding at Unix-epoch magnitudes is ~100 ns; this keeps the stamp to float precision."""
-    sec = math.floor(stamp)
-    nanosec = int(round((stamp - sec) * 1e9))
-    if nanosec >= 1_000_000_000:
-        sec, nanosec = sec + 1, nanosec - 1_000_000_000
-    return int(sec), nanosec
-
-
-def stamp_ns(stamp: float) -> int:
-    sec, nanosec = split_stamp(stamp)
-    return sec * 1_000_000_000 + nanosec
-
-
 def yaw_of(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return quaternion_to_yaw(q.x, q.y, q.z, q.w)
 
 
 def first_echoes(msg: Any) -> np.ndarray:

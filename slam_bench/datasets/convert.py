@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from slam_bench.core.types import LaserScan, Sequence
-from slam_bench.datasets.bagmsg import stamp_ns
+from slam_bench.core.wire import stamp_to_ns
 from slam_bench.datasets.msgbuild import Msgs
 from slam_bench.errors import InputError
 
@@ -88,7 +88,7 @@ def convert_to_bag(seq: Sequence, out: Path | str, storage: str = "mcap") -> Con
             bag_t: int | None = None
             prev_stamp: float | None = None
             for ev in seq.events():
-                ns = stamp_ns(ev.stamp)
+                ns = stamp_to_ns(ev.stamp)
                 if bag_t is None:  # static extrinsics and the reference first, at the start
                     lp = seq.laser_pose
                     static = m.tf([m.transform(ev.stamp, BASE_FRAME, LASER_FRAME, lp.x, lp.y, lp.yaw)])

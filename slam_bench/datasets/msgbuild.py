@@ -5,13 +5,13 @@ sec/nanosec without float rounding (bagmsg.split_stamp).
 """
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from slam_bench.core.geometry import yaw_to_quaternion
 from slam_bench.core.types import LaserScan, OdomSample
-from slam_bench.datasets.bagmsg import split_stamp
+from slam_bench.core.wire import split_stamp
 
 
 class Msgs:
@@ -35,8 +35,12 @@ class Msgs:
         t = self.t
         return t["geometry_msgs/msg/Pose"](
             position=t["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
-            orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)),
+            orientation=self._quaternion(yaw),
         )
+
+    def _quaternion(self, yaw: float) -> Any:
+        qz, qw = yaw_to_quaternion(float(yaw))
+        return self.t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=qz, w=qw)
 
     def transform(self, stamp: float, parent: str, child: str, x: float, y: float, yaw: float) -> Any:
         t = self.t
@@ -45,7 +49,7 @@ class Msgs:
             child_frame_id=child,
             transform=t["geometry_msgs/msg/Transform"](
                 translation=t["geometry_msgs/msg/Vector3"](x=x, y=y, z=0.0),
-                rotation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)),
+                rotation=self._quaternion(yaw),
             ),
         )
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
-from slam_bench.datasets.bagmsg import stamp_ns
+from slam_bench.core.wire import stamp_to_ns
 from slam_bench.datasets.msgbuild import Msgs
 
 TF2_MSG = "geometry_msgs/TransformStamped[] transforms"
@@ -59,7 +59,7 @@ def write_stata_bag(
         )
         sent_laser = False
         for ev in events:
-            ns = stamp_ns(ev.stamp)
+            ns = stamp_to_ns(ev.stamp)
             if isinstance(ev, LaserScan):
                 writer.write(c_scan, ns, ser(m.scan(ev, "base_laser_link"), "sensor_msgs/msg/LaserScan"))
                 continue

@@ -24,7 +24,9 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
+from slam_bench.core.geometry import quaternion_to_yaw
 from slam_bench.core.types import OdomSample
+from slam_bench.core.wire import stamp_from_parts
 
 Pose = tuple[float, float, float]
 _IDENTITY: Pose = (0.0, 0.0, 0.0)
@@ -49,13 +51,12 @@ def _inverse(a: Pose) -> Pose:
 def planar(transform: Any) -> Pose:
     """(x, y, yaw) of a geometry_msgs/Transform (translation + rotation quaternion)."""
     t, q = transform.translation, transform.rotation
-    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-    return (float(t.x), float(t.y), yaw)
+    return (float(t.x), float(t.y), quaternion_to_yaw(q.x, q.y, q.z, q.w))
 
 
 def stamp_seconds(stamp: Any) -> float:
     """builtin_interfaces/Time (rosbags gives ROS 1 times the same sec/nanosec shape)."""
-    return stamp.sec + stamp.nanosec * 1e-9
+    return stamp_from_parts(stamp.sec, stamp.nanosec)
 
 
 @dataclass

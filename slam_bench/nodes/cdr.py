@@ -11,11 +11,12 @@ length (with the NUL) and the bytes; a sequence is a uint32 count and the elemen
 from __future__ import annotations
 
 import functools
-import math
 import struct
 from collections.abc import Iterator
 
 import numpy as np
+
+from slam_bench.core.geometry import quaternion_to_yaw, yaw_to_quaternion
 
 _LE_HEADER = b"\x00\x01\x00\x00"
 _SCAN_FIELDS = struct.Struct("<7f")  # angle_min .. range_max
@@ -50,8 +51,7 @@ def _planar(raw: bytes, off: int, order: str) -> tuple[float, float, float, int]
     """x, y, yaw of a position/translation (3 doubles) + quaternion (4 doubles) at `off`."""
     off = _align(off, 8)
     x, y, _z, qx, qy, qz, qw = struct.unpack_from(order + "7d", raw, off)
-    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    return x, y, yaw, off + 56
+    return x, y, quaternion_to_yaw(qx, qy, qz, qw), off + 56
 
 
 def header_stamp_ns(raw: bytes) -> int:
@@ -116,7 +116,7 @@ def odometry(stamp_ns: int, frame_id: str, child_frame_id: str, x: float, y: flo
              yaw: float) -> bytes:
     """nav_msgs/Odometry with a planar pose, zero covariances and zero twist."""
     return b"".join((_LE_HEADER, _stamp(stamp_ns), _strings(8, (frame_id, child_frame_id), 8),
-                     _POSE.pack(x, y, 0.0, 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)),
+                     _POSE.pack(x, y, 0.0, 0.0, 0.0, *yaw_to_quaternion(yaw)),
                      _ODOM_TAIL))
 
 
@@ -124,7 +124,7 @@ def tf_message(stamp_ns: int, parent: str, child: str, x: float, y: float, yaw: 
     """tf2_msgs/TFMessage holding one planar transform parent -> child."""
     return b"".join((_LE_HEADER, b"\x01\x00\x00\x00", _stamp(stamp_ns),
                      _strings(12, (parent, child), 8),
-                     _POSE.pack(x, y, 0.0, 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))))
+                     _POSE.pack(x, y, 0.0, 0.0, 0.0, *yaw_to_quaternion(yaw))))
 
 
 def laser_scan(stamp_ns: int, frame_id: str, angle_min: float, angle_max: float,

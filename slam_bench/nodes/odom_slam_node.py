@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 from slam_bench.nodes.slam_node import run_slam_node
-from slam_bench.slam.odom_slam import DEFAULTS, from_params
+from slam_bench.slam.core_params import known_only
+from slam_bench.slam.odom_slam import DEFAULTS, OdomSlam
 
 
 def main() -> None:
-    run_slam_node("odom_slam", from_params, DEFAULTS)
+    run_slam_node("odom_slam", lambda p: OdomSlam(known_only(p, DEFAULTS)), DEFAULTS)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,6 @@ probabilities the SLAM published, which "trinary" would collapse to three values
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
@@ -32,6 +31,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Int64
 
+from slam_bench.core.geometry import yaw_to_quaternion
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.errors import ConfigError
@@ -100,8 +100,9 @@ class RecorderNode(Node):
         self.stamps.append(t)
         self.xy.append((p.x, p.y))
         self.yaw.append(p.yaw)
+        qz, qw = yaw_to_quaternion(float(p.yaw))
         self.stream.write(f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d} {p.x!r} {p.y!r} 0 0 0 "
-                          f"{math.sin(p.yaw / 2.0)!r} {math.cos(p.yaw / 2.0)!r}\n")
+                          f"{qz!r} {qw!r}\n")
 
     def _on_map(self, msg: OccupancyGridMsg) -> None:
         from slam_bench.metrics.maps import write_map

@@ -7,7 +7,6 @@ costs ~100 µs per LaserScan and far more per OccupancyGrid.
 from __future__ import annotations
 
 import array
-import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -16,7 +15,8 @@ from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan as LaserScanMsg
 
-from slam_bench.core.geometry import quaternion_to_yaw
+from slam_bench.core import wire
+from slam_bench.core.geometry import quaternion_to_yaw, yaw_to_quaternion
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.errors import ConfigError
@@ -26,27 +26,25 @@ MESSAGE_POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry")
 
 
 def stamp_to_msg(stamp: float) -> Time:
-    """Float seconds -> builtin_interfaces/Time (rounded to the nanosecond, never negative)."""
-    ns = max(0, int(round(stamp * 1e9)))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    """Float seconds -> builtin_interfaces/Time (to the nanosecond, never negative)."""
+    sec, nanosec = divmod(stamp_to_ns(stamp), wire.NS_PER_S)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def stamp_to_ns(stamp: float) -> int:
-    """The integer key a stamp round-trips to through a message header."""
-    return max(0, int(round(stamp * 1e9)))
+    """The integer key a stamp round-trips to through a message header (never negative)."""
+    return max(0, wire.stamp_to_ns(stamp))
 
 
 def msg_to_ns(t: Time) -> int:
-    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+    return int(t.sec) * wire.NS_PER_S + int(t.nanosec)
 
 
-def ns_to_stamp(ns: int) -> float:
-    """Integer ns -> float seconds, rounded exactly as msg_to_stamp rounds a header stamp."""
-    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+ns_to_stamp = wire.ns_to_stamp
 
 
 def msg_to_stamp(t: Time) -> float:
-    return int(t.sec) + int(t.nanosec) * 1e-9
+    return wire.stamp_from_parts(t.sec, t.nanosec)
 
 
 def scan_to_msg(scan: LaserScan, frame_id: str | None = None) -> LaserScanMsg:
@@ -81,8 +79,7 @@ def set_pose(pose: Pose, x: float, y: float, yaw: float) -> None:
     pose.position.z = 0.0
     pose.orientation.x = 0.0
     pose.orientation.y = 0.0
-    pose.orientation.z = math.sin(yaw / 2.0)
-    pose.orientation.w = math.cos(yaw / 2.0)
+    pose.orientation.z, pose.orientation.w = yaw_to_quaternion(float(yaw))
 
 
 def pose_from_msg(pose: Pose) -> Pose2D:

@@ -12,21 +12,26 @@ from typing import Any
 from slam_bench.core.geometry import as_array, as_pose, compose
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.mapper import LogOddsMapper
 
 DEFAULTS: dict[str, Any] = {
-    "resolution": 0.05,
-    "max_range": 0.0,  # 0 = no-return beams clear nothing (the mapper's None)
+    "resolution": 0.05,  # m per cell
+    "max_range": 0.0,  # m; 0 = no-return beams clear nothing (the mapper's None)
+    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
 }
 
 
 class OdomSlam:
     """SlamCore: pose = odometry pose, map = log-odds mapping along it."""
 
-    def __init__(self, resolution: float = 0.05, laser_pose: Pose2D = Pose2D(0.0, 0.0, 0.0),
-                 max_range: float | None = None) -> None:
-        self.mapper = LogOddsMapper(resolution=resolution, max_range=max_range)
-        self.laser_pose = as_array(laser_pose)
+    def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        p = merge_params("odom_slam", DEFAULTS, params, kwargs)
+        self.params = p
+        max_range = float(p["max_range"])
+        self.mapper = LogOddsMapper(resolution=float(p["resolution"]),
+                                    max_range=max_range if max_range > 0 else None)
+        self.laser_pose = as_array(p["laser_pose"])
         self.pose = Pose2D(0.0, 0.0, 0.0)
         self.stamp = 0.0
 
@@ -40,14 +45,3 @@ class OdomSlam:
 
     def occupancy_grid(self) -> OccupancyGrid:
         return self.mapper.to_occupancy_grid(self.stamp)
-
-
-def from_params(params: dict[str, Any]) -> OdomSlam:
-    """Build the core from the ROS parameters (see nodes/slam_node.py for the common ones)."""
-    lp = params.get("laser_pose", [0.0, 0.0, 0.0])
-    max_range = float(params.get("max_range", 0.0))
-    return OdomSlam(
-        resolution=float(params.get("resolution", 0.05)),
-        laser_pose=Pose2D(float(lp[0]), float(lp[1]), float(lp[2])),
-        max_range=max_range if max_range > 0 else None,
-    )

@@ -16,8 +16,10 @@ from pathlib import Path
 
 import numpy as np
 from rosbags.rosbag1 import Writer
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
+
+from slam_bench.core.geometry import yaw_to_quaternion
 
 SCAN_TOPIC = "/base_scan"
 TF_TOPIC = "/tf"
@@ -112,7 +114,8 @@ class _Messages:
         return bytes(self._store.serialize_ros1(msg, msgtype))
 
     def _quat(self, yaw: float):
-        return self.Quaternion(x=0.0, y=0.0, z=float(np.sin(yaw / 2)), w=float(np.cos(yaw / 2)))
+        qz, qw = yaw_to_quaternion(float(yaw))
+        return self.Quaternion(x=0.0, y=0.0, z=qz, w=qw)
 
     def _tf(self, ns: int, parent: str, child: str, x: float, y: float, yaw: float) -> bytes:
         self._tf_seq += 1

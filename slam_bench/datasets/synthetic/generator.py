@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slam_bench.core.geometry import compose
+from slam_bench.core.geometry import compose, yaw_to_quaternion
 from slam_bench.datasets.hashing import sha256_file
 from slam_bench.datasets.synthetic import map_image
 from slam_bench.datasets.synthetic.bag_writer import ScanGeometry, write_bag
@@ -187,8 +187,9 @@ def _tum(stamps_ns: np.ndarray, poses: np.ndarray) -> str:
     lines = ["# ground truth: base_link in the floor plan (map) frame; t x y z qx qy qz qw"]
     for ns, (x, y, yaw) in zip(stamps_ns, poses):
         ns = int(ns)
+        qz, qw = yaw_to_quaternion(float(yaw))
         lines.append(f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d} {x:.6f} {y:.6f} 0.000000 "
-                     f"0.000000 0.000000 {math.sin(yaw / 2):.9f} {math.cos(yaw / 2):.9f}")
+                     f"0.000000 0.000000 {qz:.9f} {qw:.9f}")
     return "\n".join(lines) + "\n"
 
 
