@@ -83,14 +83,8 @@ class LogOddsMapper:
 
     def integrate(self, laser_pose: Pose2D, scan: LaserScan) -> None:
         """Integrate one scan taken from `laser_pose` (laser frame in the map frame)."""
-        beams = split_beams(scan, max_range=self.max_range)
-        p = as_array(laser_pose)
-        ends = [beams.hits]
-        is_hit = [np.ones(len(beams.hits), dtype=np.bool_)]
-        if self.max_range is not None and len(beams.no_return_dirs):
-            ends.append(beams.no_return_dirs * self.max_range)
-            is_hit.append(np.zeros(len(beams.no_return_dirs), dtype=np.bool_))
-        self.integrate_points(p, np.concatenate(ends, axis=0), np.concatenate(is_hit))
+        rays = split_beams(scan, max_range=self.max_range).rays(self.max_range)
+        self.integrate_points(as_array(laser_pose), rays.ends, rays.is_hit)
 
     def integrate_points(self, laser_pose: np.ndarray, ends_laser: np.ndarray,
                          is_hit: np.ndarray) -> None:

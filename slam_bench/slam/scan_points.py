@@ -22,6 +22,26 @@ class Beams:
     hit_ranges: np.ndarray
     no_return_dirs: np.ndarray
 
+    def rays(self, max_range: float | None) -> Rays:
+        """The rays a mapper integrates: one per hit, plus one per no-return beam capped at
+        `max_range` (clearing, marking nothing occupied); None = no-return beams clear nothing."""
+        if max_range is None or not len(self.no_return_dirs):
+            return Rays(self.hits, self.hit_ranges, np.ones(len(self.hits), dtype=np.bool_))
+        m = len(self.no_return_dirs)
+        return Rays(np.concatenate([self.hits, self.no_return_dirs * max_range], axis=0),
+                    np.concatenate([self.hit_ranges, np.full(m, float(max_range))]),
+                    np.concatenate([np.ones(len(self.hits), dtype=np.bool_),
+                                    np.zeros(m, dtype=np.bool_)]))
+
+
+@dataclass(frozen=True)
+class Rays:
+    """Ray ends in the laser frame (n, 2), their lengths, and True where a ray ends in a hit."""
+
+    ends: np.ndarray
+    lengths: np.ndarray
+    is_hit: np.ndarray
+
 
 def split_beams(scan: LaserScan, min_range: float = 0.0, max_range: float | None = None) -> Beams:
     """Valid returns within [max(range_min, min_range), min(range_max, max_range)) as hits;

@@ -110,17 +110,10 @@ class TinySlam:
         return np.array([x, y, math.atan2(math.sin(th), math.cos(th))])
 
     def _integrate(self, laser: np.ndarray, beams: Beams) -> None:
-        ends = [beams.hits]
-        ranges = [beams.hit_ranges]
-        is_hit = [np.ones(len(beams.hits), dtype=np.bool_)]
-        if self.max_range is not None and len(beams.no_return_dirs):
-            ends.append(beams.no_return_dirs * self.max_range)
-            ranges.append(np.full(len(beams.no_return_dirs), self.max_range))
-            is_hit.append(np.zeros(len(beams.no_return_dirs), dtype=np.bool_))
-        ends_a = np.concatenate(ends, axis=0)
+        rays = beams.rays(self.max_range)
+        ends_a, ranges_a, is_hit_a = rays.ends, rays.lengths, rays.is_hit
         if len(ends_a) == 0:
             return
-        ranges_a = np.concatenate(ranges)
         # the ray of a hit runs half a hole beyond it: that end must fit in the grid too
         ext = ends_a * ((ranges_a + 0.5 * float(self.params["hole_width"])) / ranges_a)[:, None]
         c, s = math.cos(laser[2]), math.sin(laser[2])
@@ -130,7 +123,7 @@ class TinySlam:
         tk.update_map(
             self.grid, self.touched, self.inv_res, self.origin_x, self.origin_y,
             float(laser[0]), float(laser[1]), float(laser[2]), np.ascontiguousarray(ends_a),
-            np.ascontiguousarray(ranges_a), np.concatenate(is_hit),
+            np.ascontiguousarray(ranges_a), is_hit_a,
             float(self.params["hole_width"]), int(self.params["quality"]),
         )
 
