@@ -11,11 +11,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from slam_bench.core.types import Pose2D
+from slam_bench.datasets.open import open_sequence
 from slam_bench.errors import SlamBenchError
 from slam_bench.orchestration.config import SequenceConfig
 from slam_bench.orchestration.run_spec import SequenceSpec
 from slam_bench.results import layout
-
 
 
 @dataclass
@@ -76,11 +77,11 @@ def _prepare_synthetic(cfg: SequenceConfig, output_dir: Path) -> PreparedSequenc
     inputs = [files["bag"], reference, floorplan, files["floorplan_pgm"]]
     if relations:
         inputs.append(relations)
-    return _finish(cfg, files["bag"], inputs, reference, relations, floorplan)
+    seq = open_sequence(files["bag"], **cfg.reader_options())
+    return _finish(cfg, files["bag"], inputs, reference, relations, floorplan, seq.laser_pose)
 
 
 def _prepare_recorded(cfg: SequenceConfig, output_dir: Path) -> PreparedSequence:
-    from slam_bench.datasets.open import open_sequence
     from slam_bench.errors import InputError
 
     assert cfg.path is not None
@@ -107,11 +108,11 @@ def _prepare_recorded(cfg: SequenceConfig, output_dir: Path) -> PreparedSequence
         str(seq.meta.floorplan) if seq.meta.floorplan else None)
     inputs = [str(cfg.path)] + [p for p in (reference, relations, floorplan) if p]
     inputs += [str(p) for p in found]  # files the reader pulled in beside it
-    return _finish(cfg, str(cfg.path), inputs, reference, relations, floorplan)
+    return _finish(cfg, str(cfg.path), inputs, reference, relations, floorplan, seq.laser_pose)
 
 
 def _finish(cfg: SequenceConfig, path: str, inputs: list[str], reference: str | None,
-            relations: str | None, floorplan: str | None) -> PreparedSequence:
+            relations: str | None, floorplan: str | None, laser_pose: Pose2D) -> PreparedSequence:
     from slam_bench.datasets.hashing import source_files
 
     unique = list(dict.fromkeys(str(Path(p).resolve()) for p in inputs))
@@ -124,6 +125,7 @@ def _finish(cfg: SequenceConfig, path: str, inputs: list[str], reference: str | 
         relations=relations,
         floorplan=floorplan,
         input_sha256={s["path"]: s["sha256"] for s in sources},
+        laser_pose=(float(laser_pose.x), float(laser_pose.y), float(laser_pose.yaw)),
     )
     return PreparedSequence(
         name=cfg.name, spec=spec, sources=sources, has_reference=reference is not None,

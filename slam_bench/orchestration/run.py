@@ -90,7 +90,10 @@ def _child_env(spec: RunSpec) -> dict[str, str]:
 
 
 def _laser_pose(spec: RunSpec) -> list[float]:
-    """The laser's pose on the base, which the SLAM gets as the laser_pose parameter."""
+    """The laser's pose on the base, which the SLAM gets as the laser_pose parameter: as
+    prepared, or read from the sequence for a spec built without it."""
+    if spec.sequence.laser_pose is not None:
+        return [float(v) for v in spec.sequence.laser_pose]
     from slam_bench.datasets.open import open_sequence
 
     seq = open_sequence(spec.sequence.path, **spec.sequence.reader_options)

@@ -29,6 +29,8 @@ class SequenceSpec:
     relations: str | None = None  # Kümmerle relations file
     floorplan: str | None = None  # map YAML of the ground-truth floor plan
     input_sha256: dict[str, str] = field(default_factory=dict)  # path -> sha256
+    # base -> laser [x, y, yaw] as read when the sequence was prepared; None = read it per run
+    laser_pose: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
