@@ -200,17 +200,16 @@ def test_run_index_resume_rules(tmp_path: Path) -> None:
     ok = RunResult("s", "a", 1, layout.STATUS_OK, None, str(run_dir),
                    metrics={"ate_rmse": 0.12}, resources={"cpu_seconds": 1.5}, wall_time_s=3.0)
     index.record(ok, "h1", inputs, started_at=time.time(), domain_id=52)
-    got = index.reusable("s", "a", 1, "h1", inputs)
+    got = index.reusable("s", "a", 1, "h1")
     assert got is not None and got.metrics == {"ate_rmse": 0.12} and got.wall_time_s == 3.0
-    assert index.reusable("s", "a", 1, "h2", inputs) is None  # config changed
-    assert index.reusable("s", "a", 1, "h1", {"/x/seq.bag": "d" * 64}) is None  # input changed
-    assert index.reusable("s", "a", 2, "h1", inputs) is None  # never ran
+    assert index.reusable("s", "a", 1, "h2") is None  # config changed
+    assert index.reusable("s", "a", 2, "h1") is None  # never ran
     bad = RunResult("s", "a", 1, layout.STATUS_FAILED, "SLAM exited with code 3", str(run_dir))
     index.record(bad, "h1", inputs)
-    assert index.reusable("s", "a", 1, "h1", inputs) is None  # failed runs are rerun
+    assert index.reusable("s", "a", 1, "h1") is None  # failed runs are rerun
     index.record(ok, "h1", inputs)
     (run_dir / layout.RUN_JSON).unlink()
-    assert index.reusable("s", "a", 1, "h1", inputs) is None  # folder gone: rerun
+    assert index.reusable("s", "a", 1, "h1") is None  # folder gone: rerun
     index.close()
     again = RunIndex(tmp_path / layout.RUN_INDEX_DB)  # persisted, in WAL mode
     assert [r["status"] for r in again.all()] == ["ok"]

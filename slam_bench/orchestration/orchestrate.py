@@ -99,8 +99,7 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
     to_run: list[MatrixEntry] = []
     try:
         for entry in entries:
-            reused = index.reusable(*entry.key, entry.spec.config_hash,
-                                    entry.spec.sequence.input_sha256) if resume else None
+            reused = index.reusable(*entry.key, entry.spec.config_hash) if resume else None
             if reused is not None:
                 book.add(entry, reused, reused=True)
                 progress.done(entry, reused, note="reused (--resume)")

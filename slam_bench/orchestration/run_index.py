@@ -96,15 +96,14 @@ class RunIndex:
                 " ORDER BY sequence, algorithm, iteration").fetchall()
         return [r for k in keys if (r := self.get(*k)) is not None]
 
-    def reusable(self, sequence: str, algorithm: str, iteration: int, config_hash: str,
-                 input_sha256: dict[str, str]) -> RunResult | None:
-        """The stored result if the run finished ok from the same config and inputs."""
+    def reusable(self, sequence: str, algorithm: str, iteration: int,
+                 config_hash: str) -> RunResult | None:
+        """The stored result if the run finished ok with the same config hash, which covers
+        the input digests too (matrix.run_hash), and its folder is still there."""
         rec = self.get(sequence, algorithm, iteration)
         if rec is None or rec["status"] != layout.STATUS_OK:
             return None
         if rec["config_hash"] != config_hash:
-            return None
-        if sorted(rec["input_sha256"].values()) != sorted(input_sha256.values()):
             return None
         if not (Path(rec["dir"]) / layout.RUN_JSON).is_file():
             return None
