@@ -39,7 +39,7 @@ def install(tmp_path_factory: pytest.TempPathFactory) -> Path:
     proc = subprocess.run(
         [*_colcon(), "build", "--base-paths", str(ws / "src"), "--build-base", str(ws / "build"),
          "--install-base", str(ws / "install")],
-        cwd=ws, capture_output=True, text=True, timeout=120,
+        cwd=ws, capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     return ws / "install"

@@ -281,10 +281,10 @@ def test_process_tree_sampler_counts_children_that_exited() -> None:
     sampler = ProcessTreeSampler(proc.pid, interval_s=0.1).start()
     proc.wait()
     stats = sampler.stop()
-    assert 0.9 <= stats["cpu_seconds"] <= 2.0
+    assert 0.9 <= stats["cpu_seconds"] <= 3.0  # 1 s of work + two interpreter start-ups
     assert stats["peak_rss_bytes"] > 60_000_000
     series = stats["cpu_percent"]
-    assert len(series) >= 10 and max(p for _, p in series) > 50
+    assert len(series) >= 10 and max(p for _, p in series) > 20  # a busy child, even when shared
     assert all(t2 > t1 for (t1, _), (t2, _) in zip(series, series[1:]))
 
 

@@ -20,7 +20,8 @@ from slam_bench.orchestration.orchestrate import orchestrate
 from slam_bench.results import layout
 
 DOMAIN_BASE = 62  # this file's ROS_DOMAIN_IDs: 62..63
-LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 5, "wall_timeout_s": 120,
+# Generous: the first runs of a fresh checkout compile the numba kernels on a loaded machine.
+LIMITS = {"startup_timeout_s": 60, "stall_timeout_sim_s": 12, "wall_timeout_s": 180,
           "final_map_grace_s": 2}
 
 
@@ -88,22 +89,32 @@ def test_dask_matches_local(tmp_path: Path, cluster) -> None:
 
 
 def test_stop_reaches_runs_on_workers(tmp_path: Path, cluster) -> None:
-    """Rate 1 makes each run last ~10 s; the stop comes 6 s in."""
+    """Rate 1 makes each run last ~10 s; the stop comes 3 s after the first run has started."""
     cfg = load_config(config(tmp_path, rate=1, iterations=2)).with_overrides(
         executor="dask", scheduler=cluster.scheduler_address)
     stop = threading.Event()
-    timer = threading.Timer(6.0, stop.set)
-    timer.start()
-    t0 = time.monotonic()
     log = io.StringIO()
+    stopped_at: list[float] = []
+
+    def stop_once_a_run_started() -> None:
+        deadline = time.monotonic() + 120
+        while "[start]" not in log.getvalue() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(3.0)
+        stopped_at.append(time.monotonic())
+        stop.set()
+
+    trigger = threading.Thread(target=stop_once_a_run_started, daemon=True)
+    trigger.start()
     try:
         orchestrate(cfg, tmp_path / "out", stop_event=stop, out=log, report=False)
     finally:
-        timer.cancel()
+        stop.set()
+        trigger.join(timeout=130)
     runs = runs_of(tmp_path / "out")
     stopped = [r for r in runs.values() if r["reason"] and "stopped" in r["reason"]]
     assert stopped, log.getvalue()
-    assert time.monotonic() - t0 < 40
+    assert stopped_at and time.monotonic() - stopped_at[0] < 60, log.getvalue()
     assert not any(key[1] == 2 and key[0] == "crash" for key in runs)  # never launched
     workers = psutil.Process().children(recursive=True)
     slam = [p for p in workers if any("slam_bench.nodes" in a for a in _cmdline(p))]

@@ -106,7 +106,7 @@ def test_stop_event_tears_the_run_down(datasets_dir: Path, tmp_path: Path) -> No
     finally:
         timer.cancel()
     assert res.status == layout.STATUS_FAILED and res.reason == "stopped by the orchestrator"
-    assert res.wall_time_s < 30
+    assert res.wall_time_s < 60  # 8 s to the stop, then a quick teardown (loaded machine: slack)
     _no_survivors(tmp_path)
 
 

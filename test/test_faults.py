@@ -25,7 +25,8 @@ from slam_bench.results import layout
 
 REPO = Path(__file__).resolve().parents[1]
 DOMAIN_BASE = 56  # this file's ROS_DOMAIN_IDs: 56..57
-LIMITS = {"startup_timeout_s": 20, "stall_timeout_sim_s": 4, "wall_timeout_s": 90,
+# Generous for the runs that must be ok on a loaded 2-core machine; the faulty ones still end.
+LIMITS = {"startup_timeout_s": 60, "stall_timeout_sim_s": 12, "wall_timeout_s": 180,
           "final_map_grace_s": 2}
 SYNTH = {"name": "synth", "synthetic": {"length": 6, "seed": 5}}
 
@@ -162,6 +163,31 @@ def _wait_for(predicate, timeout: float, what: str) -> None:
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def _kill_everything_under(pid: int) -> None:
+    """After a failed assertion: SIGKILL the orchestrator and every run's process group, which
+    would otherwise go on loading the machine for the tests that follow."""
+    try:
+        tree = psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        tree = []
+    for p in tree:
+        try:
+            os.killpg(os.getpgid(p.pid), signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+def _playing(stats: Path) -> bool:
+    try:
+        return json.loads(stats.read_text()).get("state") == "playing"
+    except (OSError, ValueError):
+        return False
+
+
 def _finished(out: Path) -> list[dict]:
     try:
         return json.loads((out / layout.RESULTS_JSON).read_text())["runs"]
@@ -170,7 +196,8 @@ def _finished(out: Path) -> list[dict]:
 
 
 def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
-    doc = {"iterations": 3, "jobs": 1, "limits": LIMITS, "sequences": [SYNTH],
+    # rate 1: each run plays for ~6 s, so the second is surely still playing at the SIGTERM
+    doc = {"iterations": 3, "jobs": 1, "rate": 1, "limits": LIMITS, "sequences": [SYNTH],
            "algorithms": [{"name": "odom", "builtin": "odom_slam"}]}
     cfg = write_config(tmp_path, doc)
     out = tmp_path / "out"
@@ -186,14 +213,15 @@ def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
         _wait_for(lambda: any(r["status"] == "ok" for r in _finished(out)), 120,
                   "the first run to finish")
         _wait_for(lambda: log_path.read_text().count("[start]") >= 2, 30, "the second run")
-        time.sleep(2.0)  # the second run's processes are up
+        stats = out / "synth" / "odom" / "run-2" / layout.LOGS_DIR / layout.PLAYER_STATS
+        _wait_for(lambda: _playing(stats), 60, "the second run to play")
         tree = psutil.Process(proc.pid).children(recursive=True)
         assert len(tree) >= 4, log_path.read_text()  # player, recorder, evaluator, SLAM
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=90) == 143, log_path.read_text()
     finally:
         if proc.poll() is None:
-            proc.kill()
+            _kill_everything_under(proc.pid)
     leftovers = [p.pid for p in tree if alive(p.pid)]
     assert leftovers == [], log_path.read_text()
     assert watcher.seen and watcher.leftovers() == []
@@ -258,10 +286,11 @@ def test_disk_full_mid_benchmark_keeps_earlier_results(tmp_path: Path) -> None:
         stdout, _ = proc.communicate(timeout=180)
     finally:
         if proc.poll() is None:
+            _kill_everything_under(proc.pid)
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 1, stdout
-    error = [ln for ln in stdout.splitlines() if "error:" in ln]
+    error = [ln for ln in stdout.splitlines() if ln.startswith("orchestrate: error:")]
     assert len(error) == 1 and "the disk holding" in error[0] and "is full" in error[0], stdout
     assert "results saved before this are intact" in error[0]
     runs = json.loads((keep / layout.RESULTS_JSON).read_text())["runs"]

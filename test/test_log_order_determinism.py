@@ -32,7 +32,9 @@ N_SCANS = 150
 LIMITS = Limits(startup_timeout_s=60, stall_timeout_sim_s=20, wall_timeout_s=240, final_map_grace_s=5)
 # A map after every scan: the node then works on after publishing a scan's pose, so the next
 # scan and the odometry sent before it often reach it together (the case that went wrong).
-PARAMETERS = {"map_publish_period_s": 0.0}
+# odom_wait_s: a scan is processed without its paired odometry only after the odometry stream
+# has been quiet this long; a loaded CI machine can pause a process for half a second.
+PARAMETERS = {"map_publish_period_s": 0.0, "odom_wait_s": 3.0}
 
 
 def _stamps() -> list[float]:

@@ -35,7 +35,7 @@ def monitored_run(tmp_path_factory: pytest.TempPathFactory):
                                   reader_options={"preset": "mit_stata"},
                                   reference=str(synth.ground_truth_tum)),
             algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
-            iteration=1, output_dir=str(out), domain_id=DOMAIN, rate=2.0,
+            iteration=1, output_dir=str(out), domain_id=DOMAIN, rate=1.0,
             limits=Limits(startup_timeout_s=60, wall_timeout_s=180, final_map_grace_s=5))
         result = execute_run(spec)
     finally:

@@ -30,7 +30,8 @@ def run(synthetic, tmp_path_factory: pytest.TempPathFactory):
         sequence=SequenceSpec(name="synthetic", path=str(synthetic.bag),
                               reader_options={"preset": "mit_stata"},
                               reference=str(synthetic.ground_truth_tum)),
-        algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
+        algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam"),
+                                parameters={"odom_wait_s": 3.0}),  # exactness, even when loaded
         iteration=1, output_dir=str(out), domain_id=20, rate=0.0,
         limits=Limits(startup_timeout_s=30, wall_timeout_s=120, final_map_grace_s=5),
     )

@@ -22,7 +22,8 @@
 - Starts once the SLAM's /scan subscription is matched (polling, no fixed sleep); then waits
   a bounded while (--soft-wait) for the /odom subscription, the pose publisher and the
   "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
-  so no early message is lost.
+  so no early message is lost; once the pose publisher is seen, for those nodes' "ready" up to
+  --startup-timeout.
 - Stall: no pose or map for --stall-timeout-sim seconds of sim time (or, in lockstep, of wall
   time) ends the playback with state "stalled".
 - End: a latched std_msgs/String on /slam_bench/player/status, JSON {state, scans_published,
@@ -274,9 +275,15 @@ class Playback:
             n.poses.matched,
             lambda: wanted <= n.ready,
         ]
-        while not all(c() for c in checks) and time.monotonic() < soft_deadline:
+        while not all(c() for c in checks) and time.monotonic() < deadline:
             if self.stop.is_set():
                 return False
+            # Past the soft wait, keep waiting only for our own nodes to match a pose publisher
+            # that exists: they will (discovery can take seconds on a loaded machine), and
+            # poses sent before they do are lost. A SLAM without /odom or a pose publisher yet
+            # is not waited for.
+            if time.monotonic() >= soft_deadline and not (n.poses.matched() and not wanted <= n.ready):
+                break
             time.sleep(0.01)
         missing = [i for i, c in enumerate(checks) if not c()]
         if missing:
