@@ -6,12 +6,12 @@ in log order; odom_slam's trajectory is exactly the paired odometry."""
 from __future__ import annotations
 
 import itertools
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from room_scans import simulate
+from backwards_log import N_SCANS, write_clf
+from backwards_log import stamps as _stamps
 
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
 from slam_bench.core.wire import as_received
@@ -28,43 +28,12 @@ from slam_bench.results import layout
 from slam_bench.slam.odom_pairing import OdomBuffer, pair_in_log_order
 
 DOMAINS = {("hector_slam", 1): 46, ("hector_slam", 2): 47, ("odom_slam", 1): 48}  # this file's
-N_SCANS = 150
 LIMITS = Limits(startup_timeout_s=60, stall_timeout_sim_s=20, wall_timeout_s=240, final_map_grace_s=5)
 # A map after every scan: the node then works on after publishing a scan's pose, so the next
 # scan and the odometry sent before it often reach it together (the case that went wrong).
 # odom_wait_s: a scan is processed without its paired odometry only after the odometry stream
 # has been quiet this long; a loaded CI machine can pause a process for half a second.
 PARAMETERS = {"map_publish_period_s": 0.0, "odom_wait_s": 3.0}
-
-
-def _stamps() -> list[float]:
-    """10 Hz with steps back in time: some to between the two previous stamps, some further."""
-    out = []
-    for k in range(N_SCANS):
-        t = 1000.0 + 0.1 * k
-        if k % 7 == 3:
-            t -= 0.16  # 0.06 s before the previous scan, after the one before it
-        elif k % 11 == 6:
-            t -= 0.27  # before the two previous scans
-        out.append(round(t, 6))
-    return out
-
-
-def write_clf(path: Path) -> Path:
-    """ODOM + FLASER pairs (same stamp, same raw odometry) in log order; odometry smooth in log
-    order, drifting from the true path the scans are simulated from."""
-    lines = []
-    for k, t in enumerate(_stamps()):
-        x, y = -2.5 + 0.027 * k, -0.3 + 0.4 * math.sin(k / 25.0)
-        yaw = 0.3 * math.sin(k / 40.0)
-        ox, oy, oyaw = 1.04 * x, y + 0.002 * k, yaw + 0.0015 * k
-        scan = simulate((x, y, yaw), n_beams=181, fov=math.pi, noise=0.01, seed=k)
-        ranges = " ".join(f"{r:.3f}" for r in scan.ranges)
-        pose = f"{ox:.6f} {oy:.6f} {oyaw:.6f}"
-        lines.append(f"ODOM {pose} 0 0 0 {t:.6f} nohost {t:.6f}")
-        lines.append(f"FLASER 181 {ranges} {pose} {pose} {t:.6f} nohost {t:.6f}")
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 @pytest.fixture(scope="module")

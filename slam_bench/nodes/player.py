@@ -314,7 +314,11 @@ class Playback:
             if window_start is None:
                 window_start = ev.stamp + a.start_offset
                 window_end = None if a.duration is None else window_start + a.duration
-            if ev.stamp < window_start:
+            # The window in log order: it opens at the first event stamped at or after
+            # window_start and closes at the first one stamped after window_end. In between,
+            # everything plays as logged, also events whose stamps go back (intel-raw-part),
+            # as in a whole replay.
+            if clock0 is None and ev.stamp < window_start:
                 if isinstance(ev, OdomSample):
                     pre_window_odom = ev
                 continue

@@ -2,8 +2,8 @@
 
 Topics: /base_scan (sensor_msgs/LaserScan, frame base_laser_link), /tf (tf2_msgs/TFMessage:
 odom_combined -> base_link at the odometry rate, base_link -> base_laser_link at 10 Hz) and
-/base_odometry/odom (nav_msgs/Odometry). rosbags' ROS 1 typestore has no tf2_msgs, so the type
-is registered from its message text; the bag then carries the definition like a real one.
+/base_odometry/odom (nav_msgs/Odometry). The type store is stata_bag's (ROS 1 Noetic plus
+tf2_msgs registered from its message text), so the bag carries the definition like a real one.
 Messages are written in stamp order (odometry and tf before a scan with the same stamp), with
 the record time equal to the header stamp, so replaying by record time is replaying by stamp.
 """
@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 from rosbags.rosbag1 import Writer
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from slam_bench.core.geometry import yaw_to_quaternion
+from slam_bench.datasets.stata_bag import ros1_typestore
 
 SCAN_TOPIC = "/base_scan"
 TF_TOPIC = "/tf"
@@ -27,7 +27,6 @@ ODOM_TOPIC = "/base_odometry/odom"
 ODOM_FRAME = "odom_combined"
 BASE_FRAME = "base_link"
 LASER_FRAME = "base_laser_link"
-TF_MSGDEF = "geometry_msgs/TransformStamped[] transforms\n"
 
 
 @dataclass(frozen=True)
@@ -38,13 +37,6 @@ class ScanGeometry:
     scan_time: float
     range_min: float
     range_max: float
-
-
-def ros1_typestore() -> Typestore:
-    """Noetic typestore plus tf2_msgs/TFMessage."""
-    store = get_typestore(Stores.ROS1_NOETIC)
-    store.register(get_types_from_msg(TF_MSGDEF, "tf2_msgs/msg/TFMessage"))
-    return store
 
 
 def write_bag(path: Path, geometry: ScanGeometry, scans: Iterator[tuple[int, np.ndarray]],
