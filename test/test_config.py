@@ -110,6 +110,7 @@ def test_typo_names_key_section_and_suggestion(tmp_path: Path) -> None:
     ("jobs", "two", "jobs must be a positive integer"),
     ("rate", -1, "rate must be >= 0"),
     ("executor", "slurm", "executor must be one of local, dask"),
+    ("dask_results", "rsync", "dask_results must be one of auto, shared, copy"),
     ("domain_base", 101, "exceeds the highest safe ROS_DOMAIN_ID"),
     ("sequences", [], "'sequences' must be a non-empty list"),
 ])

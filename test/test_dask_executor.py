@@ -1,10 +1,12 @@
 """The Dask executor on a loopback LocalCluster: the same matrix gives the same statuses and
 (within run-to-run variation) the same metrics as the local executor; a stop reaches the runs
-on the workers; a worker that cannot see the output folder says so."""
+on the workers; a worker that cannot see the output folder sends the run folder back (or, with
+dask_results: shared, fails the run saying so)."""
 from __future__ import annotations
 
 import io
 import json
+import tempfile
 import threading
 import time
 from dataclasses import replace
@@ -128,19 +130,87 @@ def _cmdline(p: psutil.Process) -> list[str]:
         return []
 
 
-def test_worker_without_the_output_folder_fails_the_run(tmp_path: Path, cluster) -> None:
-    from distributed import Client
-
-    from slam_bench.orchestration.executor_dask import remote_execute
+def _unmounted_spec(tmp_path: Path):
+    """A run whose output folder this machine (the worker) does not have."""
     from slam_bench.orchestration.matrix import expand
     from slam_bench.orchestration.prepare import prepare_sequence
 
     cfg = load_config(config(tmp_path))
     prepared = {s.name: prepare_sequence(s, tmp_path / "out") for s in cfg.sequences}
     spec = expand(cfg, prepared, tmp_path / "elsewhere" / "out")[0].spec
-    spec = replace(spec, output_dir=str(tmp_path / "not-mounted" / "synth" / "odom" / "run-1"),
+    return replace(spec, output_dir=str(tmp_path / "not-mounted" / "synth" / "odom" / "run-1"),
                    domain_id=DOMAIN_BASE)
+
+
+def test_worker_without_the_output_folder_fails_the_run_when_shared_is_required(
+        tmp_path: Path, cluster) -> None:
+    from distributed import Client
+
+    from slam_bench.orchestration.executor_dask import Delivery, remote_execute
+
+    spec = _unmounted_spec(tmp_path)
     with Client(cluster) as client:
-        result = client.submit(remote_execute, spec, None, pure=False).result(timeout=60)
-    assert result.status == "failed"
-    assert "not reachable from Dask worker" in result.reason
+        answer = client.submit(remote_execute, spec, None, Delivery("shared"),
+                               pure=False).result(timeout=60)
+    assert answer.archive is None
+    assert answer.result.status == "failed"
+    assert "not reachable from Dask worker" in answer.result.reason
+
+
+def test_worker_without_the_output_folder_sends_the_run_back(tmp_path: Path, cluster) -> None:
+    """auto: the marker is not visible there, so the worker runs in a folder of its own and
+    returns the run folder packed; unpacked where the run belongs, it is a whole run."""
+    from distributed import Client
+
+    from slam_bench.orchestration.executor_dask import Delivery, remote_execute
+    from slam_bench.orchestration.run_transfer import unpack_run
+
+    spec = _unmounted_spec(tmp_path)
+    before = set(Path(tempfile.gettempdir()).glob("slam_bench-worker-run-*"))
+    with Client(cluster) as client:
+        answer = client.submit(remote_execute, spec, None,
+                               Delivery("auto", ".dask-share-none", "token"),
+                               pure=False).result(timeout=180)
+    assert answer.result.status == "ok", answer.result.reason
+    assert answer.result.dir == spec.output_dir and answer.archive
+    assert not Path(spec.output_dir).exists()  # nothing was written there by the worker
+    unpack_run(answer.archive, Path(spec.output_dir))
+    run = Path(spec.output_dir)
+    for name in (layout.RUN_JSON, layout.TRAJECTORY, layout.FINAL_MAP_YAML, layout.FINAL_MAP_PGM,
+                 layout.METRICS_JSON, layout.RESOURCES_JSON, layout.MAP_GIF):
+        assert (run / name).is_file(), name
+    assert json.loads((run / layout.METRICS_JSON).read_text())["ate_rmse"] < 0.5
+    assert set(Path(tempfile.gettempdir()).glob("slam_bench-worker-run-*")) == before
+
+
+def test_copy_mode_through_orchestrate_matches_in_place(tmp_path: Path, cluster) -> None:
+    """dask_results: copy gathers every run folder into the output folder with the same
+    statuses as the shared-folder runs of test_dask_matches_local's matrix (one iteration)."""
+    cfg = load_config(config(tmp_path, iterations=1, dask_results="copy")).with_overrides(
+        executor="dask", scheduler=cluster.scheduler_address)
+    log = io.StringIO()
+    assert orchestrate(cfg, tmp_path / "out", out=log, report=False) == 0, log.getvalue()
+    runs = runs_of(tmp_path / "out")
+    assert runs["odom", 1]["status"] == "ok" and runs["crash", 1]["status"] == "failed"
+    for (alg, k), r in runs.items():
+        assert r["dir"] == f"synth/{alg}/run-{k}"  # relative to the output folder
+        assert (tmp_path / "out" / r["dir"] / layout.RUN_JSON).is_file()
+    assert not list((tmp_path / "out").glob(".dask-share-*"))
+
+
+def test_worker_that_sees_the_output_folder_writes_in_place(tmp_path: Path, cluster) -> None:
+    from distributed import Client
+
+    from slam_bench.orchestration.executor_dask import Delivery, remote_execute
+    from slam_bench.orchestration.run_transfer import write_share_marker
+
+    spec = _unmounted_spec(tmp_path)
+    root = tmp_path / "not-mounted"
+    root.mkdir()
+    marker, token = write_share_marker(root)
+    with Client(cluster) as client:
+        answer = client.submit(remote_execute, spec, None, Delivery("auto", marker, token),
+                               pure=False).result(timeout=180)
+    assert answer.result.status == "ok", answer.result.reason
+    assert answer.archive is None
+    assert (Path(spec.output_dir) / layout.RUN_JSON).is_file()

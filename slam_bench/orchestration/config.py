@@ -21,6 +21,7 @@ from slam_bench.errors import ConfigError
 from slam_bench.orchestration.run_spec import Limits
 
 EXECUTORS = ("local", "dask")
+DASK_RESULTS = ("auto", "shared", "copy")  # how run folders reach the output folder
 POSE_TYPES = ("PoseStamped", "PoseWithCovarianceStamped", "Odometry", "tf")
 ATE_ALIGNMENTS = ("se2", "none")
 MAP_METRICS = ("occupied_proportion", "corners", "enclosed_areas")
@@ -30,8 +31,8 @@ DOMAIN_BASE_ENV = "SLAM_BENCH_DOMAIN_BASE"
 DEFAULT_DOMAIN_BASE = 10
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")  # used as a folder name
 
-TOP_KEYS = ("iterations", "jobs", "rate", "executor", "scheduler", "domain_base", "limits",
-            "metrics", "sequences", "algorithms")
+TOP_KEYS = ("iterations", "jobs", "rate", "executor", "scheduler", "dask_results", "domain_base",
+            "limits", "metrics", "sequences", "algorithms")
 LIMIT_KEYS = ("startup_timeout_s", "stall_timeout_sim_s", "wall_timeout_s", "final_map_grace_s")
 SEQUENCE_KEYS = ("name", "path", "synthetic", "preset", "topics", "frames", "reference",
                  "relations", "floorplan", "start_offset", "duration")
@@ -95,6 +96,7 @@ class BenchmarkConfig:
     rate: float = 0.0
     executor: str = "local"
     scheduler: str | None = None
+    dask_results: str = "auto"
     domain_base: int = DEFAULT_DOMAIN_BASE
     limits: Limits = field(default_factory=Limits)
     metrics: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -133,6 +135,7 @@ class BenchmarkConfig:
             "rate": self.rate,
             "executor": self.executor,
             "scheduler": self.scheduler,
+            "dask_results": self.dask_results,
             "domain_base": self.domain_base,
             "limits": {k: getattr(self.limits, k) for k in LIMIT_KEYS},
             "metrics": self.metrics,
@@ -191,6 +194,7 @@ def parse_config(data: Any, base_dir: Path, label: str = "config",
         executor=_choice(top.get("executor", "dask" if top.get("scheduler") else "local"),
                          EXECUTORS, label, "executor"),
         scheduler=_opt_str(top.get("scheduler"), label, "scheduler"),
+        dask_results=_choice(top.get("dask_results", "auto"), DASK_RESULTS, label, "dask_results"),
         domain_base=domain_base,
         limits=_limits(top.get("limits"), label),
         metrics=_metrics(top.get("metrics"), label),

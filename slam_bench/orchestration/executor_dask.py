@@ -2,9 +2,13 @@
 
 Each run is one task, `execute_run(spec)` on a worker. What the workers need:
 - slam_bench installed in the same version (the task is pickled by reference);
-- the inputs and the output folder at the same paths as on this machine: a shared
-  filesystem. Workers write each run folder in place; nothing is copied back. A worker that
-  cannot see the output folder or the input fails that run with a reason saying so.
+- the inputs at the same paths as on this machine (a worker that cannot see one fails that
+  run with a reason saying so);
+- the output folder: with `dask_results: auto` (default) a worker that sees it (tested with a
+  marker file, see run_transfer.py) writes the run folder in place, and one that does not
+  runs in a temporary folder of its own and sends the run folder back in its task result,
+  which this client unpacks into the output folder. `shared` requires the shared folder (a
+  run on a worker without it fails), `copy` always sends the folders back.
 Domain ids: this client keeps a pool of base .. base + (total worker threads) - 1 and gives
 every task a free one when it submits it, so no two runs in flight ever share an id, whatever
 worker they land on. It therefore assumes it is the only client submitting runs to the
@@ -16,13 +20,17 @@ Without --scheduler a LocalCluster (processes, one thread each, jobs workers) is
 from __future__ import annotations
 
 import os
+import shutil
 import signal
+import tarfile
+import tempfile
 import threading
 import time
 import uuid
 from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,17 +40,60 @@ from slam_bench.orchestration.domains import DomainPool
 from slam_bench.orchestration.executor_local import OnResult, OnStart
 from slam_bench.orchestration.matrix import MatrixEntry, failed_result, with_domain
 from slam_bench.orchestration.run_spec import RunResult, RunSpec
+from slam_bench.orchestration.run_transfer import (
+    pack_run,
+    remove_share_marker,
+    sees_folder,
+    unpack_run,
+    write_share_marker,
+)
 
 POLL_S = 0.5
 STOP_GRACE_S = 120.0  # after a stop, how long to wait for the workers' teardown
 
 
-def remote_execute(spec: RunSpec, stop_name: str | None = None) -> RunResult:
+@dataclass(frozen=True)
+class Delivery:
+    """How a worker gets its run folder to the output folder (see the module docstring)."""
+
+    mode: str = "auto"  # config.DASK_RESULTS
+    marker: str | None = None  # name of the share marker in the output folder
+    token: str | None = None
+
+
+@dataclass(frozen=True)
+class RemoteRun:
+    """A task's answer: the result (dir = the run's place in the client's output folder) and,
+    when the run did not write there itself, its folder packed."""
+
+    result: RunResult
+    archive: bytes | None = None
+
+
+def remote_execute(spec: RunSpec, stop_name: str | None = None,
+                   delivery: Delivery = Delivery()) -> RemoteRun:
     """What a worker runs: execute_run with a stop event mirrored from the client's Event."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    missing = _unreachable(spec)
+    root = _results_root(spec)
+    in_place = delivery.mode == "shared" or (
+        delivery.mode == "auto" and delivery.marker is not None and delivery.token is not None
+        and sees_folder(root, delivery.marker, delivery.token))
+    missing = _unreachable(spec, check_output=in_place)
     if missing is not None:
-        return failed_result(spec, missing)
+        return RemoteRun(failed_result(spec, missing))
+    if in_place:
+        return RemoteRun(_execute(spec, stop_name))
+    local_root = Path(tempfile.mkdtemp(prefix="slam_bench-worker-run-"))
+    try:
+        local_dir = local_root / Path(spec.output_dir).relative_to(root)
+        result = _execute(replace(spec, output_dir=str(local_dir)), stop_name)
+        archive = pack_run(local_dir) if local_dir.is_dir() else None
+        return RemoteRun(replace(result, dir=spec.output_dir), archive)
+    finally:
+        shutil.rmtree(local_root, ignore_errors=True)
+
+
+def _execute(spec: RunSpec, stop_name: str | None) -> RunResult:
     from slam_bench.orchestration.run import execute_run
 
     stop = threading.Event()
@@ -59,14 +110,19 @@ def remote_execute(spec: RunSpec, stop_name: str | None = None) -> RunResult:
         finished.set()
 
 
-def _unreachable(spec: RunSpec) -> str | None:
+def _results_root(spec: RunSpec) -> Path:
+    return Path(spec.output_dir).parents[2]  # OUT/<sequence>/<algorithm>/run-<k>
+
+
+def _unreachable(spec: RunSpec, check_output: bool) -> str | None:
     import socket
 
     host = socket.gethostname()
-    results_root = Path(spec.output_dir).parents[2]
-    if not results_root.is_dir():
+    results_root = _results_root(spec)
+    if check_output and not results_root.is_dir():
         return (f"output folder {results_root} is not reachable from Dask worker {host}"
-                " (the dask executor needs a filesystem shared with the workers)")
+                " (dask_results: shared needs a filesystem shared with the workers;"
+                " auto or copy sends run folders back)")
     if not Path(spec.sequence.path).exists():
         return f"input {spec.sequence.path} is not reachable from Dask worker {host}"
     return None
@@ -89,20 +145,29 @@ def _watch_stop(client: Any, name: str, stop: threading.Event,
 class DaskExecutor:
     """Same contract as LocalExecutor.run; runs go wherever the scheduler puts them."""
 
-    def __init__(self, scheduler: str | None, domain_base: int, local_jobs: int = 2) -> None:
+    def __init__(self, scheduler: str | None, domain_base: int, local_jobs: int = 2,
+                 results: str = "auto") -> None:
         self.scheduler = scheduler
         self.domain_base = domain_base
         self.local_jobs = local_jobs
+        self.results = results
 
     def run(self, entries: Sequence[MatrixEntry], on_start: OnStart, on_result: OnResult,
             stop_event: threading.Event) -> None:
+        if not entries:
+            return
+        root = _results_root(entries[0].spec)
+        marker = write_share_marker(root) if self.results == "auto" else None
+        delivery = Delivery(self.results, *(marker or (None, None)))
         client, cluster = self._connect()
         try:
-            self._run(client, entries, on_start, on_result, stop_event)
+            self._run(client, entries, on_start, on_result, stop_event, delivery)
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
+            if marker is not None:
+                remove_share_marker(root, marker[0])
 
     def _connect(self) -> tuple[Any, Any]:
         from distributed import Client, LocalCluster
@@ -119,7 +184,7 @@ class DaskExecutor:
             raise ConfigError(f"--scheduler {self.scheduler}: cannot connect ({exc})") from None
 
     def _run(self, client: Any, entries: Sequence[MatrixEntry], on_start: OnStart,
-             on_result: OnResult, stop_event: threading.Event) -> None:
+             on_result: OnResult, stop_event: threading.Event, delivery: Delivery) -> None:
         """Submit while domains are free; on a stop (or a failing callback) tell the workers
         and wait for their runs to tear down before returning, so none is orphaned."""
         from distributed import Event, wait
@@ -150,7 +215,7 @@ class DaskExecutor:
                         stop_event.set()
                         break
                     future = client.submit(remote_execute, with_domain(entry.spec, domain),
-                                           stop_name, pure=False,
+                                           stop_name, delivery, pure=False,
                                            key=f"{entry.label}-{uuid.uuid4().hex[:8]}")
                     in_flight[future] = (entry, domain, time.time())
                 if stop_event.is_set():
@@ -198,13 +263,20 @@ def _workers_ignore_sigint() -> Iterator[None]:
 
 
 def _outcome(future: Any, entry: MatrixEntry, domain: int) -> RunResult:
-    """The task's RunResult; a task error or a lost worker becomes a failed run."""
+    """The task's RunResult, its run folder unpacked into place when it was sent back; a task
+    error or a lost worker becomes a failed run. A folder that cannot be written raises (a
+    full disk stops the benchmark, as with the local executor)."""
     spec = with_domain(entry.spec, domain)
     if future.status == "finished":
-        result = future.result()
-        if isinstance(result, RunResult):
-            return result
-        return failed_result(spec, f"dask task returned {type(result).__name__}, not RunResult")
+        answer = future.result()
+        if not isinstance(answer, RemoteRun):
+            return failed_result(spec, f"dask task returned {type(answer).__name__}, not RemoteRun")
+        if answer.archive is not None:
+            try:
+                unpack_run(answer.archive, Path(spec.output_dir))
+            except (ValueError, tarfile.TarError) as exc:
+                return failed_result(spec, f"run folder sent back by the worker is unusable: {exc}")
+        return answer.result
     if future.status == "cancelled":
         return failed_result(spec, "dask task cancelled (no teardown within the grace period)")
     try:

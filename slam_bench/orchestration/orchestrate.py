@@ -145,7 +145,8 @@ def _executor(config: BenchmarkConfig) -> Any:
     if config.executor == "dask":
         from slam_bench.orchestration.executor_dask import DaskExecutor
 
-        return DaskExecutor(config.scheduler, config.domain_base, local_jobs=config.jobs)
+        return DaskExecutor(config.scheduler, config.domain_base, local_jobs=config.jobs,
+                            results=config.dask_results)
     from slam_bench.orchestration.executor_local import LocalExecutor
 
     return LocalExecutor(config.jobs, config.domain_base)
