@@ -246,6 +246,34 @@ def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
     assert run1_json.stat().st_mtime_ns == mtime  # the reused run was not touched
 
 
+def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> None:
+    """SIGKILL leaves the orchestrator no chance to tear down; the parent-death signal every
+    run process is started with (processes.py) must end them anyway."""
+    doc = {"iterations": 1, "jobs": 1, "rate": 1, "limits": LIMITS, "sequences": [SYNTH],
+           "algorithms": [{"name": "odom", "builtin": "odom_slam"}]}
+    cfg = write_config(tmp_path, doc)
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
+                             "--output", str(out), "--no-report"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=env, cwd=REPO, start_new_session=True)
+    tree: list[psutil.Process] = []
+    try:
+        stats = out / "synth" / "odom" / "run-1" / layout.LOGS_DIR / layout.PLAYER_STATS
+        _wait_for(lambda: _playing(stats), 90, "the run to play")
+        tree = psutil.Process(proc.pid).children(recursive=True)
+        assert len(tree) >= 4  # player, recorder, evaluator, SLAM
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        _wait_for(lambda: not any(alive(p.pid) for p in tree), 20,
+                  "the run's processes to die with the orchestrator")
+    finally:
+        _kill_everything_under(proc.pid)
+        for p in tree:
+            if alive(p.pid):
+                os.killpg(os.getpgid(p.pid), signal.SIGKILL)
+
+
 def test_disk_full_mid_benchmark_keeps_earlier_results(tmp_path: Path) -> None:
     """The output folder is a 400 MiB tmpfs in a private mount namespace; once the first run
     has finished the test fills it. The orchestrator must stop with a clear error, exit 1,

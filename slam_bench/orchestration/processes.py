@@ -6,10 +6,15 @@ figures need even for a process that has already exited (a sampler cannot see it
 Its ru_maxrss is kept in run.json for reference only: Linux starts it from the parent's RSS at
 fork, so it is not the child's own peak (resources.py measures that). Popen is only used to
 spawn; its returncode is set from our own wait4.
+
+Each child is also started with a parent-death signal (util-linux `setpriv --pdeathsig KILL`,
+which then execs the command): if the orchestrator (or the Dask worker) is killed outright and
+cannot tear its runs down, the kernel kills their processes instead of leaving them running.
 """
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -19,6 +24,21 @@ from pathlib import Path
 from slam_bench.errors import RunError
 
 SHM_DIR = Path("/dev/shm")
+SETPRIV = shutil.which("setpriv")  # util-linux (Priority: required on Debian)
+
+
+def _spawn_argv(argv: list[str], env: dict[str, str], cwd: Path | None) -> list[str]:
+    """argv behind a parent-death signal where setpriv exists; the command is checked here, so
+    a missing executable is still an error at start rather than an exit code of setpriv."""
+    exe = argv[0]
+    if os.sep in exe:
+        path = Path(cwd or ".") / exe
+        found = path if path.is_file() and os.access(path, os.X_OK) else None
+    else:
+        found = shutil.which(exe, path=env.get("PATH", os.defpath))
+    if found is None:
+        raise FileNotFoundError(2, "No such file or directory (or not executable)", exe)
+    return [SETPRIV, "--pdeathsig", "KILL", "--", *argv] if SETPRIV else list(argv)
 
 
 @dataclass
@@ -53,8 +73,8 @@ class ManagedProcess:
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             try:
                 self.popen = subprocess.Popen(
-                    self.argv, stdin=subprocess.DEVNULL, stdout=out, stderr=err, env=self.env,
-                    cwd=self.cwd, start_new_session=True, close_fds=True,
+                    _spawn_argv(self.argv, self.env, self.cwd), stdin=subprocess.DEVNULL, stdout=out, stderr=err,
+                    env=self.env, cwd=self.cwd, start_new_session=True, close_fds=True,
                 )
             except OSError as exc:
                 raise RunError(f"cannot start {self.name} ({self.argv[0]}): {exc.strerror}") from None
