@@ -42,6 +42,9 @@ def summarize(values: Iterable[float | None], n_total: int | None = None,
     mean = float(arr.mean())
     if n < 2:
         return Summary(1, total, mean, None, None, None, level, tuple(vals))
+    # Identical runs (deterministic SLAMs) give a std of rounding noise (3e-17): that is 0.
+    if np.all(arr == arr[0]):
+        return Summary(n, total, vals[0], 0.0, vals[0], vals[0], level, tuple(vals))
     std = float(arr.std(ddof=1))
     half = float(_st.t.ppf(0.5 + level / 2.0, df=n - 1)) * std / math.sqrt(n)
     return Summary(n, total, mean, std, mean - half, mean + half, level, tuple(vals))
