@@ -6,14 +6,10 @@ be what rclpy would serialize."""
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from player_probe import play_and_listen
 
 from slam_bench.core import wire
 
@@ -35,45 +31,18 @@ def _yaw(q) -> float:
 @pytest.fixture(scope="module")
 def received(synthetic):
     """Everything the player published on /tf, /tf_static and /scan during a 2 s playback."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import LaserScan
     from tf2_msgs.msg import TFMessage
 
     from slam_bench.nodes import qos
 
-    env = {**os.environ, "ROS_DOMAIN_ID": str(DOMAIN), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
-    node = rclpy.create_node("player_tf_test", context=ctx)
-    got: dict[str, list] = {"tf": [], "tf_static": [], "scan": []}
-    node.create_subscription(TFMessage, "/tf", got["tf"].append, qos.sensor_qos())
-    node.create_subscription(TFMessage, "/tf_static", got["tf_static"].append, qos.latched_qos())
-    node.create_subscription(LaserScan, "/scan", got["scan"].append, qos.sensor_qos())
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "slam_bench.nodes.player", "--sequence", str(synthetic.bag),
-         "--reader-options", '{"preset": "mit_stata"}', "--rate", "4", "--duration", str(DURATION_S),
-         "--soft-wait", "1", "--startup-timeout", "30"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 60
-        while proc.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:  # what is still in flight
-            executor.spin_once(timeout_sec=0.05)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, 9)
-        out = proc.communicate()[0].decode(errors="replace")
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-    assert proc.returncode == 0, out
-    return got
+    return play_and_listen(
+        ["--sequence", str(synthetic.bag), "--reader-options", '{"preset": "mit_stata"}',
+         "--rate", "4", "--duration", str(DURATION_S), "--soft-wait", "1",
+         "--startup-timeout", "30"], DOMAIN,
+        {"tf": ("/tf", TFMessage, qos.sensor_qos()),
+         "tf_static": ("/tf_static", TFMessage, qos.latched_qos()),
+         "scan": ("/scan", LaserScan, qos.sensor_qos())}, timeout_s=60)
 
 
 def test_odom_to_base_link_is_the_sequence_odometry(received, synthetic) -> None:

@@ -4,14 +4,10 @@ odometry just before the window goes out first, and --rate is never exceeded."""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
 from backwards_log import stamps, write_clf
+from player_probe import play_and_listen
 
 from slam_bench.core import wire
 from slam_bench.core.types import LaserScan, OdomSample
@@ -23,10 +19,8 @@ START_OFFSET_S, DURATION_S, RATE = 3.0, 6.0, 2.0
 
 @pytest.fixture(scope="module")
 def played(tmp_path_factory: pytest.TempPathFactory):
-    """(the log, what a subscriber got on /scan and /odom, the player's statistics)."""
-    import rclpy
+    """(the log, the stamps (ns) a subscriber got on /scan and /odom, the player's statistics)."""
     from nav_msgs.msg import Odometry
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import LaserScan as LaserScanMsg
 
     from slam_bench.nodes import qos
@@ -34,41 +28,15 @@ def played(tmp_path_factory: pytest.TempPathFactory):
     folder = tmp_path_factory.mktemp("window")
     log = write_clf(folder / "backwards.clf")
     stats_path = folder / "player.stats.json"
-    env = {**os.environ, "ROS_DOMAIN_ID": str(DOMAIN), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
-    node = rclpy.create_node("player_window_test", context=ctx)
-    got: dict[str, list[int]] = {"scan": [], "odom": []}
-    stamp_ns = lambda m: m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec  # noqa: E731
-    node.create_subscription(LaserScanMsg, "/scan", lambda m: got["scan"].append(stamp_ns(m)),
-                             qos.sensor_qos())
-    node.create_subscription(Odometry, "/odom", lambda m: got["odom"].append(stamp_ns(m)),
-                             qos.sensor_qos())
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "slam_bench.nodes.player", "--sequence", str(log),
-         "--rate", str(RATE), "--start-offset", str(START_OFFSET_S), "--duration", str(DURATION_S),
-         "--soft-wait", "1", "--startup-timeout", "60", "--stall-timeout-sim", "1000",
-         "--stats-out", str(stats_path)],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 90
-        while proc.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:  # what is still in flight
-            executor.spin_once(timeout_sec=0.05)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, 9)
-        out = proc.communicate()[0].decode(errors="replace")
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-    assert proc.returncode == 0, out
-    return list(open_sequence(log).events()), got, json.loads(stats_path.read_text())
+    got = play_and_listen(
+        ["--sequence", str(log), "--rate", str(RATE), "--start-offset", str(START_OFFSET_S),
+         "--duration", str(DURATION_S), "--soft-wait", "1", "--startup-timeout", "60",
+         "--stall-timeout-sim", "1000", "--stats-out", str(stats_path)], DOMAIN,
+        {"scan": ("/scan", LaserScanMsg, qos.sensor_qos()),
+         "odom": ("/odom", Odometry, qos.sensor_qos())})
+    stamps_ns = {key: [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in msgs]
+                 for key, msgs in got.items()}
+    return list(open_sequence(log).events()), stamps_ns, json.loads(stats_path.read_text())
 
 
 def _window(events: list) -> tuple[list, OdomSample | None]:
