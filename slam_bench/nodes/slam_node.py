@@ -30,7 +30,7 @@ nothing in the harness depends on which algorithm it is. It must:
 
 The built-in SLAMs all run through `run_slam_node` below: it declares ROS parameters from
 the core's defaults, subscribes `/scan` and `/odom`, interpolates odometry at the scan stamp
-(between the samples next to the scan in log order, where stamps go back: see OdomBuffer),
+(between the samples next to the scan in log order, where stamps go back: see slam/odom_pairing.py),
 calls `core.process(scan, odom_pose)`, publishes a PoseStamped (frame `map`, the scan's stamp)
 on `/slam/pose` for every scan, and `/map` every `map_publish_period_s` of sim time (by scan
 stamps) and once more when the player announces the end.
