@@ -51,7 +51,12 @@ def test_child_dies_when_its_parent_is_killed_outright(tmp_path: Path) -> None:
                             env={**os.environ, "PYTHONPATH": str(REPO)}, start_new_session=True)
     child = int(proc.stdout.readline())
     try:
-        assert psutil.pid_exists(child)
+        # setpriv sets the signal, then execs the command: wait for the exec, or a parent killed
+        # within that first millisecond (which a loaded CI machine stretches) races it.
+        deadline = time.monotonic() + 10
+        while psutil.Process(child).cmdline()[:1] != ["sleep"]:
+            assert time.monotonic() < deadline, psutil.Process(child).cmdline()
+            time.sleep(0.01)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
         deadline = time.monotonic() + 10

@@ -10,6 +10,7 @@ spawn; its returncode is set from our own wait4.
 Each child is also started with a parent-death signal (util-linux `setpriv --pdeathsig KILL`,
 which then execs the command): if the orchestrator (or the Dask worker) is killed outright and
 cannot tear its runs down, the kernel kills their processes instead of leaving them running.
+(Not covered: the orchestrator dying in the millisecond between a spawn and setpriv's prctl.)
 """
 from __future__ import annotations
 
