@@ -28,9 +28,11 @@ def played(tmp_path_factory: pytest.TempPathFactory):
     folder = tmp_path_factory.mktemp("window")
     log = write_clf(folder / "backwards.clf")
     stats_path = folder / "player.stats.json"
+    # --soft-wait 3: the /odom subscription must be matched before the pre-window odometry goes
+    # out (there is no pose publisher here, so the player waits all of it).
     got = play_and_listen(
         ["--sequence", str(log), "--rate", str(RATE), "--start-offset", str(START_OFFSET_S),
-         "--duration", str(DURATION_S), "--soft-wait", "1", "--startup-timeout", "60",
+         "--duration", str(DURATION_S), "--soft-wait", "3", "--startup-timeout", "60",
          "--stall-timeout-sim", "1000", "--stats-out", str(stats_path)], DOMAIN,
         {"scan": ("/scan", LaserScanMsg, qos.sensor_qos()),
          "odom": ("/odom", Odometry, qos.sensor_qos())})
