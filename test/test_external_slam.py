@@ -1,12 +1,13 @@
 """A SLAM that is not built on slam_bench's node code, benchmarked through execute_run: the
 contract (topics, sim time, a pose as nav_msgs/Odometry) is all it needs. Also the failure
 paths: a crash and a SLAM that never subscribes are recorded, not raised, and leave no process.
-Real processes, real DDS (domains 21-25)."""
+Real processes, real DDS (domains 21-27, 29)."""
 from __future__ import annotations
 
 import json
 import os
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -50,6 +51,22 @@ def test_external_slam_publishing_odometry(datasets_dir: Path, tmp_path: Path) -
     assert res.metrics["ate_rmse"] is not None and res.metrics["ate_rmse"] > 0
     assert float((tmp_path / layout.RMSE_TXT).read_text()) == pytest.approx(res.metrics["ate_rmse"])
     assert list((tmp_path / layout.MAPS_DIR).glob("map_*.yaml"))
+    _no_survivors(tmp_path)
+
+
+def test_lost_first_pose_costs_the_start_up_wait_not_the_run(datasets_dir: Path,
+                                                             tmp_path: Path) -> None:
+    """Lockstep: no answer to the first scan within the start-up timeout is not yet a stall (the
+    pose may have been lost before discovery completed); the second scan gets its own chance."""
+    spec = _spec(datasets_dir, tmp_path, 29, ["--skip-first-pose"],
+                 Limits(startup_timeout_s=6, stall_timeout_sim_s=5, final_map_grace_s=2,
+                        wall_timeout_s=120))
+    res = execute_run(replace(spec, duration_s=40.0))
+    assert res.status == layout.STATUS_OK, res.reason
+    run = json.loads((tmp_path / layout.RUN_JSON).read_text())
+    assert run["player"]["scans_timed_out"] == 1
+    lines = (tmp_path / layout.TRAJECTORY).read_text().splitlines()
+    assert len(lines) == run["player"]["scans_published"] - 1 > 5
     _no_survivors(tmp_path)
 
 

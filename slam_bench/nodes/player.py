@@ -23,7 +23,7 @@
   a bounded while (--soft-wait) for the /odom subscription, the pose publisher and the
   "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
   so no early message is lost; once the pose publisher is seen, for those nodes' "ready" up to
-  --startup-timeout.
+  --startup-timeout; then --settle (0.5 s) for the SLAM's side of discovery.
 - Stall: no pose or map for --stall-timeout-sim seconds of sim time (or, in lockstep, of wall
   time) ends the playback with state "stalled".
 - End: a latched std_msgs/String on /slam_bench/player/status, JSON {state, scans_published,
@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall s for the SLAM to subscribe to /scan (and for its first pose)")
     p.add_argument("--soft-wait", type=float, default=5.0,
                    help="wall s to wait for /odom, pose and map peers once /scan is matched")
+    p.add_argument("--settle", type=float, default=0.5,
+                   help="wall s to wait after the peers are matched, before the first scan, for "
+                        "the SLAM's side of discovery (not observable from here)")
     p.add_argument("--wait-ready", default="",
                    help="comma-separated harness nodes (recorder,evaluator) whose ready topic "
                         "to wait for (soft) before playing")
@@ -177,6 +180,7 @@ class PlayerNode(Node):
             self.cond.notify_all()
 
     def _activity(self) -> None:
+        """Something the SLAM sent (or, once, the benefit of the doubt): resets stall timers."""
         self.last_activity_wall = time.monotonic()
         self.last_activity_clock = self.clock
 
@@ -289,6 +293,15 @@ class Playback:
         if missing:
             names = ["/odom subscriber", "pose publisher", f"ready of {sorted(wanted - n.ready)}"]
             n.get_logger().warning("starting without: " + ", ".join(names[i] for i in missing))
+        # Matching is seen from our side only: the SLAM's pose publisher matches our (and the
+        # recorder's) subscription when *it* has our announcement, which no API here shows. A
+        # pose it sends before that is lost, and in lockstep a lost first pose costs the whole
+        # start-up timeout and ends the run as stalled (seen in CI). Give discovery a moment.
+        settle_end = time.monotonic() + a.settle
+        while time.monotonic() < settle_end:
+            if self.stop.is_set():
+                return False
+            time.sleep(0.01)
         return True
 
     def run(self, events: Any, laser_pose: Pose2D) -> int:
@@ -336,6 +349,11 @@ class Playback:
                 timeout = a.startup_timeout if self.scans_published == 1 else a.scan_timeout
                 if not n.wait_answer(outstanding, timeout, self.stop):
                     self.scans_timed_out += 1
+                    if self.scans_published == 1:
+                        # The first pose may have been lost to discovery, not never sent: the
+                        # second scan gets its own scan_timeout before the SLAM is stalled.
+                        with n.cond:
+                            n._activity()
             if not lockstep:
                 target = wall0 + (max(ev.stamp, n.clock) - clock0) / a.rate
                 delay = target - time.monotonic()
