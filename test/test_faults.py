@@ -20,7 +20,7 @@ from orchestrate_helpers import FAULTY, pin_domains, write_config
 
 from slam_bench.orchestration.config import load_config
 from slam_bench.orchestration.orchestrate import orchestrate
-from slam_bench.orchestration.processes import shm_files_in_use
+from slam_bench.orchestration.processes import clean_fastdds_shm, shm_files_in_use
 from slam_bench.results import layout
 
 REPO = Path(__file__).resolve().parents[1]
@@ -254,6 +254,7 @@ def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> N
     cfg = write_config(tmp_path, doc)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
+    started = time.time()
     proc = subprocess.Popen([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
                              "--output", str(out), "--no-report"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, env=env, cwd=REPO, start_new_session=True)
@@ -272,6 +273,9 @@ def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> N
         for p in tree:
             if alive(p.pid):
                 os.killpg(os.getpgid(p.pid), signal.SIGKILL)
+        # Killed processes cannot remove their Fast DDS segments and the orchestrator that
+        # would have is dead too: clean up as it would (what no live process uses any more).
+        clean_fastdds_shm(started)
 
 
 def test_disk_full_mid_benchmark_keeps_earlier_results(tmp_path: Path) -> None:
