@@ -297,12 +297,7 @@ class Playback:
         # recorder's) subscription when *it* has our announcement, which no API here shows. A
         # pose it sends before that is lost, and in lockstep a lost first pose costs the whole
         # start-up timeout and ends the run as stalled (seen in CI). Give discovery a moment.
-        settle_end = time.monotonic() + a.settle
-        while time.monotonic() < settle_end:
-            if self.stop.is_set():
-                return False
-            time.sleep(0.01)
-        return True
+        return not self.stop.event.wait(a.settle)
 
     def run(self, events: Any, laser_pose: Pose2D) -> int:
         a, n = self.args, self.node

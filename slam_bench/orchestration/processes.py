@@ -74,8 +74,9 @@ class ManagedProcess:
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             try:
                 self.popen = subprocess.Popen(
-                    _spawn_argv(self.argv, self.env, self.cwd), stdin=subprocess.DEVNULL, stdout=out, stderr=err,
-                    env=self.env, cwd=self.cwd, start_new_session=True, close_fds=True,
+                    _spawn_argv(self.argv, self.env, self.cwd), stdin=subprocess.DEVNULL,
+                    stdout=out, stderr=err, env=self.env, cwd=self.cwd, start_new_session=True,
+                    close_fds=True,
                 )
             except OSError as exc:
                 raise RunError(f"cannot start {self.name} ({self.argv[0]}): {exc.strerror}") from None
