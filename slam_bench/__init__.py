@@ -17,6 +17,9 @@ function-level ones included:
                  protocol.
 - report/        the HTML report, from a results folder alone: core, datasets, metrics, results,
                  errors, protocol.
+- compare/       two results folders compared, and the regression gate on thresholds (ROS-free,
+                 apart from report/, which shows one folder alone): core, report, results,
+                 errors, protocol.
 - nodes/         ROS 2 nodes wrapping the above; the only folder that imports rclpy or ROS
                  message packages: core, datasets, metrics, slam, results, errors, protocol
                  (and monitor.py the orchestrator's registry of running benchmarks).

@@ -26,10 +26,11 @@ ALLOWED: dict[str, set[str]] = {
     "slam": {"core"} | FOUNDATION,
     "metrics": {"core", "datasets", "results"} | FOUNDATION,
     "report": {"core", "datasets", "metrics", "results"} | FOUNDATION,
+    "compare": {"core", "report", "results"} | FOUNDATION,
     "nodes": {"core", "datasets", "metrics", "slam", "results"} | FOUNDATION,
     "orchestration": {"core", "datasets", "metrics", "report", "results"} | FOUNDATION,
-    "cli": {"core", "datasets", "metrics", "report", "results", "orchestration", "slam"}
-    | FOUNDATION,
+    "cli": {"core", "datasets", "metrics", "report", "results", "orchestration", "slam",
+            "compare"} | FOUNDATION,
     "__main__": {"cli"},
 }
 # The exceptions, each for a reason: `slam-bench monitor` runs the monitor node, and the monitor

@@ -1,5 +1,6 @@
-"""`slam-bench evaluate`: the metrics of one map (and trajectory) without running anything,
-e.g. to score a map made elsewhere or to recompute a run after changing a parameter."""
+"""`slam-bench evaluate`: the metrics of a map, a trajectory or both without running anything,
+e.g. to score a map made elsewhere or to recompute a run after changing a parameter. Several
+trajectories against one reference give a table (cli/evaluate_table.py), as evo_res does."""
 from __future__ import annotations
 
 import argparse
@@ -11,8 +12,9 @@ from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", required=True, metavar="MAP", help="map_server YAML or a PGM")
-    parser.add_argument("--trajectory", metavar="EST.tum", help="estimated trajectory (TUM)")
+    parser.add_argument("--map", metavar="MAP", help="map_server YAML or a PGM")
+    parser.add_argument("--trajectory", nargs="+", metavar="EST.tum",
+                        help="estimated trajectory (TUM); several: one table row each")
     parser.add_argument("--reference", metavar="REF.tum", help="reference trajectory (TUM)")
     parser.add_argument("--relations", metavar="FILE", help="Kümmerle relations file")
     parser.add_argument(
@@ -47,9 +49,13 @@ def _params(args: argparse.Namespace) -> dict:
 def run(args: argparse.Namespace) -> int:
     from slam_bench.metrics.evaluate import evaluate_files
 
+    if args.trajectory is not None and len(args.trajectory) > 1:
+        from slam_bench.cli.evaluate_table import run_several
+
+        return run_several(args, _params(args))
     m = evaluate_files(
-        args.map, args.out, trajectory=args.trajectory, reference=args.reference,
-        relations=args.relations, params=_params(args),
+        args.map, args.out, trajectory=args.trajectory[0] if args.trajectory else None,
+        reference=args.reference, relations=args.relations, params=_params(args),
     )
     for key in ("ate_rmse", "occupied_proportion", "corners", "enclosed_areas"):
         print(f"{key}: {'n/a' if m[key] is None else m[key]}")

@@ -18,6 +18,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "synth": ("slam_bench.cli.synth_cmd", "generate the synthetic Stata-like sequence"),
     "evaluate": ("slam_bench.cli.evaluate_cmd", "compute map and trajectory metrics for files"),
     "report": ("slam_bench.cli.report_cmd", "regenerate the HTML report of a results folder"),
+    "compare": ("slam_bench.cli.compare_cmd", "compare two results folders; gate on thresholds"),
     "monitor": ("slam_bench.cli.monitor_cmd", "show the live metrics of a running benchmark"),
 }
 

@@ -7,6 +7,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from slam_bench.cli.compare_cmd import add_gate_arguments, gate
+from slam_bench.errors import ConfigError
+
 DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "config" / "default.yaml"
 
 
@@ -23,6 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
     parser.add_argument("--no-report", action="store_true", help="do not build the HTML report")
+    parser.add_argument("--baseline", type=Path, metavar="DIR",
+                        help="after the benchmark, compare with this results folder and gate on "
+                             "--thresholds (`slam-bench compare`): the exit code is the gate's")
+    add_gate_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -33,7 +40,24 @@ def run(args: argparse.Namespace) -> int:
     config = load_config(path).with_overrides(
         iterations=args.iterations, jobs=args.jobs, executor=args.executor,
         scheduler=args.scheduler)
-    return orchestrate(config, args.output, resume=args.resume, report=not args.no_report)
+    if args.baseline is not None:
+        _check_gate(args)
+    elif args.thresholds is not None:
+        raise ConfigError("--thresholds needs --baseline DIR (the results to compare with)")
+    code = orchestrate(config, args.output, resume=args.resume, report=not args.no_report)
+    if args.baseline is None or code != 0:
+        return code
+    return gate(args.baseline, args.output, args.thresholds, None)
+
+
+def _check_gate(args: argparse.Namespace) -> None:
+    """Bad gate input stops before the benchmark, not after it (exit 2)."""
+    from slam_bench.compare.outputs import check_gate_inputs
+
+    if args.baseline.resolve() == args.output.resolve():
+        raise ConfigError(f"--baseline {args.baseline}: is the --output folder, which the "
+                          "benchmark would overwrite")
+    check_gate_inputs(args.baseline, args.thresholds)
 
 
 def _packaged_default() -> Path:

@@ -37,6 +37,7 @@ DEFAULT_PARAMS: dict[str, dict[str, Any]] = {
     "rpe": {"delta": 1.0, "delta_unit": "m", "all_pairs": True, "max_gap_s": DEFAULT_MAX_GAP_S},
     "relations": {"max_gap_s": DEFAULT_MAX_GAP_S},
 }
+NO_MAP_NOTE = "no map given: no map metric"
 _TEXT_FILES = {
     "ate_rmse": layout.RMSE_TXT,
     "occupied_proportion": layout.OCCUPIED_TXT,
@@ -164,7 +165,7 @@ def _number_text(value: float | int) -> str:
 
 
 def evaluate_files(
-    map_path: Path | str,
+    map_path: Path | str | None,
     out_dir: Path | str,
     trajectory: Path | str | None = None,
     reference: Path | str | None = None,
@@ -172,21 +173,88 @@ def evaluate_files(
     params: dict | None = None,
 ) -> dict:
     """Compute every metric the inputs allow, write the text files and metrics.json into
-    out_dir, and return the metrics.json content."""
+    out_dir, and return the metrics.json content. Any of the map and the trajectory may be
+    absent, not both; a trajectory needs a reference or relations unless a map is given."""
+    p = merge_params(params)
+    _check_inputs(map_path, [trajectory] if trajectory is not None else [], reference, relations)
+    # Read everything first: a bad file stops here, before anything is written.
+    grid, ests, ref, rels = _read(map_path, [trajectory] if trajectory is not None else [],
+                                  reference, relations)
+    metrics = _compute(grid, ests[0] if ests else None, ref, rels, p)
+    _write(Path(out_dir), metrics)
+    return metrics
+
+
+def evaluate_trajectories(
+    trajectories: list[Path | str],
+    out_dir: Path | str,
+    reference: Path | str | None = None,
+    relations: Path | str | None = None,
+    map_path: Path | str | None = None,
+    params: dict | None = None,
+) -> tuple[list[tuple[str, dict]], dict | None]:
+    """Several estimates against one reference and/or relations file (as evo_res tabulates):
+    each into out_dir/<name>/ (name: the file's stem, made unique), the map (if any) once into
+    out_dir. Returns ([(name, metrics)], the map's metrics or None); every file is read first."""
+    p = merge_params(params)
+    if not trajectories:
+        raise ConfigError("evaluate: no trajectory given")
+    if reference is None and relations is None:
+        raise ConfigError("evaluate: several trajectories need a reference or relations file")
+    _check_inputs(map_path, trajectories, reference, relations)
+    grid, ests, ref, rels = _read(map_path, trajectories, reference, relations)
+    out = Path(out_dir)
+    names = unique_names(trajectories)
+    map_metrics = None
+    if grid is not None:
+        map_metrics = _compute(grid, None, None, None, p)
+    table = [(name, _compute(None, est, ref, rels, p)) for name, est in zip(names, ests)]
+    for name, metrics in table:
+        _write(out / name, metrics)
+    if map_metrics is not None:
+        _write(out, map_metrics)
+    return table, map_metrics
+
+
+def unique_names(paths: list[Path | str]) -> list[str]:
+    """Each file's stem; a repeated stem gets -2, -3, ... (a/est.tum and b/est.tum)."""
+    names: list[str] = []
+    for path in paths:
+        stem = Path(path).stem or "trajectory"
+        name, k = stem, 1
+        while name in names:
+            k += 1
+            name = f"{stem}-{k}"
+        names.append(name)
+    return names
+
+
+def _check_inputs(map_path: Path | str | None, trajectories: list, reference: Any,
+                  relations: Any) -> None:
+    if not trajectories and (reference is not None or relations is not None):
+        raise ConfigError("evaluate: a reference or relations file needs a trajectory to evaluate")
+    if map_path is None and not trajectories:
+        raise ConfigError("evaluate: nothing to evaluate: give a map and/or a trajectory")
+    if map_path is None and reference is None and relations is None:
+        raise ConfigError("evaluate: a trajectory alone has no metric: give a reference or "
+                          "relations file (or a map)")
+
+
+def _read(map_path: Path | str | None, trajectories: list, reference: Any, relations: Any
+          ) -> tuple[Any, list[Trajectory], Trajectory | None, list[Relation] | None]:
     from slam_bench.datasets.relations import read_relations
     from slam_bench.datasets.tum import read_tum
     from slam_bench.metrics.maps import load_map
 
-    p = merge_params(params)
-    if trajectory is None and (reference is not None or relations is not None):
-        raise ConfigError("evaluate: a reference or relations file needs a trajectory to evaluate")
-
-    # Read everything first: a bad file stops here, before anything is written.
-    grid = load_map(Path(map_path))
-    est = read_tum(Path(trajectory)) if trajectory is not None else None
+    grid = load_map(Path(map_path)) if map_path is not None else None
+    ests = [read_tum(Path(t)) for t in trajectories]
     ref = read_tum(Path(reference)) if reference is not None else None
     rels = read_relations(Path(relations)) if relations is not None else None
+    return grid, ests, ref, rels
 
+
+def _compute(grid: Any, est: Trajectory | None, ref: Trajectory | None,
+             rels: list[Relation] | None, p: dict[str, dict[str, Any]]) -> dict:
     notes: list[str] = []
     metrics: dict[str, Any] = {"ate_rmse": None, "ate": None, "rpe": None, "relations": None}
     if est is not None:
@@ -194,13 +262,17 @@ def evaluate_files(
             notes.append("trajectory given without a reference or relations: no trajectory metric")
         metrics.update(_trajectory_metrics(est, ref, rels, p, notes))
     map_params = {k: p[k] for k in MAP_METRICS if k in p}
-    map_values, map_parameters = _map_metrics(grid, map_params, notes)
+    if grid is not None:
+        map_values, map_parameters = _map_metrics(grid, map_params, notes)
+    else:
+        map_values, map_parameters = dict.fromkeys(MAP_METRICS), {}
+        notes.append(NO_MAP_NOTE)
     metrics.update(map_values)
 
     parameters: dict[str, Any] = {}
-    if ref is not None:
+    if est is not None and ref is not None:
         parameters["ate"], parameters["rpe"] = dict(p["ate"]), dict(p["rpe"])
-    if rels is not None:
+    if est is not None and rels is not None:
         parameters["relations"] = dict(p["relations"])
     parameters.update(map_parameters)
     metrics["parameters"] = parameters
@@ -208,7 +280,10 @@ def evaluate_files(
     for where in not_finite:  # JSON has no NaN/inf: say so rather than write a bare token
         notes.append(f"{where} was not a finite number: written as null")
     metrics["notes"] = notes
+    return metrics
 
+
+def _write(out_dir: Path, metrics: dict) -> None:
     out = ensure_dir(out_dir)
     try:
         for key, name in _TEXT_FILES.items():
@@ -219,4 +294,3 @@ def evaluate_files(
         write_json(out / layout.METRICS_JSON, metrics)  # last: its presence means "complete"
     except OSError as exc:
         raise ConfigError(f"{out}: cannot write the results ({exc.strerror or exc})") from None
-    return metrics

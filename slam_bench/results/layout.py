@@ -4,6 +4,8 @@ DIR/
   results.json                      aggregate of every run (schema below)
   runs.sqlite                       run index (status, config hash, input sha256s, metrics)
   report/index.html                 the HTML report (+ report/runs/<seq>/<alg>/run-<k>.html)
+  compare/                          `slam-bench compare`'s outputs (index.html, junit.xml,
+                                    compare.md) when this folder was the candidate
   sequences/<sequence>/             prepared inputs (e.g. the synthetic bag, floorplan.yaml/pgm,
                                     reference.tum)
   .orchestrate.lock                 flock'd by the orchestrator writing the folder (its PID)
@@ -43,6 +45,7 @@ RESULTS_JSON = "results.json"
 RUN_INDEX_DB = "runs.sqlite"
 REPORT_DIR = "report"
 SEQUENCES_DIR = "sequences"
+COMPARE_DIR = "compare"  # `slam-bench compare`'s outputs, when the candidate is this folder
 OUTPUT_LOCK = ".orchestrate.lock"  # held (flock) by the one orchestrator writing this folder
 # Sequence folders sit beside these at the top of the results folder, so no sequence may be
 # named like one of them (compared ignoring case: a case-insensitive file system would mix
@@ -50,7 +53,7 @@ OUTPUT_LOCK = ".orchestrate.lock"  # held (flock) by the one orchestrator writin
 # the harness writes starts with a dot, which a sequence name cannot.
 RESERVED_TOP_LEVEL = frozenset(n.lower() for n in (
     RESULTS_JSON, RUN_INDEX_DB, f"{RUN_INDEX_DB}-wal", f"{RUN_INDEX_DB}-shm",
-    f"{RUN_INDEX_DB}-journal", REPORT_DIR, SEQUENCES_DIR))
+    f"{RUN_INDEX_DB}-journal", REPORT_DIR, SEQUENCES_DIR, COMPARE_DIR))
 
 RUN_JSON = "run.json"
 TRAJECTORY = "trajectory.tum"

@@ -1,0 +1,77 @@
+"""The comparison as Markdown, sized for a pull-request comment: the gate's result, the gated
+checks, the headline metrics of every (sequence, algorithm), the other metrics folded away."""
+from __future__ import annotations
+
+from slam_bench.compare.comparison import FAILED, Cell, Comparison, MetricRow
+from slam_bench.compare.text import (
+    METHOD_NOTE,
+    difference,
+    headline,
+    metric_name,
+    side,
+    verdict_word,
+)
+
+__all__ = ["markdown"]
+
+_HEAD = ("sequence", "algorithm", "metric", "baseline", "candidate", "difference",
+         "significance")
+
+
+def markdown(comparison: Comparison) -> str:
+    mark = "❌" if comparison.exit_code else "✅"
+    lines = [f"## slam-bench compare: {mark} {headline(comparison)}", "",
+             f"Baseline `{comparison.baseline.root}` · candidate `{comparison.candidate.root}`"]
+    if comparison.thresholds.source is not None:
+        lines[-1] += f" · thresholds `{comparison.thresholds.source}`"
+    lines += ["", METHOD_NOTE, ""]
+    verdicts = comparison.verdicts
+    if verdicts:
+        lines += ["### Gated checks", "", _row((*_HEAD, "threshold", "result")),
+                  _row(("---",) * (len(_HEAD) + 2))]
+        failed_first = sorted(verdicts, key=lambda v: v[2].status != FAILED)
+        for cell, row, verdict in failed_first:
+            lines.append(_row((*_cells(cell, row), verdict.message,
+                               f"**{verdict_word(row)}**")))
+        lines.append("")
+    lines += _unmatched(comparison)
+    head = [(c, r) for c in comparison.cells for r in c.rows if r.info.headline
+            and r.on_both_sides]
+    if head:
+        lines += ["### Headline metrics", "", _row(_HEAD), _row(("---",) * len(_HEAD))]
+        lines += [_row(_cells(c, r)) for c, r in head]
+        lines.append("")
+    others = [(c, r) for c in comparison.cells for r in c.rows if not r.info.headline
+              and r.on_both_sides]
+    if others:
+        lines += [f"<details><summary>Every other metric both sides have ({len(others)})"
+                  "</summary>", "", _row(_HEAD), _row(("---",) * len(_HEAD))]
+        lines += [_row(_cells(c, r)) for c, r in others]
+        lines += ["", "</details>", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _cells(cell: Cell, row: MetricRow) -> tuple[str, ...]:
+    return (cell.sequence, cell.algorithm, metric_name(row), side(row, "baseline"),
+            side(row, "candidate"), difference(row), row.significance.text())
+
+
+def _unmatched(comparison: Comparison) -> list[str]:
+    """Cells one side lacks, and metrics one side lacks: said, never silently dropped."""
+    out = []
+    for cell in comparison.cells:
+        if not cell.candidate_runs:
+            out.append(f"- {cell.label}: only in the baseline (not run in the candidate)")
+        elif not cell.baseline_runs:
+            out.append(f"- {cell.label}: only in the candidate (no baseline to compare with)")
+        else:
+            only_b, only_c = cell.one_sided()
+            if only_b:
+                out.append(f"- {cell.label}: only the baseline has {', '.join(only_b)}")
+            if only_c:
+                out.append(f"- {cell.label}: only the candidate has {', '.join(only_c)}")
+    return ["### Not compared", "", *out, ""] if out else []
+
+
+def _row(cells: tuple[str, ...]) -> str:
+    return "| " + " | ".join(c.replace("|", "\\|").replace("\n", " ") for c in cells) + " |"
