@@ -41,5 +41,5 @@ def check_gate_inputs(baseline_dir: Path, thresholds: Path | None) -> None:
     """What `orchestrate --baseline` checks before the benchmark runs, so a typo in the
     thresholds file or a wrong baseline folder costs no run time (exit 2 at once)."""
     if thresholds is not None:
-        load_thresholds(thresholds)
+        load_thresholds(thresholds).check_directions()
     load_results(Path(baseline_dir))

@@ -42,7 +42,7 @@ DIRECTIONS = (LOWER, HIGHER)
 @dataclass(frozen=True)
 class Threshold:
     metric: str
-    direction: str  # LOWER or HIGHER: which way is better
+    direction: str | None  # LOWER or HIGHER: which way is better (None: to be refused, below)
     absolute: float | None = None  # allowed worsening in the metric's units
     relative: float | None = None  # allowed worsening as a fraction of the baseline mean
     sequence: str | None = None
@@ -73,7 +73,7 @@ class Threshold:
             parts.append(f"{self.relative * 100:g} %")
         if self.absolute is not None:
             parts.append(f"{self.absolute:g}")
-        better = "lower" if self.direction == LOWER else "higher"
+        better = "lower" if self.direction == LOWER else "higher"  # checked: never None
         sig = ", and significant" if self.significant else ""
         return f"worse by at most {' or '.join(parts)} ({better} is better{sig})"
 
@@ -103,6 +103,15 @@ class Thresholds:
                     hint = f" (did you mean {close[0]!r}?)" if close else ""
                     raise ConfigError(f"{t.where}.{key}: {value!r} is in neither results "
                                       f"folder{hint}")
+        self.check_directions()
+
+    def check_directions(self) -> None:
+        """A metric without a known better side needs `direction` (checked after the names,
+        so a misspelt metric is reported as such, not as a missing direction)."""
+        for t in self.entries:
+            if t.direction is None:
+                raise ConfigError(f"{t.where}.direction: {t.metric!r} has no known better side:"
+                                  " say 'direction: lower' or 'direction: higher'")
 
 
 def load_thresholds(path: str | Path) -> Thresholds:
@@ -157,10 +166,7 @@ def _entry(entry: Any, where: str) -> Threshold:
     if "relative" in entry:
         relative = _non_negative(entry["relative"], f"{where}.relative")
     direction = entry.get("direction", info(metric).direction)
-    if direction is None:
-        raise ConfigError(f"{where}.direction: {metric!r} has no known better side: say "
-                          f"'direction: lower' or 'direction: higher'")
-    if direction not in DIRECTIONS:
+    if direction is not None and direction not in DIRECTIONS:
         raise ConfigError(f"{where}.direction must be one of {', '.join(DIRECTIONS)}, got "
                           f"{direction!r}")
     significant = entry.get("significant", False)
