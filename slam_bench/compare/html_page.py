@@ -5,15 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from slam_bench.compare import text
 from slam_bench.compare.comparison import FAILED, Cell, Comparison, MetricRow
-from slam_bench.compare.text import (
-    METHOD_NOTE,
-    difference,
-    headline,
-    metric_name,
-    side,
-    verdict_word,
-)
 from slam_bench.report import aggregate as agg
 from slam_bench.report import file_cache
 from slam_bench.report.html import Markup, el, href, page
@@ -32,9 +25,9 @@ def write_html(comparison: Comparison, out_dir: Path) -> Path:
     index = out_dir / "index.html"
     verdict = "failed" if comparison.exit_code else "passed"
     body = [
-        el("p", el("strong", headline(comparison)), id="verdict",
+        el("p", el("strong", text.headline(comparison)), id="verdict",
            class_=f"status-{'failed' if comparison.exit_code else 'ok'}", data_verdict=verdict),
-        el("p", METHOD_NOTE, class_="note"),
+        el("p", text.METHOD_NOTE, class_="note"),
         _sources(comparison, out_dir),
         _section("gate", "Gated checks", _gate_table(comparison)),
         _section("maps", "Final maps", _maps(comparison, out_dir)),
@@ -65,10 +58,10 @@ def _gate_table(comparison: Comparison) -> Markup:
         return el("p", "No thresholds file: nothing is gated (compare --thresholds FILE).",
                   class_="note")
     rows = [el("tr", el("td", cell.sequence), el("td", cell.algorithm), el("td", row.key),
-               el("td", side(row, "baseline"), class_="num"),
-               el("td", side(row, "candidate"), class_="num"),
-               el("td", difference(row), class_="num"), el("td", v.message),
-               el("td", verdict_word(row), class_=_status_class(row)),
+               el("td", text.side(row, "baseline"), class_="num"),
+               el("td", text.side(row, "candidate"), class_="num"),
+               el("td", text.difference(row), class_="num"), el("td", v.message),
+               el("td", text.verdict_word(row), class_=_status_class(row)),
                class_="failed" if v.status == FAILED else None, data_metric=row.key,
                data_status=v.status)
             for cell, row, v in verdicts]
@@ -125,12 +118,12 @@ def _maps(comparison: Comparison, out_dir: Path) -> Markup:
 
 def _cell_metrics(cell: Cell) -> Markup:
     def table(rows: list[MetricRow]) -> Markup:
-        body = [el("tr", el("td", metric_name(r)),
-                   el("td", side(r, "baseline"), class_="num"),
-                   el("td", side(r, "candidate"), class_="num"),
-                   el("td", difference(r), class_="num"),
+        body = [el("tr", el("td", text.metric_name(r)),
+                   el("td", text.side(r, "baseline"), class_="num"),
+                   el("td", text.side(r, "candidate"), class_="num"),
+                   el("td", text.difference(r), class_="num"),
                    el("td", r.significance.text()),
-                   el("td", verdict_word(r), class_=_status_class(r)), data_metric=r.key)
+                   el("td", text.verdict_word(r), class_=_status_class(r)), data_metric=r.key)
                 for r in rows]
         return el("table", el("thead", el("tr", [el("th", h) for h in _HEAD])),
                   el("tbody", body), class_="compare-metrics")

@@ -2,15 +2,8 @@
 checks, the headline metrics of every (sequence, algorithm), the other metrics folded away."""
 from __future__ import annotations
 
+from slam_bench.compare import text
 from slam_bench.compare.comparison import FAILED, Cell, Comparison, MetricRow
-from slam_bench.compare.text import (
-    METHOD_NOTE,
-    difference,
-    headline,
-    metric_name,
-    side,
-    verdict_word,
-)
 
 __all__ = ["markdown"]
 
@@ -20,11 +13,11 @@ _HEAD = ("sequence", "algorithm", "metric", "baseline", "candidate", "difference
 
 def markdown(comparison: Comparison) -> str:
     mark = "❌" if comparison.exit_code else "✅"
-    lines = [f"## slam-bench compare: {mark} {headline(comparison)}", "",
+    lines = [f"## slam-bench compare: {mark} {text.headline(comparison)}", "",
              f"Baseline `{comparison.baseline.root}` · candidate `{comparison.candidate.root}`"]
     if comparison.thresholds.source is not None:
         lines[-1] += f" · thresholds `{comparison.thresholds.source}`"
-    lines += ["", METHOD_NOTE, ""]
+    lines += ["", text.METHOD_NOTE, ""]
     verdicts = comparison.verdicts
     if verdicts:
         lines += ["### Gated checks", "", _row((*_HEAD, "threshold", "result")),
@@ -32,7 +25,7 @@ def markdown(comparison: Comparison) -> str:
         failed_first = sorted(verdicts, key=lambda v: v[2].status != FAILED)
         for cell, row, verdict in failed_first:
             lines.append(_row((*_cells(cell, row), verdict.message,
-                               f"**{verdict_word(row)}**")))
+                               f"**{text.verdict_word(row)}**")))
         lines.append("")
     lines += _unmatched(comparison)
     head = [(c, r) for c in comparison.cells for r in c.rows if r.info.headline
@@ -52,8 +45,8 @@ def markdown(comparison: Comparison) -> str:
 
 
 def _cells(cell: Cell, row: MetricRow) -> tuple[str, ...]:
-    return (cell.sequence, cell.algorithm, metric_name(row), side(row, "baseline"),
-            side(row, "candidate"), difference(row), row.significance.text())
+    return (cell.sequence, cell.algorithm, text.metric_name(row), text.side(row, "baseline"),
+            text.side(row, "candidate"), text.difference(row), row.significance.text())
 
 
 def _unmatched(comparison: Comparison) -> list[str]:
