@@ -289,3 +289,21 @@ def test_junit_names_and_messages_are_escaped(tmp_path: Path) -> None:
     suite = root.find("testsuite")
     assert suite is not None and suite.get("name") == 'seq<&> / alg"x'
     assert root.get("failures") == "1"
+
+
+def test_orchestrate_gate_flags_are_checked_before_anything_runs(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    config = Path(__file__).resolve().parents[1] / "examples" / "ci" / "benchmark.yaml"
+    base = write_folder(tmp_path / "base", {CELL: [ok(0.1)]})
+    thr = str(_thresholds(tmp_path, "thresholds: [{metric: ate_rmse, relative: 0.1}]"))
+    out = tmp_path / "out"
+    for args, problem in (
+            (["--thresholds", thr], "--thresholds needs --baseline DIR"),
+            (["--baseline", str(out)], "is the --output folder"),
+            (["--baseline", str(tmp_path / "none")], "results file not found"),
+            (["--baseline", str(base), "--thresholds", str(tmp_path / "no.yaml")],
+             "does not exist")):
+        assert main(["orchestrate", str(config), "--output", str(out), *args]) == 2, args
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and problem in err[0], (args, err)
+        assert not out.exists()
