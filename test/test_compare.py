@@ -201,6 +201,17 @@ def test_missing_values_and_cells(tmp_path: Path) -> None:
     assert _verdict(c, ("other", "tiny_slam"), "ate_rmse").status == SKIPPED
 
 
+def test_changed_metric_parameters_are_said(tmp_path: Path) -> None:
+    se2 = {"parameters": {"ate": {"alignment": "se2", "max_gap_s": 0.5}}}
+    none = {"parameters": {"ate": {"alignment": "none", "max_gap_s": 0.5}}}
+    b = write_folder(tmp_path / "base", {CELL: [ok(0.1, **se2)]})
+    c = write_folder(tmp_path / "cand", {CELL: [ok(0.1, **none)]})
+    comparison, out = compare_folders(b, c, None)
+    assert comparison.cells[0].parameter_changes == ["ate.alignment: 'se2' → 'none'"]
+    assert "metric parameters differ" in (out / MARKDOWN).read_text()
+    assert "ate.alignment: &#x27;se2&#x27; → &#x27;none&#x27;" in (out / HTML).read_text()
+
+
 def test_a_metric_only_one_run_set_has_is_compared_when_both_have_it(tmp_path: Path) -> None:
     extra = {"final_trajectory": {"ate": {"rmse": 0.05}}}
     c = _compare(tmp_path, {CELL: [ok(0.1, **extra), ok(0.1, **extra)]},

@@ -73,6 +73,9 @@ class Cell:
     baseline_runs: list[RunRecord]
     candidate_runs: list[RunRecord]
     rows: list[MetricRow] = field(default_factory=list)
+    # metric parameters that differ between the sides ("ate.alignment: se2 → none"): the same
+    # metric computed another way is not comparable, so the outputs say so next to the numbers
+    parameter_changes: list[str] = field(default_factory=list)
 
     @property
     def label(self) -> str:
@@ -136,6 +139,7 @@ def _pairs(baseline: Results, candidate: Results) -> list[tuple[str, str]]:
 def _cell(baseline: Results, candidate: Results, seq: str, alg: str,
           thresholds: Thresholds) -> Cell:
     cell = Cell(seq, alg, baseline.cell(seq, alg), candidate.cell(seq, alg))
+    cell.parameter_changes = _parameter_changes(cell)
     base_values = [run_values(r) for r in cell.baseline_runs if r.ok]
     cand_values = [run_values(r) for r in cell.candidate_runs if r.ok]
     keys = {k for values in (*base_values, *cand_values) for k in values}
@@ -151,6 +155,30 @@ def _cell(baseline: Results, candidate: Results, seq: str, alg: str,
             row = MetricRow(key, row.info, b, c, sig, _verdict(row, threshold, cell))
         cell.rows.append(row)
     return cell
+
+
+def _parameter_changes(cell: Cell) -> list[str]:
+    """Differences of metrics.json `parameters` between the first ok run of each side."""
+    sides = []
+    for runs in (cell.baseline_runs, cell.candidate_runs):
+        first = next((r for r in runs if r.ok), None)
+        if first is None:
+            return []
+        params = first.metrics.get("parameters")
+        sides.append(_leaves(params if isinstance(params, dict) else {}, ""))
+    base, cand = sides
+    return [f"{k}: {base.get(k, '—')} → {cand.get(k, '—')}"
+            for k in sorted(set(base) | set(cand)) if base.get(k) != cand.get(k)]
+
+
+def _leaves(obj: dict, prefix: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for k, v in obj.items():
+        if isinstance(v, dict):
+            out.update(_leaves(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = repr(v)
+    return out
 
 
 def _summary(key: str, runs: list[RunRecord], ok_values: list[dict[str, float]]) -> Summary:

@@ -135,6 +135,9 @@ def _cell_metrics(cell: Cell) -> Markup:
     if not cell.candidate_runs or not cell.baseline_runs:
         parts.append(el("p", "only in the " + ("baseline" if cell.baseline_runs else
                                                "candidate"), class_="note"))
+    if cell.parameter_changes:
+        parts.append(el("p", "metric parameters differ, so those metrics are not comparable: ",
+                        "; ".join(cell.parameter_changes), class_="note failed"))
     if main:
         parts.append(table(main))
     if other:

@@ -58,12 +58,15 @@ def _unmatched(comparison: Comparison) -> list[str]:
         elif not cell.baseline_runs:
             out.append(f"- {cell.label}: only in the candidate (no baseline to compare with)")
         else:
+            if cell.parameter_changes:
+                out.append(f"- {cell.label}: metric parameters differ, so those metrics are "
+                           f"not comparable: {'; '.join(cell.parameter_changes)}")
             only_b, only_c = cell.one_sided()
             if only_b:
                 out.append(f"- {cell.label}: only the baseline has {', '.join(only_b)}")
             if only_c:
                 out.append(f"- {cell.label}: only the candidate has {', '.join(only_c)}")
-    return ["### Not compared", "", *out, ""] if out else []
+    return ["### Not compared, or not alike", "", *out, ""] if out else []
 
 
 def _row(cells: tuple[str, ...]) -> str:
