@@ -245,6 +245,22 @@ def test_outputs_say_the_same_and_junit_is_valid(tmp_path: Path) -> None:
     assert 'data-verdict="failed"' in html and "ATE RMSE" in html
 
 
+def test_a_long_comparison_folds_the_other_metrics_away(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    from slam_bench.compare import markdown
+
+    base = write_folder(tmp_path / "base", {CELL: [ok(0.1)]})
+    cand = write_folder(tmp_path / "cand", {CELL: [ok(0.2)]})
+    _, out = compare_folders(base, cand, None)
+    full = (out / MARKDOWN).read_text()
+    assert "<details>" in full and "per_scan_latency_ms.n" in full
+    monkeypatch.setattr(markdown, "MAX_CHARS", len(full) - 10)
+    _, out = compare_folders(base, cand, None)
+    short = (out / MARKDOWN).read_text()
+    assert "<details>" not in short and "per_scan_latency_ms.n" not in short
+    assert "more metrics both sides have are on the HTML" in short
+
+
 def test_no_thresholds_gates_nothing(tmp_path: Path) -> None:
     base = write_folder(tmp_path / "base", {CELL: [ok(0.1)]})
     cand = write_folder(tmp_path / "cand", {CELL: [ok(9.0)]})

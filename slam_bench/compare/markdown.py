@@ -7,6 +7,9 @@ from slam_bench.compare.comparison import FAILED, Cell, Comparison, MetricRow
 
 __all__ = ["markdown"]
 
+# GitHub refuses a comment over 65,536 characters; past this the folded table of the other
+# metrics is left to the HTML page (it is the part a reviewer needs least).
+MAX_CHARS = 60_000
 _HEAD = ("sequence", "algorithm", "metric", "baseline", "candidate", "difference",
          "significance")
 
@@ -36,12 +39,18 @@ def markdown(comparison: Comparison) -> str:
         lines.append("")
     others = [(c, r) for c in comparison.cells for r in c.rows if not r.info.headline
               and r.on_both_sides]
-    if others:
-        lines += [f"<details><summary>Every other metric both sides have ({len(others)})"
-                  "</summary>", "", _row(_HEAD), _row(("---",) * len(_HEAD))]
-        lines += [_row(_cells(c, r)) for c, r in others]
-        lines += ["", "</details>", ""]
-    return "\n".join(lines).rstrip() + "\n"
+    main = "\n".join(lines).rstrip() + "\n"
+    if not others:
+        return main
+    folded = "\n".join([
+        "", f"<details><summary>Every other metric both sides have ({len(others)})</summary>",
+        "", _row(_HEAD), _row(("---",) * len(_HEAD)), *(_row(_cells(c, r)) for c, r in others),
+        "", "</details>", ""])
+    if len(main) + len(folded) > MAX_CHARS:
+        return main + (f"\n{len(others)} more metrics both sides have are on the HTML page "
+                       "(index.html beside this file): all of them would make this too long "
+                       "for a comment.\n")
+    return main + folded
 
 
 def _cells(cell: Cell, row: MetricRow) -> tuple[str, ...]:
