@@ -1,6 +1,7 @@
-"""Evaluate one run's files: the final map and, where given, the trajectory against a reference
-and/or Kümmerle relations. Shared by `slam-bench evaluate` and the ROS evaluator node, so a
-run's metrics are the same whichever way they were computed.
+"""Evaluate one run's files: the final map and/or the trajectory against a reference and/or
+Kümmerle relations (either may be absent, not both), or several trajectories against one
+reference (evaluate_trajectories). Shared by `slam-bench evaluate` and the ROS evaluator node,
+so a run's metrics are the same whichever way they were computed.
 
 Every input is read before anything is written: a missing or malformed file raises InputError
 (naming the file) and leaves DIR as it was. A metric that cannot be computed on valid input
