@@ -321,6 +321,7 @@ def test_junit_names_and_messages_are_escaped(tmp_path: Path) -> None:
 def test_orchestrate_gate_flags_are_checked_before_anything_runs(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     config = Path(__file__).resolve().parents[1] / "examples" / "ci" / "benchmark.yaml"
+    (tmp_path / "typo").mkdir()
     base = write_folder(tmp_path / "base", {CELL: [ok(0.1)]})
     thr = str(_thresholds(tmp_path, "thresholds: [{metric: ate_rmse, relative: 0.1}]"))
     out = tmp_path / "out"
@@ -329,7 +330,10 @@ def test_orchestrate_gate_flags_are_checked_before_anything_runs(
             (["--baseline", str(out)], "is the --output folder"),
             (["--baseline", str(tmp_path / "none")], "results file not found"),
             (["--baseline", str(base), "--thresholds", str(tmp_path / "no.yaml")],
-             "does not exist")):
+             "does not exist"),
+            (["--baseline", str(base), "--thresholds", str(_thresholds(
+                tmp_path / "typo", "thresholds: [{metric: ate_rmse, relatve: 0.1}]"))],
+             "did you mean 'relative'")):
         assert main(["orchestrate", str(config), "--output", str(out), *args]) == 2, args
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and problem in err[0], (args, err)

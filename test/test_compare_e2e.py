@@ -21,6 +21,7 @@ import yaml
 from browser import HeadlessChromium, chromium_path
 from junit_schema import check_junit
 
+from slam_bench.cli.main import main
 from slam_bench.compare.outputs import HTML, JUNIT, MARKDOWN
 from slam_bench.orchestration.config import DOMAIN_BASE_ENV
 from slam_bench.results import layout
@@ -145,37 +146,21 @@ def test_every_workflow_step_is_run_here_or_accounted_for(runs: dict[str, Any]) 
     assert "benchmark only" in runs["base"].stdout
 
 
-def test_compare_command_on_the_real_runs(runs: dict[str, Any], tmp_path: Path) -> None:
+def test_compare_command_on_the_real_runs(runs: dict[str, Any], tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """In process (cli.main): the runs are real, the command need not start a process."""
     work = runs["work"]
+    base = str(work / "base")
     thresholds = str(CI / "thresholds.yaml")
-    cli = [str(VENV_BIN / "slam-bench"), "compare"]
-    worse = subprocess.run([*cli, str(work / "base"), str(work / "worse"), "--thresholds",
-                            thresholds, "--output", str(tmp_path / "w")],
-                           capture_output=True, text=True, timeout=300)
-    assert worse.returncode == 1, worse.stderr
-    same = subprocess.run([*cli, str(work / "base"), str(work / "same"), "--output",
-                           str(tmp_path / "s")], capture_output=True, text=True, timeout=300)
-    assert same.returncode == 0 and "nothing gated" in same.stdout  # no thresholds file
+    assert main(["compare", base, str(work / "worse"), "--thresholds", thresholds,
+                 "--output", str(tmp_path / "w")]) == 1
+    assert main(["compare", base, str(work / "same"), "--output", str(tmp_path / "s")]) == 0
+    assert "nothing gated" in capsys.readouterr().out  # no thresholds file
     bad = tmp_path / "bad.yaml"
     bad.write_text("thresholds:\n  - metric: ate_rmse\n    relative: -1\n")
-    proc = subprocess.run([*cli, str(work / "base"), str(work / "same"), "--thresholds",
-                           str(bad)], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 2
-    assert proc.stderr.strip() == (f"slam-bench compare: error: {bad}: thresholds[0].relative "
-                                   "must be >= 0, got -1")
-
-
-def test_orchestrate_refuses_bad_gate_input_before_running(runs: dict[str, Any],
-                                                           tmp_path: Path) -> None:
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("thresholds:\n  - metric: ate_rmse\n    relatve: 0.1\n")
-    out = tmp_path / "out"
-    proc = subprocess.run(
-        [str(VENV_BIN / "slam-bench"), "orchestrate", str(CI / "benchmark.yaml"), "--output",
-         str(out), "--baseline", str(runs["work"] / "base"), "--thresholds", str(bad)],
-        env=_env(), capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and "did you mean 'relative'" in proc.stderr
-    assert not out.exists()  # no run started
+    assert main(["compare", base, str(work / "same"), "--thresholds", str(bad)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"slam-bench compare: error: {bad}: thresholds[0].relative must be >= 0, got -1")
 
 
 @pytest.mark.skipif(chromium_path() is None, reason="chromium is not installed")
