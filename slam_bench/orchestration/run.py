@@ -262,12 +262,12 @@ class _Supervisor:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.logs.mkdir(parents=True, exist_ok=True)
         _clear_previous(self.run_dir)
-        params: dict[str, Any] = {"laser_pose": _laser_pose(spec)}
+        # Iterations of a stochastic SLAM (tiny_slam's Monte-Carlo search, an external particle
+        # filter) must differ by their random draws, not only by timing; every SLAM gets the
+        # seed, and a node that declares no `seed` ignores it (ROS parameters file semantics).
+        params: dict[str, Any] = {"laser_pose": _laser_pose(spec), "seed": spec.seed}
         if is_builtin_command(spec.algorithm.command):
             params["wait_for_pose_subscribers"] = HARNESS_POSE_READERS
-            # Iterations of a stochastic SLAM (tiny_slam's Monte-Carlo search) must differ by
-            # their random draws, not only by timing; nodes without a seed never declare it.
-            params["seed"] = spec.seed
         params.update(spec.algorithm.parameters)
         params_path = write_params_file(self.logs / PARAMS_FILE, params)
         cmds = build_commands(spec, self.run_dir, params_path)
