@@ -23,3 +23,16 @@ if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
 fi
+
+# MRPT 2.5 from Debian and the bridge of its adapter (adapters/mrpt, config/third-party.yaml).
+# Optional: where the packages cannot be installed, everything else works and the adapter's tests
+# skip. build.sh does nothing when the bridge is built from the same sources for this venv.
+MRPT_PKGS="libmrpt-slam-dev libmrpt-graphslam-dev libmrpt-maps-dev mrpt-common pybind11-dev python3-dev cmake g++"
+# shellcheck disable=SC2086
+if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! dpkg -s $MRPT_PKGS >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  { $SUDO apt-get -o DPkg::Lock::Timeout=900 update -qq \
+    && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y -qq $MRPT_PKGS >/dev/null; } \
+    || echo "setup-env: MRPT's Debian packages could not be installed: the MRPT adapter is not built" >&2
+fi
+"$ROOT/adapters/mrpt/build.sh" "$VENV/bin/python"

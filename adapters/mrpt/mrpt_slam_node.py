@@ -22,7 +22,8 @@ Parameters (ROS parameters file; slam_bench writes the config's `parameters:` in
   seed                  seeds MRPT's random generator (RBPF draws); -1 leaves MRPT's default.
   verbosity             MRPT's console level: DEBUG, INFO, WARN (default), ERROR.
   node_registration, edge_registration   graph SLAM's deciders (default CICPCriteriaNRD,
-                        CLoopCloserERD).
+                        CICPCriteriaERD; CLoopCloserERD, the loop closer of the *_LC.ini samples,
+                        crashes MRPT 2.5's headless engine on construction: SIGSEGV).
   pose_topic, map_topic default /slam/pose and /map.
 
 Bad configuration (a missing INI, a key MRPT does not read) is one line on stderr and exit code 2,
@@ -48,7 +49,7 @@ MRPT_CONFIG_DIR = Path("/usr/share/mrpt/config_files")
 DEFAULT_INI = {
     "icp": "icp-slam/icp-slam_demo_classic.ini",
     "rbpf": "rbpf-slam/gridmapping_intel.ini",
-    "graph": "graphslam-engine/laser_odometry_LC.ini",
+    "graph": "graphslam-engine/laser_odometry.ini",
 }
 VERBOSITY = {"DEBUG": 0, "INFO": 1, "WARN": 2, "ERROR": 3}
 EFFECTIVE_INI = "mrpt_effective.ini"  # written to the working directory (slam_bench: the run folder)
@@ -141,7 +142,7 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
                                       f"(graph SLAM overrides must name keys its INI has)")
             slam = bridge.GraphSlam(merged, str(Path(EFFECTIVE_INI).resolve()),
                                     str(params.get("node_registration", "CICPCriteriaNRD")),
-                                    str(params.get("edge_registration", "CLoopCloserERD")))
+                                    str(params.get("edge_registration", "CICPCriteriaERD")))
     except (RuntimeError, ValueError) as e:
         first = str(e).strip().splitlines()
         raise ConfigError(f"{ini_path}: MRPT refused the configuration: "
