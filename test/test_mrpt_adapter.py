@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from mrpt_adapter import import_adapter, needs_mrpt
 
 pytestmark = needs_mrpt

@@ -9,10 +9,10 @@ import json
 from pathlib import Path
 
 import pytest
-
 from builtin_runs import odometry_ate
 from mrpt_adapter import EXECUTABLE, needs_mrpt
 from orchestrate_helpers import pin_domains, write_config
+
 from slam_bench.orchestration.config import load_config
 from slam_bench.orchestration.orchestrate import orchestrate
 from slam_bench.orchestration.prepare import prepare_sequence

@@ -52,7 +52,8 @@ DEFAULT_INI = {
     "graph": "graphslam-engine/laser_odometry.ini",
 }
 VERBOSITY = {"DEBUG": 0, "INFO": 1, "WARN": 2, "ERROR": 3}
-EFFECTIVE_INI = "mrpt_effective.ini"  # written to the working directory (slam_bench: the run folder)
+# The INI MRPT was given, written to the working directory (under slam_bench: the run folder).
+EFFECTIVE_INI = "mrpt_effective.ini"
 
 
 class ConfigError(Exception):
