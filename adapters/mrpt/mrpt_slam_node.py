@@ -37,6 +37,7 @@ import difflib
 import json
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +55,7 @@ DEFAULT_INI = {
 VERBOSITY = {"DEBUG": 0, "INFO": 1, "WARN": 2, "ERROR": 3}
 # The INI MRPT was given, written to the working directory (under slam_bench: the run folder).
 EFFECTIVE_INI = "mrpt_effective.ini"
+ODOM_WAIT_S = 1.0  # longest a scan waits (wall time) for the odometry logged up to its stamp
 
 
 class ConfigError(Exception):
@@ -178,6 +180,11 @@ class OdometryBuffer:
         if len(self.samples) > self.keep:
             del self.samples[: len(self.samples) - self.keep]
 
+    def covers(self, t: float) -> bool:
+        """True once a sample at or after `t` has arrived: odometry and scans are two topics,
+        so a scan can overtake the odometry logged before it; it waits for this."""
+        return bool(self.samples) and self.samples[-1][0] >= t
+
     def at(self, t: float) -> tuple[float, float, float] | None:
         if not self.samples:
             return None
@@ -203,6 +210,7 @@ def run_node(algorithm: str) -> int:
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import OccupancyGrid, Odometry
+    from rclpy.clock import Clock, ClockType
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -241,7 +249,7 @@ def run_node(algorithm: str) -> int:
     map_pub = node.create_publisher(OccupancyGrid, str(params.get("map_topic", "/map")), latched)
     odom = OdometryBuffer()
     state: dict[str, Any] = {"last_map": None, "max_stamp": None, "max_msg": None,
-                             "final_sent": False}
+                             "final_sent": False, "odom_seen": False, "scans": 0}
 
     def publish_map(stamp_msg: Any) -> None:
         m = slam.map()
@@ -260,14 +268,36 @@ def run_node(algorithm: str) -> int:
         msg.data = data.tobytes()
         map_pub.publish(msg)
 
+    # Scans waiting for the odometry logged up to their stamp: (stamp, message, wall arrival).
+    pending: list[tuple[float, Any, float]] = []
+
     def on_odom(msg: Odometry) -> None:
         q = msg.pose.pose.orientation
         yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         odom.add(t, msg.pose.pose.position.x, msg.pose.pose.position.y, yaw)
+        state["odom_seen"] = True
+        while pending and odom.covers(pending[0][0]):
+            process(*pending.pop(0)[:2])
+
+    def flush() -> None:
+        while pending:
+            process(*pending.pop(0)[:2])
 
     def on_scan(msg: LaserScan) -> None:
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        flush()  # a newer scan: whatever odometry the older one waited for is not coming
+        if odom.covers(t) or (state["odom_seen"] is False and state["scans"] > 0):
+            process(t, msg)  # (a sequence without odometry: after the first scan, never wait)
+        else:
+            pending.append((t, msg, time.monotonic()))
+
+    def on_wait_timer() -> None:
+        if pending and time.monotonic() - pending[0][2] > ODOM_WAIT_S:
+            flush()
+
+    def process(t: float, msg: Any) -> None:
+        state["scans"] += 1
         ranges = np.frombuffer(memoryview(msg.ranges), dtype=np.float32) if not isinstance(
             msg.ranges, list) else np.asarray(msg.ranges, dtype=np.float32)
         x, y, yaw = slam.process(t, ranges, msg.angle_min, msg.angle_increment, msg.range_min,
@@ -291,10 +321,13 @@ def run_node(algorithm: str) -> int:
             finished = json.loads(msg.data).get("state") == "finished"
         except (ValueError, AttributeError):
             return
+        if finished:
+            flush()
         if finished and not state["final_sent"] and state["max_msg"] is not None:
             state["final_sent"] = True
             publish_map(state["max_msg"])
 
+    node.create_timer(0.1, on_wait_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
     node.create_subscription(Odometry, "/odom", on_odom, reliable)
     node.create_subscription(String, "/slam_bench/player/status", on_status, latched)
     node.create_subscription(LaserScan, "/scan", on_scan, reliable)
