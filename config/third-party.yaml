@@ -5,8 +5,9 @@
 #   slam-bench orchestrate config/third-party.yaml --output results-third-party
 # MRPT's parameters are its shipped sample INIs (adapters/mrpt/README.md); `ini:` overrides
 # single keys, and a key MRPT does not read is a start-up error (a failed run with its reason).
-# ICP-SLAM and graph SLAM are deterministic: 2 iterations show it. The RBPF is a particle filter:
-# 3 iterations, each with its own seed (slam_bench passes `seed: <iteration>` to every SLAM).
+# ICP-SLAM is deterministic: 2 iterations show it (graph SLAM runs once, to save time). The
+# RBPF is a particle filter: 2 iterations, each with its own seed (slam_bench passes
+# `seed: <iteration>` to every SLAM); more iterations give a better spread, at ~3 min CPU each.
 iterations: 1
 jobs: 2
 rate: 0            # lockstep: every MRPT SLAM answers each scan with one pose stamped with it
@@ -25,7 +26,7 @@ algorithms:
     iterations: 2
   - name: mrpt_rbpf_slam           # rbpf-slam/gridmapping_intel.ini as shipped
     command: [../adapters/mrpt/mrpt_slam, --algorithm, rbpf]
-    iterations: 3
+    iterations: 2
   - name: mrpt_rbpf_slam_odomnoise
     # The same INI with an odometry noise model that covers this log's odometry error: MRPT's
     # default Gaussian model (CActionRobotMovement2D::TMotionModelOptions: minStdXY 1 cm,
@@ -34,20 +35,17 @@ algorithms:
     # is drawn near the true pose. MRPT's apps take the model from the rawlog; the adapter
     # reads it from its [adapter_motion_model] section.
     command: [../adapters/mrpt/mrpt_slam, --algorithm, rbpf]
-    iterations: 3
+    iterations: 2
     parameters:
       ini:
         adapter_motion_model: {a1: 0.1, a4: 0.1, minStdXY: 0.05, minStdPHI_deg: 3.0}
   - name: mrpt_graph_slam          # graphslam-engine/laser_odometry.ini, ICP-criteria deciders
     command: [../adapters/mrpt/mrpt_slam, --algorithm, graph]
-    iterations: 2
   - name: odom_slam
     builtin: odom_slam
   - name: hector_slam
     builtin: hector_slam
   - name: tiny_slam
     builtin: tiny_slam
-    iterations: 2
   - name: gmapping_slam
     builtin: gmapping_slam
-    iterations: 2

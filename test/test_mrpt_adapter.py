@@ -58,6 +58,9 @@ def test_odometry_is_interpolated_at_the_scan_stamp_in_log_order() -> None:
     buf.add(6.0, 8.0, 0.0, 0.0)
     assert buf.at(5.5)[:2] == pytest.approx((7.5, 0.0))
     assert buf.at(99.0)[:2] == pytest.approx((8.0, 0.0))  # beyond the newest: the newest
+    # a scan at 6.5 has to wait for odometry at or after its stamp (it came on another topic)
+    assert buf.covers(6.0) and not buf.covers(6.5)
+    assert not node.OdometryBuffer().covers(0.0)
 
 
 def test_an_override_of_a_key_mrpt_does_not_read_is_a_one_line_error(tmp_path: Path,
