@@ -8,15 +8,17 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${SLAM_BENCH_VENV:-$ROOT/.venv}"
 PY="$VENV/bin/python"
 if "$PY" -c "import tf2_msgs.msg" >/dev/null 2>&1; then exit 0; fi
-for tool in cmake g++; do
-  if ! command -v "$tool" >/dev/null 2>&1; then
-    SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-    $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq cmake g++ >/dev/null
-    break
-  fi
-done
-"$VENV/bin/pip" install -q -r "$ROOT/requirements-build.txt"
+# A minimal Debian 12 (a container's base image) lacks the compilers and Python's headers
+# (python3.X-dev), which rosidl's Python generator needs (FindPython3 Development.Module).
 PYINC="$("$PY" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
+NEED=()
+for tool in cmake g++; do command -v "$tool" >/dev/null 2>&1 || NEED+=("$tool"); done
+[ -f "$PYINC/Python.h" ] || NEED+=("$("$PY" -c 'import sys; print("python%d.%d-dev" % sys.version_info[:2])')")
+if [ "${#NEED[@]}" -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${NEED[@]}" >/dev/null
+fi
+"$VENV/bin/pip" install -q -r "$ROOT/requirements-build.txt"
 NPINC="$("$PY" -c 'import numpy; print(numpy.get_include())')"
 grep -rlE "/opt/python/cp3[0-9]+-cp3[0-9]+/(include|lib)" "$VENV/share" --include="*.cmake" 2>/dev/null \
   | xargs -r sed -i -E "s#/opt/python/cp3[0-9]+-cp3[0-9]+/include/python3\.[0-9]+#$PYINC#g; s#/opt/python/cp3[0-9]+-cp3[0-9]+/lib/python3\.[0-9]+/site-packages/numpy/_core/include#$NPINC#g"
