@@ -15,7 +15,9 @@
 #
 # Podman options and why (what a sandboxed VM without the usual container plumbing needs; each
 # is harmless on an ordinary host):
-#   --storage-driver vfs       no overlay mounts needed (vfs copies each layer: more disk)
+#   --storage-driver overlay   (CONTAINER_PROOF_STORAGE=vfs where overlay mounts are refused:
+#                              vfs copies every layer, so it needs several times the disk and
+#                              spends minutes copying and deleting them)
 #   --runtime runc             crun refuses cgroup v1/v2 hybrid hierarchies
 #   --cgroup-manager cgroupfs  no systemd
 #   --events-backend file      no journald
@@ -42,7 +44,8 @@ if ! command -v mmdebstrap >/dev/null 2>&1 || ! command -v podman >/dev/null 2>&
 fi
 
 mkdir -p "$WORK"
-PODMAN=(podman --root "$WORK/storage" --runroot "$WORK/run" --storage-driver vfs
+PODMAN=(podman --root "$WORK/storage" --runroot "$WORK/run"
+        --storage-driver "${CONTAINER_PROOF_STORAGE:-overlay}"
         --runtime runc --cgroup-manager cgroupfs --events-backend file)
 NPROC="$(ulimit -Hu)"; { [ "$NPROC" = unlimited ] || [ "$NPROC" -gt 32768 ]; } && NPROC=32768
 LIMITS=(--ulimit "nofile=$(ulimit -Sn):$(ulimit -Hn)" --ulimit "nproc=$NPROC:$NPROC")

@@ -14,7 +14,10 @@ fi
 STAMP="$VENV/.slam_bench-installed"
 if [ ! -f "$STAMP" ] || [ "$ROOT/requirements-test.txt" -nt "$STAMP" ] || [ "$ROOT/requirements.txt" -nt "$STAMP" ] || [ "$ROOT/setup.py" -nt "$STAMP" ]; then
   "$VENV/bin/pip" install -q -r "$ROOT/requirements-test.txt"
-  "$VENV/bin/pip" install -q --no-deps -e "$ROOT"
+  # --use-pep517: the editable wheel puts the console scripts in the venv's bin/. Without it the pip
+  # of Debian 12's python3.11 (23.0.1) runs `setup.py develop`, which follows setup.cfg's ament
+  # script_dir and leaves them in .venv/lib/slam_bench/ (no .venv/bin/slam-bench).
+  "$VENV/bin/pip" install -q --no-deps --use-pep517 -e "$ROOT"
   touch "$STAMP"
 fi
 "$ROOT/scripts/build-tf2-msgs.sh"
