@@ -88,6 +88,8 @@ class Trajectory:
 
     def sorted_by_time(self) -> Trajectory:
         """Time order with duplicate stamps removed (last wins): what interpolation needs."""
+        if np.all(self.stamps[1:] > self.stamps[:-1]):  # already so (the usual case): no copy
+            return Trajectory(self.stamps, self.xy, self.yaw)
         order = np.argsort(self.stamps, kind="stable")
         s = self.stamps[order]
         keep = np.ones(len(s), dtype=bool)

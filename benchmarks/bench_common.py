@@ -1,0 +1,88 @@
+"""What the metric benchmarks share: timing a snippet in a fresh interpreter (our code, main's
+code from another checkout, or a peer in its own venv) and printing figures side by side.
+
+Each measurement runs in its own process so that one implementation's imports, caches and
+memory never flatter or burden another's; the snippet prints one JSON line with its figures.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH_VENV = ROOT / ".venv-bench"
+
+# Best-of-N timing inside the child: wall and CPU (all threads) of the fastest repetition.
+TIMER = """
+import json, resource, time
+def best_of(fn, repeat):
+    best, cpu, out = float("inf"), 0.0, None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        wall = time.perf_counter() - t0
+        if wall < best:
+            best, cpu = wall, time.process_time() - c0
+    return best, cpu, out
+def peak_rss_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+"""
+
+
+def run_snippet(python: str | Path, code: str, *, code_dir: Path | None = None,
+                timeout: float = 1800.0) -> dict:
+    """Run `code` (after TIMER) in `python`; `code_dir` goes first on sys.path (a checkout of
+    slam_bench to measure). Returns the JSON the snippet printed last, or {"error": ...}."""
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    if code_dir is not None:
+        env["PYTHONPATH"] = str(code_dir)
+    try:
+        # cwd: `python -c` puts the working folder first on sys.path, so run where it finds
+        # only the checkout being measured (or nothing, for a peer)
+        proc = subprocess.run([str(python), "-c", TIMER + code], env=env, text=True,
+                              cwd=str(code_dir) if code_dir is not None else "/",
+                              capture_output=True, timeout=timeout, check=False)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        return {"error": f"exit {proc.returncode}: {tail}"}
+    result: dict = json.loads(lines[-1])
+    return result
+
+
+def peer_python(module: str) -> str | None:
+    """An interpreter that can import `module`: .venv-bench first (benchmarks/setup-bench-env.sh
+    makes it from requirements-bench.txt), then this one. None if neither can."""
+    candidates = [BENCH_VENV / "bin" / "python", Path(sys.executable)]
+    for py in candidates:
+        if py.exists() and subprocess.run([str(py), "-c", f"import {module}"],
+                                          capture_output=True, check=False).returncode == 0:
+            return str(py)
+    return None
+
+
+def load_average() -> str:
+    one, five, _ = os.getloadavg()
+    return f"load average {one:.2f} (1 min), {five:.2f} (5 min) on {os.cpu_count()} cores"
+
+
+def row(label: str, figures: dict, ours: dict | None = None, unit: str = "wall") -> str:
+    """One printed line: wall and CPU time (and peak RSS when measured), and how many times
+    our figure this is."""
+    if "error" in figures:
+        return f"  {label:<34} not measured: {figures['error']}"
+    text = f"  {label:<34} {figures['wall'] * 1000:8.1f} ms wall {figures['cpu'] * 1000:8.1f} ms cpu"
+    if "rss_mb" in figures:
+        text += f" {figures['rss_mb']:7.0f} MB peak"
+    if ours is not None and "error" not in ours and ours is not figures:
+        text += f"   x{figures['wall'] / ours['wall']:.2f} ours (wall)"
+    for key in ("value",):
+        if key in figures:
+            text += f"   {key} {figures[key]}"
+    return text
