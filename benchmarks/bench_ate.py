@@ -94,7 +94,7 @@ def main() -> None:
         evo = (run_snippet(evo_py, head + EVO) if evo_py else
                {"error": "evo not installed (benchmarks/setup-bench-env.sh)"})
         print(row("evo 1.38.1", evo, ours))
-        print(f"  target: ours <= 150 ms wall")
+        print("  target: ours <= 150 ms wall")
 
 
 if __name__ == "__main__":

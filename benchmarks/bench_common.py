@@ -77,12 +77,12 @@ def row(label: str, figures: dict, ours: dict | None = None, unit: str = "wall")
     our figure this is."""
     if "error" in figures:
         return f"  {label:<34} not measured: {figures['error']}"
-    text = f"  {label:<34} {figures['wall'] * 1000:8.1f} ms wall {figures['cpu'] * 1000:8.1f} ms cpu"
+    wall, cpu = figures["wall"] * 1000, figures["cpu"] * 1000
+    text = f"  {label:<34} {wall:8.1f} ms wall {cpu:8.1f} ms cpu"
     if "rss_mb" in figures:
         text += f" {figures['rss_mb']:7.0f} MB peak"
     if ours is not None and "error" not in ours and ours is not figures:
         text += f"   x{figures['wall'] / ours['wall']:.2f} ours (wall)"
-    for key in ("value",):
-        if key in figures:
-            text += f"   {key} {figures[key]}"
+    if "value" in figures:
+        text += f"   value {figures['value']}"
     return text

@@ -1,14 +1,27 @@
-"""Time the three map metrics on a realistic 4000x4000 office-like map.
+"""Time the three map metrics on a realistic 4000x4000 office-like map, beside main's code before
+the speed-up and beside cartographer-tuner 0.1.2, each in a fresh process, on the same files.
 
 Run: .venv/bin/python benchmarks/bench_map_metrics.py [--size 4000] [--repeat 5]
+         [--before /tmp/metrics-base]   # a checkout of main at 9e7330d (git worktree add ...)
+         [--large 20000]                # also a 20,000 x 20,000 map: time and peak RSS
 The map (deterministic): unknown outside a building, rooms off corridors, walls 3-4 cells thick
 with blurred probabilities (as a scale-mode SLAM map has), door gaps, furniture, sensor specks,
-unobserved patches behind furniture. Prints the best-of-repeat time of each metric and the sum.
+unobserved patches behind furniture. Written as map.yaml + map.pgm (scale mode, as the recorder
+writes a run's final map). Prints, for ours, before and the peer:
+- warm: load_map + the three metrics, best of --repeat in one process after one warm-up run;
+- cold: a whole `slam-bench evaluate --map` process (imports, numba's cached kernels), best of 3;
+- with --large: load + metrics on the large map in a fresh process, wall time and peak RSS;
+then the per-metric times of ours in this process. cartographer-tuner (requirements-bench.txt,
+installed into .venv-bench by benchmarks/setup-bench-env.sh) computes its own versions of the
+three metrics (its own parameters), so its values differ; the figures compare the work.
 """
 from __future__ import annotations
 
 import argparse
+import resource
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -17,8 +30,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout, no install
 
+from benchmarks.bench_common import ROOT, load_average, peer_python, row, run_snippet
 from slam_bench.core.occupancy import OccupancyGrid
-from slam_bench.metrics.maps import count_corners, count_enclosed_areas, occupied_proportion
+from slam_bench.metrics.maps import (
+    count_corners,
+    count_enclosed_areas,
+    occupied_proportion,
+    write_map,
+)
 from slam_bench.metrics.maps.enclosed import binarisations
 from slam_bench.metrics.maps.params import EnclosedParams
 
@@ -75,27 +94,152 @@ def _best(fn, repeat: int) -> tuple[float, float, object]:
     return best, cpu, out
 
 
+QUOTED = {  # issue 12's figures for main at 9e7330d, used when --before is not given
+    "warm": {"wall": 0.475, "cpu": float("nan")},
+    "cold": {"wall": 1.24, "cpu": float("nan")},
+    "large": {"wall": 16.5, "cpu": float("nan"), "rss_mb": 3400.0},
+}
+
+OURS = """
+from slam_bench.metrics.maps import compute_map_metrics, load_map
+def run():
+    m = compute_map_metrics(load_map(MAP))
+    return [m["occupied_proportion"], m["corners"], m["enclosed_areas"]]
+run()  # warm-up: numba's kernels, OpenCV's buffers
+wall, cpu, value = best_of(run, REPEAT)
+print(json.dumps({"wall": wall, "cpu": cpu, "value": value, "rss_mb": peak_rss_mb()}))
+"""
+
+CARTO = """
+from cartographer_tuner.metrics.calculators.pgm.corner_count_calculator import (
+    CornerCountCalculator)
+from cartographer_tuner.metrics.calculators.pgm.enclosed_areas_calculator import (
+    EnclosedAreasCalculator)
+from cartographer_tuner.metrics.calculators.pgm.occupied_proportion_calculator import (
+    OccupiedProportionCalculator)
+def run():
+    out = []
+    for cls in (OccupiedProportionCalculator, CornerCountCalculator, EnclosedAreasCalculator):
+        for metric in cls(PGM, MAP).calculate().values():
+            out.append(round(float(getattr(metric, "value", metric)), 6))
+    return out
+run()
+wall, cpu, value = best_of(run, REPEAT)
+print(json.dumps({"wall": wall, "cpu": cpu, "value": value, "rss_mb": peak_rss_mb()}))
+"""
+
+LARGE = """
+from slam_bench.metrics.maps import compute_map_metrics, load_map
+wall, cpu, value = best_of(lambda: compute_map_metrics(load_map(MAP)), 1)
+value = [value["occupied_proportion"], value["corners"], value["enclosed_areas"]]
+print(json.dumps({"wall": wall, "cpu": cpu, "value": value, "rss_mb": peak_rss_mb()}))
+"""
+
+
+def cold_process(code_dir: Path, map_yaml: Path, out: Path, repeat: int = 3) -> dict:
+    """Best wall time of a whole `python -m slam_bench evaluate --map` process (and its CPU)."""
+    best: dict = {"error": "not run"}
+    for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-m", "slam_bench", "evaluate", "--map", str(map_yaml),
+             "--out", str(out)], cwd=code_dir, env={"PYTHONPATH": str(code_dir),
+                                                    "PATH": "/usr/bin:/bin"},
+            capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if proc.returncode != 0:
+            return {"error": (proc.stderr.strip().splitlines() or ["failed"])[-1]}
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        if "wall" not in best or wall < best["wall"]:
+            best = {"wall": wall, "cpu": cpu}
+    return best
+
+
+def compare(title: str, ours: dict, before: dict | None, quoted: dict,
+            peer: dict | None = None, peer_name: str = "") -> None:
+    print(title)
+    print(row("ours", ours))
+    if before is not None:
+        print(row("before (main at 9e7330d)", before, ours))
+    else:
+        print(row("before (issue 12's quoted figure)", quoted, ours))
+    if peer is not None:
+        print(row(peer_name, peer, ours))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=4000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--before", type=Path, help="checkout of main at 9e7330d to time as well")
+    ap.add_argument("--large", type=int, metavar="N", help="also an N x N map (e.g. 20000)")
     args = ap.parse_args()
+    before_dir = args.before.resolve() if args.before is not None else None
+    print(f"machine: {load_average()}")
     t0 = time.perf_counter()
     grid = office_map(args.size)
     print(f"map {args.size}x{args.size} built in {time.perf_counter() - t0:.2f} s;"
           f" {int((grid.data >= 0).sum())} known cells,"
           f" {len(set(np.unique(grid.data).tolist()))} distinct values")
+    with tempfile.TemporaryDirectory(prefix="bench_map_") as tmp:
+        map_yaml = Path(tmp) / "map.yaml"
+        write_map(grid, map_yaml, mode="scale")
+        head = (f"MAP = {str(map_yaml)!r}\nPGM = {str(map_yaml.with_suffix('.pgm'))!r}\n"
+                f"REPEAT = {args.repeat}\n")
+        ours = run_snippet(sys.executable, head + OURS, code_dir=ROOT)
+        before = (run_snippet(sys.executable, head + OURS, code_dir=before_dir)
+                  if before_dir else None)
+        carto_py = peer_python("cartographer_tuner")
+        carto = (run_snippet(carto_py, head + CARTO) if carto_py else
+                 {"error": "cartographer-tuner not installed (benchmarks/setup-bench-env.sh)"})
+        compare(f"warm: load_map + 3 metrics, best of {args.repeat} (target <= 250 ms wall)",
+                ours, before, QUOTED["warm"], carto, "cartographer-tuner 0.1.2")
+        out = Path(tmp) / "out"
+        compare("cold: a `slam-bench evaluate --map` process, best of 3 (target <= 600 ms)",
+                cold_process(ROOT, map_yaml, out), cold_process(before_dir, map_yaml, out)
+                if before_dir else None, QUOTED["cold"])
+        del grid
+        if args.large:
+            large(args.large, Path(tmp), before_dir)
+    per_metric(args.size, args.repeat)
+
+
+def large(size: int, tmp: Path, before_dir: Path | None) -> None:
+    """Build the big map in a child (it needs several GB while it is drawn), then time."""
+    map_yaml = tmp / f"large{size}.yaml"
+    build = (f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
+             "from benchmarks.bench_map_metrics import office_map\n"
+             "from slam_bench.metrics.maps import write_map\n"
+             f"write_map(office_map({size}), {str(map_yaml)!r}, mode='scale')\n"
+             "print('{}')\n")
+    made = run_snippet(sys.executable, build)
+    if "error" in made:
+        print(f"large map not built: {made['error']}")
+        return
+    head = f"MAP = {str(map_yaml)!r}\n"
+    compare(f"large: load_map + 3 metrics on {size}x{size}, fresh process"
+            " (target <= 6 s, <= 1.5 GB peak RSS)",
+            run_snippet(sys.executable, head + LARGE, code_dir=ROOT),
+            run_snippet(sys.executable, head + LARGE, code_dir=before_dir)
+            if before_dir else None, QUOTED["large"])
+
+
+def per_metric(size: int, repeat: int) -> None:
+    grid = office_map(size)
     count_corners(grid)  # warm the cached references
     total = total_cpu = 0.0
+    print("ours, per metric, in this process:")
     for name, fn in (("occupied_proportion", lambda: occupied_proportion(grid)),
                      ("corners", lambda: count_corners(grid)),
                      ("enclosed_areas", lambda: count_enclosed_areas(grid))):
-        dt, cpu, value = _best(fn, args.repeat)
+        dt, cpu, value = _best(fn, repeat)
         total += dt
         total_cpu += cpu
-        print(f"{name:20s} {dt * 1000:8.1f} ms wall {cpu * 1000:8.1f} ms cpu   value {value}")
+        print(f"  {name:20s} {dt * 1000:8.1f} ms wall {cpu * 1000:8.1f} ms cpu   value {value}")
     n_bin = len(binarisations(grid, EnclosedParams()))
-    print(f"{'sum':20s} {total * 1000:8.1f} ms wall {total_cpu * 1000:8.1f} ms cpu"
+    print(f"  {'sum':20s} {total * 1000:8.1f} ms wall {total_cpu * 1000:8.1f} ms cpu"
           f"   ({n_bin} distinct binarisations in the 256-level unknown sweep)")
 
 

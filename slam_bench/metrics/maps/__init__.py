@@ -7,12 +7,13 @@ CornerParams, EnclosedParams (defaults documented in params.py).
 from __future__ import annotations
 
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.errors import ConfigError
 from slam_bench.metrics.maps.io import load_map, write_map
-from slam_bench.metrics.maps.occupied import occupied_proportion
+from slam_bench.metrics.maps.occupied import occupancy_histogram, occupied_proportion
 from slam_bench.metrics.maps.params import (
     SECTIONS,
     CornerParams,
@@ -49,13 +50,23 @@ def compute_map_metrics(grid: OccupancyGrid,
     cor_p = build(CornerParams, params.get("corners"), "corners")
     enc_p = build(EnclosedParams, params.get("enclosed_areas"), "enclosed_areas")
     notes: list[str] = []
+    corner_notes: list[str] = []
+    enclosed_notes: list[str] = []
+    histogram = occupancy_histogram(grid)  # one pass, shared by two metrics
+    # Corners (OpenCV + numba) and enclosed areas (OpenCV + numba) release the GIL: one runs
+    # in a thread beside the other. Notes keep the order of the metrics.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        corners = pool.submit(count_corners, grid, cor_p, corner_notes)
+        enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, histogram=histogram)
+        occupied = occupied_proportion(grid, occ_p, notes, histogram=histogram)
+        n_corners = corners.result()
     return {
-        "occupied_proportion": occupied_proportion(grid, occ_p, notes),
-        "corners": count_corners(grid, cor_p, notes),
-        "enclosed_areas": count_enclosed_areas(grid, enc_p, notes),
+        "occupied_proportion": occupied,
+        "corners": n_corners,
+        "enclosed_areas": enclosed,
         "parameters": {"occupied_proportion": as_dict(occ_p), "corners": as_dict(cor_p),
                        "enclosed_areas": as_dict(enc_p)},
-        "notes": notes,
+        "notes": notes + corner_notes + enclosed_notes,
     }
 
 

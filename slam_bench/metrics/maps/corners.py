@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.metrics.maps.harris import drop_unkept, harris_response
 from slam_bench.metrics.maps.params import CornerParams, resolve
 
 _FREENESS_LUT = np.zeros(256, dtype=np.uint8)  # int8 cell (as uint8) -> 100 * (1 - p)
@@ -45,14 +46,24 @@ def _log_magnitude(f: np.ndarray, p: CornerParams) -> np.ndarray:
     return np.abs(lap, out=lap)
 
 
-def _clean_structure(s: np.ndarray, threshold: float, min_area: int) -> np.ndarray:
-    """s with cells <= threshold and 8-connected groups smaller than min_area set to 0."""
-    mask = np.where(s > threshold, np.uint8(255), np.uint8(0))  # as cv2.compare(.., CMP_GT)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8,
+def _structure_groups(s: np.ndarray, threshold: float,
+                      min_area: int) -> tuple[np.ndarray, np.ndarray]:
+    """(labels, keep): the 8-connected groups of cells > threshold, and per label whether it is
+    kept (at least min_area cells; label 0, the rest, never). The cleaned structure is s where
+    keep[labels], which harris_response reads without making it."""
+    mask = (s > np.float32(threshold)).view(np.uint8)  # s is float32: compare as float32
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8,
                                                            ltype=cv2.CV_32S)
     keep = (stats[:, cv2.CC_STAT_AREA] >= min_area).astype(np.uint8)
     keep[0] = 0  # label 0 is the background
-    return cv2.copyTo(s, keep[labels])
+    return labels, keep
+
+
+def _harris(s: np.ndarray, p: CornerParams, threshold: float) -> np.ndarray:
+    """Harris response of the cleaned structure of the |LoG| image s (cleaned in place)."""
+    labels, keep = _structure_groups(s, threshold, p.min_component_area)
+    drop_unkept(s, labels, keep)
+    return harris_response(s, p.harris_block_size, p.harris_ksize, p.harris_k)
 
 
 @lru_cache(maxsize=32)
@@ -70,9 +81,7 @@ def _references(p: CornerParams) -> tuple[float, float]:
     edge_peak = float(s[m + side // 2].max())
     if edge_peak <= 0:
         return 1.0, 1.0
-    clean = _clean_structure(s, p.structure_threshold * edge_peak, p.min_component_area)
-    r = cv2.cornerHarris(clean, p.harris_block_size, p.harris_ksize, p.harris_k)
-    corner_peak = float(r.max())
+    corner_peak = float(_harris(s, p, p.structure_threshold * edge_peak).max())
     return edge_peak, corner_peak if corner_peak > 0 else 1.0
 
 
@@ -90,9 +99,10 @@ def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None
     f = cv2.copyMakeBorder(f[y:y + h, x:x + w], m, m, m, m, cv2.BORDER_CONSTANT, value=0)
     edge_peak, corner_peak = _references(p)
     s = _log_magnitude(f.astype(np.float32), p)
-    s = _clean_structure(s, p.structure_threshold * edge_peak, p.min_component_area)
-    response = cv2.cornerHarris(s, p.harris_block_size, p.harris_ksize, p.harris_k)
-    corner_like = np.where(response > p.harris_threshold * corner_peak, np.uint8(255), np.uint8(0))
+    response = _harris(s, p, p.structure_threshold * edge_peak)
+    # float32 response against the threshold as float32, as numpy compared them before
+    corner_like: np.ndarray = (
+        response > np.float32(p.harris_threshold * corner_peak)).view(np.uint8)
     if p.merge_distance > 0:
         d = p.merge_distance + 1
         corner_like = cv2.dilate(corner_like,

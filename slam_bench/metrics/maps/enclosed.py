@@ -22,6 +22,8 @@ is exact: everything outside is unknown and connected to the frame.
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import cv2
 import numpy as np
 from numba import njit
@@ -61,10 +63,12 @@ def unknown_levels(steps: int) -> np.ndarray:
     return np.unique(np.rint(np.linspace(0.0, 255.0, steps)).astype(np.int64))
 
 
-def binarisations(grid: OccupancyGrid, params: EnclosedParams) -> list[tuple[int, bool, int]]:
+def binarisations(grid: OccupancyGrid, params: EnclosedParams, *,
+                  histogram: tuple[np.ndarray, int] | None = None) -> list[tuple[int, bool, int]]:
     """Distinct (cutoff K, unknown_free, first u) of the sweep: known cells with percent < K
-    are free, unknown cells are free when unknown_free. In order of u."""
-    known, n_unknown = occupancy_histogram(grid)
+    are free, unknown cells are free when unknown_free. In order of u. `histogram`: the
+    grid's occupancy_histogram, when the caller has it already."""
+    known, n_unknown = histogram if histogram is not None else occupancy_histogram(grid)
     hist_known = np.zeros(256, dtype=np.int64)
     np.add.at(hist_known, GREY_OF_PERCENT, known)
     levels = unknown_levels(params.unknown_steps)
@@ -94,7 +98,7 @@ def count_holes(occupied: np.ndarray) -> int:
     return int(np.count_nonzero(hierarchy[0, :, 3] >= 0))  # RETR_CCOMP: holes have a parent
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _find(parent: np.ndarray, a: int) -> int:
     while parent[a] != a:
         parent[a] = parent[parent[a]]
@@ -102,7 +106,7 @@ def _find(parent: np.ndarray, a: int) -> int:
     return a
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np.ndarray,
            n_base: int, rows: np.ndarray, cols: np.ndarray, pct: np.ndarray,
            cutoffs: np.ndarray, min_area: int) -> np.ndarray:
@@ -166,7 +170,7 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     left, top = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
     right = left + stats[:, cv2.CC_STAT_WIDTH]
     bottom = top + stats[:, cv2.CC_STAT_HEIGHT]
-    rows, cols = np.nonzero((percent >= k0) & (percent < k1))
+    rows, cols = np.nonzero(cv2.inRange(percent, k0, k1 - 1))  # k0 <= percent < k1
     pct = percent[rows, cols]
     order = np.argsort(pct, kind="stable")
     rows, cols, pct = rows[order], cols[order], pct[order]
@@ -190,21 +194,36 @@ def _crop(data: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(data[r0:r1, c0:c1])
 
 
-def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams) -> dict[int, int]:
-    """Closed-region count at each unknown grey level that starts a distinct binarisation."""
+def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
+                    histogram: tuple[np.ndarray, int] | None = None) -> dict[int, int]:
+    """Closed-region count at each unknown grey level that starts a distinct binarisation.
+
+    The two sides of the unknown (occupied, free) are independent sweeps: the second runs in
+    a thread beside the first (OpenCV and the numba sweep release the GIL)."""
     percent = _crop(np.asarray(grid.data, dtype=np.int8)).view(np.uint8)  # >100: unknown
-    sweep = binarisations(grid, params)
+    sweep = binarisations(grid, params, histogram=histogram)
+    groups = [(side, sorted((k, u) for k, s, u in sweep if s == side)) for side in (False, True)]
+    groups = [(side, group) for side, group in groups if group]
+
+    def side_counts(side: bool, group: list[tuple[int, int]]) -> dict[int, int]:
+        counts = _sweep_side(percent, [k for k, _ in group], side, params.min_area)
+        return {u: c for (_, u), c in zip(group, counts)}
+
     result: dict[int, int] = {}
-    for side in (False, True):
-        group = sorted((k, u) for k, s, u in sweep if s == side)
-        if group:
-            counts = _sweep_side(percent, [k for k, _ in group], side, params.min_area)
-            result.update({u: c for (_, u), c in zip(group, counts)})
+    if len(groups) == 2:
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            other = pool.submit(side_counts, *groups[1])
+            result.update(side_counts(*groups[0]))
+            result.update(other.result())
+    else:
+        for side, group in groups:
+            result.update(side_counts(side, group))
     return dict(sorted(result.items()))
 
 
 def count_enclosed_areas(grid: OccupancyGrid, params: EnclosedParams | dict | None = None,
-                         notes: list[str] | None = None) -> int:
+                         notes: list[str] | None = None, *,
+                         histogram: tuple[np.ndarray, int] | None = None) -> int:
     """Max number of free regions bounded by occupied/unknown cells. More = lower quality."""
     p = resolve(EnclosedParams, params, "enclosed_areas")
     notes = notes if notes is not None else []
@@ -212,7 +231,7 @@ def count_enclosed_areas(grid: OccupancyGrid, params: EnclosedParams | dict | No
     if not ((data >= 0) & (data <= 100)).any():
         notes.append("enclosed_areas: the map has no known cell: reported 0")
         return 0
-    best = max(enclosed_counts(grid, p).values())
+    best = max(enclosed_counts(grid, p, histogram=histogram).values())
     if best == 0 and not (data != 0).any():
         notes.append("enclosed_areas: every cell is free, nothing can enclose an area:"
                      " reported 0")

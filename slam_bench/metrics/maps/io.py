@@ -51,7 +51,7 @@ def load_map(path: str | Path, *, unknown_value: int = UNKNOWN_PIXEL,
     if img.ndim != 2:
         img = img.mean(axis=2).round().astype(img.dtype)
     data = _grey_to_occupancy(img, maxval, unknown_value)
-    return OccupancyGrid(data=np.ascontiguousarray(data[::-1]), resolution=float(resolution))
+    return OccupancyGrid(data=_flip_rows(data), resolution=float(resolution))
 
 
 def _load_yaml(path: Path) -> OccupancyGrid:
@@ -103,7 +103,7 @@ def _load_yaml(path: Path) -> OccupancyGrid:
         img = img.mean(axis=2)
     data = _apply_mode(img, maxval, alpha, mode, bool(negate), occ_th, free_th, unknown_value)
     yaw = float(origin[2]) if len(origin) == 3 else 0.0
-    return OccupancyGrid(data=np.ascontiguousarray(data[::-1]), resolution=res,
+    return OccupancyGrid(data=_flip_rows(data), resolution=res,
                          origin_x=float(origin[0]), origin_y=float(origin[1]),
                          origin_yaw=yaw, stamp=stamp)
 
@@ -140,13 +140,30 @@ def _read_image(path: Path) -> tuple[np.ndarray, int, np.ndarray | None]:
     return img, maxval, alpha
 
 
+def _flip_rows(data: np.ndarray) -> np.ndarray:
+    """Image row order (top = highest y) to grid row order, as a new contiguous array."""
+    if data.dtype.itemsize == 1 and data.ndim == 2 and data.size:
+        return cv2.flip(data, 0)  # the same rows as data[::-1], copied faster
+    return np.ascontiguousarray(data[::-1])
+
+
+def _look_up(lut: np.ndarray, img: np.ndarray) -> np.ndarray:
+    """lut[img] for an integer image; one cv2.LUT pass for 8-bit images (lut padded to 256
+    entries: read_pgm has already refused pixels above maxval)."""
+    if img.dtype == np.uint8 and img.ndim == 2 and img.size and lut.dtype.itemsize == 1:
+        full = np.zeros(256, dtype=lut.dtype)
+        full[:len(lut)] = lut[:256]
+        return cv2.LUT(img, full)
+    return lut[img]
+
+
 def _grey_to_occupancy(img: np.ndarray, maxval: int, unknown_value: int) -> np.ndarray:
     """Continuous grey: occupancy percent = rint(100 * (1 - v / maxval)), unknown_value -> -1."""
     levels = np.arange(maxval + 1, dtype=np.float64)
     lut = np.rint(100.0 * (1.0 - levels / maxval)).astype(np.int8)
     if 0 <= unknown_value <= maxval:
         lut[unknown_value] = -1
-    return lut[img]
+    return _look_up(lut, img)
 
 
 def _apply_mode(img: np.ndarray, maxval: int, alpha: np.ndarray | None, mode: str,
@@ -172,7 +189,7 @@ def _apply_mode(img: np.ndarray, maxval: int, alpha: np.ndarray | None, mode: st
         if mode == "scale" and unknown_value is not None and integral:
             if unknown_value <= maxval:
                 out[unknown_value] = -1
-    data = out[img] if integral else out
+    data = _look_up(out, img) if integral else out
     if mode == "scale" and alpha is not None:
         data = data.copy()
         data[alpha < 1.0] = -1

@@ -26,11 +26,13 @@ def occupancy_histogram(grid: OccupancyGrid) -> tuple[np.ndarray, int]:
 
 
 def occupied_proportion(grid: OccupancyGrid, params: OccupiedParams | dict | None = None,
-                        notes: list[str] | None = None) -> float:
-    """Occupied cells / all cells, cells >= mean occupied. Higher = blurrier or doubled walls."""
+                        notes: list[str] | None = None, *,
+                        histogram: tuple[np.ndarray, int] | None = None) -> float:
+    """Occupied cells / all cells, cells >= mean occupied. Higher = blurrier or doubled walls.
+    `histogram`: the grid's occupancy_histogram, when the caller has it already."""
     p = resolve(OccupiedParams, params, "occupied_proportion")
     notes = notes if notes is not None else []
-    known, n_unknown = occupancy_histogram(grid)
+    known, n_unknown = histogram if histogram is not None else occupancy_histogram(grid)
     levels = np.arange(101, dtype=np.float64)
     n_known = int(known.sum())
     n = n_known + (n_unknown if p.include_unknown else 0)

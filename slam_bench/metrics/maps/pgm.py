@@ -75,7 +75,7 @@ def read_pgm(path: Path) -> tuple[np.ndarray, int]:
     img = img.reshape(height, width)
     if img.dtype != np.uint8:
         img = img.astype(np.uint16)
-    if int(img.max()) > maxval:
+    if maxval not in (255, 65535) and int(img.max()) > maxval:  # no pixel can exceed those
         raise InputError(f"{path}: PGM raster has values above maxval {maxval}")
     return img, maxval
 
