@@ -37,7 +37,8 @@ setup(
     name=PACKAGE,
     version=_version(),
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={PACKAGE: ["data/*", "report/assets/*"]},
+    package_data={PACKAGE: ["data/*", "report/assets/*", "service/templates/*",
+                            "service/static/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

@@ -22,6 +22,9 @@ function-level ones included:
                  (and monitor.py the orchestrator's registry of running benchmarks).
 - orchestration/ config, run supervision, executors; starts node processes, never imports
                  nodes/ or rclpy: core, datasets, metrics, report, results, errors, protocol.
+- service/       `slam-bench serve`, the web service; it runs each job as an orchestrate child
+                 process and reads live metrics from a monitor child, so it imports no ROS:
+                 core, datasets, report, results, orchestration, errors, protocol.
 - cli/           the `slam-bench` console script: everything above; nodes/ only for `monitor`.
 """
 

@@ -28,8 +28,9 @@ ALLOWED: dict[str, set[str]] = {
     "report": {"core", "datasets", "metrics", "results"} | FOUNDATION,
     "nodes": {"core", "datasets", "metrics", "slam", "results"} | FOUNDATION,
     "orchestration": {"core", "datasets", "metrics", "report", "results"} | FOUNDATION,
-    "cli": {"core", "datasets", "metrics", "report", "results", "orchestration", "slam"}
-    | FOUNDATION,
+    "service": {"core", "datasets", "report", "results", "orchestration"} | FOUNDATION,
+    "cli": {"core", "datasets", "metrics", "report", "results", "orchestration", "slam",
+            "service"} | FOUNDATION,
     "__main__": {"cli"},
 }
 # The exceptions, each for a reason: `slam-bench monitor` runs the monitor node, and the monitor

@@ -19,6 +19,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("slam_bench.cli.evaluate_cmd", "compute map and trajectory metrics for files"),
     "report": ("slam_bench.cli.report_cmd", "regenerate the HTML report of a results folder"),
     "monitor": ("slam_bench.cli.monitor_cmd", "show the live metrics of a running benchmark"),
+    "serve": ("slam_bench.cli.serve_cmd", "run the testing service (web pages and JSON API)"),
 }
 
 

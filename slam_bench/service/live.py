@@ -1,0 +1,128 @@
+"""What a job's live page shows, from outputs that exist without the service.
+
+- Which runs are in flight: the orchestrator's live registry (orchestration/live_registry.py).
+  Each job's orchestrate runs with its own TMPDIR, so the registry folder under it lists that
+  job's runs only (ROS domain leases stay machine-wide: they live in /tmp itself).
+- Live topic metrics (scans processed, ATE so far, occupied proportion, map update rate, sim
+  time; the player's state and scans sent): `slam-bench monitor` itself, run as a child of the
+  job with the same TMPDIR, so it joins exactly that job's runs. The service never imports
+  rclpy; it reads the monitor's log lines (one line per run per update, the monitor's pipe
+  format: `RUN [DOMAIN] player STATE scans sent N  last stamp T | scans N  maps N  ATE X m
+  occupied X  map rate X Hz  sim t X s`).
+- Finished runs: results.json, which the orchestrator rewrites after every run.
+"""
+from __future__ import annotations
+
+import json
+import re
+import threading
+from pathlib import Path
+from typing import Any
+
+from slam_bench.orchestration.live_registry import REGISTRY_NAME, live_runs
+from slam_bench.results import layout
+
+__all__ = ["MonitorLog", "parse_monitor_line", "snapshot"]
+
+_LINE = re.compile(r"^(?P<run>\S+) \[(?P<domain>\d+)\] (?P<player>player .*?) \| (?P<metrics>.*)$")
+_PLAYER = re.compile(r"player (?P<state>\S+)\s+scans sent\s+(?P<sent>\d+)")
+_METRICS = re.compile(
+    r"scans\s+(?P<scans>\d+)\s+maps\s+(?P<maps>\d+)\s+ATE (?P<ate>\S+) m\s+occupied (?P<occ>\S+)"
+    r"\s+map rate (?P<rate>\S+) Hz\s+sim t (?P<sim>\S+) s")
+
+
+def _num(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None  # the monitor prints '-' for a value not known yet
+
+
+def parse_monitor_line(line: str) -> dict[str, Any] | None:
+    """One monitor line as {run, domain, player_state, scans_sent, scans_processed, maps,
+    ate_rmse, occupied_proportion, map_update_rate, sim_time}; None for other lines."""
+    m = _LINE.match(line.rstrip("\n"))
+    if m is None:
+        return None
+    out: dict[str, Any] = {"run": m["run"], "domain": int(m["domain"])}
+    p = _PLAYER.match(m["player"])
+    if p is not None:
+        out.update(player_state=p["state"], scans_sent=int(p["sent"]))
+    q = _METRICS.match(m["metrics"])
+    if q is not None:
+        out.update(scans_processed=int(q["scans"]), maps=int(q["maps"]), ate_rmse=_num(q["ate"]),
+                   occupied_proportion=_num(q["occ"]), map_update_rate=_num(q["rate"]),
+                   sim_time=_num(q["sim"]))
+    return out
+
+
+class MonitorLog:
+    """The latest parsed line per run, read incrementally from the monitor's stdout log."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._offset = 0
+        self._partial = b""
+        self._lock = threading.Lock()
+        self.latest: dict[str, dict[str, Any]] = {}
+
+    def read(self) -> dict[str, dict[str, Any]]:
+        with self._lock:
+            try:
+                with open(self.path, "rb") as fh:
+                    fh.seek(self._offset)
+                    chunk = fh.read(1 << 20)
+            except OSError:
+                return dict(self.latest)
+            self._offset += len(chunk)
+            data = self._partial + chunk
+            lines = data.split(b"\n")
+            self._partial = lines.pop()
+            for raw in lines:
+                rec = parse_monitor_line(raw.decode("utf-8", "replace"))
+                if rec is not None:
+                    self.latest[rec["run"]] = rec
+            return dict(self.latest)
+
+
+def _results(results_dir: Path) -> dict[str, dict[str, Any]]:
+    try:
+        doc = json.loads((results_dir / layout.RESULTS_JSON).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    out = {}
+    for r in doc.get("runs") or []:
+        if isinstance(r, dict):
+            out[f"{r.get('sequence')}/{r.get('algorithm')}/run-{r.get('iteration')}"] = r
+    return out
+
+
+def snapshot(job: dict[str, Any], runs: list[str], results_dir: Path, tmp_dir: Path,
+             monitor: MonitorLog | None, running: bool) -> dict[str, Any]:
+    """The job and each of its runs: pending, running (with live metrics) or finished."""
+    finished = _results(results_dir)
+    in_flight: dict[str, int] = {}
+    if running:
+        flying, _ = live_runs(tmp_dir / REGISTRY_NAME)
+        in_flight = {r.run: r.domain for r in flying}
+    live = monitor.read() if monitor is not None else {}
+    rows = []
+    for label in runs:
+        row: dict[str, Any] = {"run": label, "state": "pending"}
+        rec = finished.get(label)
+        if rec is not None:
+            metrics = rec.get("metrics") or {}
+            row.update(state=rec.get("status"), reason=rec.get("reason"),
+                       reused=bool(rec.get("reused")), wall_time_s=rec.get("wall_time_s"),
+                       ate_rmse=metrics.get("ate_rmse"),
+                       occupied_proportion=metrics.get("occupied_proportion"))
+            scans = (rec.get("resources") or {}).get("scans_processed")
+            if scans is not None:
+                row["scans_processed"] = scans
+        elif label in in_flight:
+            row.update(state="running", domain=in_flight[label])
+            row.update({k: v for k, v in live.get(label, {}).items()
+                        if k not in ("run", "domain")})
+        rows.append(row)
+    done = sum(r["state"] not in ("pending", "running") for r in rows)
+    return {"job": job, "runs": rows, "finished_runs": done, "total_runs": len(rows)}

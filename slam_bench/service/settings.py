@@ -1,0 +1,139 @@
+"""The service's settings: DIR/service.yaml (all keys optional) over the defaults.
+
+DIR is the one folder the service owns: the sequence library, uploads, jobs with their results
+folders, the jobs database and the credentials. The file is checked like a benchmark config:
+an unknown key or a wrong type is one line naming the file and the key.
+"""
+from __future__ import annotations
+
+import difflib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from slam_bench.core.input_files import check_input
+from slam_bench.core.safe_yaml import load_yaml
+from slam_bench.errors import ConfigError
+from slam_bench.orchestration.config import DEFAULT_DOMAIN_BASE, DOMAIN_ID_MAX
+
+__all__ = ["SETTINGS_FILE", "READS", "ServiceSettings", "load_settings"]
+
+SETTINGS_FILE = "service.yaml"
+READS = ("open", "closed")  # open: anyone who reaches the port may read; closed: log in first
+KEYS = ("max_jobs", "max_runs_per_job", "reads", "upload_limit_mb", "min_free_mb",
+        "domain_base", "library", "algorithms", "secure_cookies")
+ALGORITHM_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+@dataclass(frozen=True)
+class ServiceSettings:
+    data: Path  # DIR
+    max_jobs: int = 1  # jobs running at once; the rest wait in the queue
+    max_runs_per_job: int = 2  # a job's `jobs:` (runs at once) is capped to this
+    reads: str = "open"
+    upload_limit_mb: float = 2048.0
+    min_free_mb: float = 1024.0  # an upload that would leave less free is refused
+    domain_base: int = DEFAULT_DOMAIN_BASE  # where every job's ROS_DOMAIN_ID lease starts
+    library: Path | None = None  # default DIR/library
+    # Configured commands, each a config-file `algorithms[]` entry with `command:`; only the
+    # administrator can name an executable, a submitted job picks one by name.
+    algorithms: list[dict[str, Any]] = field(default_factory=list)
+    secure_cookies: bool = False  # true behind a TLS reverse proxy: cookies only over https
+
+    @property
+    def library_dir(self) -> Path:
+        return self.library if self.library is not None else self.data / "library"
+
+    @property
+    def uploads_dir(self) -> Path:
+        return self.data / "uploads"
+
+    @property
+    def jobs_dir(self) -> Path:
+        return self.data / "jobs"
+
+    @property
+    def upload_limit_bytes(self) -> int:
+        return int(self.upload_limit_mb * 2**20)
+
+    @property
+    def min_free_bytes(self) -> int:
+        return int(self.min_free_mb * 2**20)
+
+
+def load_settings(data: Path) -> ServiceSettings:
+    """DIR/service.yaml checked, or the defaults when there is none."""
+    data = Path(data).resolve()
+    path = data / SETTINGS_FILE
+    if not path.exists():
+        return ServiceSettings(data=data)
+    check_input(path, "service settings", error=ConfigError)
+    label = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{label}: cannot read ({exc})") from None
+    doc = load_yaml(text, label, ConfigError) or {}
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{label}: must be a mapping")
+    for key in doc:
+        if key not in KEYS:
+            close = difflib.get_close_matches(str(key), KEYS, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ConfigError(f"{label}: unknown key '{key}'{hint}")
+    kw: dict[str, Any] = {}
+    for key in ("max_jobs", "max_runs_per_job"):
+        if key in doc:
+            kw[key] = _int(doc[key], 1, 64, label, key)
+    if "domain_base" in doc:
+        kw["domain_base"] = _int(doc["domain_base"], 0, DOMAIN_ID_MAX, label, "domain_base")
+    for key in ("upload_limit_mb", "min_free_mb"):
+        if key in doc:
+            kw[key] = _number(doc[key], label, key)
+    if "reads" in doc:
+        if doc["reads"] not in READS:
+            raise ConfigError(f"{label}: reads must be one of {', '.join(READS)},"
+                              f" got {doc['reads']!r}")
+        kw["reads"] = doc["reads"]
+    if "secure_cookies" in doc:
+        if not isinstance(doc["secure_cookies"], bool):
+            raise ConfigError(f"{label}: secure_cookies must be true or false")
+        kw["secure_cookies"] = doc["secure_cookies"]
+    if "library" in doc:
+        if not isinstance(doc["library"], str) or not doc["library"]:
+            raise ConfigError(f"{label}: library must be a folder path")
+        lib = Path(doc["library"]).expanduser()
+        kw["library"] = (lib if lib.is_absolute() else data / lib).resolve()
+    if "algorithms" in doc:
+        kw["algorithms"] = _algorithms(doc["algorithms"], label)
+    return ServiceSettings(data=data, **kw)
+
+
+def _algorithms(value: Any, label: str) -> list[dict[str, Any]]:
+    if not isinstance(value, list):
+        raise ConfigError(f"{label}: algorithms must be a list of config-file algorithm entries")
+    out = []
+    for i, entry in enumerate(value):
+        if not isinstance(entry, dict) or "command" not in entry:
+            raise ConfigError(f"{label}: algorithms[{i}] must be a mapping with 'name' and"
+                              " 'command' (the built-ins need no entry)")
+        name = entry.get("name")
+        if not isinstance(name, str) or not ALGORITHM_NAME_RE.fullmatch(name):
+            raise ConfigError(f"{label}: algorithms[{i}].name {name!r} must be letters, digits,"
+                              " '_', '-' or '.'")
+        out.append(dict(entry))
+    return out
+
+
+def _int(value: Any, lo: int, hi: int, label: str, key: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ConfigError(f"{label}: {key} must be an integer in {lo}..{hi}, got {value!r}")
+    return value
+
+
+def _number(value: Any, label: str, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
+            or value != value or value == float("inf"):
+        raise ConfigError(f"{label}: {key} must be a finite number > 0, got {value!r}")
+    return float(value)
