@@ -68,9 +68,13 @@ def _sequence(entry: Any, i: int, user: str, catalog: Catalog) -> Any:
             raise ConfigError(f"{LABEL}: sequences[{i}].{key} must be 'library/NAME' or"
                               f" 'uploads/NAME', got {value!r}")
         try:
-            out[key] = str(catalog.resolve(value, user))
+            path = catalog.resolve(value, user)
         except InputError as exc:  # PathRefused: reported as the config's error
             raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {exc}") from None
+        if not path.exists():  # said here, in the client's terms, not the server's paths
+            raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {value!r} does not exist (not"
+                              " in the library, nor among your uploads)")
+        out[key] = str(path)
     return out
 
 
