@@ -1,8 +1,9 @@
 """Headless Chromium driven over the DevTools protocol on a pipe (--remote-debugging-pipe).
 
 No driver package and no TCP port: the browser reads NUL-terminated JSON commands on fd 3 and
-writes replies and events on fd 4. Enough of the protocol for the report test: open a page,
-collect console errors and failed loads, evaluate JavaScript, take screenshots.
+writes replies and events on fd 4. Enough of the protocol for the report and service tests: open
+a page, collect console errors and failed loads, evaluate JavaScript (and wait for it to hold),
+choose a file in a file input, take screenshots.
 """
 from __future__ import annotations
 
@@ -154,6 +155,30 @@ class HeadlessChromium:
         if "exceptionDetails" in res:
             raise BrowserError(f"JavaScript error: {res['exceptionDetails'].get('text')}")
         return res.get("result", {}).get("value")
+
+    def wait_for(self, expression: str, timeout_s: float = 60.0, poll_s: float = 0.25) -> Any:
+        """Evaluate `expression` until it is truthy (a page that changes by itself, or one
+        being navigated to); its value, or BrowserError after `timeout_s`."""
+        deadline = time.monotonic() + timeout_s
+        last: Any = None
+        while time.monotonic() < deadline:
+            try:
+                last = self.evaluate(expression)
+            except BrowserError as exc:  # the page is between two documents
+                last = str(exc)
+            else:
+                if last:
+                    return last
+            time.sleep(poll_s)
+        raise BrowserError(f"not true within {timeout_s:.0f} s: {expression} (last: {last!r})")
+
+    def set_file(self, element_js: str, path: Path) -> None:
+        """Choose `path` in the file input `element_js` evaluates to, as a person would."""
+        found = self._send("Runtime.evaluate", {"expression": element_js})
+        object_id = found.get("result", {}).get("objectId")
+        if not object_id:
+            raise BrowserError(f"no element for {element_js}")
+        self._send("DOM.setFileInputFiles", {"files": [str(path)], "objectId": object_id})
 
     def errors(self) -> list[str]:
         return [c["text"] for c in self.console if c.get("level") in ("error", "assert")]

@@ -273,3 +273,17 @@ def test_openapi_documents_the_api(data: Path) -> None:
                  "/api/jobs/{job_id}", "/api/jobs/{job_id}/events", "/api/jobs/{job_id}/cancel",
                  "/api/jobs/{job_id}/results.tar.gz"):
         assert path in paths, path
+
+
+def test_configured_commands_are_picked_by_name(data: Path) -> None:
+    configured = [{"name": "lab_slam", "command": ["sh", "-c", "exit 0"],
+                   "parameters": {"resolution": 0.05, "beams": 100}}]
+    with client_for(data, algorithms=configured) as c:
+        algs = c.get("/api/algorithms").json()["algorithms"]
+        assert {"name": "lab_slam", "kind": "command"} in algs
+        job = {**JOB, "algorithms": ["odom_slam", {"name": "lab_slam",
+                                                   "parameters": {"beams": 50}}]}
+        res = c.post("/api/jobs", json=job, headers=token_for(data, "alice"))
+        assert res.status_code == 201, res.text
+        written = (data / "jobs" / str(res.json()["id"]) / "config.yaml").read_text()
+    assert "exit 0" in written and "beams: 50" in written and "resolution: 0.05" in written

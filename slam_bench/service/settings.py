@@ -15,7 +15,7 @@ from typing import Any
 from slam_bench.core.input_files import check_input
 from slam_bench.core.safe_yaml import load_yaml
 from slam_bench.errors import ConfigError
-from slam_bench.orchestration.config import DEFAULT_DOMAIN_BASE, DOMAIN_ID_MAX
+from slam_bench.orchestration.config import DEFAULT_DOMAIN_BASE, DOMAIN_ID_MAX, parse_config
 
 __all__ = ["SETTINGS_FILE", "READS", "ServiceSettings", "load_settings"]
 
@@ -106,11 +106,11 @@ def load_settings(data: Path) -> ServiceSettings:
         lib = Path(doc["library"]).expanduser()
         kw["library"] = (lib if lib.is_absolute() else data / lib).resolve()
     if "algorithms" in doc:
-        kw["algorithms"] = _algorithms(doc["algorithms"], label)
+        kw["algorithms"] = _algorithms(doc["algorithms"], label, data)
     return ServiceSettings(data=data, **kw)
 
 
-def _algorithms(value: Any, label: str) -> list[dict[str, Any]]:
+def _algorithms(value: Any, label: str, data: Path) -> list[dict[str, Any]]:
     if not isinstance(value, list):
         raise ConfigError(f"{label}: algorithms must be a list of config-file algorithm entries")
     out = []
@@ -123,6 +123,10 @@ def _algorithms(value: Any, label: str) -> list[dict[str, Any]]:
             raise ConfigError(f"{label}: algorithms[{i}].name {name!r} must be letters, digits,"
                               " '_', '-' or '.'")
         out.append(dict(entry))
+    # Checked now by the config file's own rules (executable found, keys known), so a mistake
+    # stops the service at start rather than every job that names the algorithm.
+    parse_config({"sequences": [{"name": "check", "synthetic": {}}], "algorithms": out},
+                 base_dir=data, label=label)
     return out
 
 
