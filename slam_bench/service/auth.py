@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import hmac
 import json
-import os
 import secrets
 import threading
 from pathlib import Path
@@ -19,6 +18,7 @@ from argon2 import PasswordHasher
 from argon2.exceptions import InvalidHashError, VerificationError
 
 from slam_bench.errors import ConfigError
+from slam_bench.results import atomic
 from slam_bench.service.paths import check_name
 
 __all__ = ["AUTH_FILE", "SESSION_KEY_FILE", "Credentials", "session_key", "new_csrf_token",
@@ -32,13 +32,7 @@ _DUMMY_HASH = _HASHER.hash("not a password of anyone")
 
 
 def _write_private(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    atomic.write_bytes(path, data, mode=0o600)
 
 
 class Credentials:
