@@ -167,10 +167,12 @@ def test_upload_size_limit_and_free_disk(data: Path) -> None:
 
 @pytest.mark.parametrize("path", ["/etc/passwd", "library/../auth.json", "../data/auth.json",
                                   "library/../../etc", "uploads/../../auth.json", "jobs/1",
-                                  "library/linked", "uploads/bobs"])
+                                  "library/linked", "uploads/bobs", "library/holds-link"])
 def test_a_job_reads_only_the_library_and_its_own_uploads(data: Path, path: str) -> None:
     (data / "library" / "linked").symlink_to(data / "library" / "straight.log")
     carmen_log(data / "uploads" / "bob" / "bobs" / "log.log")
+    (data / "library" / "holds-link").mkdir()
+    (data / "library" / "holds-link" / "log.log").symlink_to(data / "library" / "straight.log")
     with client_for(data) as c:
         job = {"sequences": [{"name": "s", "path": path}], "algorithms": ["odom_slam"]}
         res = c.post("/api/jobs", json=job, headers=token_for(data, "alice"))
@@ -287,3 +289,37 @@ def test_configured_commands_are_picked_by_name(data: Path) -> None:
         assert res.status_code == 201, res.text
         written = (data / "jobs" / str(res.json()["id"]) / "config.yaml").read_text()
     assert "exit 0" in written and "beams: 50" in written and "resolution: 0.05" in written
+
+
+def test_event_stream_sends_snapshots_and_ends_with_the_job(data: Path) -> None:
+    with client_for(data) as c:
+        job = c.post("/api/jobs", json=JOB, headers=token_for(data, "alice")).json()
+        c.post(f"/api/jobs/{job['id']}/cancel", headers=token_for(data, "alice"))
+        with c.stream("GET", f"/api/jobs/{job['id']}/events") as res:
+            assert res.headers["content-type"].startswith("text/event-stream")
+            assert res.headers["x-accel-buffering"] == "no"
+            text = "".join(res.iter_text())
+    events = [block for block in text.split("\n\n") if block.startswith("event:")]
+    assert [e.split("\n")[0] for e in events] == ["event: snapshot", "event: end"]
+    snap = json.loads(events[0].split("data: ", 1)[1])
+    assert snap["job"]["state"] == "cancelled" and snap["total_runs"] == 4
+    assert [r["state"] for r in snap["runs"]] == ["pending"] * 4
+
+
+def test_download_streams_the_results_folder(data: Path) -> None:
+    import io
+    import tarfile
+
+    with client_for(data) as c:
+        job = c.post("/api/jobs", json=JOB, headers=token_for(data, "alice")).json()
+        assert c.get(f"/api/jobs/{job['id']}/results.tar.gz").status_code == 404
+        results = data / "jobs" / str(job["id"]) / "results"
+        (results / "report").mkdir(parents=True)
+        (results / "results.json").write_text("{}")
+        (results / "report" / "index.html").write_text("<p>r</p>")
+        res = c.get(f"/api/jobs/{job['id']}/results.tar.gz")
+        assert res.status_code == 200 and res.headers["content-type"] == "application/gzip"
+        assert f'job-{job["id"]}-results.tar.gz' in res.headers["content-disposition"]
+    with tarfile.open(fileobj=io.BytesIO(res.content), mode="r:gz") as tar:
+        assert sorted(tar.getnames()) == [f"job-{job['id']}-results/report/index.html",
+                                          f"job-{job['id']}-results/results.json"]

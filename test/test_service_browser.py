@@ -86,13 +86,14 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
             # Live: the page changes by itself, with values from the runs' topics.
             b.wait_for("document.getElementById('live-status').textContent === 'live'", 60)
             b.wait_for("Array.from(document.querySelectorAll('#runs tbody tr[data-state="
-                       "\"running\"] td:nth-child(4)')).some(td => Number(td.textContent) > 0)",
+                       "\"running\"] td:nth-child(5)')).some(td => Number(td.textContent) > 0)",
                        300)
             first = int(b.evaluate("document.body.dataset.updates"))
             b.wait_for(f"Number(document.body.dataset.updates) > {first}", 120)
             live_shot = b.screenshot(OUT / "live-page.png", full_page=True)
             running = [r for r in _runs(b) if r["state"] == "running"]
             assert running and all(r["run"].startswith("office/") for r in running)
+            assert any(r["cells"][3].endswith(" %") for r in running), running  # progress
 
             # A finished run, then SIGKILL of the server mid-job.
             b.wait_for("Array.from(document.querySelectorAll('#runs tbody tr')).some("

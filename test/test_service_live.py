@@ -40,7 +40,8 @@ def test_snapshot_joins_registry_monitor_and_results(tmp_path: Path) -> None:
     runs = ["tiny/odom_slam/run-1", "tiny/odom_slam/run-2", "tiny/tiny_slam/run-1"]
     with LiveRegistry(results, tmp / REGISTRY_NAME) as reg:
         reg.run_started("tiny/odom_slam/run-2", 87)
-        snap = snapshot({"id": 1}, runs, results, tmp, MonitorLog(log), running=True)
+        snap = snapshot({"id": 1}, runs, results, tmp, MonitorLog(log), running=True,
+                        scans={"tiny": 88})
     rows = {r["run"]: r for r in snap["runs"]}
     assert rows["tiny/odom_slam/run-1"]["state"] == "ok"
     assert rows["tiny/odom_slam/run-1"]["reused"] is True
@@ -48,5 +49,6 @@ def test_snapshot_joins_registry_monitor_and_results(tmp_path: Path) -> None:
     assert rows["tiny/odom_slam/run-2"]["state"] == "running"
     assert rows["tiny/odom_slam/run-2"]["scans_sent"] == 22
     assert rows["tiny/odom_slam/run-2"]["ate_rmse"] == 0.031
+    assert rows["tiny/odom_slam/run-2"]["progress"] == 0.25  # 22 of 88 scans sent
     assert rows["tiny/tiny_slam/run-1"] == {"run": "tiny/tiny_slam/run-1", "state": "pending"}
     assert (snap["finished_runs"], snap["total_runs"]) == (1, 3)

@@ -175,7 +175,7 @@ def _job_snapshot(svc: Service, job: Job) -> dict[str, Any]:
                       if (folder.results / layout.REPORT_DIR / "index.html").is_file() else None)
     info["download"] = f"/api/jobs/{job.id}/results.tar.gz"
     return snapshot(info, job.runs, folder.results, folder.tmp, svc.runner.monitor_log(job.id),
-                    running=job.state not in FINAL)
+                    running=job.state not in FINAL, scans=folder.scan_totals())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -250,7 +250,8 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         data, config = await run_in_threadpool(submit.check_job, mapping, caller.user,
                                                settings, svc.catalog)
         job = svc.store.add(caller.user, data, submit.run_labels(config))
-        JobFolder(settings.jobs_dir, job.id).write_config(data)
+        JobFolder(settings.jobs_dir, job.id).write_config(
+            data, submit.scan_totals(config, svc.catalog))
         svc.runner.wake()
         return job.public()
 

@@ -133,6 +133,12 @@ class Catalog:
         raise PathRefused(f"{ref!r} refused: a job reads only '{LIBRARY}/NAME' (the library)"
                           f" or '{UPLOADS}/NAME' (your own uploads)")
 
+    def scans_of(self, path: Path) -> int | None:
+        """The scan count of an entry already described (None while unknown)."""
+        with self._lock:
+            hit = self._cache.get(str(path))
+        return hit[1].scans if hit is not None else None
+
     def remember(self, path: Path, info: SequenceInfo) -> None:
         with self._lock:
             self._cache[str(path)] = (_stamp(path), info)

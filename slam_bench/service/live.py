@@ -98,8 +98,10 @@ def _results(results_dir: Path) -> dict[str, dict[str, Any]]:
 
 
 def snapshot(job: dict[str, Any], runs: list[str], results_dir: Path, tmp_dir: Path,
-             monitor: MonitorLog | None, running: bool) -> dict[str, Any]:
-    """The job and each of its runs: pending, running (with live metrics) or finished."""
+             monitor: MonitorLog | None, running: bool,
+             scans: dict[str, int] | None = None) -> dict[str, Any]:
+    """The job and each of its runs: pending, running (with live metrics and, where the
+    sequence's scan count is known, `progress` 0..1 of scans sent) or finished."""
     finished = _results(results_dir)
     in_flight: dict[str, int] = {}
     if running:
@@ -116,13 +118,16 @@ def snapshot(job: dict[str, Any], runs: list[str], results_dir: Path, tmp_dir: P
                        reused=bool(rec.get("reused")), wall_time_s=rec.get("wall_time_s"),
                        ate_rmse=metrics.get("ate_rmse"),
                        occupied_proportion=metrics.get("occupied_proportion"))
-            scans = (rec.get("resources") or {}).get("scans_processed")
-            if scans is not None:
-                row["scans_processed"] = scans
+            processed = (rec.get("resources") or {}).get("scans_processed")
+            if processed is not None:
+                row["scans_processed"] = processed
         elif label in in_flight:
             row.update(state="running", domain=in_flight[label])
             row.update({k: v for k, v in live.get(label, {}).items()
                         if k not in ("run", "domain")})
+            total = (scans or {}).get(label.split("/")[0])
+            if total and isinstance(row.get("scans_sent"), int):
+                row["progress"] = round(min(1.0, row["scans_sent"] / total), 3)
         rows.append(row)
     done = sum(r["state"] not in ("pending", "running") for r in rows)
     return {"job": job, "runs": rows, "finished_runs": done, "total_runs": len(rows)}

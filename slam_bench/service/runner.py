@@ -15,6 +15,7 @@ config hash, same inputs) and reruns only the rest.
 """
 from __future__ import annotations
 
+import json
 import os
 import signal
 import sys
@@ -54,12 +55,21 @@ class JobFolder:
         self.results = self.root / "results"
         self.logs = self.root / "logs"
         self.tmp = self.root / "tmp"
+        self.scans = self.root / "scans.json"  # sequence -> scans, for the runs' progress
 
-    def write_config(self, mapping: dict[str, Any]) -> None:
+    def write_config(self, mapping: dict[str, Any], scans: dict[str, int]) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
         text = ("# written by slam-bench serve: the job as submitted, paths resolved\n"
                 + yaml.safe_dump(mapping, sort_keys=False))
         self.config.write_text(text, encoding="utf-8")
+        self.scans.write_text(json.dumps(scans), encoding="utf-8")
+
+    def scan_totals(self) -> dict[str, int]:
+        try:
+            doc = json.loads(self.scans.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
+        return doc if isinstance(doc, dict) else {}
 
 
 class _Active:

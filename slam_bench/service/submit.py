@@ -20,9 +20,10 @@ from slam_bench.errors import ConfigError, InputError
 from slam_bench.orchestration.builtins import BUILTINS
 from slam_bench.orchestration.config import BenchmarkConfig, parse_config
 from slam_bench.service.library import Catalog
+from slam_bench.service.paths import has_symlink_inside
 from slam_bench.service.settings import ServiceSettings
 
-__all__ = ["LABEL", "SERVICE_KEYS", "check_job", "run_labels"]
+__all__ = ["LABEL", "SERVICE_KEYS", "check_job", "run_labels", "scan_totals"]
 
 LABEL = "job"
 SERVICE_KEYS = ("executor", "scheduler", "dask_results", "network", "domain_base")
@@ -74,6 +75,9 @@ def _sequence(entry: Any, i: int, user: str, catalog: Catalog) -> Any:
         if not path.exists():  # said here, in the client's terms, not the server's paths
             raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {value!r} does not exist (not"
                               " in the library, nor among your uploads)")
+        if path.is_dir() and has_symlink_inside(path) is not None:
+            raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {value!r} refused: the folder"
+                              " holds a symlink (it could point anywhere on the server)")
         out[key] = str(path)
     return out
 
@@ -101,6 +105,16 @@ def _algorithm(entry: Any, i: int, configured: dict[str, dict[str, Any]]) -> Any
             merged["parameters"] = params
         return merged
     return dict(entry)
+
+
+def scan_totals(config: BenchmarkConfig, catalog: Catalog) -> dict[str, int]:
+    """Scans of each recorded sequence the catalog has described (for the runs' progress)."""
+    out = {}
+    for s in config.sequences:
+        scans = catalog.scans_of(s.path) if s.path is not None else None
+        if scans:
+            out[s.name] = scans
+    return out
 
 
 def run_labels(config: BenchmarkConfig) -> list[str]:

@@ -23,7 +23,9 @@ function render(snap) {
     const tr = document.createElement("tr");
     tr.dataset.run = r.run; tr.dataset.state = r.state;
     cell(tr, r.run); cell(tr, r.state, "state " + r.state);
-    cell(tr, r.player_state); cell(tr, r.scans_sent, "num"); cell(tr, r.scans_processed, "num");
+    cell(tr, r.player_state);
+    cell(tr, typeof r.progress === "number" ? Math.round(100 * r.progress) + " %" : null, "num");
+    cell(tr, r.scans_sent, "num"); cell(tr, r.scans_processed, "num");
     cell(tr, r.maps, "num"); cell(tr, fmt(r.ate_rmse, 3), "num");
     cell(tr, fmt(r.occupied_proportion, 4), "num"); cell(tr, fmt(r.map_update_rate, 2), "num");
     cell(tr, fmt(r.sim_time, 1), "num");
