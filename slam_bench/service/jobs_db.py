@@ -108,6 +108,15 @@ class JobStore:
         with self._lock, self._db:
             self._db.execute(f"UPDATE jobs SET {cols} WHERE id=?", (*changes.values(), job_id))
 
+    def update_if(self, job_id: int, expected: str, /, **changes: Any) -> bool:
+        """Change the row only if the job is still in state `expected` (the queue and a
+        cancel race for a queued job)."""
+        cols = ", ".join(f"{k}=?" for k in changes)
+        with self._lock, self._db:
+            cur = self._db.execute(f"UPDATE jobs SET {cols} WHERE id=? AND state=?",
+                                   (*changes.values(), job_id, expected))
+            return cur.rowcount == 1
+
     def _select(self, where: str, args: tuple[Any, ...]) -> list[Job]:
         with self._lock:
             cur = self._db.execute(f"SELECT * FROM jobs {where}", args)

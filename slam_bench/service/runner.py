@@ -118,15 +118,10 @@ class Runner:
         return active.monitor_log if active is not None else None
 
     def cancel(self, job_id: int) -> Job | None:
-        job = self.store.get(job_id)
-        if job is None:
-            return None
-        if job.state == QUEUED:
-            self.store.update(job_id, state=CANCELLED, finished=time.time(),
-                              message="cancelled before it started")
-        elif job.state == RUNNING:
-            self.store.update(job_id, state=CANCELLING)
-            self._wake.set()
+        if not self.store.update_if(job_id, QUEUED, state=CANCELLED, finished=time.time(),
+                                    message="cancelled before it started"):
+            if self.store.update_if(job_id, RUNNING, state=CANCELLING):
+                self._wake.set()  # the queue thread signals its process group
         return self.store.get(job_id)
 
     # --- recovery after a restart -----------------------------------------------------------
@@ -161,6 +156,10 @@ class Runner:
             self._launch(job)
 
     def _launch(self, job: Job) -> None:
+        # Claimed first: a cancel that comes in now finds it running and signals it.
+        if not self.store.update_if(job.id, QUEUED, state=RUNNING,
+                                    started=job.started or time.time()):
+            return  # cancelled meanwhile
         folder = JobFolder(self.jobs_dir, job.id)
         for d in (folder.results, folder.logs, folder.tmp):
             d.mkdir(parents=True, exist_ok=True)
@@ -187,9 +186,8 @@ class Runner:
                 monitor.start()
             except RunError:
                 monitor = None  # the page then shows states without live topic metrics
-        self.store.update(job.id, state=RUNNING, pid=proc.pid, pid_created=_created(proc.pid),
-                          started=job.started or time.time(), attempts=job.attempts + 1,
-                          message=None if not job.resume else job.message)
+        self.store.update(job.id, pid=proc.pid, pid_created=_created(proc.pid),
+                          attempts=job.attempts + 1)
         with self._lock:
             self._active[job.id] = _Active(job, folder, proc, monitor)
 
