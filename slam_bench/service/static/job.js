@@ -22,7 +22,9 @@ function render(snap) {
   for (const r of snap.runs) {
     const tr = document.createElement("tr");
     tr.dataset.run = r.run; tr.dataset.state = r.state;
-    cell(tr, r.run); cell(tr, r.state, "state " + r.state);
+    cell(tr, r.run);
+    const state = cell(tr, r.state, "state " + r.state);
+    if (r.reason) state.title = r.reason;  // why a run failed or timed out
     cell(tr, r.player_state);
     cell(tr, typeof r.progress === "number" ? Math.round(100 * r.progress) + " %" : null, "num");
     cell(tr, r.scans_sent, "num"); cell(tr, r.scans_processed, "num");
