@@ -127,7 +127,7 @@ class Runner:
     # --- recovery after a restart -----------------------------------------------------------
     def _recover(self) -> None:
         for job in self.store.in_state(RUNNING, CANCELLING):
-            _wait_gone(job.pid, job.pid_created)  # its folder lock must be free again
+            _end_left_over(job.pid, job.pid_created)  # its folder lock must be free again
             if job.state == CANCELLING:
                 self.store.update(job.id, state=CANCELLED, finished=time.time(),
                                   message="cancelled (the service restarted meanwhile)")
@@ -248,16 +248,29 @@ def _created(pid: int) -> float | None:
         return None
 
 
-def _wait_gone(pid: int | None, created: float | None, timeout_s: float = 60.0) -> None:
-    """A job's old orchestrator (same pid and start time) may still be stopping its runs."""
-    if pid is None:
-        return
+def _wait_gone(pid: int, created: float | None, timeout_s: float) -> bool:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         now = _created(pid)
         if now is None or created is None or abs(now - created) > 1.0:
-            return
+            return True
         time.sleep(0.2)
+    return False
+
+
+def _end_left_over(pid: int | None, created: float | None) -> None:
+    """A job's old orchestrator (same pid and start time) may still be stopping its runs (it
+    had a parent-death signal); one still there after that (no setpriv on this system) is
+    stopped through its process group, as a cancel would, before the job resumes."""
+    if pid is None or _wait_gone(pid, created, 30.0):
+        return
+    for sig, wait_s in ((signal.SIGTERM, CANCEL_GRACE_S), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(pid, sig)
+        except (ProcessLookupError, PermissionError):
+            return
+        if _wait_gone(pid, created, wait_s):
+            return
 
 
 def _error_line(proc: ManagedProcess) -> str | None:
