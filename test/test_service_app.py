@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 import pytest
@@ -105,12 +106,11 @@ def test_reads_open_or_closed_by_configuration(data: Path) -> None:
 def test_library_lists_what_the_readers_find(data: Path) -> None:
     (data / "library" / "notes.txt").write_text("not a laser log\n")
     with client_for(data) as c:
-        for _ in range(100):
+        deadline = time.monotonic() + 60  # described in a background thread
+        while True:
             seqs = {s["ref"]: s for s in c.get("/api/sequences").json()["sequences"]}
-            if not any(s["pending"] for s in seqs.values()):
+            if not any(s["pending"] for s in seqs.values()) or time.monotonic() > deadline:
                 break
-            import time
-
             time.sleep(0.05)
         s = seqs["library/straight.log"]
         assert (s["format"], s["scans"], s["reference"]) == ("carmen", 20, False)
