@@ -29,8 +29,9 @@ ALLOWED: dict[str, set[str]] = {
     "compare": {"core", "report", "results"} | FOUNDATION,
     "nodes": {"core", "datasets", "metrics", "slam", "results"} | FOUNDATION,
     "orchestration": {"core", "datasets", "metrics", "report", "results"} | FOUNDATION,
+    "service": {"core", "datasets", "report", "results", "orchestration"} | FOUNDATION,
     "cli": {"core", "datasets", "metrics", "report", "results", "orchestration", "slam",
-            "compare"} | FOUNDATION,
+            "compare", "service"} | FOUNDATION,
     "__main__": {"cli"},
 }
 # The exceptions, each for a reason: `slam-bench monitor` runs the monitor node, and the monitor

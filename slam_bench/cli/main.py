@@ -20,6 +20,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "report": ("slam_bench.cli.report_cmd", "regenerate the HTML report of a results folder"),
     "compare": ("slam_bench.cli.compare_cmd", "compare two results folders; gate on thresholds"),
     "monitor": ("slam_bench.cli.monitor_cmd", "show the live metrics of a running benchmark"),
+    "serve": ("slam_bench.cli.serve_cmd", "run the testing service (web pages and JSON API)"),
 }
 
 
