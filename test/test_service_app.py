@@ -323,3 +323,18 @@ def test_download_streams_the_results_folder(data: Path) -> None:
     with tarfile.open(fileobj=io.BytesIO(res.content), mode="r:gz") as tar:
         assert sorted(tar.getnames()) == [f"job-{job['id']}-results/report/index.html",
                                           f"job-{job['id']}-results/results.json"]
+
+
+def test_failed_logins_are_throttled_per_client_and_user(data: Path) -> None:
+    with client_for(data) as c:
+        token = csrf_of(c)
+        for _ in range(5):
+            res = c.post("/login", data={"user": "alice", "password": "guess",
+                                         "csrf_token": token})
+            assert res.status_code == 401
+        res = c.post("/login", data={"user": "alice", "password": PASSWORD,
+                                     "csrf_token": token})
+        assert res.status_code == 429 and "too many failed logins" in res.text
+        assert c.get("/api/me").json()["user"] is None
+        log_in(c, "bob")  # another user from the same client is not locked out
+        assert c.get("/api/me").json()["user"] == "bob"

@@ -33,7 +33,13 @@ from slam_bench.orchestration.builtins import BUILTINS
 from slam_bench.results import layout
 from slam_bench.service import submit
 from slam_bench.service.archive import stream_tar_gz
-from slam_bench.service.auth import Credentials, new_csrf_token, same_token, session_key
+from slam_bench.service.auth import (
+    Credentials,
+    LoginThrottle,
+    new_csrf_token,
+    same_token,
+    session_key,
+)
 from slam_bench.service.errors import ApiError, install_error_handlers
 from slam_bench.service.jobs_db import FINAL, Job, JobStore
 from slam_bench.service.library import Catalog
@@ -350,6 +356,7 @@ def _remove_tree(path: Path) -> None:
 
 def _page_routes(app: FastAPI, svc: Service, templates: Environment) -> None:
     settings = svc.settings
+    throttle = LoginThrottle()
 
     def page(request: Request, name: str, status: int = 200, **context: Any) -> HTMLResponse:
         caller = _caller(request)
@@ -383,9 +390,15 @@ def _page_routes(app: FastAPI, svc: Service, templates: Environment) -> None:
         form = await request.form(max_files=0, max_fields=4, max_part_size=4096)
         _check_csrf(request, _text(form.get("csrf_token")))
         user, password = _text(form.get("user")), _text(form.get("password"))
+        client = request.client.host if request.client else "?"
+        if throttle.blocked(client, user):
+            return page(request, "login.html", status=429,
+                        error="too many failed logins: wait a few minutes")
         ok = await run_in_threadpool(svc.credentials.check_password, user, password)
         if not ok:
+            throttle.failed(client, user)
             return page(request, "login.html", status=401, error="wrong user name or password")
+        throttle.succeeded(client, user)
         request.session.clear()
         request.session["user"] = user
         request.session["csrf"] = new_csrf_token()  # a new session gets a new token

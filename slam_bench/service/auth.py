@@ -12,6 +12,7 @@ import hmac
 import json
 import secrets
 import threading
+import time
 from pathlib import Path
 
 from argon2 import PasswordHasher
@@ -21,8 +22,8 @@ from slam_bench.errors import ConfigError
 from slam_bench.results import atomic
 from slam_bench.service.paths import check_name
 
-__all__ = ["AUTH_FILE", "SESSION_KEY_FILE", "Credentials", "session_key", "new_csrf_token",
-           "same_token"]
+__all__ = ["AUTH_FILE", "SESSION_KEY_FILE", "Credentials", "LoginThrottle", "session_key",
+           "new_csrf_token", "same_token"]
 
 AUTH_FILE = "auth.json"
 SESSION_KEY_FILE = "session.key"
@@ -105,6 +106,38 @@ class Credentials:
         with self._lock:
             self._load()
             return bool(self._users or self._tokens)
+
+
+class LoginThrottle:
+    """At most `attempts` failed logins per (client address, user name) in `window_s`; then
+    that pair waits out the window (429). Keyed on both, so nobody can lock a user out from
+    elsewhere; in memory, so a restart forgets (argon2's cost is the other brake)."""
+
+    def __init__(self, attempts: int = 5, window_s: float = 300.0) -> None:
+        self.attempts, self.window_s = attempts, window_s
+        self._failures: dict[tuple[str, str], list[float]] = {}
+        self._lock = threading.Lock()
+
+    def _recent(self, key: tuple[str, str], now: float) -> list[float]:
+        kept = [t for t in self._failures.get(key, []) if now - t < self.window_s]
+        if kept:
+            self._failures[key] = kept
+        else:
+            self._failures.pop(key, None)
+        return kept
+
+    def blocked(self, client: str, user: str) -> bool:
+        with self._lock:
+            return len(self._recent((client, user), time.monotonic())) >= self.attempts
+
+    def failed(self, client: str, user: str) -> None:
+        with self._lock:
+            now = time.monotonic()
+            self._failures[(client, user)] = [*self._recent((client, user), now), now]
+
+    def succeeded(self, client: str, user: str) -> None:
+        with self._lock:
+            self._failures.pop((client, user), None)
 
 
 def _digest(token: str) -> str:
