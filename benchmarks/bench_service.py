@@ -29,10 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "test"))
 
-from service_server import ServiceProcess, add_token  # noqa: E402
-
-from slam_bench.datasets.synthetic import SyntheticOptions  # noqa: E402
-from slam_bench.datasets.synthetic.generator import generate  # noqa: E402
+from service_server import ServiceProcess, add_token, service_folder  # noqa: E402
 
 MAX_REQUESTS_PER_CLIENT = 100_000  # a bound besides the duration
 
@@ -118,12 +115,7 @@ def main() -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
     base = Path(tempfile.mkdtemp(prefix="slam_bench-bench-service-"))
-    data = base / "data"
-    (data / "library").mkdir(parents=True)
-    (data / "service.yaml").write_text(f"domain_base: {args.domain_base}\nmax_jobs: 1\n")
-    seq = generate(base / "synth", SyntheticOptions(length=4.0, rate=10.0, beams=270))
-    shutil.copytree(seq.bag.parent, data / "library" / "office",
-                    ignore=shutil.ignore_patterns("floorplan.*", "*.json"))
+    data = service_folder(base, args.domain_base, max_jobs=1)
     token = add_token(data, "bench")
     auth = {"Authorization": f"Bearer {token}"}
     server = ServiceProcess(data).start()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -15,6 +16,20 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def service_folder(base: Path, domain_base: int, max_jobs: int = 1) -> Path:
+    """base/data: service.yaml and library/office, a 4 m synthetic sequence (bag + reference)."""
+    from slam_bench.datasets.synthetic import SyntheticOptions
+    from slam_bench.datasets.synthetic.generator import generate
+
+    data = base / "data"
+    (data / "library").mkdir(parents=True)
+    (data / "service.yaml").write_text(f"domain_base: {domain_base}\nmax_jobs: {max_jobs}\n")
+    seq = generate(base / "synth", SyntheticOptions(length=4.0, rate=10.0, beams=270))
+    shutil.copytree(seq.bag.parent, data / "library" / "office",
+                    ignore=shutil.ignore_patterns("floorplan.*", "*.json"))
+    return data
 
 
 def free_port() -> int:

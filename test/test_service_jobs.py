@@ -5,17 +5,13 @@ runs, the job's monitor). ROS_DOMAIN_IDs from 88 (this file's)."""
 from __future__ import annotations
 
 import os
-import shutil
 import sqlite3
 import time
 from pathlib import Path
 
 import psutil
 import pytest
-from service_server import ServiceProcess, add_token
-
-from slam_bench.datasets.synthetic import SyntheticOptions
-from slam_bench.datasets.synthetic.generator import generate
+from service_server import ServiceProcess, add_token, service_folder
 
 DOMAIN = 88
 pytestmark = pytest.mark.e2e
@@ -47,12 +43,7 @@ def _processes_naming(text: str) -> list[psutil.Process]:
 
 
 def test_queue_and_cancel_by_process_group(tmp_path: Path) -> None:
-    data = tmp_path / "data"
-    (data / "library").mkdir(parents=True)
-    (data / "service.yaml").write_text(f"domain_base: {DOMAIN}\nmax_jobs: 1\n")
-    seq = generate(tmp_path / "synth", SyntheticOptions(length=4.0, rate=10.0, beams=270))
-    shutil.copytree(seq.bag.parent, data / "library" / "office",
-                    ignore=shutil.ignore_patterns("floorplan.*", "*.json"))
+    data = service_folder(tmp_path, DOMAIN, max_jobs=1)
     auth = {"Authorization": f"Bearer {add_token(data, 'carol')}"}
     server = ServiceProcess(data).start()
     try:
