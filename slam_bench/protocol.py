@@ -8,7 +8,8 @@ at import time on both sides instead of only in an end-to-end run. What lives he
   (docs/slam-contract.md);
 - the topics of the harness's own channel (live metrics, status, ready handshakes);
 - the files the nodes hand the supervisor inside a run's logs folder;
-- the names of the metrics, as the config, the evaluator and metrics.json spell them;
+- the names of the metrics, as the config, the evaluator and metrics.json spell them (and the
+  metrics.json section of a SLAM's final trajectory);
 - the pose/map/frame command-line options that the player, recorder and evaluator share.
 """
 from __future__ import annotations
@@ -19,6 +20,7 @@ from enum import IntEnum
 __all__ = [
     "DEFAULT_FRAMES",
     "EVALUATOR_STATUS_TOPIC",
+    "FINAL_TRAJECTORY_SECTION",
     "MAPS_WRITTEN_TOPIC",
     "MAP_METRICS",
     "MESSAGE_POSE_TYPES",
@@ -75,6 +77,9 @@ class Topics:
     ODOM = "/odom"
     POSE = "/slam/pose"
     MAP = "/map"
+    # optional: the SLAM's whole trajectory as it sees it once the sequence has ended (e.g. a
+    # graph SLAM's final optimisation), nav_msgs/Path, reliable + transient local
+    FINAL_TRAJECTORY = "/slam/final_trajectory"
     TF = "/tf"
     TF_STATIC = "/tf_static"
     CLOCK = "/clock"
@@ -112,6 +117,8 @@ RECORDER_PARTIAL_TRAJECTORY = "recorder.trajectory.partial.tum"
 MAP_METRICS = ("occupied_proportion", "corners", "enclosed_areas")
 TRAJECTORY_METRICS = ("ate", "rpe", "relations")
 METRIC_SECTIONS = (*MAP_METRICS, *TRAJECTORY_METRICS)
+# metrics.json key of the TRAJECTORY_METRICS computed on the SLAM's final trajectory
+FINAL_TRAJECTORY_SECTION = "final_trajectory"
 
 
 def add_pose_args(p: argparse.ArgumentParser) -> None:

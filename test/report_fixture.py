@@ -21,6 +21,7 @@ ITERATIONS = 3
 FAILED = (SEQ_NOREF, "hector_slam", 2)
 # metres per cell of each algorithm's map: differ on purpose (same-scale rendering is tested)
 RESOLUTION = {"odom_slam": 0.05, "tiny_slam": 0.1, "hector_slam": 0.05}
+FINAL_ALGORITHM = "hector_slam"  # the one whose runs carry a final_trajectory section
 DRIFT = {"odom_slam": 0.6, "tiny_slam": 0.12, "hector_slam": 0.08}
 
 
@@ -173,6 +174,15 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
                        "ate": {"association": "interpolate", "alignment": "se2"}},
         "notes": [],
     }
+    if alg == FINAL_ALGORITHM and has_ref:  # a SLAM that publishes a final trajectory
+        metrics["final_trajectory"] = {
+            "ate_rmse": rmse / 2, "ate": {**metrics["ate"], "rmse": rmse / 2},
+            "rpe": {**metrics["rpe"], "translation": {"rmse": metrics["rpe"]["translation"][
+                "rmse"] / 2}},
+            "relations": {**metrics["relations"],
+                          "translation_mean": metrics["relations"]["translation_mean"] / 2}}
+    else:
+        metrics["final_trajectory"] = None
     resources = {
         "wall_time_s": 20.0 + rng.random(), "cpu_seconds": 5.0 + 10 * res + rng.random(),
         "peak_rss_bytes": int((150 + 20 * rng.random()) * 2 ** 20),

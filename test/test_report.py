@@ -145,6 +145,46 @@ def test_relation_tables_and_degrees(built):
     assert [row[0][0] for row in tables["rpe-translation-table"][1:]] == [fx.SEQ_REF]
 
 
+def test_final_trajectory_tables_beside_the_per_scan_ones(built):
+    """Only the SLAMs with a final trajectory get a column; the values are its metrics'."""
+    root, index = built
+    tables = parse(index).tables
+    doc = json.loads((root / layout.RESULTS_JSON).read_text())
+    final = [r["metrics"]["final_trajectory"] for r in doc["runs"]
+             if r["sequence"] == fx.SEQ_REF and r["algorithm"] == fx.FINAL_ALGORITHM]
+    for table, get in (
+        ("final-rmse-table", lambda f: f["ate_rmse"]),
+        ("final-relations-translation-table", lambda f: f["relations"]["translation_mean"]),
+        ("final-relations-rotation-table",
+         lambda f: math.degrees(f["relations"]["rotation_mean"])),
+        ("final-rpe-translation-table", lambda f: f["rpe"]["translation"]["rmse"]),
+    ):
+        rows = tables[table]
+        assert [t for t, _ in rows[0]] == ["sequence", fx.FINAL_ALGORITHM], table
+        assert float(rows[1][1][1]["data-mean"]) == pytest.approx(
+            np.mean([get(f) for f in final])), table
+    per_scan = tables["rmse-table"][1][1 + fx.ALGORITHMS.index(fx.FINAL_ALGORITHM)]
+    assert float(per_scan[1]["data-mean"]) == pytest.approx(
+        2 * float(tables["final-rmse-table"][1][1][1]["data-mean"]))
+    page = root / layout.REPORT_DIR / "runs" / fx.SEQ_REF / fx.FINAL_ALGORITHM / "run-1.html"
+    run_rows = {t[0][0]: t[1][0] for t in parse(page).tables["run-metrics"] if len(t) == 2}
+    assert float(run_rows["final trajectory: ATE RMSE [m]"]) == pytest.approx(final[0][
+        "ate_rmse"], rel=1e-5)
+    other = root / layout.REPORT_DIR / "runs" / fx.SEQ_REF / "tiny_slam" / "run-1.html"
+    assert not any(t[0][0].startswith("final") for t in parse(other).tables["run-metrics"])
+
+
+def test_no_final_trajectory_no_final_tables(tmp_path):
+    root = fx.write_results(tmp_path / "results")
+    doc = json.loads((root / layout.RESULTS_JSON).read_text())
+    for r in doc["runs"]:
+        r["metrics"].pop("final_trajectory", None)
+    (root / layout.RESULTS_JSON).write_text(json.dumps(doc))
+    tables = parse(build_report(root)).tables
+    assert "rmse-table" in tables
+    assert not [t for t in tables if t.startswith("final-")]
+
+
 def test_failed_run_is_listed_and_counted_not_averaged(built):
     root, index = built
     failures = parse(index).tables["failures-table"]

@@ -7,6 +7,11 @@ Every input is read before anything is written: a missing or malformed file rais
 (too few poses in common with the reference, an all-unknown map) is reported as null with a
 note, and the other metrics are still written.
 
+A SLAM's final trajectory (`final_trajectory`: the whole sequence as it sees it at the end,
+docs/slam-contract.md §4.3) gets the same trajectory metrics with the same parameters, as the
+separate section "final_trajectory" of metrics.json (null without one); the per-scan
+trajectory's metrics stay where they were, the headline.
+
 Parameters (`params`, every group and key optional; defaults in DEFAULT_PARAMS) have the
 shape of metrics.json "parameters", so a run's recorded parameters can be fed back in:
   ate:       alignment "se2"|"none", max_gap_s (s: longest estimate gap to interpolate over)
@@ -28,7 +33,7 @@ from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.metrics.trajectory import DEFAULT_MAX_GAP_S, ate, relation_errors, rpe
 from slam_bench.metrics.trajectory.alignment import ALIGNMENTS
 from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
-from slam_bench.protocol import MAP_METRICS
+from slam_bench.protocol import FINAL_TRAJECTORY_SECTION, MAP_METRICS
 from slam_bench.results import layout
 from slam_bench.results.atomic import ensure_dir, finite_or_null, write_json, write_text
 
@@ -170,6 +175,7 @@ def evaluate_files(
     reference: Path | str | None = None,
     relations: Path | str | None = None,
     params: dict | None = None,
+    final_trajectory: Path | str | None = None,
 ) -> dict:
     """Compute every metric the inputs allow, write the text files and metrics.json into
     out_dir, and return the metrics.json content."""
@@ -180,12 +186,15 @@ def evaluate_files(
     p = merge_params(params)
     if trajectory is None and (reference is not None or relations is not None):
         raise ConfigError("evaluate: a reference or relations file needs a trajectory to evaluate")
+    if final_trajectory is not None and trajectory is None:
+        raise ConfigError("evaluate: a final trajectory needs the per-scan trajectory too")
 
     # Read everything first: a bad file stops here, before anything is written.
     grid = load_map(Path(map_path))
     est = read_tum(Path(trajectory)) if trajectory is not None else None
     ref = read_tum(Path(reference)) if reference is not None else None
     rels = read_relations(Path(relations)) if relations is not None else None
+    final = read_tum(Path(final_trajectory)) if final_trajectory is not None else None
 
     notes: list[str] = []
     metrics: dict[str, Any] = {"ate_rmse": None, "ate": None, "rpe": None, "relations": None}
@@ -193,6 +202,11 @@ def evaluate_files(
         if ref is None and rels is None:
             notes.append("trajectory given without a reference or relations: no trajectory metric")
         metrics.update(_trajectory_metrics(est, ref, rels, p, notes))
+    metrics[FINAL_TRAJECTORY_SECTION] = None
+    if final is not None and (ref is not None or rels is not None):
+        final_notes: list[str] = []
+        metrics[FINAL_TRAJECTORY_SECTION] = _trajectory_metrics(final, ref, rels, p, final_notes)
+        notes.extend(f"final trajectory: {n}" for n in final_notes)
     map_params = {k: p[k] for k in MAP_METRICS if k in p}
     map_values, map_parameters = _map_metrics(grid, map_params, notes)
     metrics.update(map_values)

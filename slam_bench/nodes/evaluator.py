@@ -13,7 +13,8 @@ Live (every --period wall seconds, latched, under /slam_bench/):
   sim-time second over the last updates), scans_processed (std_msgs/Int64, poses received),
   status (std_msgs/String, all of the above as JSON plus sim time and counts).
 On SIGINT/SIGTERM (run.py sends it once the recorder has flushed) it runs
-metrics.evaluate.evaluate_files on the run folder (map.yaml, trajectory.tum) and exits:
+metrics.evaluate.evaluate_files on the run folder (map.yaml, trajectory.tum, and
+trajectory_final.tum where the SLAM published a final trajectory) and exits:
 0 when metrics.json was written, 1 when the evaluation failed (one line on stderr).
 """
 from __future__ import annotations
@@ -211,6 +212,7 @@ def final_evaluation(args: argparse.Namespace) -> dict:
         raise SlamBenchError(f"{map_yaml}: no final map (the SLAM published no /map)")
     traj = run_dir / layout.TRAJECTORY
     has_traj = traj.is_file()
+    final = run_dir / layout.FINAL_TRAJECTORY
     return evaluate_files(
         map_yaml,
         run_dir,
@@ -218,6 +220,7 @@ def final_evaluation(args: argparse.Namespace) -> dict:
         reference=args.reference if has_traj else None,
         relations=args.relations if has_traj else None,
         params=json.loads(args.params) or None,
+        final_trajectory=final if has_traj and final.is_file() else None,
     )
 
 

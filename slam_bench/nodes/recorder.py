@@ -9,6 +9,8 @@
   0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
 - at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (every
   update on one canvas, downscaled), then exit 0;
+- the SLAM's final trajectory, if it publishes one (nav_msgs/Path on --final-trajectory-topic,
+  latched; the last message received wins) -> trajectory_final.tum at the end;
 - logs/recorder.state.json (atomic, after each map and at the end): counts and the last map
   stamp, which run.py reads to know the final map has arrived.
 
@@ -27,6 +29,7 @@ import numpy as np
 import rclpy
 import rclpy.utilities
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Int64
@@ -45,7 +48,7 @@ from slam_bench.nodes.pose_sources import (
     frames_from_args,
     validate_pose_type,
 )
-from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns
+from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, path_poses
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 
@@ -58,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output-dir", required=True, help="the run folder")
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
+    p.add_argument("--final-trajectory-topic", default=protocol.Topics.FINAL_TRAJECTORY,
+                   help="where the SLAM may publish its final trajectory (nav_msgs/Path)")
     p.add_argument("--map-mode", default="scale", choices=("scale", "trinary"))
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
@@ -83,6 +88,10 @@ class RecorderNode(Node):
                                 frames=frames_from_args(args))
         self.ready = ReadyAnnouncer(self, "recorder", self.poses.matched)
         self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5))
+        self.final: list[tuple[int, Pose2D]] | None = None  # the SLAM's final trajectory
+        self.finals_received = 0
+        self.create_subscription(PathMsg, args.final_trajectory_topic, self._on_final,
+                                 qos.map_qos(1))
         # the stamp (ns) of each map once it is on disk: a lockstep player waits for it
         self.written_pub = self.create_publisher(
             Int64, protocol.MAPS_WRITTEN_TOPIC, qos.latched_qos()
@@ -91,10 +100,10 @@ class RecorderNode(Node):
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def progress(self) -> int:
-        return self.poses.received + len(self.frames)
+        return self.poses.received + len(self.frames) + self.finals_received
 
-    def _counts(self) -> tuple[int, int, int]:
-        return (self.poses.received, len(self.stamps), len(self.frames))
+    def _counts(self) -> tuple[int, ...]:
+        return (self.poses.received, len(self.stamps), len(self.frames), self.finals_received)
 
     def _on_tick(self) -> None:
         if self._state_written != self._counts():
@@ -108,6 +117,10 @@ class RecorderNode(Node):
         self.yaw.append(p.yaw)
         qz, qw = yaw_to_quaternion(float(p.yaw))
         self.stream.write(tum_line(ns_stamp_text(ns), p.x, p.y, qz, qw))
+
+    def _on_final(self, msg: PathMsg) -> None:
+        self.final = path_poses(msg)
+        self.finals_received += 1
 
     def _on_map(self, msg: OccupancyGridMsg) -> None:
         from slam_bench.metrics.maps import write_map
@@ -155,6 +168,8 @@ class RecorderNode(Node):
                 "trajectory_poses": len(self.stamps),
                 "last_pose_stamp": self.stamps[-1] if self.stamps else None,
                 "map_write_s": round(self.map_write_s, 3),
+                # poses of the SLAM's final trajectory (None: it published none)
+                "final_trajectory_poses": None if self.final is None else len(self.final),
             },
         )
 
@@ -168,6 +183,13 @@ class RecorderNode(Node):
             write_tum(
                 self.dir / layout.TRAJECTORY,
                 Trajectory(np.array(self.stamps), np.array(self.xy), np.array(self.yaw)),
+            )
+        if self.final:
+            write_tum(
+                self.dir / layout.FINAL_TRAJECTORY,
+                Trajectory(np.array([ns_to_stamp(ns) for ns, _ in self.final]),
+                           np.array([(p.x, p.y) for _, p in self.final]),
+                           np.array([p.yaw for _, p in self.final])),
             )
         if self.last_grid is not None:
             write_map(

@@ -13,6 +13,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
 from sensor_msgs.msg import LaserScan as LaserScanMsg
 
 from slam_bench.core import wire
@@ -87,6 +88,21 @@ def pose_stamped(pose: Pose2D, stamp: Time, frame_id: str) -> PoseStamped:
     msg.header.frame_id = frame_id
     set_pose(msg.pose, pose.x, pose.y, pose.yaw)
     return msg
+
+
+def path_msg(stamps: list[Time], poses: list[Pose2D], frame_id: str) -> PathMsg:
+    """A nav_msgs/Path of planar poses, each stamped as given; the header has the last stamp."""
+    msg = PathMsg()
+    msg.header.frame_id = frame_id
+    if stamps:
+        msg.header.stamp = stamps[-1]
+    msg.poses = [pose_stamped(p, t, frame_id) for t, p in zip(stamps, poses)]
+    return msg
+
+
+def path_poses(msg: PathMsg) -> list[tuple[int, Pose2D]]:
+    """(stamp ns, planar pose) of every pose of a nav_msgs/Path, in its order."""
+    return [(msg_to_ns(p.header.stamp), pose_from_msg(p.pose)) for p in msg.poses]
 
 
 def pose_msg_class(pose_type: str) -> type:

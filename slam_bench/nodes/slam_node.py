@@ -20,8 +20,12 @@ scans before subscribing, so JIT compilation is not counted in the first scan's 
 wait_for_pose_subscribers (0; the harness sets 2: subscribe to /scan only once that many
 readers of the pose are matched, so no pose is lost), publish_map_to_odom (false: where the
 core offers `map_to_odom()` and tf2_msgs exists, also publish map -> odom on /tf after every
-scan), use_sim_time. A core may also offer `finish()` (run when the player announces the
-end, before the final map: a graph SLAM's final optimisation) and `close()` (at shutdown).
+scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time. A core may also offer
+`finish()` (run when the player announces the end, before the final map: a graph SLAM's final
+optimisation), `final_trajectory()` (after finish(): one pose per processed scan, in the order
+processed, as the core sees them at the end; published once as a nav_msgs/Path, reliable and
+transient local, with the scans' own stamps, before the final map: docs/slam-contract.md
+§4.3) and `close()` (at shutdown).
 `core_factory` receives a dict with every parameter (core defaults overridden by the
 parameters file, plus the common ones above; laser_pose as a list of three floats).
 """
@@ -38,6 +42,7 @@ from typing import Any
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -51,6 +56,7 @@ from slam_bench.nodes.ros_conversions import (
     grid_to_msg,
     msg_to_scan,
     msg_to_stamp,
+    path_msg,
     pose_from_msg,
     pose_stamped,
     stamp_to_msg,
@@ -70,6 +76,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "odom_topic": protocol.Topics.ODOM,
     "pose_topic": protocol.Topics.POSE,
     "map_topic": protocol.Topics.MAP,
+    "final_trajectory_topic": protocol.Topics.FINAL_TRAJECTORY,
     "map_frame": protocol.Frames.MAP,
     "odom_frame": protocol.Frames.ODOM,
     "odom_wait_s": 0.5,
@@ -174,6 +181,12 @@ class SlamNode(Node):
                                               qos.sensor_qos())
         self.map_pub = self.create_publisher(OccupancyGridMsg, self.params["map_topic"],
                                              qos.map_qos(3))
+        # a core with a final trajectory: the header stamp of every scan processed, in order
+        self.final_pub = None
+        self.scan_stamps: list[Any] = []
+        if hasattr(self.core, "final_trajectory"):
+            self.final_pub = self.create_publisher(
+                PathMsg, self.params["final_trajectory_topic"], qos.map_qos(1))
         self.tf_pub = None
         if (bool(self.params["publish_map_to_odom"]) and TFMessage is not None
                 and hasattr(self.core, "map_to_odom")):
@@ -257,6 +270,7 @@ class SlamNode(Node):
             finish = getattr(self.core, "finish", None)
             if finish is not None:
                 finish()
+            self.publish_final_trajectory()
             self.publish_map(final=True)
 
     # --- processing -----------------------------------------------------------------------
@@ -273,6 +287,8 @@ class SlamNode(Node):
         pose = self.core.process(scan, odom)
         self.process_time_s += time.perf_counter() - t0
         self.pose_pub.publish(pose_stamped(pose, msg.header.stamp, self.map_frame))
+        if self.final_pub is not None:
+            self.scan_stamps.append(msg.header.stamp)
         if self.tf_pub is not None:
             m2o = self.core.map_to_odom()  # type: ignore[attr-defined]
             if m2o is not None:
@@ -284,6 +300,18 @@ class SlamNode(Node):
         self.last_scan_stamp = scan.stamp
         if self.last_map_stamp is None or scan.stamp - self.last_map_stamp >= self.map_period:
             self.publish_map()
+
+    def publish_final_trajectory(self) -> None:
+        """The core's trajectory as it sees it at the end, once (latched)."""
+        if self.final_pub is None or not self.scan_stamps:
+            return
+        poses = self.core.final_trajectory()  # type: ignore[attr-defined]
+        if len(poses) != len(self.scan_stamps):
+            self.get_logger().error(
+                f"final trajectory: {len(poses)} poses for {len(self.scan_stamps)} scans; "
+                "not published")
+            return
+        self.final_pub.publish(path_msg(self.scan_stamps, poses, self.map_frame))
 
     def publish_map(self, final: bool = False) -> None:
         if self.scans_processed == 0:

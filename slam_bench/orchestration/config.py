@@ -45,7 +45,7 @@ SEQUENCE_KEYS = ("name", "path", "synthetic", "preset", "topics", "frames", "ref
 TOPIC_KEYS = ("scan", "odom")
 FRAME_KEYS = ("odom", "base", "laser")
 ALGORITHM_KEYS = ("name", "builtin", "command", "parameters", "remappings", "pose", "map_topic",
-                  "env", "iterations")
+                  "env", "iterations", "final_trajectory_topic")
 POSE_KEYS = ("topic", "type")
 ATE_KEYS = ("alignment", "max_gap_s")
 
@@ -371,6 +371,9 @@ def _algorithms(value: Any, base_dir: Path, label: str,
             pose_topic=pose.get("topic", Topics.POSE),
             pose_type=pose_type,
             map_topic=_opt_str(entry.get("map_topic"), label, f"{where}.map_topic") or Topics.MAP,
+            final_trajectory_topic=_opt_str(entry.get("final_trajectory_topic"), label,
+                                            f"{where}.final_trajectory_topic")
+            or Topics.FINAL_TRAJECTORY,
             env=_algorithm_env(entry.get("env"), label, f"{where}.env", network),
             iterations=(None if entry.get("iterations") is None else
                         _positive_int(entry["iterations"], label, f"{where}.iterations")),

@@ -17,6 +17,7 @@ from typing import Any
 from slam_bench.orchestration.config import BenchmarkConfig, SequenceConfig
 from slam_bench.orchestration.prepare import PreparedSequence
 from slam_bench.orchestration.run_spec import AlgorithmSpec, RunResult, RunSpec, SequenceSpec
+from slam_bench.protocol import Topics
 from slam_bench.results import layout
 
 UNASSIGNED_DOMAIN = -1  # a RunSpec's domain id before an executor gives it a free one
@@ -63,6 +64,9 @@ def run_hash(cfg: BenchmarkConfig, seq: SequenceConfig, input_sha256: dict[str, 
             "pose": [alg.pose_topic, alg.pose_type],
             "map_topic": alg.map_topic,
             "env": alg.env,
+            # only where it is not the default, so configs from before it keep their hash
+            **({} if alg.final_trajectory_topic == Topics.FINAL_TRAJECTORY else
+               {"final_trajectory_topic": alg.final_trajectory_topic}),
         },
         "rate": cfg.rate,
         "metrics": cfg.metrics,

@@ -63,7 +63,8 @@ RECORDER_FLUSH_S = 60.0
 EVALUATOR_S = 180.0
 
 _RESULT_FILES = (layout.TRAJECTORY, layout.FINAL_MAP_PGM, layout.FINAL_MAP_YAML, layout.MAP_GIF,
-                 layout.RMSE_TXT, layout.OCCUPIED_TXT, layout.CORNERS_TXT, layout.ENCLOSED_TXT,
+                 layout.FINAL_TRAJECTORY, layout.RMSE_TXT, layout.OCCUPIED_TXT, layout.CORNERS_TXT,
+                 layout.ENCLOSED_TXT,
                  layout.METRICS_JSON, layout.RESOURCES_JSON, layout.RUN_JSON)
 
 
@@ -177,7 +178,8 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
     return {
-        "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics],
+        "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics,
+                     "--final-trajectory-topic", alg.final_trajectory_topic],
         "evaluator": evaluator,
         "slam": slam,
         "player": player,

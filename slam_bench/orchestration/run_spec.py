@@ -22,6 +22,8 @@ class AlgorithmSpec:
     pose_topic: str = Topics.POSE
     pose_type: str = POSE_TYPES[0]  # one of protocol.POSE_TYPES
     map_topic: str = Topics.MAP
+    # where the SLAM may publish its final trajectory (nav_msgs/Path; optional)
+    final_trajectory_topic: str = Topics.FINAL_TRAJECTORY
     env: dict[str, str] = field(default_factory=dict)
     builtin: str | None = None  # the built-in's name, where the config said `builtin:`
     iterations: int | None = None  # runs per sequence; None: the benchmark's `iterations`

@@ -40,13 +40,21 @@ def deep(*keys: str) -> Getter:
     return get
 
 
-def rotation_deg(r: RunRecord) -> float | None:
-    """Kümmerle rotation error in degrees (metrics.json stores radians, and maybe degrees)."""
-    deg = deep("relations", "rotation_mean_deg")(r)
-    if deg is not None:
-        return deg
-    rad = deep("relations", "rotation_mean")(r)
-    return None if rad is None else math.degrees(rad)
+def rotation_deg_in(*prefix: str) -> Getter:
+    """Kümmerle rotation error in degrees (metrics.json stores radians, and maybe degrees),
+    of the relations object under `prefix` (none: the per-scan trajectory's)."""
+
+    def get(r: RunRecord) -> float | None:
+        deg = deep(*prefix, "relations", "rotation_mean_deg")(r)
+        if deg is not None:
+            return deg
+        rad = deep(*prefix, "relations", "rotation_mean")(r)
+        return None if rad is None else math.degrees(rad)
+
+    return get
+
+
+rotation_deg = rotation_deg_in()
 
 
 def resource(key: str, sub: str | None = None, scale: float = 1.0) -> Getter:

@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from slam_bench.protocol import FINAL_TRAJECTORY_SECTION
 from slam_bench.report import file_cache, trajectories
 from slam_bench.report.html import Markup, el, href, page
 from slam_bench.report.loading import Results, RunRecord
@@ -82,11 +83,17 @@ def _metrics(run: RunRecord) -> Markup:
         v = run.metric(key)
         rows.append(el("tr", el("th", label), el("td", "—" if v is None else fmt(v, 6),
                                                  class_="num")))
-    for key in ("ate", "rpe", "relations"):
-        if isinstance(m.get(key), dict):
-            sub = ", ".join(f"{k}={fmt(v, 4) if isinstance(v, float) else v}"
-                            for k, v in m[key].items() if not isinstance(v, dict))
-            rows.append(el("tr", el("th", key), el("td", sub)))
+    final = m.get(FINAL_TRAJECTORY_SECTION)
+    final = final if isinstance(final, dict) else {}
+    if isinstance(final.get("ate_rmse"), (int, float)):
+        rows.append(el("tr", el("th", "final trajectory: ATE RMSE [m]"),
+                       el("td", fmt(final["ate_rmse"], 6), class_="num")))
+    for label, section in (("", m), ("final trajectory: ", final)):
+        for key in ("ate", "rpe", "relations"):
+            if isinstance(section.get(key), dict):
+                sub = ", ".join(f"{k}={fmt(v, 4) if isinstance(v, float) else v}"
+                                for k, v in section[key].items() if not isinstance(v, dict))
+                rows.append(el("tr", el("th", label + key), el("td", sub)))
     parts = [el("table", el("tbody", rows), id="run-metrics")]
     if m.get("notes"):
         parts.append(el("ul", [el("li", n) for n in m["notes"]]))

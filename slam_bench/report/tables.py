@@ -1,11 +1,16 @@
 """The report's tables as HTML: accuracy (ATE RMSE, RPE, Kümmerle relations), resources,
-failed runs, the run index and provenance. Numbers come from aggregate.py, the same as the plots."""
+failed runs, the run index and provenance. Numbers come from aggregate.py, the same as the plots.
+
+Each accuracy table of the per-scan trajectory (the headline: what a robot has while it moves)
+is followed by the same measure on the final trajectories, for the SLAMs that published one
+(metrics.json "final_trajectory"); without any, nothing is shown."""
 from __future__ import annotations
 
 import json
 import math
 from pathlib import Path
 
+from slam_bench.protocol import FINAL_TRAJECTORY_SECTION as FINAL
 from slam_bench.report import aggregate as agg
 from slam_bench.report.html import Markup, el, href
 from slam_bench.report.loading import Results
@@ -57,10 +62,17 @@ def summary_cell(s: Summary, best: bool, **data: str) -> Markup:
               data_n=s.n, data_total=s.n_total, **data)
 
 
+FINAL_NOTE = ("Final trajectory: the whole sequence as the SLAM sees it once the sequence has "
+              "ended (a graph SLAM: after its final optimisation), shown only for the SLAMs "
+              "that publish one. The per-scan table above is the headline: it is what a robot "
+              "has while it moves, and what every SLAM has.")
+
+
 def comparison_table(results: Results, sequences: list[str], get: agg.Getter, table_id: str,
-                     unit: str) -> Markup:
-    """Rows = sequences, columns = algorithms, best (lowest mean) per row marked."""
-    algs = results.algorithms
+                     unit: str, algorithms: list[str] | None = None) -> Markup:
+    """Rows = sequences, columns = algorithms (all, or those given), best (lowest mean) per row
+    marked."""
+    algs = results.algorithms if algorithms is None else algorithms
     head = el("tr", el("th", "sequence"), [el("th", a) for a in algs])
     rows = []
     for seq in sequences:
@@ -74,6 +86,22 @@ def comparison_table(results: Results, sequences: list[str], get: agg.Getter, ta
               el("thead", head), el("tbody", rows), id=table_id, class_="compare")
 
 
+def final_table(results: Results, sequences: list[str], get: agg.Getter, table_id: str,
+                unit: str) -> Markup:
+    """`get` on the final trajectories, columns = the algorithms with at least one value;
+    empty when there is none."""
+    algs = [a for a in results.algorithms
+            if any(get(r) is not None for s in sequences for r in results.cell(s, a))]
+    if not algs:
+        return Markup("")
+    return comparison_table(results, sequences, get, table_id,
+                            f"final trajectory: {unit}", algorithms=algs)
+
+
+def _with_final_note(tables: Markup) -> Markup:
+    return Markup(tables + el("p", FINAL_NOTE, class_="note")) if tables else tables
+
+
 def rmse_section(results: Results) -> Markup:
     seqs = [n for n in results.sequence_names if results.sequences[n].has_reference]
     if not seqs:
@@ -83,7 +111,9 @@ def rmse_section(results: Results) -> Markup:
         comparison_table(results, seqs, agg.metric("ate_rmse"), "rmse-table", "ATE RMSE in metres")
         + el("p", "Cells: mean ± sample standard deviation of the runs' ATE RMSE over the ok "
                   "iterations; (n ok/total) counts every run, failed and timed-out ones included. "
-                  "Only sequences with a reference trajectory are listed.", class_="note"))
+                  "Only sequences with a reference trajectory are listed.", class_="note")
+        + _with_final_note(final_table(results, seqs, agg.deep(FINAL, "ate_rmse"),
+                                       "final-rmse-table", "ATE RMSE in metres")))
 
 
 def relations_section(results: Results) -> Markup:
@@ -99,7 +129,14 @@ def relations_section(results: Results) -> Markup:
                            "mean relation rotation error, degrees")
         + el("p", "Each run's value is the mean absolute error over the relations it could be "
                   "evaluated on (Kümmerle et al. 2009); cells are mean ± std of that value over "
-                  "the ok iterations.", class_="note"))
+                  "the ok iterations.", class_="note")
+        + _with_final_note(Markup(
+            final_table(results, seqs, agg.deep(FINAL, "relations", "translation_mean"),
+                        "final-relations-translation-table",
+                        "mean relation translation error, m")
+            + final_table(results, seqs, agg.rotation_deg_in(FINAL),
+                          "final-relations-rotation-table",
+                          "mean relation rotation error, degrees"))))
 
 
 def rpe_section(results: Results) -> Markup:
@@ -114,7 +151,13 @@ def rpe_section(results: Results) -> Markup:
         comparison_table(results, seqs, agg.deep("rpe", "translation", "rmse"),
                          "rpe-translation-table", f"RPE translation RMSE over {delta}, m")
         + comparison_table(results, seqs, agg.deep("rpe", "rotation_deg", "rmse"),
-                           "rpe-rotation-table", f"RPE rotation RMSE over {delta}, degrees"))
+                           "rpe-rotation-table", f"RPE rotation RMSE over {delta}, degrees")
+        + _with_final_note(Markup(
+            final_table(results, seqs, agg.deep(FINAL, "rpe", "translation", "rmse"),
+                        "final-rpe-translation-table", f"RPE translation RMSE over {delta}, m")
+            + final_table(results, seqs, agg.deep(FINAL, "rpe", "rotation_deg", "rmse"),
+                          "final-rpe-rotation-table",
+                          f"RPE rotation RMSE over {delta}, degrees"))))
 
 
 def resources_table(results: Results) -> Markup:

@@ -10,6 +10,9 @@ DIR/
   <sequence>/<algorithm>/run-<k>/   one run (k starts at 1):
     run.json                        status, reason, exit codes, timings, command lines
     trajectory.tum                  estimated pose per scan (TUM: t x y z qx qy qz qw)
+    trajectory_final.tum            only if the SLAM published one: its final trajectory (the
+                                    whole sequence as it sees it at the end, e.g. after a
+                                    graph SLAM's final optimisation), same format
     maps/map_<NNNN>.pgm + .yaml     every /map update (map_server conventions, stamp in YAML)
     map.pgm + map.yaml              the final map
     map_evolution.gif
@@ -23,7 +26,9 @@ DIR/
 metrics.json keys: ate_rmse (float|null), ate {rmse, mean, median, std, max, n_matched,
 alignment}, rpe {...}|null, relations {translation_mean, translation_std, rotation_mean,
 rotation_std, n_used, n_outside}|null, occupied_proportion, corners, enclosed_areas,
-parameters {<metric>: {...}}, notes [str].
+final_trajectory {ate_rmse, ate, rpe, relations}|null (the same trajectory metrics of
+trajectory_final.tum; null when the SLAM published none), parameters {<metric>: {...}},
+notes [str].
 
 resources.json keys: wall_time_s, cpu_seconds, peak_rss_bytes, cpu_percent [[t, pct]...],
 per_scan_latency_ms {median, p95, n}, scans_processed, sequence_duration_s, real_time_factor,
@@ -54,6 +59,7 @@ RESERVED_TOP_LEVEL = frozenset(n.lower() for n in (
 
 RUN_JSON = "run.json"
 TRAJECTORY = "trajectory.tum"
+FINAL_TRAJECTORY = "trajectory_final.tum"
 MAPS_DIR = "maps"
 FINAL_MAP_PGM = "map.pgm"
 FINAL_MAP_YAML = "map.yaml"

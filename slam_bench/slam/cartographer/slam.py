@@ -76,6 +76,10 @@ class CartographerSlam:
         self.velocity = np.zeros(3)  # for the constant-velocity extrapolator, per second
         self.last_stamp: float | None = None
         self.scans = 0
+        # per processed scan: the newest node at that time (-1: none yet) and the scan's local
+        # pose, so final_trajectory() can carry every scan by its node's optimised pose
+        self.anchor_node: list[int] = []
+        self.anchor_local: list[np.ndarray] = []
 
     # --- SlamCore ---------------------------------------------------------------------------
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
@@ -111,6 +115,8 @@ class CartographerSlam:
                 int(p["loop_closure_voxel_min_num_points"]), float(p["adaptive_voxel_max_range"])))
             self.graph.add_node(scan.stamp, pose, lc_pts, odom_a, inserted, finished)
         self.scans += 1
+        self.anchor_node.append(len(self.graph.nodes) - 1)
+        self.anchor_local.append(pose.copy())
         return as_pose(self.graph.global_pose(pose))
 
     def occupancy_grid(self) -> OccupancyGrid:
@@ -124,6 +130,22 @@ class CartographerSlam:
 
     def close(self) -> None:
         self.graph.close()
+
+    def final_trajectory(self) -> list[Pose2D]:
+        """Every processed scan's pose in the optimised graph as it stands now (after finish():
+        the final optimisation), in processing order: the scan's local pose carried by the
+        newest node at or before it, node.global ⊕ (node.local⁻¹ ⊕ scan.local). This is the
+        trajectory Hess et al. evaluate; process() returns the poses known scan by scan."""
+        with self.graph.lock:
+            nodes = [(n.global_pose.copy(), n.local_pose.copy()) for n in self.graph.nodes]
+        out = []
+        for k, local in zip(self.anchor_node, self.anchor_local):
+            if k < 0:
+                out.append(as_pose(self.graph.global_pose(local)))
+                continue
+            g, lp = nodes[k]
+            out.append(as_pose(compose(g, relative(lp, local))))
+        return out
 
     def map_to_odom(self) -> Pose2D | None:
         """map -> odom at the last scan: global base pose ⊕ odom⁻¹ (for a TF publisher)."""
