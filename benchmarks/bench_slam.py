@@ -82,7 +82,6 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
     update_times: list[float] = []  # of the scans that ran a filter update (gmapping)
     update_cpu: list[float] = []
     during_opt: list[bool] = []  # True where a background optimisation ran during the scan
-    anchors: list = []  # graph SLAM: (latest node id, local pose) per scan
     graph = getattr(core, "graph", None)
     beams = 0
     w0 = time.perf_counter()
@@ -108,8 +107,6 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
             update_times.append(times[-1])
             update_cpu.append(cpu[-1])
         during_opt.append(busy or (graph is not None and graph.optimizing.is_set()))
-        if graph is not None:  # to re-express the scan after the final optimisation
-            anchors.append((len(graph.nodes) - 1, core.local_pose.copy()))
         stamps.append(scan.stamp)
         poses.append((p.x, p.y, p.yaw))
         beams = len(scan.ranges)
@@ -128,7 +125,9 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
                  "update_cpu_p95_ms": float(np.percentile(uc, 95))}
     if graph is not None:
         extra.update(graph_figures(core, graph, np.array(during_opt[1:]), t, duration, w0))
-        extra["final_trajectory"] = final_trajectory(graph, anchors, np.array(stamps))
+        # every scan after the final optimisation, as the node publishes it at the end
+        final = np.array([(q.x, q.y, q.yaw) for q in core.final_trajectory()])
+        extra["final_trajectory"] = Trajectory(np.array(stamps), final[:, :2], final[:, 2])
     return {
         "algorithm": name,
         "scans": len(stamps),
@@ -146,22 +145,6 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
         "trajectory": traj,
         "core": core,
     }
-
-
-def final_trajectory(graph, anchors: list, stamps: np.ndarray) -> Trajectory:
-    """Every scan's pose after the final optimisation: its local pose carried by the latest
-    node before it (what an offline evaluation of the optimised graph sees, as Hess et al.
-    evaluate; the published poses are the scan-by-scan ones)."""
-    from slam_bench.core.geometry import compose, relative
-    out = []
-    for node_id, local in anchors:
-        if node_id < 0:
-            out.append(local)
-            continue
-        n = graph.nodes[node_id]
-        out.append(compose(n.global_pose, relative(n.local_pose, local)))
-    a = np.array(out)
-    return Trajectory(stamps, a[:, :2], a[:, 2])
 
 
 def graph_figures(core, graph, during_opt: np.ndarray, t_ms: np.ndarray, duration: float,
@@ -191,6 +174,7 @@ def graph_figures(core, graph, during_opt: np.ndarray, t_ms: np.ndarray, duratio
         "optimizations": [[o.nodes, o.submaps, o.constraints, o.iterations,
                            round(o.seconds * 1e3, 1)] for o in opts[:-1]],
         "final_optimization_s": final_s,
+        "deferred_node_searches": graph.stats.deferred_node_searches,
         "backlog_after_last_scan_s": backlog_s,
         "wall_real_time_factor": duration / total_wall,
     }

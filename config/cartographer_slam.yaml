@@ -61,5 +61,7 @@
     use_odometry: true                   # odometry as the pose extrapolator (cartographer_ros use_odometry)
     odometry_constraints: false          # odometry residuals between consecutive nodes
     background_optimization: true        # false: loop closure and optimisation on the scan thread
+    max_search_lag_nodes: 30             # a new node's searches waiting longer go behind newer work
+    finish_search_budget_s: 4.0          # at the end: wall s for queued searches (cartographer: all)
     publish_map_to_odom: true            # map -> odom on /tf (where tf2_msgs exists)
     laser_pose: [0.0, 0.0, 0.0]          # base -> laser [x, y, yaw]; the harness passes the sequence's

@@ -175,6 +175,9 @@ def test_local_slam_follows_a_path_in_the_room() -> None:
     assert (grid.data >= 0).sum() > 1000 and (grid.data > 60).sum() > 100
     core.finish()
     core.close()
+    final = core.final_trajectory()  # one pose per scan, in the optimised graph
+    assert len(final) == len(truth)
+    assert math.hypot(final[-1].x - truth[-1][0], final[-1].y - truth[-1][1]) < 0.05
     g = core.map_to_odom()
     assert g is not None
     # map -> odom carries the last odometry to the last pose
@@ -182,6 +185,43 @@ def test_local_slam_follows_a_path_in_the_room() -> None:
     pose = compose(np.array([g.x, g.y, g.yaw]), last_odom)
     assert math.hypot(pose[0] - truth[-1][0], pose[1] - truth[-1][1]) < 0.05
     assert inverse(pose).shape == (3,)
+
+
+def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
+    """The pose-graph worker takes new nodes' searches and optimisations before the searches
+    of older nodes (pose_graph.py), drops nothing before wait() (but what a budget leaves),
+    and close() drops the rest."""
+    import threading
+    import time
+
+    from slam_bench.slam.cartographer.pose_graph import PoseGraph
+
+    graph = PoseGraph({**DEFAULTS, "background_optimization": True})
+    gate, order = threading.Event(), []
+    graph._submit(gate.wait)  # keeps the worker busy while the others queue up
+    while graph.backlog():  # until the worker has taken it
+        time.sleep(0.001)
+    graph._submit(lambda: order.append("older nodes"), urgent=False)
+    graph._submit(lambda: order.append("new node"))
+    graph._submit(lambda: order.append("optimisation"))
+    assert graph.backlog() == 3
+    gate.set()
+    graph.wait()
+    assert order == ["new node", "optimisation", "older nodes"]
+    gate.clear()  # a budget: what has not started within it is dropped, the running ends
+    graph._submit(gate.wait)
+    graph._submit(lambda: order.append("past the budget"), urgent=False)
+    while graph.backlog() > 1:  # until the worker has taken the gate
+        time.sleep(0.001)
+    threading.Timer(0.3, gate.set).start()
+    graph.wait(budget_s=0.05)
+    assert graph.stats.dropped_tasks == 1 and gate.is_set() and graph.backlog() == 0
+    gate.clear()
+    graph._submit(gate.wait)
+    graph._submit(lambda: order.append("dropped"), urgent=False)
+    threading.Timer(0.2, gate.set).start()
+    graph.close()
+    assert order == ["new node", "optimisation", "older nodes"] and graph.backlog() == 0
 
 
 def test_unknown_parameter_is_an_error() -> None:

@@ -75,5 +75,12 @@ DEFAULTS: dict[str, Any] = {
     "odometry_constraints": False,
     # false: loop closure and optimisation run inline on the scan thread (tests, profiling)
     "background_optimization": True,
+    # a new node's loop-closure searches that have waited for more than this many newer
+    # nodes go behind the newer work (pose_graph.py: what lags is the past, not the present)
+    "max_search_lag_nodes": 30,
+    # at the end of the sequence, wait at most this long (wall s) for the queued searches
+    # before the final optimisation (cartographer waits for all): the harness waits
+    # final_map_grace_s (10 s) for the final map
+    "finish_search_budget_s": 4.0,
     "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
 }

@@ -2,18 +2,31 @@
 searches and its optimisation, on a background thread (cartographer's PoseGraph2D).
 
 The scan thread only adds a node and its intra-submap constraints (cheap) and queues work;
-one worker thread runs, in order, the loop-closure searches of each new node against the
-finished submaps, the searches of every older node against each newly finished submap, and
-an optimisation every optimize_every_n_nodes nodes, so scans keep flowing while it runs (the
+one worker thread runs the loop-closure searches of each new node against the finished
+submaps, the searches of every older node against each newly finished submap, and an
+optimisation every optimize_every_n_nodes nodes, so scans keep flowing while it runs (the
 numba kernels release the GIL). Global poses of nodes added after an optimisation started
 follow from their local poses through the local-to-global transform of the newest optimised
 submap, as cartographer's ComputeLocalToGlobalTransform.
+
+Order of the work (here; cartographer runs one FIFO queue on a pool of 4 threads, which the 2
+shared cores here do not have): the searches of new nodes and the optimisations go first, in
+order; the searches of older nodes against a newly finished submap (the bulk of the work on a
+small, often revisited floor: every node within max_constraint_distance) run, in chunks,
+whenever nothing newer waits; and a new node's searches that have waited for more than
+max_search_lag_nodes newer nodes go behind them too. So when the worker cannot keep up,
+what falls behind is the refinement of the past, not the correction of the robot's current
+pose. Nothing is dropped while scans come; at the end finish() waits for the queued searches
+before the final optimisation, for at most its budget (the node passes finish_search_budget_s:
+a harness run waits only so long for the final map, and an unpaced run of a long, often
+revisited log can leave minutes of searches queued), and drops the rest, counted.
 """
 from __future__ import annotations
 
-import queue
+import functools
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -48,6 +61,13 @@ class OptimizationRecord:
 @dataclass
 class GraphStats:
     optimizations: list[OptimizationRecord] = field(default_factory=list)
+    # new nodes' searches that waited past max_search_lag_nodes and were put behind
+    deferred_node_searches: int = 0
+    # queued tasks dropped at the end of the sequence (finish() past its budget)
+    dropped_tasks: int = 0
+
+
+OLD_NODE_CHUNK = 16  # older nodes searched per background task (so newer work can go first)
 
 
 class PoseGraph:
@@ -65,7 +85,12 @@ class PoseGraph:
         self._since_optimization = 0
         self._optimization_queued = threading.Event()
         self._background = bool(p["background_optimization"])
-        self._queue: queue.Queue[Callable[[], None] | None] = queue.Queue()
+        self._max_lag = int(p["max_search_lag_nodes"])
+        self._cv = threading.Condition()
+        self._urgent: deque[Callable[[], None]] = deque()  # new nodes' searches, optimisations
+        self._later: deque[Callable[[], None]] = deque()  # older nodes vs new submaps
+        self._busy = False
+        self._stop = False
         self._error: BaseException | None = None
         self._worker: threading.Thread | None = None
         if self._background:
@@ -108,20 +133,43 @@ class PoseGraph:
         with self.lock:
             return compose(self.local_to_global, local_pose)
 
-    def finish(self) -> None:
-        """Wait for the queued work, then the final optimisation (max_num_final_iterations)."""
-        self.wait()
+    def finish(self, budget_s: float | None = None) -> None:
+        """Wait for the queued work (at most budget_s of wall time; what has not started by
+        then is dropped and counted), then the final optimisation (max_num_final_iterations)."""
+        self.wait(budget_s)
         self.run_optimization(int(self.p["max_num_final_iterations"]))
 
-    def wait(self) -> None:
+    def wait(self, budget_s: float | None = None) -> None:
+        """Until the queues are empty and the worker idle; with budget_s, the tasks not
+        started within it are dropped (stats.dropped_tasks)."""
         if self._background:
-            self._queue.join()
+            deadline = None if budget_s is None else time.monotonic() + budget_s
+            with self._cv:
+                while self._urgent or self._later or self._busy:
+                    left = None if deadline is None else deadline - time.monotonic()
+                    if left is not None and left <= 0:
+                        self.stats.dropped_tasks += len(self._urgent) + len(self._later)
+                        self._urgent.clear()
+                        self._later.clear()
+                        deadline = None  # and wait for the running task
+                        continue
+                    self._cv.wait(left)
         if self._error is not None:
             raise RuntimeError("pose-graph thread failed") from self._error
 
+    def backlog(self) -> int:
+        """Tasks queued and not started (benchmarks, tests)."""
+        with self._cv:
+            return len(self._urgent) + len(self._later)
+
     def close(self) -> None:
+        """Stop the worker: what is still queued is dropped (shutdown must be quick)."""
         if self._worker is not None and self._worker.is_alive():
-            self._queue.put(None)
+            with self._cv:
+                self._urgent.clear()
+                self._later.clear()
+                self._stop = True
+                self._cv.notify_all()
             self._worker.join(timeout=30.0)
 
     def submap_poses(self) -> list[tuple[Submap, np.ndarray]]:
@@ -132,26 +180,42 @@ class PoseGraph:
                     for i, s in sorted(self.submaps.items())]
 
     # --- worker ---------------------------------------------------------------------------
-    def _submit(self, task: Callable[[], None]) -> None:
-        if self._background:
-            self._queue.put(task)
-        else:
+    def _submit(self, task: Callable[[], None], urgent: bool = True) -> None:
+        if not self._background:
             task()
+            return
+        with self._cv:
+            (self._urgent if urgent else self._later).append(task)
+            self._cv.notify_all()
 
     def _run(self) -> None:
         while True:
-            task = self._queue.get()
-            try:
-                if task is None:
+            with self._cv:
+                while not (self._urgent or self._later or self._stop):
+                    self._cv.wait()
+                if self._stop:
                     return
+                task = (self._urgent or self._later).popleft()
+                self._busy = True
+            try:
                 if self._error is None:
                     task()
             except BaseException as e:  # surfaced on the scan thread at the next node
                 self._error = e
             finally:
-                self._queue.task_done()
+                with self._cv:
+                    self._busy = False
+                    self._cv.notify_all()
 
     def _constraints_for_node(self, node: Node) -> None:
+        if self._background and len(self.nodes) - 1 - node.id > self._max_lag:
+            # stale: the robot is far past this node; search it after the newer work
+            self.stats.deferred_node_searches += 1
+            self._submit(lambda: self._search_node(node), urgent=False)
+            return
+        self._search_node(node)
+
+    def _search_node(self, node: Node) -> None:
         with self.lock:
             targets = [(s, self.submap_global[s.id].copy()) for s in self.submaps.values()
                        if s.finished and node.id not in s.node_ids]
@@ -159,11 +223,21 @@ class PoseGraph:
         self._search(node, node_global, targets)
 
     def _constraints_for_submap(self, submap: Submap) -> None:
+        """Queue the searches of every node older than the submap's own against it, in
+        chunks behind newer work (each chunk reads the poses current when it runs)."""
         with self.lock:
             members = set(submap.node_ids)
+            older = [n for n in self.nodes if n.id not in members]
+        for k in range(0, len(older), OLD_NODE_CHUNK):
+            self._submit(functools.partial(self._search_old_nodes, submap,
+                                           older[k:k + OLD_NODE_CHUNK]),
+                         urgent=not self._background)
+
+    def _search_old_nodes(self, submap: Submap, nodes: list[Node]) -> None:
+        with self.lock:
             sg = self.submap_global[submap.id].copy()
-            older = [(n, n.global_pose.copy()) for n in self.nodes if n.id not in members]
-        for n, ng in older:
+            poses = [n.global_pose.copy() for n in nodes]
+        for n, ng in zip(nodes, poses):
             self._search(n, ng, [(submap, sg)])
 
     def _search(self, node: Node, node_global: np.ndarray,

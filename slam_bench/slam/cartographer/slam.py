@@ -28,12 +28,21 @@ Departures, each with its reason:
   solver reweights the Huber blocks (IRLS), which has the same minimum;
 - the map is the submaps' log-odds summed at their optimised poses (cartographer_ros blends
   submap textures); the local frame starts at the first odometry pose, so map and odom
-  coincide at the start; one trajectory, so no global (whole-map) localisation search.
+  coincide at the start; one trajectory, so no global (whole-map) localisation search;
+- one worker thread, not cartographer's pool of 4, and it takes new nodes' searches and the
+  optimisations before the searches of older nodes against new submaps (pose_graph.py):
+  when it cannot keep up (an unpaced run on 2 shared cores), the correction of the current
+  pose keeps up and the refinement of the past lags; at the end it waits at most
+  finish_search_budget_s for the queued searches (cartographer waits for all), since the
+  harness waits only final_map_grace_s for the final map.
 
 What the published poses are: each scan's pose as known when it was processed, so a loop
-closure corrects the scans after it, never those before (benchmarks/bench_slam.py reports
-both these and the final graph's: on intel-raw-part 0.080 +- 0.129 m against 0.019 +- 0.013 m
-Kuemmerle translation error, on the default synthetic sequence 0.028 m against 0.010 m ATE).
+closure corrects the scans after it, never those before. The final trajectory
+(final_trajectory(), published once at the end: docs/slam-contract.md §4.3) is every scan
+re-expressed in the final graph; benchmarks/bench_slam.py reports both (default synthetic
+sequence, machine load 13-25: per-scan ATE 0.027 m with a FIFO worker, 0.025 m with the
+ordering above, 0.023 m with no worker lag at all, final 0.010 m; intel-raw-part Kuemmerle
+translation error per-scan 0.096 +- 0.135 m with the FIFO worker, final 0.019 +- 0.013 m).
 """
 from __future__ import annotations
 
@@ -125,8 +134,9 @@ class CartographerSlam:
 
     # --- beyond the SlamCore protocol ---------------------------------------------------------
     def finish(self) -> None:
-        """End of the sequence: the queued searches, then the final optimisation."""
-        self.graph.finish()
+        """End of the sequence: the queued searches (for at most finish_search_budget_s),
+        then the final optimisation."""
+        self.graph.finish(float(self.params["finish_search_budget_s"]))
 
     def close(self) -> None:
         self.graph.close()
