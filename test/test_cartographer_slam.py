@@ -140,6 +140,39 @@ def test_optimizer_recovers_perturbed_ground_truth() -> None:
     assert np.abs(wrap_angle(x[:, 2] - truth[:, 2])).max() < 1e-5
 
 
+def test_arrowhead_solve_equals_the_sparse_solver() -> None:
+    """The Schur-complement solve of a chain bordered by submaps gives SuperLU's answer, and
+    declines what is not such a system; optimize() with the chain hint gives the same poses."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    from slam_bench.slam.cartographer.optimizer import solve_arrowhead
+
+    rng = np.random.default_rng(3)
+    nc, nb = 60, 9
+    band = sp.diags([rng.normal(size=nc - k) for k in range(1, 6)], list(range(1, 6)))
+    border = sp.random(nc, nb, density=0.3, random_state=4)
+    upper = sp.bmat([[band, border], [None, sp.random(nb, nb, density=0.5, random_state=5)]])
+    a = (upper + upper.T + sp.identity(nc + nb) * 40.0).tocsc()
+    g = rng.normal(size=nc + nb)
+    assert np.allclose(solve_arrowhead(a, g, nc), spsolve(a, g), atol=1e-12)
+    assert solve_arrowhead(a + sp.csc_matrix(([1.0, 1.0], ([0, 30], [30, 0])),
+                                             shape=a.shape), g, nc) is None  # off the band
+    assert solve_arrowhead(-a, g, nc) is None  # not positive definite
+
+    subs, nodes = _square_graph(rng)
+    res = _residuals(subs, nodes, [(0, 39, relative(subs[0], nodes[39]))])
+    # nodes first, submaps last, the first submap fixed: as the pose graph calls it
+    order = np.r_[len(subs):len(subs) + len(nodes), 0:len(subs)]
+    where = np.argsort(order)
+    res2 = type(res)(i=where[res.i], j=where[res.j], z=res.z, w_t=res.w_t, w_r=res.w_r,
+                     robust=res.robust)
+    start = np.vstack([nodes, subs]) + rng.normal(0.0, 0.1, (len(order), 3))
+    plain, _ = optimize(start, res2, 10.0, 50, fixed=len(nodes))
+    fast, _ = optimize(start, res2, 10.0, 50, fixed=len(nodes), chain=len(nodes))
+    assert np.abs(fast - plain).max() < 1e-8
+
+
 def test_huber_loss_limits_a_wrong_loop_closure() -> None:
     """One loop closure 1 m off among five right ones: with the Huber loss the nodes stay
     within a millimetre and the worst pose moves a fraction of what a squared loss allows."""

@@ -8,6 +8,14 @@ through a Huber loss of scale `huber_scale` on the squared block norm (ceres::Hu
 handled by iteratively reweighting the block (its weight sqrt(rho'(s))), which has the same
 minimum. Levenberg-Marquardt on the sparse normal equations; one pose is held fixed (the
 first submap, as cartographer fixes it).
+
+The pose graph's normal equations are an arrowhead: the nodes, first, form a chain (only
+consecutive nodes share a block), bordered by the few submaps. Given `chain` (the number of
+chain poses), each step is solved through the Schur complement of the submaps: a banded
+Cholesky of the chain (bandwidth 5) with the border's columns as right-hand sides, then a
+dense solve of the small submap system; measured on a 2500-node, 29-submap, 8500-block graph
+(/tmp profile, loaded machine) SuperLU took 0.5-1.2 s CPU per solve. Whatever is not
+such a graph (or not positive definite) goes to SuperLU as before.
 """
 from __future__ import annotations
 
@@ -15,7 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded, solve
 from scipy.sparse.linalg import spsolve
+
+CHAIN_BANDWIDTH = 5  # 3x3 blocks of consecutive poses: entries at most 5 off the diagonal
 
 
 @dataclass
@@ -96,15 +107,42 @@ def _jacobian(x: np.ndarray, res: Residuals, sw: np.ndarray, n: int) -> sp.csr_m
     return sp.csr_matrix((data, (rr, cc)), shape=(3 * k, 3 * n))
 
 
+def solve_arrowhead(a: sp.spmatrix, g: np.ndarray, nc: int) -> np.ndarray | None:
+    """x with a x = g for a symmetric positive definite [[A, B], [B^T, C]] whose first nc
+    rows (A) are banded within CHAIN_BANDWIDTH; None when a is not that."""
+    a = sp.csr_matrix(a)
+    if nc <= 0 or nc >= a.shape[0]:
+        return None
+    upper = sp.triu(a[:nc, :nc]).tocoo()
+    off = upper.col - upper.row
+    if len(off) and off.max() > CHAIN_BANDWIDTH:
+        return None
+    ab = np.zeros((CHAIN_BANDWIDTH + 1, nc))
+    ab[CHAIN_BANDWIDTH - off, upper.col] = upper.data
+    try:
+        cb = cholesky_banded(ab, lower=False)
+        border = a[:nc, nc:].toarray()
+        y = cho_solve_banded((cb, False), np.column_stack([border, g[:nc]]))
+        ay, ag = y[:, :-1], y[:, -1]  # A^-1 B, A^-1 g_chain
+        schur = a[nc:, nc:].toarray() - border.T @ ay
+        xb = solve(schur, g[nc:] - border.T @ ag, assume_a="pos")
+    except (LinAlgError, ValueError):
+        return None
+    return np.concatenate([ag - ay @ xb, xb])
+
+
 def optimize(poses: np.ndarray, res: Residuals, huber_scale: float, max_iterations: int,
-             fixed: int = 0) -> tuple[np.ndarray, Summary]:
-    """Poses (n, 3) minimising the SPA cost, pose `fixed` held constant."""
+             fixed: int = 0, chain: int = 0) -> tuple[np.ndarray, Summary]:
+    """Poses (n, 3) minimising the SPA cost, pose `fixed` held constant; the first `chain`
+    poses (none fixed) may share blocks only with their neighbours and the poses after them
+    (the arrowhead above; 0: no such structure assumed)."""
     x = np.array(poses, dtype=np.float64, copy=True)
     n = len(x)
     if len(res.i) == 0 or n < 2:
         return x, Summary(0, 0.0, 0.0)
     free = np.ones(3 * n, dtype=bool)
     free[3 * fixed:3 * fixed + 3] = False
+    nc = 3 * chain if fixed >= chain else 0  # chain unknowns: the first, all free
     lam = 1e-4
     current = cost(x, res, huber_scale)
     initial = current
@@ -123,7 +161,8 @@ def optimize(poses: np.ndarray, res: Residuals, huber_scale: float, max_iteratio
         improved = False
         for _ in range(10):
             a = jtj + sp.diags(lam * np.maximum(diag, 1e-9), format="csc")
-            step = -spsolve(a, g, permc_spec="NATURAL")
+            sol = solve_arrowhead(a, g, nc) if nc else None
+            step = -(sol if sol is not None else spsolve(a, g, permc_spec="NATURAL"))
             trial = x.copy()
             trial.reshape(-1)[free] += step
             trial[:, 2] = _wrap(trial[:, 2])

@@ -271,7 +271,7 @@ class PoseGraph:
         try:
             res = self._residuals(sub_ids, nodes, constraints)
             x, summary = optimize(x0, res, float(self.p["huber_scale"]), max_iterations,
-                                  fixed=len(nodes))
+                                  fixed=len(nodes), chain=len(nodes))
         finally:
             self.optimizing.clear()
         seconds = time.perf_counter() - t0
