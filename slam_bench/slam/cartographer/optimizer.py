@@ -13,9 +13,10 @@ The pose graph's normal equations are an arrowhead: the nodes, first, form a cha
 consecutive nodes share a block), bordered by the few submaps. Given `chain` (the number of
 chain poses), each step is solved through the Schur complement of the submaps: a banded
 Cholesky of the chain (bandwidth 5) with the border's columns as right-hand sides, then a
-dense solve of the small submap system; measured on a 2500-node, 29-submap, 8500-block graph
-(/tmp profile, loaded machine) SuperLU took 0.5-1.2 s CPU per solve. Whatever is not
-such a graph (or not positive definite) goes to SuperLU as before.
+dense solve of the small submap system: 7.8x less CPU than SuperLU in natural order on a graph
+the size of intel-raw-part's (benchmarks/bench_pose_graph_solve.py: 0.16 s against 1.24 s per
+solve of 7,584 unknowns), the same answer. Whatever is not such a graph (or not positive
+definite) goes to SuperLU as before.
 """
 from __future__ import annotations
 
