@@ -40,9 +40,12 @@ What the published poses are: each scan's pose as known when it was processed, s
 closure corrects the scans after it, never those before. The final trajectory
 (final_trajectory(), published once at the end: docs/slam-contract.md §4.3) is every scan
 re-expressed in the final graph; benchmarks/bench_slam.py reports both (default synthetic
-sequence, machine load 13-25: per-scan ATE 0.027 m with a FIFO worker, 0.025 m with the
-ordering above, 0.023 m with no worker lag at all, final 0.010 m; intel-raw-part Kuemmerle
-translation error per-scan 0.096 +- 0.135 m with the FIFO worker, final 0.019 +- 0.013 m).
+sequence, unpaced, machine load 20-38: per-scan ATE 0.027 m with a FIFO worker, 0.025 m with
+the ordering above and the arrowhead solve (optimizer.py), 0.023 m with no worker lag at all,
+final 0.0095 m; intel-raw-part Kuemmerle translation error per-scan 0.096 +- 0.135 m with the
+FIFO worker, 0.069 +- 0.110 m with the ordering, final 0.019 +- 0.013 m). The per-scan error
+left is the drift before a loop closure is found and the wait for the next optimisation
+(every 90 nodes), which the published past never sheds.
 """
 from __future__ import annotations
 
