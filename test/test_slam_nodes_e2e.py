@@ -1,6 +1,7 @@
 """tiny_slam and hector_slam end to end through the harness (player, recorder, evaluator,
 real ROS processes) on a short synthetic sequence: each run must finish ok and its ATE must
-beat dead reckoning on the same sequence."""
+beat dead reckoning on the same sequence; neither publishes a final trajectory, so none is
+recorded or scored (docs/slam-contract.md §4.3)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -33,3 +34,5 @@ def test_node_beats_odometry(prepared, algorithm: str) -> None:
     odom = odometry_ate(entry.spec.sequence)
     assert slam is not None and slam < odom, (slam, odom)
     assert Path(result.dir, layout.FINAL_MAP_PGM).is_file()
+    assert result.metrics["final_trajectory"] is None
+    assert not Path(result.dir, layout.FINAL_TRAJECTORY).exists()
