@@ -28,12 +28,24 @@ Departures, each with its reason:
   solver reweights the Huber blocks (IRLS), which has the same minimum;
 - the map is the submaps' log-odds summed at their optimised poses (cartographer_ros blends
   submap textures); the local frame starts at the first odometry pose, so map and odom
-  coincide at the start; one trajectory, so no global (whole-map) localisation search.
+  coincide at the start; one trajectory, so no global (whole-map) localisation search;
+- one worker thread, not cartographer's pool of 4, and it takes new nodes' searches and the
+  optimisations before the searches of older nodes against new submaps (pose_graph.py):
+  when it cannot keep up (an unpaced run on 2 shared cores), the correction of the current
+  pose keeps up and the refinement of the past lags; at the end it waits at most
+  finish_search_budget_s for the queued searches (cartographer waits for all), since the
+  harness waits only final_map_grace_s for the final map.
 
 What the published poses are: each scan's pose as known when it was processed, so a loop
-closure corrects the scans after it, never those before (benchmarks/bench_slam.py reports
-both these and the final graph's: on intel-raw-part 0.080 +- 0.129 m against 0.019 +- 0.013 m
-Kuemmerle translation error, on the default synthetic sequence 0.028 m against 0.010 m ATE).
+closure corrects the scans after it, never those before. The final trajectory
+(final_trajectory(), published once at the end: docs/slam-contract.md §4.3) is every scan
+re-expressed in the final graph; benchmarks/bench_slam.py reports both (default synthetic
+sequence, unpaced, machine load 20-38: per-scan ATE 0.027 m with a FIFO worker, 0.025 m with
+the ordering above and the arrowhead solve (optimizer.py), 0.023 m with no worker lag at all,
+final 0.0095 m; intel-raw-part Kuemmerle translation error per-scan 0.096 +- 0.135 m with the
+FIFO worker, 0.069 +- 0.110 m with the ordering, final 0.019 +- 0.013 m). The per-scan error
+left is the drift before a loop closure is found and the wait for the next optimisation
+(every 90 nodes), which the published past never sheds.
 """
 from __future__ import annotations
 
@@ -76,6 +88,10 @@ class CartographerSlam:
         self.velocity = np.zeros(3)  # for the constant-velocity extrapolator, per second
         self.last_stamp: float | None = None
         self.scans = 0
+        # per processed scan: the newest node at that time (-1: none yet) and the scan's local
+        # pose, so final_trajectory() can carry every scan by its node's optimised pose
+        self.anchor_node: list[int] = []
+        self.anchor_local: list[np.ndarray] = []
 
     # --- SlamCore ---------------------------------------------------------------------------
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
@@ -111,6 +127,8 @@ class CartographerSlam:
                 int(p["loop_closure_voxel_min_num_points"]), float(p["adaptive_voxel_max_range"])))
             self.graph.add_node(scan.stamp, pose, lc_pts, odom_a, inserted, finished)
         self.scans += 1
+        self.anchor_node.append(len(self.graph.nodes) - 1)
+        self.anchor_local.append(pose.copy())
         return as_pose(self.graph.global_pose(pose))
 
     def occupancy_grid(self) -> OccupancyGrid:
@@ -119,11 +137,28 @@ class CartographerSlam:
 
     # --- beyond the SlamCore protocol ---------------------------------------------------------
     def finish(self) -> None:
-        """End of the sequence: the queued searches, then the final optimisation."""
-        self.graph.finish()
+        """End of the sequence: the queued searches (for at most finish_search_budget_s),
+        then the final optimisation."""
+        self.graph.finish(float(self.params["finish_search_budget_s"]))
 
     def close(self) -> None:
         self.graph.close()
+
+    def final_trajectory(self) -> list[Pose2D]:
+        """Every processed scan's pose in the optimised graph as it stands now (after finish():
+        the final optimisation), in processing order: the scan's local pose carried by the
+        newest node at or before it, node.global ⊕ (node.local⁻¹ ⊕ scan.local). This is the
+        trajectory Hess et al. evaluate; process() returns the poses known scan by scan."""
+        with self.graph.lock:
+            nodes = [(n.global_pose.copy(), n.local_pose.copy()) for n in self.graph.nodes]
+        out = []
+        for k, local in zip(self.anchor_node, self.anchor_local):
+            if k < 0:
+                out.append(as_pose(self.graph.global_pose(local)))
+                continue
+            g, lp = nodes[k]
+            out.append(as_pose(compose(g, relative(lp, local))))
+        return out
 
     def map_to_odom(self) -> Pose2D | None:
         """map -> odom at the last scan: global base pose ⊕ odom⁻¹ (for a TF publisher)."""
