@@ -63,7 +63,7 @@ def _read_plain(path: Path) -> Trajectory | None:
     t, x, y, _z, qx, qy, qz, qw = rows.T
     if np.any(qx * qx + qy * qy + qz * qz + qw * qw < 1e-12):
         return None
-    ordered = np.sort(t)
+    ordered = t if np.all(t[1:] > t[:-1]) else np.sort(t)  # files are usually in time order
     if np.any(ordered[1:] == ordered[:-1]):
         return None  # a repeated stamp: same pose (merged) or an error, line by line
     # Element-wise IEEE operations in quaternion_to_yaw's order, then its math.atan2 (numpy's
