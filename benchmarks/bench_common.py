@@ -6,19 +6,22 @@ memory never flatter or burden another's; the snippet prints one JSON line with 
 """
 from __future__ import annotations
 
+import inspect
 import json
 import os
+import resource
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_VENV = ROOT / ".venv-bench"
 
-# Best-of-N timing inside the child: wall and CPU (all threads) of the fastest repetition.
-TIMER = """
-import json, resource, time
-def best_of(fn, repeat):
+def best_of(fn: Callable[[], Any], repeat: int) -> tuple[float, float, Any]:
+    """Best wall time of `repeat` calls, the CPU time of that call (all threads), its result."""
     best, cpu, out = float("inf"), 0.0, None
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
@@ -27,9 +30,15 @@ def best_of(fn, repeat):
         if wall < best:
             best, cpu = wall, time.process_time() - c0
     return best, cpu, out
-def peak_rss_mb():
+
+
+def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-"""
+
+
+# What every child snippet starts with: the two helpers above, by their own source.
+TIMER = ("import json, resource, time\nfrom typing import Any, Callable\n"
+         + inspect.getsource(best_of) + inspect.getsource(peak_rss_mb))
 
 
 def run_snippet(python: str | Path, code: str, *, code_dir: Path | None = None,

@@ -30,7 +30,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout, no install
 
-from benchmarks.bench_common import ROOT, load_average, peer_python, row, run_snippet
+from benchmarks.bench_common import (
+    ROOT,
+    best_of,
+    load_average,
+    peer_python,
+    row,
+    run_snippet,
+)
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.metrics.maps import (
     count_corners,
@@ -80,18 +87,6 @@ def office_map(size: int = 4000, seed: int = 7) -> OccupancyGrid:
     holes = rng.integers(0, size, size=(size // 2, 2))  # never-observed cells in free space
     data[holes[:, 0], holes[:, 1]] = -1
     return OccupancyGrid(data=data, resolution=0.05)
-
-
-def _best(fn, repeat: int) -> tuple[float, float, object]:
-    """Best wall time, the CPU time of that run (all threads), and the result."""
-    best, cpu, out = float("inf"), 0.0, None
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = fn()
-        wall = time.perf_counter() - t0
-        if wall < best:
-            best, cpu = wall, time.process_time() - c0
-    return best, cpu, out
 
 
 QUOTED = {  # issue 12's figures for main at 9e7330d, used when --before is not given
@@ -234,7 +229,7 @@ def per_metric(size: int, repeat: int) -> None:
     for name, fn in (("occupied_proportion", lambda: occupied_proportion(grid)),
                      ("corners", lambda: count_corners(grid)),
                      ("enclosed_areas", lambda: count_enclosed_areas(grid))):
-        dt, cpu, value = _best(fn, repeat)
+        dt, cpu, value = best_of(fn, repeat)
         total += dt
         total_cpu += cpu
         print(f"  {name:20s} {dt * 1000:8.1f} ms wall {cpu * 1000:8.1f} ms cpu   value {value}")

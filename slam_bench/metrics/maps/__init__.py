@@ -29,6 +29,10 @@ __all__ = ["load_map", "write_map", "map_image", "compute_map_metrics", "occupie
            "EnclosedParams"]
 
 
+# Maps up to this many cells (a 7,000 x 7,000 grid) compute corners and enclosed areas at once.
+PARALLEL_MAX_CELLS = 50_000_000
+
+
 def compute_map_metrics(grid: OccupancyGrid,
                         params: Mapping[str, Mapping[str, Any]] | None = None) -> dict:
     """All three metrics with the parameters used and notes on degenerate maps.
@@ -53,13 +57,19 @@ def compute_map_metrics(grid: OccupancyGrid,
     corner_notes: list[str] = []
     enclosed_notes: list[str] = []
     histogram = occupancy_histogram(grid)  # one pass, shared by two metrics
-    # Corners (OpenCV + numba) and enclosed areas (OpenCV + numba) release the GIL: one runs
-    # in a thread beside the other. Notes keep the order of the metrics.
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        corners = pool.submit(count_corners, grid, cor_p, corner_notes)
+    occupied = occupied_proportion(grid, occ_p, notes, histogram=histogram)
+    # Corners (OpenCV + numba) and enclosed areas (OpenCV + numba) release the GIL: on a map
+    # of usual size one runs in a thread beside the other. A huge map runs them one after the
+    # other, as side by side their working images (several bytes a cell each) would add up.
+    # Notes keep the order of the metrics.
+    if grid.data.size <= PARALLEL_MAX_CELLS:
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            corners = pool.submit(count_corners, grid, cor_p, corner_notes)
+            enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, histogram=histogram)
+            n_corners = corners.result()
+    else:
+        n_corners = count_corners(grid, cor_p, corner_notes)
         enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, histogram=histogram)
-        occupied = occupied_proportion(grid, occ_p, notes, histogram=histogram)
-        n_corners = corners.result()
     return {
         "occupied_proportion": occupied,
         "corners": n_corners,

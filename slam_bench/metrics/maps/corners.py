@@ -40,9 +40,11 @@ def _margin(p: CornerParams) -> int:
 
 
 def _log_magnitude(f: np.ndarray, p: CornerParams) -> np.ndarray:
-    """|Laplacian of Gaussian| of a zero-padded float32 image."""
-    blurred = cv2.GaussianBlur(f, (0, 0), p.gaussian_sigma)
+    """|Laplacian of Gaussian| of a zero-padded image (converted to float32 here, so that the
+    caller holds no float copy: on a large map each float image is 4 bytes a cell)."""
+    blurred = cv2.GaussianBlur(f.astype(np.float32, copy=False), (0, 0), p.gaussian_sigma)
     lap = cv2.Laplacian(blurred, cv2.CV_32F, ksize=p.laplacian_ksize)
+    del blurred
     return np.abs(lap, out=lap)
 
 
@@ -98,8 +100,10 @@ def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None
     m = _margin(p)
     f = cv2.copyMakeBorder(f[y:y + h, x:x + w], m, m, m, m, cv2.BORDER_CONSTANT, value=0)
     edge_peak, corner_peak = _references(p)
-    s = _log_magnitude(f.astype(np.float32), p)
+    s = _log_magnitude(f, p)
+    del f
     response = _harris(s, p, p.structure_threshold * edge_peak)
+    del s
     # float32 response against the threshold as float32, as numpy compared them before
     corner_like: np.ndarray = (
         response > np.float32(p.harris_threshold * corner_peak)).view(np.uint8)

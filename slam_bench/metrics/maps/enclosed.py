@@ -33,6 +33,7 @@ from slam_bench.metrics.maps.occupied import occupancy_histogram
 from slam_bench.metrics.maps.params import EnclosedParams, resolve
 
 _FLT_EPSILON = float(np.finfo(np.float32).eps)
+PARALLEL_MAX_CELLS = 50_000_000  # larger crops sweep one side at a time (memory, not speed)
 GREY_OF_PERCENT = np.rint(255.0 * (1.0 - np.arange(101) / 100.0)).astype(np.int64)
 
 
@@ -210,7 +211,7 @@ def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
         return {u: c for (_, u), c in zip(group, counts)}
 
     result: dict[int, int] = {}
-    if len(groups) == 2:
+    if len(groups) == 2 and percent.size <= PARALLEL_MAX_CELLS:  # else one side at a time
         with ThreadPoolExecutor(max_workers=1) as pool:
             other = pool.submit(side_counts, *groups[1])
             result.update(side_counts(*groups[0]))
