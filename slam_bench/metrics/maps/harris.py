@@ -1,6 +1,5 @@
-"""Harris corner response (the cv2.cornerHarris definition), computed where the corners metric
-needs it: on the structure left after small groups are removed, read through the labels, so the
-removal costs no extra image pass.
+"""Harris corner response (the cv2.cornerHarris definition) in numba, for the corners metric;
+drop_unkept clears the removed small groups in place (no masked copy of the image).
 
 cv2.cornerHarris(src, blockSize, ksize, k) is: Dx, Dy = Sobel derivatives of order 1 (aperture
 ksize, scaled by 1 / (2^(ksize-1) blockSize)); A, B, C = sums of Dx², DxDy, Dy² over the
@@ -9,9 +8,10 @@ same, with the image taken as 0 beyond its edge (the corners metric pads its ima
 wider than every operator reaches, so OpenCV's reflected border sees zeros as well) and the
 sums in float64 (OpenCV sums in float64 too and rounds the products to float32 first; the
 last-bit differences this leaves cannot move a count unless a response sits within float32
-rounding of the threshold, which test/test_map_metrics_fast.py checks does not happen on maps
-of every kind). About 5x less CPU than cv2.cornerHarris plus the masking it needed, and its
-rows are independent, so prange shares them between the cores.
+rounding of the threshold; test/test_map_metrics_fast.py compares the counts with the plain
+OpenCV pipeline on random maps and parameter sets). On the 4000 x 4000 benchmark map it takes
+about half the CPU of cv2.cornerHarris plus the masking it needed, and its rows are
+independent, so prange shares them between the cores.
 """
 from __future__ import annotations
 
