@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -52,13 +53,15 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
-    if not data.strip() or data.translate(None, _PLAIN_BYTES):
+    if data.translate(None, _PLAIN_BYTES):
         return None
     try:
-        rows = np.loadtxt(io.BytesIO(data), dtype=np.float64, ndmin=2)
+        with warnings.catch_warnings():  # "input contained no data": the line path says so
+            warnings.simplefilter("ignore", UserWarning)
+            rows = np.loadtxt(io.BytesIO(data), dtype=np.float64, ndmin=2)
     except ValueError:  # a malformed number or a line of another length
         return None
-    if rows.shape[1] != 8 or not np.isfinite(rows).all():
+    if rows.shape[0] == 0 or rows.shape[1] != 8 or not np.isfinite(rows).all():
         return None
     t, x, y, _z, qx, qy, qz, qw = rows.T
     if np.any(qx * qx + qy * qy + qz * qz + qw * qw < 1e-12):
