@@ -92,6 +92,8 @@ def row(label: str, figures: dict, ours: dict | None = None, unit: str = "wall")
         text += f" {figures['rss_mb']:7.0f} MB peak"
     if ours is not None and "error" not in ours and ours is not figures:
         text += f"   x{figures['wall'] / ours['wall']:.2f} ours (wall)"
+        if ours["cpu"] > 0 and figures["cpu"] == figures["cpu"]:  # NaN: a quoted figure
+            text += f" x{figures['cpu'] / ours['cpu']:.2f} (cpu)"
     if "value" in figures:
         text += f"   value {figures['value']}"
     return text
