@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -52,18 +53,20 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
-    if not data.strip() or data.translate(None, _PLAIN_BYTES):
+    if data.translate(None, _PLAIN_BYTES):
         return None
     try:
-        rows = np.loadtxt(io.BytesIO(data), dtype=np.float64, ndmin=2)
+        with warnings.catch_warnings():  # "input contained no data": the line path says so
+            warnings.simplefilter("ignore", UserWarning)
+            rows = np.loadtxt(io.BytesIO(data), dtype=np.float64, ndmin=2)
     except ValueError:  # a malformed number or a line of another length
         return None
-    if rows.shape[1] != 8 or not np.isfinite(rows).all():
+    if rows.shape[0] == 0 or rows.shape[1] != 8 or not np.isfinite(rows).all():
         return None
     t, x, y, _z, qx, qy, qz, qw = rows.T
     if np.any(qx * qx + qy * qy + qz * qz + qw * qw < 1e-12):
         return None
-    ordered = np.sort(t)
+    ordered = t if np.all(t[1:] > t[:-1]) else np.sort(t)  # files are usually in time order
     if np.any(ordered[1:] == ordered[:-1]):
         return None  # a repeated stamp: same pose (merged) or an error, line by line
     # Element-wise IEEE operations in quaternion_to_yaw's order, then its math.atan2 (numpy's
