@@ -99,14 +99,14 @@ def _walls(w: float, h: float, res: float, drift: float, rng: np.random.Generato
     return grid
 
 
-def _write_map(stem: Path, grid: np.ndarray, res: float) -> None:
-    """map_server trinary PGM + YAML (image rows top = highest y)."""
+def _write_map(stem: Path, grid: np.ndarray, res: float, suffix: str = ".pgm") -> None:
+    """map_server trinary PGM (or PNG, as maps/ holds) + YAML (image rows top = highest y)."""
     img = np.full(grid.shape, 205, dtype=np.uint8)
     img[grid == 0] = 254
     img[grid > 0] = (255 - grid[grid > 0].astype(np.int32) * 255 // 100).astype(np.uint8)
-    Image.fromarray(np.flipud(img)).save(stem.with_suffix(".pgm"))
+    Image.fromarray(np.flipud(img)).save(stem.with_suffix(suffix))
     stem.with_suffix(".yaml").write_text(
-        f"image: {stem.name}.pgm\nmode: trinary\nresolution: {res}\n"
+        f"image: {stem.name}{suffix}\nmode: trinary\nresolution: {res}\n"
         f"origin: [-0.5, -0.5, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n")
 
 
@@ -140,8 +140,8 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
     for k in range(4):
         g = final.copy()
         g[:, int(g.shape[1] * (k + 1) / 4):] = -1
-        _write_map(maps / layout.map_update_name(k), g, res)
-        frames.append(Image.open(maps / f"{layout.map_update_name(k)}.pgm").convert("L"))
+        _write_map(maps / layout.map_update_name(k), g, res, ".png")
+        frames.append(Image.open(maps / f"{layout.map_update_name(k)}.png").convert("L"))
     _write_map(d / "map", final, res)
     frames[0].save(d / layout.MAP_GIF, save_all=True, append_images=frames[1:], duration=400,
                    loop=0)

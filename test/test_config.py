@@ -162,3 +162,19 @@ def test_iterations_per_algorithm_and_the_command_line_override(tmp_path: Path) 
     path.write_text(path.read_text().replace("iterations: 1", "iterations: 0"))
     with pytest.raises(ConfigError, match=r"algorithms\[0\] \(odom_slam\)\.iterations"):
         load_config(path)
+
+
+def test_storage_map_budget(tmp_path: Path) -> None:
+    """storage.map_budget_mb: 200 MB by default, 0 = no limit, checked like every key."""
+    assert load_config(write(tmp_path, base_doc(tmp_path))).map_budget_bytes == 200_000_000
+    doc = {**base_doc(tmp_path), "storage": {"map_budget_mb": 0.5}}
+    cfg = load_config(write(tmp_path, doc))
+    assert cfg.map_budget_bytes == 500_000 and cfg.to_dict()["storage"] == {"map_budget_mb": 0.5}
+    assert load_config(write(tmp_path, {**doc, "storage": {"map_budget_mb": 0}})
+                       ).map_budget_bytes == 0
+    assert "storage.map_budget_mb" in config_error(
+        tmp_path, {**doc, "storage": {"map_budget_mb": -1}})
+    assert "storage.map_budget_mb" in config_error(
+        tmp_path, {**doc, "storage": {"map_budget_mb": "lots"}})
+    assert "did you mean 'map_budget_mb'" in config_error(
+        tmp_path, {**doc, "storage": {"map_budget": 10}})

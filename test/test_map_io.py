@@ -1,9 +1,10 @@
-"""Map files: map_server YAML + PGM round trips, bare grey PGMs, corrupt input."""
+"""Map files: map_server YAML + PGM and PNG round trips, bare grey PGMs, corrupt input."""
 from __future__ import annotations
 
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 import yaml
@@ -11,6 +12,7 @@ import yaml
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.errors import InputError
 from slam_bench.metrics.maps import load_map, map_image, write_map
+from slam_bench.metrics.maps.pgm import read_pgm
 
 
 def _grid(values: np.ndarray) -> OccupancyGrid:
@@ -33,6 +35,43 @@ def test_scale_round_trip_keeps_every_value_and_unknown(tmp_path: Path) -> None:
     assert meta["image"] == "m.pgm" and meta["mode"] == "scale" and meta["update"] == 3
     assert meta["negate"] == 0 and meta["occupied_thresh"] == 0.65
     assert meta["free_thresh"] == 0.196 and meta["origin"] == [-3.5, 1.25, 0.1]
+
+
+@pytest.mark.parametrize("mode", ["scale", "trinary"])
+def test_png_round_trip_is_lossless_and_map_server_shaped(tmp_path: Path, mode: str) -> None:
+    """maps/ stores PNG: the very pixels the PGM would hold (8-bit grey), read back to the
+    same grid, with the YAML keys map_server needs; much smaller than the PGM."""
+    rng = np.random.default_rng(1)
+    values = rng.integers(-1, 101, size=(300, 410))
+    values[:, 200:] = -1  # a map is mostly unknown and free runs
+    values[50:250, 20:180] = 0
+    values.flat[:102] = np.arange(-1, 101)
+    grid = _grid(values)
+    pgm = write_map(grid, tmp_path / "p.yaml", mode=mode)
+    png = write_map(grid, tmp_path / "n.yaml", mode=mode, extra={"index": 7},
+                    image_format="png")
+    assert [f.name for f in png] == ["n.png", "n.yaml"]
+    assert [f.name for f in pgm] == ["p.pgm", "p.yaml"]
+    pgm_pixels, _ = read_pgm(tmp_path / "p.pgm")
+    png_pixels = cv2.imread(str(tmp_path / "n.png"), cv2.IMREAD_UNCHANGED)
+    assert png_pixels.dtype == np.uint8 and png_pixels.ndim == 2  # 8-bit grey
+    np.testing.assert_array_equal(png_pixels, pgm_pixels)
+    np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").data,
+                                  load_map(tmp_path / "p.yaml").data)
+    if mode == "scale":
+        np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").data, grid.data)
+    meta = yaml.safe_load((tmp_path / "n.yaml").read_text())
+    assert meta["image"] == "n.png" and meta["mode"] == mode and meta["index"] == 7
+    assert meta["resolution"] == 0.05 and meta["origin"] == [-3.5, 1.25, 0.1]
+    assert meta["negate"] == 0 and meta["occupied_thresh"] == 0.65
+    assert meta["free_thresh"] == 0.196 and meta["stamp"] == 12.5
+    assert (tmp_path / "n.png").stat().st_size < (tmp_path / "p.pgm").stat().st_size / 2
+
+
+def test_write_map_refuses_an_unknown_image_format(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="image_format"):
+        write_map(_grid(np.zeros((2, 2))), tmp_path / "x.yaml", image_format="jpg")
+    assert not list(tmp_path.iterdir())
 
 
 def test_trinary_round_trip_follows_map_saver(tmp_path: Path) -> None:

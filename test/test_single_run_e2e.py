@@ -87,7 +87,7 @@ def test_maps_and_gif(run) -> None:
     assert len(updates) >= 2
     stamps = [yaml.safe_load(p.read_text())["stamp"] for p in updates]
     assert stamps == sorted(stamps)
-    assert all(p.with_suffix(".pgm").is_file() for p in updates)
+    assert all(p.with_suffix(".png").is_file() for p in updates)  # lossless, compressed
     final = yaml.safe_load((out / layout.FINAL_MAP_YAML).read_text())
     assert final["resolution"] == pytest.approx(0.05) and (out / layout.FINAL_MAP_PGM).is_file()
     with Image.open(out / layout.MAP_GIF) as gif:

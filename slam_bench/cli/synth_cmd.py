@@ -8,10 +8,11 @@ import json
 import time
 from dataclasses import fields
 
-from slam_bench.datasets.synthetic.options import SyntheticOptions
+from slam_bench.datasets.synthetic.options import FLOORS, SyntheticOptions
 
 _HELP = {
     "seed": "random seed: the building, the tour and all noise",
+    "floor": "the building: office (40 x 25 m) or large (about 205 x 155 m, for tours of km)",
     "length": "path length in metres",
     "rate": "laser scans per second",
     "beams": "beams per scan",
@@ -38,6 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     defaults = SyntheticOptions()
     for f in fields(SyntheticOptions):
         default = getattr(defaults, f.name)
+        if isinstance(default, str):
+            parser.add_argument("--" + f.name, dest=f.name, default=None, choices=FLOORS,
+                                help=f"{_HELP[f.name]} (default {default})")
+            continue
         is_int = isinstance(default, int)
         parser.add_argument(
             "--" + f.name.replace("_", "-"), dest=f.name, default=None,

@@ -3,14 +3,19 @@
 `python -m slam_bench.nodes.recorder --output-dir RUN_DIR [--pose-topic T] [--pose-type TYPE]
  [--map-topic /map] [--map-mode scale|trinary]`
 
-- every /map update -> maps/map_NNNN.pgm + .yaml (map_server format, its stamp in the YAML);
+- every /map update -> maps/map_NNNN.png + .yaml (map_server format, lossless 8-bit grey PNG,
+  its stamp in the YAML), thinned evenly to stay within --map-budget-bytes
+  (results/map_budget.py: the first and the latest update always stay);
 - every pose (pose_sources.py: a pose message, or map->odom TF composed with the player's
   odom->base_link) -> a line streamed to logs/recorder.trajectory.partial.tum (flushed every
   0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
 - at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (every
   update on one canvas, downscaled), then exit 0;
-- logs/recorder.state.json (atomic, after each map and at the end): counts and the last map
-  stamp, which run.py reads to know the final map has arrived.
+- logs/recorder.maps.tsv: a line per map update received (index, stamp, width, height, bytes
+  written), thinned or not;
+- logs/recorder.state.json (atomic, after each map and at the end): counts, the last map
+  stamp, which run.py reads to know the final map has arrived, and `map_storage` (how many
+  updates were kept of how many, MapBudget.summary), which run.json carries.
 
 Maps are written in map_server's "scale" mode by default: the metrics work on the
 probabilities the SLAM published, which "trinary" would collapse to three values.
@@ -48,6 +53,7 @@ from slam_bench.nodes.pose_sources import (
 from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
+from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES, MapBudget
 
 STATE_FILE = protocol.RECORDER_STATE  # in logs/
 PARTIAL_TRAJECTORY = protocol.RECORDER_PARTIAL_TRAJECTORY  # in logs/
@@ -59,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
     p.add_argument("--map-mode", default="scale", choices=("scale", "trinary"))
+    p.add_argument("--map-budget-bytes", type=int, default=DEFAULT_BUDGET_BYTES,
+                   help="bytes the intermediate maps may take (0: keep every one)")
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
     p.add_argument("--gif-frame-ms", type=int, default=120)
@@ -73,10 +81,16 @@ class RecorderNode(Node):
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
         self.stream = open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
+        self.maps_log = open(self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w",
+                             encoding="utf-8")
+        self.maps_log.write("index\tstamp\twidth\theight\tbytes\n")
         self.stamps: list[float] = []
         self.xy: list[tuple[float, float]] = []
         self.yaw: list[float] = []
-        self.frames: list[dict[str, Any]] = []  # per map update: name, origin, size, resolution
+        # per map update kept on disk: name, origin, size, resolution (for the GIF)
+        self.frames: list[dict[str, Any]] = []
+        self.budget = MapBudget(args.map_budget_bytes)
+        self.last_map_stamp: float | None = None
         self.last_grid: OccupancyGrid | None = None
         self.map_write_s = 0.0
         self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_pose=self._on_pose,
@@ -91,10 +105,10 @@ class RecorderNode(Node):
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def progress(self) -> int:
-        return self.poses.received + len(self.frames)
+        return self.poses.received + self.budget.received
 
     def _counts(self) -> tuple[int, int, int]:
-        return (self.poses.received, len(self.stamps), len(self.frames))
+        return (self.poses.received, len(self.stamps), self.budget.received)
 
     def _on_tick(self) -> None:
         if self._state_written != self._counts():
@@ -117,15 +131,24 @@ class RecorderNode(Node):
         if grid.width == 0 or grid.height == 0:
             self.get_logger().warning("empty /map message ignored")
             return
-        name = layout.map_update_name(len(self.frames))
-        write_map(
+        index = self.budget.received
+        name = layout.map_update_name(index)
+        files = write_map(
             grid,
             self.dir / layout.MAPS_DIR / f"{name}.yaml",
             mode=self.args.map_mode,
-            extra={"index": len(self.frames), "received_wall": time.time()},
+            extra={"index": index, "received_wall": time.time()},
+            image_format=layout.MAP_UPDATE_FORMAT,
         )
+        written = sum(f.stat().st_size for f in files)
+        self.maps_log.write(f"{index}\t{grid.stamp!r}\t{grid.width}\t{grid.height}\t{written}\n")
+        self.maps_log.flush()
+        removed = set(self.budget.add(index, files, written))
+        if removed:
+            self.frames = [f for f in self.frames if f["index"] not in removed]
         self.frames.append(
             {
+                "index": index,
                 "name": name,
                 "stamp": grid.stamp,
                 "origin_x": grid.origin_x,
@@ -137,6 +160,7 @@ class RecorderNode(Node):
             }
         )
         self.last_grid = grid
+        self.last_map_stamp = grid.stamp
         self.map_write_s += time.perf_counter() - t0
         self.write_state(done=False)
         self.written_pub.publish(Int64(data=msg_to_ns(msg.header.stamp)))
@@ -147,14 +171,15 @@ class RecorderNode(Node):
             self.dir / layout.LOGS_DIR / STATE_FILE,
             {
                 "done": done,
-                "maps": len(self.frames),
-                "last_map_stamp": self.frames[-1]["stamp"] if self.frames else None,
+                "maps": self.budget.received,
+                "last_map_stamp": self.last_map_stamp,
                 # pose messages (or map->odom transforms) received, comparable with the player's
                 # poses_received; trajectory_poses: what trajectory.tum holds so far
                 "poses": self.poses.received,
                 "trajectory_poses": len(self.stamps),
                 "last_pose_stamp": self.stamps[-1] if self.stamps else None,
                 "map_write_s": round(self.map_write_s, 3),
+                "map_storage": self.budget.summary(),
             },
         )
 
@@ -164,6 +189,7 @@ class RecorderNode(Node):
 
         self.poses.flush()  # "tf": the last map->odom stamp is final now
         self.stream.close()
+        self.maps_log.close()
         if self.stamps:
             write_tum(
                 self.dir / layout.TRAJECTORY,
@@ -174,7 +200,7 @@ class RecorderNode(Node):
                 self.last_grid,
                 self.dir / layout.FINAL_MAP_YAML,
                 mode=self.args.map_mode,
-                extra={"index": len(self.frames) - 1},
+                extra={"index": self.budget.received - 1},
             )
             write_gif(
                 self.dir,
@@ -184,7 +210,9 @@ class RecorderNode(Node):
                 self.args.gif_frame_ms,
             )
         self.write_state(done=True)
-        self.get_logger().info(f"recorded {len(self.stamps)} poses and {len(self.frames)} maps")
+        kept = self.budget.summary()
+        self.get_logger().info(f"recorded {len(self.stamps)} poses and {kept['received']} maps"
+                               f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
 
 
 def known_extent(grid: OccupancyGrid) -> tuple[float, float, float, float] | None:
@@ -264,6 +292,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
         validate_pose_type(args.pose_type)
+        if args.map_budget_bytes < 0:
+            raise ConfigError(f"--map-budget-bytes must be >= 0 (0: no limit), got "
+                              f"{args.map_budget_bytes}")
     except ConfigError as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2

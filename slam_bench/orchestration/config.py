@@ -23,6 +23,7 @@ from slam_bench.orchestration.child_env import NETWORK_LOOPBACK, NETWORK_MODES, 
 from slam_bench.orchestration.run_spec import AlgorithmSpec, Limits
 from slam_bench.protocol import METRIC_SECTIONS, POSE_TYPES, Topics
 from slam_bench.results import layout
+from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES
 
 EXECUTORS = ("local", "dask")
 DASK_RESULTS = ("auto", "shared", "copy")  # how run folders reach the output folder
@@ -38,7 +39,8 @@ SCHEDULER_RE = re.compile(
     r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})\Z")
 
 TOP_KEYS = ("iterations", "jobs", "rate", "executor", "scheduler", "dask_results", "domain_base",
-            "network", "limits", "metrics", "sequences", "algorithms")
+            "network", "limits", "metrics", "storage", "sequences", "algorithms")
+STORAGE_KEYS = ("map_budget_mb",)
 LIMIT_KEYS = ("startup_timeout_s", "stall_timeout_sim_s", "wall_timeout_s", "final_map_grace_s")
 SEQUENCE_KEYS = ("name", "path", "synthetic", "preset", "topics", "frames", "reference",
                  "relations", "floorplan", "start_offset", "duration")
@@ -94,6 +96,8 @@ class BenchmarkConfig:
     network: str = NETWORK_LOOPBACK  # child_env.py: loopback (scrubbed) or inherit
     limits: Limits = field(default_factory=Limits)
     metrics: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # bytes each run's intermediate maps may take (results/map_budget.py); 0 = no limit
+    map_budget_bytes: int = DEFAULT_BUDGET_BYTES
 
     def label(self) -> str:
         return str(self.source) if self.source else "config"
@@ -142,6 +146,7 @@ class BenchmarkConfig:
             "network": self.network,
             "limits": {k: getattr(self.limits, k) for k in LIMIT_KEYS},
             "metrics": self.metrics,
+            "storage": {"map_budget_mb": self.map_budget_bytes / 1e6},
             "sequences": [_plain(s.__dict__) for s in self.sequences],
             "algorithms": [_plain(a.__dict__) for a in self.algorithms],
         }
@@ -198,6 +203,7 @@ def parse_config(data: Any, base_dir: Path, label: str = "config",
         network=network,
         limits=_limits(top.get("limits"), label),
         metrics=_metrics(top.get("metrics"), label),
+        map_budget_bytes=_map_budget(top.get("storage"), label),
         sequences=_sequences(top["sequences"], base_dir, label),
         algorithms=_algorithms(top["algorithms"], base_dir, label, network),
     )
@@ -233,6 +239,18 @@ def _limits(value: Any, label: str) -> Limits:
     _known_keys(section, LIMIT_KEYS, label, "limits")
     kwargs = {k: _positive_float(v, label, f"limits.{k}") for k, v in section.items()}
     return Limits(**kwargs)
+
+
+def _map_budget(value: Any, label: str) -> int:
+    """storage.map_budget_mb (MB = 10^6 bytes, 0 = keep every map) as bytes."""
+    if value is None:
+        return DEFAULT_BUDGET_BYTES
+    section = _mapping(value, label, "storage")
+    _known_keys(section, STORAGE_KEYS, label, "storage")
+    if "map_budget_mb" not in section:
+        return DEFAULT_BUDGET_BYTES
+    return int(round(_non_negative(section["map_budget_mb"], label, "storage.map_budget_mb")
+                     * 1e6))
 
 
 def _metrics(value: Any, label: str) -> dict[str, dict[str, Any]]:

@@ -96,6 +96,7 @@ def expand(cfg: BenchmarkConfig, prepared: dict[str, PreparedSequence],
                     metric_parameters=dict(cfg.metrics),
                     config_hash=digest,
                     network=cfg.network,
+                    map_budget_bytes=cfg.map_budget_bytes,
                 )
                 entries.append(MatrixEntry(spec=spec, error=prep.error))
     return entries

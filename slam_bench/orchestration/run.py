@@ -177,7 +177,8 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
     return {
-        "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics],
+        "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics,
+                     "--map-budget-bytes", str(int(spec.map_budget_bytes))],
         "evaluator": evaluator,
         "slam": slam,
         "player": player,
@@ -441,6 +442,10 @@ class _Supervisor:
             "harness_cpu_seconds": harness_total,
             # beyond layout.py's keys (additive):
             "harness_cpu_by_process": harness,
+            "harness_peak_rss_by_process": {
+                n: self.sampled.get(n, {}).get("peak_rss_bytes")
+                for n in ("player", "recorder", "evaluator") if n in self.procs
+            },
             "harness_cpu_fraction_of_slam": (
                 round(harness_total / slam_cpu, 4)
                 if harness_total is not None and slam_cpu

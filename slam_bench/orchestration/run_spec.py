@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from slam_bench.protocol import POSE_TYPES, Topics
+from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,7 @@ class RunSpec:
     metric_parameters: dict[str, Any] = field(default_factory=dict)
     config_hash: str = ""
     network: str = "loopback"  # child_env.NETWORK_MODES: what discovery the processes may use
+    map_budget_bytes: int = DEFAULT_BUDGET_BYTES  # the recorder's maps/ budget (0: no limit)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

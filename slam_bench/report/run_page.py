@@ -146,10 +146,28 @@ def _maps(run: RunRecord, assets: Path, here: Path) -> Markup:
                         el("figcaption", "map evolution (every /map update)")))
     else:
         parts.append(el("p", "No map evolution GIF.", class_="note"))
-    n_updates = len(list((run.dir / layout.MAPS_DIR).glob("*.pgm"))) if run.dir.is_dir() else 0
-    parts.append(el("p", f"{n_updates} map updates recorded in {layout.MAPS_DIR}/.",
-                    class_="note"))
+    parts.append(el("p", map_storage_note(run), class_="note"))
     return Markup("".join(parts))
+
+
+def map_storage_note(run: RunRecord) -> str:
+    """How many map updates maps/ keeps of how many arrived (run.json's recorder.map_storage),
+    and why fewer: the run's byte budget (results/map_budget.py)."""
+    recorder = (run.run_json or {}).get("recorder") or {}
+    storage = recorder.get("map_storage") if isinstance(recorder, dict) else None
+    maps = run.dir / layout.MAPS_DIR
+    on_disk = len(list(maps.glob("map_*.yaml"))) if maps.is_dir() else 0
+    if not isinstance(storage, dict) or not isinstance(storage.get("received"), int):
+        return f"{on_disk} map updates recorded in {layout.MAPS_DIR}/."
+    kept, received = storage.get("kept", on_disk), storage["received"]
+    text = f"{kept} of {received} map updates kept in {layout.MAPS_DIR}/"
+    budget = storage.get("budget_bytes")
+    if storage.get("thinned") and isinstance(budget, (int, float)):
+        text += (f", thinned evenly to one update in {storage.get('stride')} (and the last)"
+                 f" to stay within the run's map budget of {budget / 1e6:g} MB")
+    if storage.get("over_budget"):
+        text += "; the first and the last alone exceed the budget"
+    return text + "."
 
 
 def _logs(run: RunRecord) -> Markup:

@@ -10,7 +10,9 @@ DIR/
   <sequence>/<algorithm>/run-<k>/   one run (k starts at 1):
     run.json                        status, reason, exit codes, timings, command lines
     trajectory.tum                  estimated pose per scan (TUM: t x y z qx qy qz qw)
-    maps/map_<NNNN>.pgm + .yaml     every /map update (map_server conventions, stamp in YAML)
+    maps/map_<NNNN>.png + .yaml     the /map updates (map_server conventions, stamp in YAML;
+                                    lossless PNG), thinned evenly to the run's byte budget
+                                    (map_budget.py; run.json recorder.map_storage says how)
     map.pgm + map.yaml              the final map
     map_evolution.gif
     rmse.txt                        only where a reference exists (ATE RMSE, metres)
@@ -55,6 +57,10 @@ RESERVED_TOP_LEVEL = frozenset(n.lower() for n in (
 RUN_JSON = "run.json"
 TRAJECTORY = "trajectory.tum"
 MAPS_DIR = "maps"
+MAP_UPDATE_FORMAT = "png"  # image format of maps/ (the final map stays PGM, the paper's format)
+# in LOGS_DIR: one line per /map update received, kept or thinned (index, stamp, width, height,
+# bytes written), so a thinned run still tells what every update was
+MAP_UPDATES_LOG = "recorder.maps.tsv"
 FINAL_MAP_PGM = "map.pgm"
 FINAL_MAP_YAML = "map.yaml"
 MAP_GIF = "map_evolution.gif"

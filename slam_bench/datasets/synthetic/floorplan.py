@@ -59,6 +59,11 @@ class Room:
         )
 
 
+RING_EDGES: list[tuple[str, str]] = [("SW", "SC"), ("SC", "SE"), ("SE", "NE"), ("NE", "NC"),
+                                     ("NC", "NW"), ("NW", "SW")]
+CORRIDOR_EDGES = RING_EDGES + [("SC", "NC")]  # plus the cross corridor
+
+
 @dataclass
 class FloorPlan:
     width: float
@@ -68,6 +73,10 @@ class FloorPlan:
     rooms: list[Room]
     nodes: dict[str, np.ndarray]  # corridor graph junctions
     obstacles: list[np.ndarray] = field(default_factory=list)  # clutter polygons (v, 2)
+    # the corridor graph's edges (clutter keeps off their centrelines) and the edges whose
+    # walls carry columns; the office floor's by default, large_floor.py gives its own
+    corridor_edges: list[tuple[str, str]] = field(default_factory=lambda: list(CORRIDOR_EDGES))
+    pillar_edges: list[tuple[str, str]] = field(default_factory=lambda: list(RING_EDGES))
 
     def segments(self) -> np.ndarray:
         """Every surface a laser can hit: walls plus the edges of the clutter polygons."""
@@ -78,8 +87,6 @@ class FloorPlan:
         return np.ascontiguousarray(np.vstack(parts), dtype=np.float64)
 
 
-RING_EDGES = [("SW", "SC"), ("SC", "SE"), ("SE", "NE"), ("NE", "NC"), ("NC", "NW"), ("NW", "SW")]
-CORRIDOR_EDGES = RING_EDGES + [("SC", "NC")]  # plus the cross corridor
 
 _NORMALS = {"S": (0.0, -1.0), "N": (0.0, 1.0), "W": (-1.0, 0.0), "E": (1.0, 0.0)}
 

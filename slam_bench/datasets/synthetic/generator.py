@@ -21,6 +21,8 @@ from slam_bench.datasets.synthetic import map_image
 from slam_bench.datasets.synthetic.bag_writer import ScanGeometry, write_bag
 from slam_bench.datasets.synthetic.clutter import add_clutter
 from slam_bench.datasets.synthetic.floorplan import FloorPlan, build_floorplan
+from slam_bench.datasets.synthetic.large_floor import build_large_floor
+from slam_bench.datasets.synthetic.large_tour import plan_large_tour
 from slam_bench.datasets.synthetic.laser import add_sensor_effects, true_ranges
 from slam_bench.datasets.synthetic.odometry import simulate as simulate_odometry
 from slam_bench.datasets.synthetic.options import SyntheticOptions
@@ -39,6 +41,7 @@ INFO_NAME = "synthetic.json"
 LASER_TF_PERIOD_NS = 100_000_000  # base_link -> base_laser_link at 10 Hz
 CHUNK = 512  # scans ray-cast at a time (bounded memory for long sequences)
 MIN_CLEARANCE = 0.4
+CLEARANCE_REACH = 3.0  # m: segments nearer than this are looked at first (_min_clearance)
 
 
 @dataclass(frozen=True)
@@ -63,9 +66,10 @@ class World:
 def build_world(options: SyntheticOptions) -> World:
     """Floor plan with clutter, and the timed ground-truth path (no sensors yet)."""
     seeds = _streams(options.seed)
-    plan = build_floorplan(seeds["plan"])
+    large = options.floor == "large"
+    plan = (build_large_floor if large else build_floorplan)(seeds["plan"])
     add_clutter(plan, seeds["clutter"])
-    tour = plan_tour(plan, options.length, seeds["tour"])
+    tour = (plan_large_tour if large else plan_tour)(plan, options.length, seeds["tour"])
     room_speed = min(options.speed, max(0.5, 0.65 * options.speed))
     path = build_path(tour.points, tour.in_room, options.length, options.speed, room_speed,
                       options.max_turn_rate, options.still_time, options.weave_amplitude,
@@ -147,8 +151,9 @@ def _write_all(paths: SyntheticOutput, o: SyntheticOptions, world: World) -> dic
 
     def scans():
         for lo in range(0, len(scan_rel), CHUNK):
-            exact = true_ranges(laser_poses[lo:lo + CHUNK], segments, geometry.angle_min, inc,
-                                o.beams, o.range_min, o.range_max)
+            chunk = laser_poses[lo:lo + CHUNK]
+            exact = true_ranges(chunk, _within(segments, chunk[:, :2], o.range_max),
+                                geometry.angle_min, inc, o.beams, o.range_min, o.range_max)
             noisy = add_sensor_effects(exact, o.range_noise, o.dropout, o.spurious_max,
                                        o.range_min, o.range_max, laser_rng)
             for k in range(len(noisy)):
@@ -193,8 +198,34 @@ def _tum(stamps_ns: np.ndarray, poses: np.ndarray) -> str:
     return "".join(lines)
 
 
+def _within(segs: np.ndarray, xy: np.ndarray, reach: float) -> np.ndarray:
+    """The segments whose bounding box comes within `reach` (per axis) of the points' bounding
+    box, in their original order: every segment a point can see within range `reach` is among
+    them, so ray casting against these gives the very ranges all segments give (the large
+    floor has ~10,000 segments, one chunk of scans sees a few hundred)."""
+    lo, hi = xy.min(axis=0) - reach, xy.max(axis=0) + reach
+    keep = ((np.minimum(segs[:, 0], segs[:, 2]) <= hi[0])
+            & (np.maximum(segs[:, 0], segs[:, 2]) >= lo[0])
+            & (np.minimum(segs[:, 1], segs[:, 3]) <= hi[1])
+            & (np.maximum(segs[:, 1], segs[:, 3]) >= lo[1]))
+    return segs[keep]
+
+
 def _min_clearance(xy: np.ndarray, segs: np.ndarray) -> float:
-    """Smallest distance from any of the points to any segment."""
+    """Smallest distance from any of the points to any segment. Per block of points, the
+    segments near them first (CLEARANCE_REACH): when one is that close, no farther segment can
+    be closer, so only a block with none near is tested against all."""
+    best = np.inf
+    for lo in range(0, len(xy), 1024):
+        block = xy[lo:lo + 1024]
+        d = _clearance(block, _within(segs, block, CLEARANCE_REACH))
+        best = min(best, d if d <= CLEARANCE_REACH else _clearance(block, segs))
+    return best
+
+
+def _clearance(xy: np.ndarray, segs: np.ndarray) -> float:
+    if len(segs) == 0:
+        return float("inf")
     a, b = segs[None, :, :2], segs[None, :, 2:]
     best = np.inf
     for lo in range(0, len(xy), 1024):
