@@ -9,8 +9,9 @@
 - every pose (pose_sources.py: a pose message, or map->odom TF composed with the player's
   odom->base_link) -> a line streamed to logs/recorder.trajectory.partial.tum (flushed every
   0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
-- at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (every
-  update on one canvas, downscaled), then exit 0;
+- at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (up to
+  --gif-max-frames updates on one canvas, downscaled as they arrived: map_evolution.py), then
+  exit 0;
 - logs/recorder.maps.tsv: a line per map update received (index, stamp, width, height, bytes
   written), thinned or not;
 - logs/recorder.state.json (atomic, after each map and at the end): counts, the last map
@@ -26,7 +27,6 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import rclpy
@@ -45,6 +45,7 @@ from slam_bench.datasets.tum import ns_stamp_text, tum_line, write_tum
 from slam_bench.errors import ConfigError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.lifecycle import ReadyAnnouncer
+from slam_bench.nodes.map_evolution import MapEvolution
 from slam_bench.nodes.pose_sources import (
     PoseSource,
     frames_from_args,
@@ -87,8 +88,7 @@ class RecorderNode(Node):
         self.stamps: list[float] = []
         self.xy: list[tuple[float, float]] = []
         self.yaw: list[float] = []
-        # per map update kept on disk: name, origin, size, resolution (for the GIF)
-        self.frames: list[dict[str, Any]] = []
+        self.evolution = MapEvolution(args.gif_max_px, args.gif_max_frames, args.gif_frame_ms)
         self.budget = MapBudget(args.map_budget_bytes)
         self.last_map_stamp: float | None = None
         self.last_grid: OccupancyGrid | None = None
@@ -143,22 +143,8 @@ class RecorderNode(Node):
         written = sum(f.stat().st_size for f in files)
         self.maps_log.write(f"{index}\t{grid.stamp!r}\t{grid.width}\t{grid.height}\t{written}\n")
         self.maps_log.flush()
-        removed = set(self.budget.add(index, files, written))
-        if removed:
-            self.frames = [f for f in self.frames if f["index"] not in removed]
-        self.frames.append(
-            {
-                "index": index,
-                "name": name,
-                "stamp": grid.stamp,
-                "origin_x": grid.origin_x,
-                "origin_y": grid.origin_y,
-                "width": grid.width,
-                "height": grid.height,
-                "resolution": grid.resolution,
-                "known": known_extent(grid),
-            }
-        )
+        self.budget.add(index, files, written)
+        self.evolution.add(index, grid)
         self.last_grid = grid
         self.last_map_stamp = grid.stamp
         self.map_write_s += time.perf_counter() - t0
@@ -202,89 +188,12 @@ class RecorderNode(Node):
                 mode=self.args.map_mode,
                 extra={"index": self.budget.received - 1},
             )
-            write_gif(
-                self.dir,
-                self.frames,
-                self.args.gif_max_px,
-                self.args.gif_max_frames,
-                self.args.gif_frame_ms,
-            )
+            self.evolution.write(self.dir / layout.MAP_GIF, self.last_grid,
+                                 self.budget.received - 1)
         self.write_state(done=True)
         kept = self.budget.summary()
         self.get_logger().info(f"recorded {len(self.stamps)} poses and {kept['received']} maps"
                                f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
-
-
-def known_extent(grid: OccupancyGrid) -> tuple[float, float, float, float] | None:
-    """World box (x0, y0, x1, y1) of the cells that are not unknown; None if all are."""
-    known = grid.data >= 0
-    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
-    if len(rows) == 0:
-        return None
-    r = grid.resolution
-    return (
-        grid.origin_x + cols[0] * r,
-        grid.origin_y + rows[0] * r,
-        grid.origin_x + (cols[-1] + 1) * r,
-        grid.origin_y + (rows[-1] + 1) * r,
-    )
-
-
-def write_gif(
-    run_dir: Path, frames: list[dict[str, Any]], max_px: int, max_frames: int, frame_ms: int
-) -> None:
-    """map_evolution.gif: every recorded update on one canvas, the union of what all the
-    maps know (so a growing map does not jump, and the unknown margins of the grid are not
-    drawn), downscaled so the long side is at most max_px."""
-    import io
-
-    import cv2
-    from PIL import Image
-
-    from slam_bench.metrics.maps import load_map, map_image
-    from slam_bench.results.atomic import write_bytes
-
-    boxes = [f["known"] for f in frames if f.get("known")]
-    if not boxes:
-        return
-    res = min(f["resolution"] for f in frames)
-    x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
-    x1, y1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
-    scale = min(1.0, max_px / max((x1 - x0) / res, (y1 - y0) / res, 1.0))  # px per finest cell
-    px = res / scale  # metres per canvas pixel
-    cw, ch = max(1, int(round((x1 - x0) / px))), max(1, int(round((y1 - y0) / px)))
-    if len(frames) > max_frames:
-        idx = np.unique(np.linspace(0, len(frames) - 1, max_frames).round().astype(int))
-        frames = [frames[i] for i in idx]
-    images = []
-    for f in frames:
-        img = map_image(load_map(run_dir / layout.MAPS_DIR / f"{f['name']}.yaml"))
-        k = f["resolution"] / px
-        w, h = max(1, int(round(f["width"] * k))), max(1, int(round(f["height"] * k)))
-        small = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
-        left = int(round((f["origin_x"] - x0) / px))
-        top = int(
-            round((y1 - (f["origin_y"] + f["height"] * f["resolution"])) / px)
-        )  # row 0 = max y
-        canvas = np.full((ch, cw), 255, dtype=np.uint8)
-        c0, r0 = max(0, left), max(0, top)
-        c1, r1 = min(cw, left + w), min(ch, top + h)
-        if c1 > c0 and r1 > r0:
-            canvas[r0:r1, c0:c1] = small[r0 - top : r1 - top, c0 - left : c1 - left]
-        images.append(Image.fromarray(canvas))
-    durations = [frame_ms] * len(images)
-    durations[-1] = max(frame_ms, 1500)  # hold the final map
-    buf = io.BytesIO()
-    images[0].save(
-        buf,
-        format="GIF",
-        save_all=True,
-        append_images=images[1:],
-        duration=durations,
-        loop=0,
-        optimize=False,
-    )
-    write_bytes(run_dir / layout.MAP_GIF, buf.getvalue())
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,6 +20,7 @@ from slam_bench.datasets.synthetic.floorplan import FloorPlan
 from slam_bench.datasets.synthetic.large_floor import outer_ring
 from slam_bench.datasets.synthetic.tour import (
     Tour,
+    _arrive,
     _extend,
     _length,
     _maybe_visit,
@@ -67,13 +68,7 @@ def plan_large_tour(plan: FloorPlan, length: float, rng: np.random.Generator) ->
         room_idx = _hall_on(plan, edge, halls) if first_time else None
         if room_idx is None:
             room_idx = _maybe_visit(plan, u, v, visited, rng)
-        if room_idx is not None:
-            r = plan.rooms[room_idx]
-            r_out, r_in = r.doors()
-            _extend(pts, flags, [r_out], False)
-            _extend(pts, flags, [r_in, *_room_loop(r, rng), r_in, r_out], True)
-            visited.append(room_idx)
-        _extend(pts, flags, [plan.nodes[v]], False)
+        _arrive(plan, pts, flags, v, room_idx, visited, rng)
         total = _length(pts)
     return Tour(np.array(pts), np.array(flags[1:], dtype=bool), visited)
 

@@ -70,18 +70,24 @@ def plan_tour(plan: FloorPlan, length: float, rng: np.random.Generator) -> Tour:
             if len(walk) >= 2 and walk[-2] == v:
                 raise RuntimeError("synthetic tour would need a U-turn")  # design invariant
             walk.append(v)
-            room_idx = _maybe_visit(plan, u, v, visited, rng)
-            if room_idx is not None:
-                r = plan.rooms[room_idx]
-                r_out, r_in = r.doors()
-                _extend(pts, flags, [r_out], False)
-                _extend(pts, flags, [r_in, *_room_loop(r, rng), r_in, r_out], True)
-                visited.append(room_idx)
-            _extend(pts, flags, [plan.nodes[v]], False)
+            _arrive(plan, pts, flags, v, _maybe_visit(plan, u, v, visited, rng), visited, rng)
             total = _length(pts)
             if total >= length + 10.0:
                 break
     return Tour(np.array(pts), np.array(flags[1:], dtype=bool), visited)
+
+
+def _arrive(plan: FloorPlan, pts: list[np.ndarray], flags: list[bool], node: str,
+            room_idx: int | None, visited: list[int], rng: np.random.Generator) -> None:
+    """Drive on to corridor junction `node`, through room `room_idx` on the way if one is given
+    (door, its in-room loop, the same door out)."""
+    if room_idx is not None:
+        r = plan.rooms[room_idx]
+        r_out, r_in = r.doors()
+        _extend(pts, flags, [r_out], False)
+        _extend(pts, flags, [r_in, *_room_loop(r, rng), r_in, r_out], True)
+        visited.append(room_idx)
+    _extend(pts, flags, [plan.nodes[node]], False)
 
 
 def _edge_in(room: Room, cycle: list[str]) -> bool:
