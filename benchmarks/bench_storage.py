@@ -4,6 +4,7 @@ synthetic floor (2.1 km, 118,171 scans, map every 2 s of sequence time: ~1,480 u
 run wrote with a PGM per map update (before PNG and the budget).
 
     python benchmarks/bench_storage.py [--output DIR] [--sequence-dir DIR] [--budget-mb 200]
+                                       [--duration S]
 
 "PGM per update" is computed, not written (it would be ~15 GB): the run's own files outside
 maps/ (the final map.pgm, the GIF, trajectory, metrics, logs: written the same way then), plus,
@@ -53,12 +54,15 @@ def main() -> int:
     parser.add_argument("--sequence-dir", type=Path, help="the generated large floor (cached)")
     parser.add_argument("--budget-mb", type=float, default=None,
                         help="storage.map_budget_mb (default: the config default, 200)")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="play only the first S seconds of the sequence (default: all)")
     args = parser.parse_args()
     os.environ.setdefault("SLAM_BENCH_DOMAIN_BASE", "39")
     with tempfile.TemporaryDirectory(prefix="bench_storage.") as tmp:
         out = args.output or Path(tmp) / "results"
         seq_dir = args.sequence_dir or Path(tmp) / "large-floor"
-        run_dir = large_floor_run.run(out, seq_dir, budget_mb=args.budget_mb)
+        run_dir = large_floor_run.run(out, seq_dir, duration=args.duration,
+                                      budget_mb=args.budget_mb)
         report(run_dir)
     return 0
 
@@ -77,7 +81,7 @@ def report(run_dir: Path) -> None:
           f"{storage['budget_bytes'] / 1e6:g} MB")
     print(f"final map {final.stat().st_size / 1e6:.1f} MB (PGM), recorder map writing "
           f"{rj['recorder']['map_write_s']:.1f} s")
-    print(f"maps/ now:            {maps_now / 1e6:10.1f} MB (PNG, thinned)")
+    print(f"maps/ now:            {maps_now / 1e6:10.1f} MB (PNG, thinned to the budget)")
     print(f"maps/ PGM per update: {maps_pgm / 1e6:10.1f} MB")
     print(f"run, all files, now:            {run_total / 1e6:10.1f} MB")
     print(f"run, all files, PGM per update: {before / 1e6:10.1f} MB")

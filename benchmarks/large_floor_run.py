@@ -37,7 +37,7 @@ def run(out: Path, sequence_dir: Path, duration: float | None = None,
         budget_mb: float | None = None) -> Path:
     """The run folder of one odom_slam run on the large floor (an existing ok run is reused)."""
     run_dir = layout.run_dir(out, SEQUENCE, ALGORITHM, 1)
-    if _ok(run_dir):
+    if _ok(run_dir, duration):
         return run_dir
     seq = prepare(sequence_dir)
     entry: dict[str, Any] = {"name": SEQUENCE, "path": str(seq.bag), "preset": "mit_stata",
@@ -58,13 +58,15 @@ def run(out: Path, sequence_dir: Path, duration: float | None = None,
     log = io.StringIO()
     code = orchestrate(parse_config(doc, base_dir=out, label="large_floor_run"), out, out=log,
                        report=False)
-    if code != 0 or not _ok(run_dir):
+    if code != 0 or not _ok(run_dir, duration):
         raise SystemExit(f"the large-floor run failed (exit {code}):\n{log.getvalue()}")
     return run_dir
 
 
-def _ok(run_dir: Path) -> bool:
+def _ok(run_dir: Path, duration: float | None) -> bool:
+    """A finished ok run of the same span (a folder from another duration is not reused)."""
     try:
-        return json.loads((run_dir / layout.RUN_JSON).read_text())["status"] == layout.STATUS_OK
-    except (OSError, ValueError, KeyError):
+        rj = json.loads((run_dir / layout.RUN_JSON).read_text())
+        return rj["status"] == layout.STATUS_OK and rj["spec"]["duration_s"] == duration
+    except (OSError, ValueError, KeyError, TypeError):
         return False
