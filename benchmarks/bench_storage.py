@@ -1,7 +1,7 @@
 """How many bytes does one run on a large floor write? The files of an odom_slam run on the large
 synthetic floor (2.1 km, 118,171 scans, map every 2 s of sequence time: ~1,480 updates of a
-~4,200 x 3,200 map) with lossless PNG maps thinned to the map budget, against what the same
-run wrote with a PGM per map update (before PNG and the budget).
+~4,900 x 3,600 map, the odometry drift included) with lossless PNG maps thinned to the map
+budget, against what the same run wrote with a PGM per map update (before PNG and the budget).
 
     python benchmarks/bench_storage.py [--output DIR] [--sequence-dir DIR] [--budget-mb 200]
                                        [--duration S]

@@ -11,7 +11,8 @@ from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", required=True, metavar="MAP", help="map_server YAML, or a bare PGM/PNG")
+    parser.add_argument("--map", required=True, metavar="MAP",
+                        help="map_server YAML, or a bare PGM/PNG")
     parser.add_argument("--trajectory", metavar="EST.tum", help="estimated trajectory (TUM)")
     parser.add_argument("--reference", metavar="REF.tum", help="reference trajectory (TUM)")
     parser.add_argument("--relations", metavar="FILE", help="Kümmerle relations file")
