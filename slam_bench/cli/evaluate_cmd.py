@@ -12,7 +12,7 @@ from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", metavar="MAP", help="map_server YAML or a PGM")
+    parser.add_argument("--map", metavar="MAP", help="map_server YAML, or a bare PGM/PNG")
     parser.add_argument("--trajectory", nargs="+", metavar="EST.tum",
                         help="estimated trajectory (TUM); several: one table row each")
     parser.add_argument("--reference", metavar="REF.tum", help="reference trajectory (TUM)")

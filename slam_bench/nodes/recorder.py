@@ -3,16 +3,22 @@
 `python -m slam_bench.nodes.recorder --output-dir RUN_DIR [--pose-topic T] [--pose-type TYPE]
  [--map-topic /map] [--map-mode scale|trinary]`
 
-- every /map update -> maps/map_NNNN.pgm + .yaml (map_server format, its stamp in the YAML);
+- every /map update -> maps/map_NNNN.png + .yaml (map_server format, lossless 8-bit grey PNG,
+  its stamp in the YAML), thinned evenly to stay within --map-budget-bytes
+  (results/map_budget.py: the first and the latest update always stay);
 - every pose (pose_sources.py: a pose message, or map->odom TF composed with the player's
   odom->base_link) -> a line streamed to logs/recorder.trajectory.partial.tum (flushed every
   0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
-- at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (every
-  update on one canvas, downscaled), then exit 0;
+- at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (up to
+  --gif-max-frames updates on one canvas, downscaled as they arrived: map_evolution.py), then
+  exit 0;
 - the SLAM's final trajectory, if it publishes one (nav_msgs/Path on --final-trajectory-topic,
   latched; the last message received wins) -> trajectory_final.tum at the end;
-- logs/recorder.state.json (atomic, after each map and at the end): counts and the last map
-  stamp, which run.py reads to know the final map has arrived.
+- logs/recorder.maps.tsv: a line per map update received (index, stamp, width, height, bytes
+  written), thinned or not;
+- logs/recorder.state.json (atomic, after each map and at the end): counts, the last map
+  stamp, which run.py reads to know the final map has arrived, and `map_storage` (how many
+  updates were kept of how many, MapBudget.summary), which run.json carries.
 
 Maps are written in map_server's "scale" mode by default: the metrics work on the
 probabilities the SLAM published, which "trinary" would collapse to three values.
@@ -23,7 +29,6 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import rclpy
@@ -43,6 +48,7 @@ from slam_bench.datasets.tum import ns_stamp_text, tum_line, write_tum
 from slam_bench.errors import ConfigError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.lifecycle import ReadyAnnouncer
+from slam_bench.nodes.map_evolution import MapEvolution
 from slam_bench.nodes.pose_sources import (
     PoseSource,
     frames_from_args,
@@ -51,6 +57,7 @@ from slam_bench.nodes.pose_sources import (
 from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, path_poses
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
+from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES, MapBudget
 
 STATE_FILE = protocol.RECORDER_STATE  # in logs/
 PARTIAL_TRAJECTORY = protocol.RECORDER_PARTIAL_TRAJECTORY  # in logs/
@@ -64,6 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--final-trajectory-topic", default=protocol.Topics.FINAL_TRAJECTORY,
                    help="where the SLAM may publish its final trajectory (nav_msgs/Path)")
     p.add_argument("--map-mode", default="scale", choices=("scale", "trinary"))
+    p.add_argument("--map-budget-bytes", type=int, default=DEFAULT_BUDGET_BYTES,
+                   help="bytes the intermediate maps may take (0: keep every one)")
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
     p.add_argument("--gif-frame-ms", type=int, default=120)
@@ -78,10 +87,15 @@ class RecorderNode(Node):
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
         self.stream = open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
+        self.maps_log = open(self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w",
+                             encoding="utf-8")
+        self.maps_log.write("index\tstamp\twidth\theight\tbytes\n")
         self.stamps: list[float] = []
         self.xy: list[tuple[float, float]] = []
         self.yaw: list[float] = []
-        self.frames: list[dict[str, Any]] = []  # per map update: name, origin, size, resolution
+        self.evolution = MapEvolution(args.gif_max_px, args.gif_max_frames, args.gif_frame_ms)
+        self.budget = MapBudget(args.map_budget_bytes)
+        self.last_map_stamp: float | None = None
         self.last_grid: OccupancyGrid | None = None
         self.map_write_s = 0.0
         self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_pose=self._on_pose,
@@ -100,10 +114,10 @@ class RecorderNode(Node):
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def progress(self) -> int:
-        return self.poses.received + len(self.frames) + self.finals_received
+        return self.poses.received + self.budget.received + self.finals_received
 
     def _counts(self) -> tuple[int, ...]:
-        return (self.poses.received, len(self.stamps), len(self.frames), self.finals_received)
+        return (self.poses.received, len(self.stamps), self.budget.received, self.finals_received)
 
     def _on_tick(self) -> None:
         if self._state_written != self._counts():
@@ -130,26 +144,22 @@ class RecorderNode(Node):
         if grid.width == 0 or grid.height == 0:
             self.get_logger().warning("empty /map message ignored")
             return
-        name = layout.map_update_name(len(self.frames))
-        write_map(
+        index = self.budget.received
+        name = layout.map_update_name(index)
+        files = write_map(
             grid,
             self.dir / layout.MAPS_DIR / f"{name}.yaml",
             mode=self.args.map_mode,
-            extra={"index": len(self.frames), "received_wall": time.time()},
+            extra={"index": index, "received_wall": time.time()},
+            image_format=layout.MAP_UPDATE_FORMAT,
         )
-        self.frames.append(
-            {
-                "name": name,
-                "stamp": grid.stamp,
-                "origin_x": grid.origin_x,
-                "origin_y": grid.origin_y,
-                "width": grid.width,
-                "height": grid.height,
-                "resolution": grid.resolution,
-                "known": known_extent(grid),
-            }
-        )
+        written = sum(f.stat().st_size for f in files)
+        self.maps_log.write(f"{index}\t{grid.stamp!r}\t{grid.width}\t{grid.height}\t{written}\n")
+        self.maps_log.flush()
+        self.budget.add(index, files, written)
+        self.evolution.add(index, grid)
         self.last_grid = grid
+        self.last_map_stamp = grid.stamp
         self.map_write_s += time.perf_counter() - t0
         self.write_state(done=False)
         self.written_pub.publish(Int64(data=msg_to_ns(msg.header.stamp)))
@@ -160,8 +170,8 @@ class RecorderNode(Node):
             self.dir / layout.LOGS_DIR / STATE_FILE,
             {
                 "done": done,
-                "maps": len(self.frames),
-                "last_map_stamp": self.frames[-1]["stamp"] if self.frames else None,
+                "maps": self.budget.received,
+                "last_map_stamp": self.last_map_stamp,
                 # pose messages (or map->odom transforms) received, comparable with the player's
                 # poses_received; trajectory_poses: what trajectory.tum holds so far
                 "poses": self.poses.received,
@@ -170,6 +180,7 @@ class RecorderNode(Node):
                 "map_write_s": round(self.map_write_s, 3),
                 # poses of the SLAM's final trajectory (None: it published none)
                 "final_trajectory_poses": None if self.final is None else len(self.final),
+                "map_storage": self.budget.summary(),
             },
         )
 
@@ -179,6 +190,7 @@ class RecorderNode(Node):
 
         self.poses.flush()  # "tf": the last map->odom stamp is final now
         self.stream.close()
+        self.maps_log.close()
         if self.stamps:
             write_tum(
                 self.dir / layout.TRAJECTORY,
@@ -196,89 +208,14 @@ class RecorderNode(Node):
                 self.last_grid,
                 self.dir / layout.FINAL_MAP_YAML,
                 mode=self.args.map_mode,
-                extra={"index": len(self.frames) - 1},
+                extra={"index": self.budget.received - 1},
             )
-            write_gif(
-                self.dir,
-                self.frames,
-                self.args.gif_max_px,
-                self.args.gif_max_frames,
-                self.args.gif_frame_ms,
-            )
+            self.evolution.write(self.dir / layout.MAP_GIF, self.last_grid,
+                                 self.budget.received - 1)
         self.write_state(done=True)
-        self.get_logger().info(f"recorded {len(self.stamps)} poses and {len(self.frames)} maps")
-
-
-def known_extent(grid: OccupancyGrid) -> tuple[float, float, float, float] | None:
-    """World box (x0, y0, x1, y1) of the cells that are not unknown; None if all are."""
-    known = grid.data >= 0
-    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
-    if len(rows) == 0:
-        return None
-    r = grid.resolution
-    return (
-        grid.origin_x + cols[0] * r,
-        grid.origin_y + rows[0] * r,
-        grid.origin_x + (cols[-1] + 1) * r,
-        grid.origin_y + (rows[-1] + 1) * r,
-    )
-
-
-def write_gif(
-    run_dir: Path, frames: list[dict[str, Any]], max_px: int, max_frames: int, frame_ms: int
-) -> None:
-    """map_evolution.gif: every recorded update on one canvas, the union of what all the
-    maps know (so a growing map does not jump, and the unknown margins of the grid are not
-    drawn), downscaled so the long side is at most max_px."""
-    import io
-
-    import cv2
-    from PIL import Image
-
-    from slam_bench.metrics.maps import load_map, map_image
-    from slam_bench.results.atomic import write_bytes
-
-    boxes = [f["known"] for f in frames if f.get("known")]
-    if not boxes:
-        return
-    res = min(f["resolution"] for f in frames)
-    x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
-    x1, y1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
-    scale = min(1.0, max_px / max((x1 - x0) / res, (y1 - y0) / res, 1.0))  # px per finest cell
-    px = res / scale  # metres per canvas pixel
-    cw, ch = max(1, int(round((x1 - x0) / px))), max(1, int(round((y1 - y0) / px)))
-    if len(frames) > max_frames:
-        idx = np.unique(np.linspace(0, len(frames) - 1, max_frames).round().astype(int))
-        frames = [frames[i] for i in idx]
-    images = []
-    for f in frames:
-        img = map_image(load_map(run_dir / layout.MAPS_DIR / f"{f['name']}.yaml"))
-        k = f["resolution"] / px
-        w, h = max(1, int(round(f["width"] * k))), max(1, int(round(f["height"] * k)))
-        small = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
-        left = int(round((f["origin_x"] - x0) / px))
-        top = int(
-            round((y1 - (f["origin_y"] + f["height"] * f["resolution"])) / px)
-        )  # row 0 = max y
-        canvas = np.full((ch, cw), 255, dtype=np.uint8)
-        c0, r0 = max(0, left), max(0, top)
-        c1, r1 = min(cw, left + w), min(ch, top + h)
-        if c1 > c0 and r1 > r0:
-            canvas[r0:r1, c0:c1] = small[r0 - top : r1 - top, c0 - left : c1 - left]
-        images.append(Image.fromarray(canvas))
-    durations = [frame_ms] * len(images)
-    durations[-1] = max(frame_ms, 1500)  # hold the final map
-    buf = io.BytesIO()
-    images[0].save(
-        buf,
-        format="GIF",
-        save_all=True,
-        append_images=images[1:],
-        duration=durations,
-        loop=0,
-        optimize=False,
-    )
-    write_bytes(run_dir / layout.MAP_GIF, buf.getvalue())
+        kept = self.budget.summary()
+        self.get_logger().info(f"recorded {len(self.stamps)} poses and {kept['received']} maps"
+                               f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -286,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
         validate_pose_type(args.pose_type)
+        if args.map_budget_bytes < 0:
+            raise ConfigError(f"--map-budget-bytes must be >= 0 (0: no limit), got "
+                              f"{args.map_budget_bytes}")
     except ConfigError as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
