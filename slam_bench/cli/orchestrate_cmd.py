@@ -23,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
     parser.add_argument("--no-report", action="store_true", help="do not build the HTML report")
+    parser.add_argument("--progress", choices=("auto", "plain", "off"), default="auto",
+                        help="live progress of the runs in flight: auto = a live display on a "
+                             "terminal, plain lines otherwise (default)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -33,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
     config = load_config(path).with_overrides(
         iterations=args.iterations, jobs=args.jobs, executor=args.executor,
         scheduler=args.scheduler)
-    return orchestrate(config, args.output, resume=args.resume, report=not args.no_report)
+    return orchestrate(config, args.output, resume=args.resume, report=not args.no_report,
+                       progress=args.progress)
 
 
 def _packaged_default() -> Path:

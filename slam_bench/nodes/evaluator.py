@@ -52,6 +52,9 @@ from slam_bench.nodes.ros_conversions import msg_to_grid
 from slam_bench.results import layout
 
 TOPIC_PREFIX = "/slam_bench/"
+# The live ATE is recomputed over all poses once they have grown by this fraction (and at the
+# end): every period instead cost O(poses) per second, i.e. quadratic in the run's length.
+LIVE_ATE_GROWTH = 0.1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -148,18 +151,16 @@ class EvaluatorNode(Node):
         if self.tail is not None:
             self.tail.poll()
 
-    def update(self) -> None:
+    def update(self, final: bool = False) -> None:
         """Recompute what changed and publish every live value (cheap: at most once a period)."""
         if self.tail is not None:
             self.tail.poll()
         v = self.values
-        v["scans_processed"] = len(self.stamps)
-        if (
-            self.reference is not None
-            and len(self.stamps) >= 3
-            and len(self.stamps) != self._ate_at
-        ):
-            self._ate_at = len(self.stamps)  # ATE over all poses: only when there are new ones
+        n = len(self.stamps)
+        v["scans_processed"] = n
+        due = n >= self._ate_at * (1 + LIVE_ATE_GROWTH) or final
+        if self.reference is not None and n >= 3 and n != self._ate_at and due:
+            self._ate_at = n  # ATE over all poses: only when enough are new
             v["ate_rmse"] = self._ate()
         if self.map_dirty and self.latest_map is not None:
             self.map_dirty = False
@@ -237,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         lifecycle.spin_until(node, stop)
         lifecycle.drain(node, node.progress)
         node.finish_poses()
-        node.update()
+        node.update(final=True)
     except SlamBenchError as exc:
         print(f"evaluator: error: {exc}", file=sys.stderr)
         return 2

@@ -4,6 +4,11 @@ rclpy's own signal handler shuts the context down from inside the handler, after
 can no longer publish or flush; run.py relies on the recorder and evaluator finishing their
 work after SIGINT. So the nodes install a handler that only sets a flag, and spin in short
 slices until it is set.
+
+They spin with rclpy's EventsExecutor (C++, in rclpy.experimental since Jazzy 7.1.4) where it
+exists: the SingleThreadedExecutor rebuilds its wait set in Python on every wake-up, which
+cost the recorder and the player about 0.3 ms of CPU per message received (one pose per scan;
+benchmarks/bench_harness.py measures it). Where it is missing, the SingleThreadedExecutor.
 """
 from __future__ import annotations
 
@@ -13,7 +18,7 @@ from collections.abc import Callable
 
 import rclpy
 from rclpy.clock import Clock
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -50,10 +55,19 @@ def init_ros(args: list[str] | None = None) -> StopFlag:
     return flag
 
 
+def new_executor() -> Executor:
+    """The cheapest executor this rclpy has: EventsExecutor, else SingleThreadedExecutor."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # pragma: no cover - rclpy before 7.1.4
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 def spin_until(node: Node, stop: StopFlag, slice_s: float = 0.1,
                also_stop: Callable[[], bool] | None = None) -> None:
     """Spin `node` until the flag is set (or `also_stop()` is true)."""
-    executor = SingleThreadedExecutor()
+    executor = new_executor()
     executor.add_node(node)
     try:
         while not stop.is_set() and rclpy.ok():
@@ -68,7 +82,7 @@ def spin_until(node: Node, stop: StopFlag, slice_s: float = 0.1,
 def drain(node: Node, progress: Callable[[], int], idle_s: float = 0.3, max_s: float = 5.0) -> None:
     """After a stop signal, keep handling what is already queued (poses still in flight when
     SIGINT arrived) until `progress()` has not changed for idle_s, at most max_s."""
-    executor = SingleThreadedExecutor()
+    executor = new_executor()
     executor.add_node(node)
     try:
         import time

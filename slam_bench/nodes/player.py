@@ -4,7 +4,8 @@
  [--start-offset S] [--duration D] [--pose-topic T] [--pose-type TYPE] [--stats-out FILE] ...`
 
 - Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
-  (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports.
+  (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports
+  (/tf only while something subscribes to it).
 - /clock follows the stamps but never goes back: clock = max(clock so far, stamp). Message
   stamps stay the recorded ones, so the trajectory can be compared with the reference on the
   sequence's own clock, while sim-time timers and TF buffers downstream never see time jump
@@ -24,8 +25,14 @@
   "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
   so no early message is lost; once the pose publisher is seen, for those nodes' "ready" up to
   --startup-timeout; then --settle (0.5 s) for the SLAM's side of discovery.
+- One thread: the player handles what arrives (answers, maps, ready) while it waits, in its
+  own thread (pump()), instead of a spinner thread handing each pose over through a lock:
+  a thread switch per scan cost more CPU than the pose itself.
 - Stall: no pose or map for --stall-timeout-sim seconds of sim time (or, in lockstep, of wall
   time) ends the playback with state "stalled".
+- Progress: every second while playing, the status topic gets {state, scans_published,
+  last_stamp, ...} and --stats-out the same plus sequence time, wall time and real-time factor
+  (the orchestrator's live progress display reads that file).
 - End: a latched std_msgs/String on /slam_bench/player/status, JSON {state, scans_published,
   last_stamp, ...}; the same JSON plus latencies goes to --stats-out. It then keeps /clock
   advancing at real-time pace for --linger seconds (so sim-time map timers in the SLAM still
@@ -37,7 +44,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import threading
 import time
 from functools import partial
 from pathlib import Path
@@ -48,7 +54,6 @@ import rclpy
 import rclpy.utilities
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan as LaserScanMsg
@@ -69,6 +74,7 @@ from slam_bench.protocol import PlayerExit, PlayerState
 from slam_bench.results.atomic import write_json
 
 CLOCK_MIN_STEP_S = 0.025
+PROGRESS_PERIOD_S = 1.0  # wall s between status messages and progress writes while playing
 MAP_STORE_WAIT_S = 3.0
 
 try:  # tf2_msgs is not on PyPI (setup generates it): /tf only where it imports.
@@ -161,7 +167,8 @@ class PlayerNode(Node):
         self.map_sub = self.create_subscription(
             OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True
         )
-        self.cond = threading.Condition()
+        self.spinner = lifecycle.new_executor()  # spun by pump(), in the player's one thread
+        self.spinner.add_node(self)
         self.ready: set[str] = set()
         # Stamp (ns) of the last map the recorder has stored, when it is waited for; of the last
         # map this player saw; and the one stamp it gave up waiting for (the recorder missed it).
@@ -192,38 +199,44 @@ class PlayerNode(Node):
         self.clock_published = -float("inf")
         self.clock_messages = 0
 
-    # --- watchers (executor thread) -----------------------------------------------------
+    # --- watchers (called from pump()) ----------------------------------------------------
+    def pump(self, timeout_s: float) -> None:
+        """Handle one arrived message, waiting at most timeout_s for one."""
+        self.spinner.spin_once(timeout_sec=max(0.0, timeout_s))
+
+    def pump_until(self, deadline: float, stop: lifecycle.StopFlag) -> bool:
+        """Handle messages until time.monotonic() reaches deadline; False if stopped first."""
+        while not stop.is_set():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return True
+            self.pump(min(left, 0.1))
+        return False
+
     def _on_answer(self, ns: int) -> None:
         now = time.perf_counter()
-        with self.cond:
-            # A pose answers the scan of its stamp; a map->odom transform every scan up to its
-            # stamp (a TF publisher need not stamp with the scan's stamp exactly).
-            stamps = [k for k in self.sent_wall if k <= ns] if self.tf_answers else [ns]
-            for k in stamps:
-                sent = self.sent_wall.pop(k, None)
-                if sent is not None:
-                    self.latencies_s.append(now - sent)
-                    self.answered.add(k)
-            self.max_pose_ns_since_publish = max(self.max_pose_ns_since_publish, ns)
-            self.poses_received += 1
-            self._activity()
-            self.cond.notify_all()
+        # A pose answers the scan of its stamp; a map->odom transform every scan up to its
+        # stamp (a TF publisher need not stamp with the scan's stamp exactly).
+        stamps = [k for k in self.sent_wall if k <= ns] if self.tf_answers else [ns]
+        for k in stamps:
+            sent = self.sent_wall.pop(k, None)
+            if sent is not None:
+                self.latencies_s.append(now - sent)
+                self.answered.add(k)
+        self.max_pose_ns_since_publish = max(self.max_pose_ns_since_publish, ns)
+        self.poses_received += 1
+        self._activity()
 
     def _on_ready(self, name: str, _msg: String) -> None:
         self.ready.add(name)
 
     def _on_written(self, msg: Int64) -> None:
-        with self.cond:
-            self.map_written_ns = max(int(msg.data), self.map_written_ns or -1)
-            self.cond.notify_all()
+        self.map_written_ns = max(int(msg.data), self.map_written_ns or -1)
 
     def _on_map(self, raw: bytes) -> None:
-        ns = header_stamp_ns(raw)
-        with self.cond:
-            self.map_seen_ns = max(self.map_seen_ns, ns)
-            self.maps_received += 1
-            self._activity()
-            self.cond.notify_all()
+        self.map_seen_ns = max(self.map_seen_ns, header_stamp_ns(raw))
+        self.maps_received += 1
+        self._activity()
 
     def _activity(self) -> None:
         """Something the SLAM sent (or, once, the benefit of the doubt): resets stall timers."""
@@ -257,15 +270,17 @@ class PlayerNode(Node):
             scan.range_max,
             scan.ranges,
         )
-        with self.cond:
-            self.sent_wall[ns] = time.perf_counter()
-            self.max_pose_ns_since_publish = -1
+        self.sent_wall[ns] = time.perf_counter()
+        self.max_pose_ns_since_publish = -1
         self.scan_pub.publish(raw)
 
     def publish_odom(self, odom: OdomSample, odom_frame: str, base_frame: str) -> None:
         ns = wire.header_ns(odom.stamp)
         self.odom_pub.publish(cdr.odometry(ns, odom_frame, base_frame, odom.x, odom.y, odom.yaw))
-        if self.tf_pub is not None:
+        # odom -> base on /tf only for a reader of /tf (a SLAM that takes odometry from tf, the
+        # harness's nodes with pose type "tf"): the built-ins read /odom, and each publish
+        # costs the player CPU even with no one listening.
+        if self.tf_pub is not None and self.tf_pub.get_subscription_count() > 0:
             self.tf_pub.publish(
                 cdr.tf_message(ns, odom_frame, base_frame, odom.x, odom.y, odom.yaw)
             )
@@ -290,28 +305,27 @@ class PlayerNode(Node):
     def wait_answer(self, ns: int, timeout_s: float, stop: lifecycle.StopFlag) -> bool:
         """Lockstep: wait until the pose of the scan stamped `ns` (or a later one) arrives."""
         deadline = time.monotonic() + timeout_s
-        with self.cond:
-            while not (ns in self.answered or self.max_pose_ns_since_publish >= ns):
-                left = deadline - time.monotonic()
-                if left <= 0 or stop.is_set():
-                    return False
-                self.cond.wait(min(left, 0.1))
-            self.answered.discard(ns)
-            # Lockstep also waits (briefly) for the recorder to store the newest map, so "as
-            # fast as possible" does not outrun it and drop map updates (a SLAM keeps only a
-            # few). A map the recorder never gets (it missed it) is waited for once, not per scan.
-            map_deadline = time.monotonic() + MAP_STORE_WAIT_S
-            while (
-                self.map_written_ns is not None
-                and self.map_written_ns < self.map_seen_ns
-                and self.map_seen_ns != self.map_given_up_ns
-            ):
-                left = map_deadline - time.monotonic()
-                if left <= 0 or stop.is_set():
-                    self.map_given_up_ns = self.map_seen_ns
-                    break
-                self.cond.wait(min(left, 0.1))
-            return True
+        while not (ns in self.answered or self.max_pose_ns_since_publish >= ns):
+            left = deadline - time.monotonic()
+            if left <= 0 or stop.is_set():
+                return False
+            self.pump(min(left, 0.1))
+        self.answered.discard(ns)
+        # Lockstep also waits (briefly) for the recorder to store the newest map, so "as
+        # fast as possible" does not outrun it and drop map updates (a SLAM keeps only a
+        # few). A map the recorder never gets (it missed it) is waited for once, not per scan.
+        map_deadline = time.monotonic() + MAP_STORE_WAIT_S
+        while (
+            self.map_written_ns is not None
+            and self.map_written_ns < self.map_seen_ns
+            and self.map_seen_ns != self.map_given_up_ns
+        ):
+            left = map_deadline - time.monotonic()
+            if left <= 0 or stop.is_set():
+                self.map_given_up_ns = self.map_seen_ns
+                break
+            self.pump(min(left, 0.1))
+        return True
 
 
 class Playback:
@@ -359,7 +373,7 @@ class Playback:
                 n.poses.matched() and not wanted <= n.ready
             ):
                 break
-            time.sleep(0.01)
+            n.pump(0.01)
         missing = [i for i, c in enumerate(checks) if not c()]
         if missing:
             names = ["/odom subscriber", "pose publisher", f"ready of {sorted(wanted - n.ready)}"]
@@ -368,7 +382,7 @@ class Playback:
         # recorder's) subscription when *it* has our announcement, which no API here shows. A
         # pose it sends before that is lost, and in lockstep a lost first pose costs the whole
         # start-up timeout and ends the run as stalled (seen in CI). Give discovery a moment.
-        return not self.stop.event.wait(a.settle)
+        return n.pump_until(time.monotonic() + a.settle, self.stop)
 
     def run(self, events: Any, laser_pose: Pose2D) -> int:
         a, n = self.args, self.node
@@ -420,13 +434,10 @@ class Playback:
                     if self.scans_published == 1:
                         # The first pose may have been lost to discovery, not never sent: the
                         # second scan gets its own scan_timeout before the SLAM is stalled.
-                        with n.cond:
-                            n._activity()
+                        n._activity()
             if not lockstep:
                 target = wall0 + (max(ev.stamp, n.clock) - clock0) / a.rate
-                delay = target - time.monotonic()
-                if delay > 0:
-                    self.stop.event.wait(delay)
+                n.pump_until(target, self.stop)
             if self._stalled(lockstep):
                 return PlayerExit.STALLED
             n.advance_clock(ev.stamp, force=isinstance(ev, LaserScan))
@@ -440,8 +451,9 @@ class Playback:
                 self.scans_published += 1
                 self.first_stamp = ev.stamp if self.first_stamp is None else self.first_stamp
                 self.last_stamp = ev.stamp
-                if time.monotonic() - last_status >= 1.0:
+                if time.monotonic() - last_status >= PROGRESS_PERIOD_S:
                     n.publish_status(self.summary())
+                    self._write_progress()
                     last_status = time.monotonic()
             else:
                 n.publish_odom(ev, a.odom_frame, a.base_frame)
@@ -464,11 +476,10 @@ class Playback:
         last scan goes out; wait for its poses while they keep coming (at most --scan-timeout
         without one), so the statistics cover every scan."""
         n = self.node
-        with n.cond:
-            while n.sent_wall and not self.stop.is_set():
-                if time.monotonic() - n.last_activity_wall > self.args.scan_timeout:
-                    break
-                n.cond.wait(0.1)
+        while n.sent_wall and not self.stop.is_set():
+            if time.monotonic() - n.last_activity_wall > self.args.scan_timeout:
+                break
+            n.pump(0.1)
 
     def _stalled(self, lockstep: bool) -> bool:
         a, n = self.args, self.node
@@ -501,9 +512,8 @@ class Playback:
 
     def stats(self) -> dict[str, Any]:
         n = self.node
-        with n.cond:
-            lat = np.array(n.latencies_s, dtype=np.float64) * 1e3
-            poses, maps = n.poses_received, n.maps_received
+        lat = np.array(n.latencies_s, dtype=np.float64) * 1e3
+        poses, maps = n.poses_received, n.maps_received
         wall = (
             max(0.0, (self.wall_end or time.monotonic()) - self.wall_start)
             if self.wall_start
@@ -533,6 +543,25 @@ class Playback:
         if self.args.stats_out:
             write_json(Path(self.args.stats_out), self.stats())
 
+    def progress(self) -> dict[str, Any]:
+        """What the stats file holds while playing (the orchestrator's live progress reads it,
+        docs/results-layout.md): the summary, sequence time and wall time so far; no latency
+        percentiles, which cost O(scans) each."""
+        n = self.node
+        wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
+        played = (n.clock - self.first_clock) if self.first_clock is not None else 0.0
+        return {
+            **self.summary(),
+            "rate": self.args.rate,
+            "sequence_time_s": played,
+            "playback_wall_s": wall,
+            "real_time_factor": (played / wall) if wall > 0 else None,
+        }
+
+    def _write_progress(self) -> None:
+        if self.args.stats_out:  # not durable: rewritten every second, replaced at the end
+            write_json(Path(self.args.stats_out), self.progress(), durable=False)
+
     def finish(self) -> None:
         self._write_stats()
         self.node.publish_status(self.summary())
@@ -544,7 +573,7 @@ class Playback:
         t0 = time.monotonic()
         while not self.stop.is_set() and time.monotonic() < end:
             n.advance_clock(base + (time.monotonic() - t0))
-            self.stop.event.wait(0.1)
+            n.pump_until(min(end, time.monotonic() + 0.1), self.stop)
 
 
 def _open(args: argparse.Namespace) -> Any:
@@ -571,10 +600,6 @@ def main(argv: list[str] | None = None) -> int:
         return PlayerExit.INPUT
     stop = lifecycle.init_ros(argv)
     node = PlayerNode(args)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor, stop), daemon=True)
-    spinner.start()
     playback = Playback(node, args, stop)
     code: int = PlayerExit.OK
     try:
@@ -594,15 +619,9 @@ def main(argv: list[str] | None = None) -> int:
         code = PlayerExit.INPUT
     finally:
         stop.set()
-        spinner.join(timeout=2.0)
-        executor.shutdown(timeout_sec=0.5)
+        node.spinner.shutdown(timeout_sec=0.5)
         lifecycle.shutdown(node)
     return code
-
-
-def _spin(executor: SingleThreadedExecutor, stop: lifecycle.StopFlag) -> None:
-    while not stop.is_set() and rclpy.ok():
-        executor.spin_once(timeout_sec=0.05)
 
 
 if __name__ == "__main__":

@@ -143,7 +143,7 @@ class RecorderNode(Node):
 
     def write_state(self, done: bool) -> None:
         self._state_written = self._counts()
-        write_json(
+        write_json(  # rewritten 4 times a second while poses come: an fsync only at the end
             self.dir / layout.LOGS_DIR / STATE_FILE,
             {
                 "done": done,
@@ -156,6 +156,7 @@ class RecorderNode(Node):
                 "last_pose_stamp": self.stamps[-1] if self.stamps else None,
                 "map_write_s": round(self.map_write_s, 3),
             },
+            durable=done,
         )
 
     def finish(self) -> None:

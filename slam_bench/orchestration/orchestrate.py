@@ -27,6 +27,7 @@ from slam_bench.orchestration.live_registry import LiveRegistry
 from slam_bench.orchestration.matrix import MatrixEntry, canonical_hash, expand
 from slam_bench.orchestration.output_lock import OutputLock
 from slam_bench.orchestration.prepare import PreparedSequence, prepare_sequence
+from slam_bench.orchestration.progress import LiveProgress
 from slam_bench.orchestration.resources import machine_info
 from slam_bench.orchestration.run_index import RunIndex
 from slam_bench.orchestration.run_spec import RunResult
@@ -49,17 +50,39 @@ class OutputFull(Exception):
 
 def orchestrate(config: BenchmarkConfig, output_dir: str | Path, *, resume: bool = False,
                 stop_event: threading.Event | None = None, out: TextIO | None = None,
-                report: bool = True) -> int:
+                report: bool = True, progress: str = "auto",
+                progress_period_s: float | None = None) -> int:
+    """progress: "auto" (a live display on a terminal, plain lines otherwise), "plain" or
+    "off"; progress_period_s: how often it updates (progress.py's defaults)."""
     out = out or sys.stdout
     root = Path(output_dir).resolve()
     check_output_dir(root, runs=config.run_count())
+    display = ProgressOptions(progress, progress_period_s)
     with OutputLock(root):  # a second orchestrate on this folder fails here, at once
         return _orchestrate_locked(config, root, resume, stop_event or threading.Event(), out,
-                                   report)
+                                   report, display)
+
+
+class ProgressOptions:
+    """How the live progress shows (orchestrate's progress arguments)."""
+
+    MODES = ("auto", "plain", "off")
+
+    def __init__(self, mode: str, period_s: float | None) -> None:
+        if mode not in self.MODES:
+            raise ConfigError(f"progress: {mode!r} is not one of {', '.join(self.MODES)}")
+        self.mode, self.period_s = mode, period_s
+
+    def display(self, out: TextIO, total_runs: int) -> LiveProgress | None:
+        if self.mode == "off":
+            return None
+        tty = False if self.mode == "plain" else None
+        return LiveProgress(out, total_runs, tty=tty, period_s=self.period_s)
 
 
 def _orchestrate_locked(config: BenchmarkConfig, root: Path, resume: bool,
-                        stop_event: threading.Event, out: TextIO, report: bool) -> int:
+                        stop_event: threading.Event, out: TextIO, report: bool,
+                        display: ProgressOptions) -> int:
     _loopback_discovery()
     orphans = end_orphans_of_dead_supervisors()
     if orphans:
@@ -72,7 +95,7 @@ def _orchestrate_locked(config: BenchmarkConfig, root: Path, resume: bool,
     index = RunIndex(root / layout.RUN_INDEX_DB, root=root)
     try:
         with StopOnSignals(stop_event) as signals:
-            code = _benchmark(config, root, index, resume, stop_event, out)
+            code = _benchmark(config, root, index, resume, stop_event, out, display)
             if signals.exit_code is not None:
                 print(f"orchestrate: interrupted; finished runs are saved in {root}", file=out,
                       flush=True)
@@ -109,11 +132,12 @@ def _loopback_discovery() -> None:
 
 
 def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: bool,
-               stop_event: threading.Event, out: TextIO) -> int:
+               stop_event: threading.Event, out: TextIO, display: ProgressOptions) -> int:
     prepared = _prepare_all(config, root, out)
     entries = expand(config, prepared, root)
     book = ResultsBook(config, root, prepared, entries)
-    progress = Progress(len(entries), out)
+    live_progress = display.display(out, len(entries))
+    progress = Progress(len(entries), out, live_progress)
     to_run: list[MatrixEntry] = []
     live = LiveRegistry(root)  # lets `slam-bench monitor` find the runs' domains
     try:
@@ -130,7 +154,7 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
             _ensure_space(root)
             shutil.rmtree(entry.spec.output_dir, ignore_errors=True)  # no stale files mixed in
             live.run_started(entry.label, domain)
-            progress.start(entry, domain)
+            progress.start(entry, domain, prepared[entry.spec.sequence.name])
 
         def on_result(entry: MatrixEntry, result: RunResult, started: float,
                       domain: int) -> None:
@@ -144,6 +168,8 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
                 raise OutputFull(_write_failure(root, exc)) from exc
             progress.done(entry, result)
 
+        if live_progress is not None:
+            live_progress.start()
         _run_matrix(config, root, to_run, on_start, on_result, stop_event, out)
     except (OutputFull, OSError, sqlite3.Error) as exc:
         stop_event.set()
@@ -154,6 +180,8 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
         return 1
     finally:
         live.close()
+        if live_progress is not None:
+            live_progress.stop()
     _try_write(book, out)
     print_summary(book, out)
     return 0
@@ -317,20 +345,35 @@ def software_versions() -> dict[str, str | None]:
 
 
 class Progress:
-    """One line per run start and end, flushed: the log of a headless benchmark."""
+    """One line per run start and end, flushed: the log of a headless benchmark; with a live
+    display (progress.py), it is told too and the lines print above it."""
 
-    def __init__(self, total: int, out: TextIO) -> None:
+    def __init__(self, total: int, out: TextIO, live: LiveProgress | None = None) -> None:
         self.total = total
         self.finished = 0
         self.out = out
+        self.live = live
         self._lock = threading.Lock()
 
-    def start(self, entry: MatrixEntry, domain: int) -> None:
+    def _print(self, line: str) -> None:
+        if self.live is not None:
+            self.live.log(line)
+        else:
+            print(line, file=self.out, flush=True)
+
+    def start(self, entry: MatrixEntry, domain: int, prepared: PreparedSequence) -> None:
         with self._lock:
-            print(f"[start] {entry.label} (ROS_DOMAIN_ID {domain})", file=self.out, flush=True)
+            if self.live is not None:
+                scans, seconds = prepared.window_totals(entry.spec.start_offset_s,
+                                                        entry.spec.duration_s)
+                self.live.run_started(entry.label, entry.spec.output_dir, scans or None,
+                                      seconds or None)
+            self._print(f"[start] {entry.label} (ROS_DOMAIN_ID {domain})")
 
     def done(self, entry: MatrixEntry, result: RunResult, note: str = "") -> None:
         with self._lock:
+            if self.live is not None:
+                self.live.run_finished(entry.label, result.wall_time_s, reused=bool(note))
             self.finished += 1
             width = len(str(self.total))
             line = (f"[{self.finished:{width}d}/{self.total}] {result.status:<7} {entry.label}"
@@ -342,7 +385,7 @@ class Progress:
                 line += f"  {note}"
             elif result.reason and result.status != layout.STATUS_OK:
                 line += f"  {result.reason}"
-            print(line, file=self.out, flush=True)
+            self._print(line)
 
 
 def print_summary(book: ResultsBook, out: TextIO) -> None:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from slam_bench.core.types import Pose2D
+from slam_bench.core.types import Sequence
 from slam_bench.datasets.open import open_sequence
 from slam_bench.errors import SlamBenchError
 from slam_bench.orchestration.config import SequenceConfig
@@ -33,6 +33,19 @@ class PreparedSequence:
     has_relations: bool = False
     floorplan: str | None = None
     reference: str | None = None
+    # stamps of its scans in log order, for the live progress's totals (not in results.json)
+    scan_stamps: list[float] = field(default_factory=list, repr=False)
+
+    def window_totals(self, start_offset_s: float, duration_s: float | None
+                      ) -> tuple[int, float]:
+        """(scans, seconds of sequence time) a run with this window plays: a close estimate,
+        the window counted from the first scan, where the player counts from the first event."""
+        if not self.scan_stamps:
+            return 0, 0.0
+        t0 = self.scan_stamps[0] + start_offset_s
+        t1 = None if duration_s is None else t0 + duration_s
+        inside = [t for t in self.scan_stamps if t >= t0 and (t1 is None or t <= t1)]
+        return len(inside), (max(inside) - min(inside)) if inside else 0.0
 
     def info(self, root: Path) -> dict[str, Any]:
         """The results.json entry (paths inside the results folder are relative to it)."""
@@ -85,7 +98,7 @@ def _prepare_synthetic(cfg: SequenceConfig, output_dir: Path) -> PreparedSequenc
     if relations:
         inputs.append(relations)
     seq = open_sequence(files["bag"], **cfg.reader_options())
-    return _finish(cfg, files["bag"], inputs, reference, relations, floorplan, seq.laser_pose)
+    return _finish(cfg, files["bag"], inputs, reference, relations, floorplan, seq)
 
 
 def _prepare_recorded(cfg: SequenceConfig, output_dir: Path) -> PreparedSequence:
@@ -122,7 +135,7 @@ def _prepare_recorded(cfg: SequenceConfig, output_dir: Path) -> PreparedSequence
     )
     inputs = [str(cfg.path)] + [p for p in (reference, relations, floorplan) if p]
     inputs += [str(p) for p in found]  # files the reader pulled in beside it
-    return _finish(cfg, str(cfg.path), inputs, reference, relations, floorplan, seq.laser_pose)
+    return _finish(cfg, str(cfg.path), inputs, reference, relations, floorplan, seq)
 
 
 def _finish(
@@ -132,9 +145,11 @@ def _finish(
     reference: str | None,
     relations: str | None,
     floorplan: str | None,
-    laser_pose: Pose2D,
+    seq: Sequence,
 ) -> PreparedSequence:
     from slam_bench.datasets.hashing import source_files
+
+    laser_pose = seq.laser_pose
 
     unique = list(dict.fromkeys(str(Path(p).resolve()) for p in inputs))
     sources = [{"path": s.path, "sha256": s.sha256} for s in source_files(unique)]
@@ -156,4 +171,5 @@ def _finish(
         has_relations=relations is not None,
         floorplan=floorplan,
         reference=reference,
+        scan_stamps=[scan.stamp for scan in seq.scans()],  # 0.1 s for the default sequence
     )

@@ -58,6 +58,7 @@ from slam_bench.results.atomic import write_json
 
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
+HARNESS_PROCESSES = ("player", "recorder", "evaluator")
 HARNESS_POSE_READERS = 2  # recorder, player (the evaluator follows the recorder's stream)
 RECORDER_FLUSH_S = 60.0
 EVALUATOR_S = 180.0
@@ -117,6 +118,16 @@ def _laser_pose(spec: RunSpec) -> list[float]:
     seq = open_sequence(spec.sequence.path, **spec.sequence.reader_options)
     lp = seq.laser_pose
     return [float(lp.x), float(lp.y), float(lp.yaw)]
+
+
+def _cpu_seconds(pid: int | None) -> float | None:
+    import psutil
+
+    try:
+        t = psutil.Process(pid).cpu_times()
+    except (psutil.Error, ValueError):
+        return None
+    return float(t.user + t.system)
 
 
 def _node(module: str) -> list[str]:
@@ -211,6 +222,9 @@ class _Supervisor:
         self.shm_removed: list[str] = []
         self.token = new_token()
         self.escaped: list[int] = []
+        # harness CPU when playback started and when it finished: what the scans cost, apart
+        # from start-up and the end's writing and metrics
+        self.cpu_at_playback: list[dict[str, float | None]] = []
 
     # --- helpers ------------------------------------------------------------------------
     def elapsed(self) -> float:
@@ -228,6 +242,11 @@ class _Supervisor:
         assert proc.pid is not None, "a started process has a pid"
         self.samplers[name] = ProcessTreeSampler(proc.pid, 0.5).start()
         return proc
+
+    def _harness_cpu_now(self) -> dict[str, float | None]:
+        """CPU seconds each harness process has used so far (None once it is gone)."""
+        return {n: _cpu_seconds(self.procs[n].pid) for n in HARNESS_PROCESSES
+                if n in self.procs}
 
     def _check_limits(self) -> bool:
         """True (and the outcome set) when the run must end now for an outside reason."""
@@ -291,8 +310,10 @@ class _Supervisor:
             if not started and state in (PlayerState.PLAYING, PlayerState.FINISHED):
                 started = True
                 self.timings["playback_started_s"] = round(self.elapsed(), 3)
+                self.cpu_at_playback = [self._harness_cpu_now()]
             if state == PlayerState.FINISHED:
                 self.timings["playback_finished_s"] = round(self.elapsed(), 3)
+                self.cpu_at_playback.append(self._harness_cpu_now())
                 return True
             code = self.procs["player"].poll()
             if code is not None:
@@ -417,11 +438,7 @@ class _Supervisor:
         # Only the sampler's figure: wait4's ru_maxrss starts from the orchestrator's own RSS
         # (inherited at fork), see orchestration/resources.py.
         rss = [v for v in (sampled.get("peak_rss_bytes"),) if v]
-        harness = {
-            n: self.procs[n].cpu_seconds
-            for n in ("player", "recorder", "evaluator")
-            if n in self.procs
-        }
+        harness = {n: self.procs[n].cpu_seconds for n in HARNESS_PROCESSES if n in self.procs}
         harness_total = sum(v for v in harness.values() if v is not None) if harness else None
         slam_cpu = max(cpu) if cpu else None
         lat = stats.get("per_scan_latency_ms") or {}
@@ -441,6 +458,7 @@ class _Supervisor:
             "harness_cpu_seconds": harness_total,
             # beyond layout.py's keys (additive):
             "harness_cpu_by_process": harness,
+            "harness_cpu_during_playback_by_process": self._playback_cpu(),
             "harness_cpu_fraction_of_slam": (
                 round(harness_total / slam_cpu, 4)
                 if harness_total is not None and slam_cpu
@@ -451,6 +469,16 @@ class _Supervisor:
             "playback_wall_s": stats.get("playback_wall_s"),
             "rate": self.spec.rate,
         }
+
+    def _playback_cpu(self) -> dict[str, float | None]:
+        if len(self.cpu_at_playback) != 2:
+            return {}
+        a, b = self.cpu_at_playback
+        out: dict[str, float | None] = {}
+        for n, start in a.items():
+            end = b.get(n)
+            out[n] = round(end - start, 3) if start is not None and end is not None else None
+        return out
 
     def write_run_json(self, status: str, reason: str | None, resources: dict[str, Any]) -> None:
         write_run_json(

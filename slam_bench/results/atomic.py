@@ -54,7 +54,10 @@ def ensure_dir(path: Path | str, what: str = "output folder") -> Path:
     return path
 
 
-def write_bytes(path: Path, data: bytes) -> None:
+def write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
+    """Replace `path` whole with `data`. durable=False skips the fsync: still never half
+    written (rename), but possibly lost in a power cut; for state files rewritten several
+    times a second (a node's progress), where an fsync each costs more than the write."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -63,7 +66,8 @@ def write_bytes(path: Path, data: bytes) -> None:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -73,17 +77,17 @@ def write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
-def write_text(path: Path, text: str) -> None:
-    write_bytes(path, text.encode("utf-8"))
+def write_text(path: Path, text: str, durable: bool = True) -> None:
+    write_bytes(path, text.encode("utf-8"), durable)
 
 
-def write_json(path: Path, obj: Any) -> None:
+def write_json(path: Path, obj: Any, durable: bool = True) -> None:
     """Strict JSON (no NaN/Infinity tokens); see the module docstring for non-finite values."""
     clean, replaced = finite_or_null(obj)
     if replaced and isinstance(clean, dict):
         clean[NON_FINITE_KEY] = sorted(set(clean.get(NON_FINITE_KEY, [])) | set(replaced))
     text = json.dumps(clean, indent=2, sort_keys=False, default=_jsonable, allow_nan=False)
-    write_text(path, text + "\n")
+    write_text(path, text + "\n", durable)
 
 
 def finite_or_null(obj: Any, where: str = "") -> tuple[Any, list[str]]:
