@@ -29,3 +29,20 @@ def test_prepare_corrupt_bag_is_a_reason_not_an_exception(tmp_path: Path) -> Non
     prep = prepare_sequence(SequenceConfig(name="broken", path=bag), tmp_path)
     assert prep.spec is None and prep.error and "\n" not in prep.error
     assert "broken.bag" in prep.error
+
+
+
+def test_prepare_counts_the_scans_for_the_live_progress(tmp_path: Path) -> None:
+    from slam_bench.orchestration.config import SequenceConfig
+    from slam_bench.orchestration.prepare import prepare_sequence
+
+    stamps = [100.0 + 0.5 * k for k in range(81)]  # 40 s of FLASER scans at 2 Hz
+    ranges = " ".join(["2.0"] * 181)
+    log = tmp_path / "walk.clf"
+    log.write_text("".join(f"FLASER 181 {ranges} {0.01 * k} 0 0 {0.01 * k} 0 0 {t:.6f} h {t:.6f}\n"
+                           for k, t in enumerate(stamps)))
+    prep = prepare_sequence(SequenceConfig(name="walk", path=log), tmp_path)
+    assert prep.error is None and prep.scan_stamps == stamps
+    assert prep.window_totals(0.0, None) == (81, 40.0)
+    assert prep.window_totals(10.0, 20.0) == (41, 20.0)  # stamps 110 .. 130 s
+    assert prep.window_totals(1e9, None) == (0, 0.0)  # a window past the end plays nothing
