@@ -129,7 +129,9 @@ def test_plain_progress_during_a_real_orchestrate(tmp_path: Path,
     from slam_bench.orchestration.orchestrate import orchestrate
 
     pin_domains(monkeypatch, DOMAIN_BASE)
-    cfg = parse_config({"iterations": 1, "jobs": 1, "rate": 0,
+    # rate 8: ~27 s of sequence play in ~3.4 s however fast the machine, so the player writes
+    # its progress (every second) a few times before the end
+    cfg = parse_config({"iterations": 1, "jobs": 1, "rate": 8,
                         "limits": {"startup_timeout_s": 60, "wall_timeout_s": 240},
                         "sequences": [{"name": "synth",
                                        "synthetic": {"seed": 3, "length": 12}}],
