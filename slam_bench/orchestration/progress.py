@@ -128,6 +128,7 @@ class LiveProgress:
         self._jobs = 1
         self._t0 = time.monotonic()
         self._lock = threading.Lock()
+        self._out_lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._live: Any = None  # rich.live.Live on a terminal
@@ -150,10 +151,12 @@ class LiveProgress:
         """A line of the benchmark's log, printed above the live display."""
         with self._lock:
             live = self._live
-        if live is not None:
-            live.console.print(line, markup=False, highlight=False, soft_wrap=True)
-        else:
-            print(line, file=self.out, flush=True)
+        with self._out_lock:  # whole lines: the display's thread and the executors' print
+            if live is not None:
+                live.console.print(line, markup=False, highlight=False, soft_wrap=True)
+            else:
+                self.out.write(line + "\n")
+                self.out.flush()
 
     # --- the display -------------------------------------------------------------------
     def snapshot(self) -> tuple[list[RunProgress], int]:
