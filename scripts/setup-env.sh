@@ -14,7 +14,10 @@ fi
 STAMP="$VENV/.slam_bench-installed"
 if [ ! -f "$STAMP" ] || [ "$ROOT/requirements-test.txt" -nt "$STAMP" ] || [ "$ROOT/requirements.txt" -nt "$STAMP" ] || [ "$ROOT/setup.py" -nt "$STAMP" ]; then
   "$VENV/bin/pip" install -q -r "$ROOT/requirements-test.txt"
-  "$VENV/bin/pip" install -q --no-deps -e "$ROOT"
+  # --use-pep517: the editable wheel puts the console scripts in the venv's bin/. Without it the pip
+  # of Debian 12's python3.11 (23.0.1) runs `setup.py develop`, which follows setup.cfg's ament
+  # script_dir and leaves them in .venv/lib/slam_bench/ (no .venv/bin/slam-bench).
+  "$VENV/bin/pip" install -q --no-deps --use-pep517 -e "$ROOT"
   touch "$STAMP"
 fi
 "$ROOT/scripts/build-tf2-msgs.sh"
@@ -23,3 +26,16 @@ if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
 fi
+
+# MRPT 2.5 from Debian and the bridge of its adapter (adapters/mrpt, config/third-party.yaml).
+# Optional: where the packages cannot be installed, everything else works and the adapter's tests
+# skip. build.sh does nothing when the bridge is built from the same sources for this venv.
+MRPT_PKGS="libmrpt-slam-dev libmrpt-graphslam-dev libmrpt-maps-dev mrpt-common pybind11-dev python3-dev cmake g++"
+# shellcheck disable=SC2086
+if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! dpkg -s $MRPT_PKGS >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  { $SUDO apt-get -o DPkg::Lock::Timeout=900 update -qq \
+    && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y -qq $MRPT_PKGS >/dev/null; } \
+    || echo "setup-env: MRPT's Debian packages could not be installed: the MRPT adapter is not built" >&2
+fi
+"$ROOT/adapters/mrpt/build.sh" "$VENV/bin/python"

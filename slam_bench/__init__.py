@@ -17,11 +17,17 @@ function-level ones included:
                  protocol.
 - report/        the HTML report, from a results folder alone: core, datasets, metrics, results,
                  errors, protocol.
+- compare/       two results folders compared, and the regression gate on thresholds (ROS-free,
+                 apart from report/, which shows one folder alone): core, report, results,
+                 errors, protocol.
 - nodes/         ROS 2 nodes wrapping the above; the only folder that imports rclpy or ROS
                  message packages: core, datasets, metrics, slam, results, errors, protocol
                  (and monitor.py the orchestrator's registry of running benchmarks).
 - orchestration/ config, run supervision, executors; starts node processes, never imports
                  nodes/ or rclpy: core, datasets, metrics, report, results, errors, protocol.
+- service/       `slam-bench serve`, the web service; it runs each job as an orchestrate child
+                 process and reads live metrics from a monitor child, so it imports no ROS:
+                 core, datasets, report, results, orchestration, errors, protocol.
 - cli/           the `slam-bench` console script: everything above; nodes/ only for `monitor`.
 """
 

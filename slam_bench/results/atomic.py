@@ -54,15 +54,18 @@ def ensure_dir(path: Path | str, what: str = "output folder") -> Path:
     return path
 
 
-def write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
-    """Replace `path` whole with `data`. durable=False skips the fsync: still never half
-    written (rename), but possibly lost in a power cut; for state files rewritten several
-    times a second (a node's progress), where an fsync each costs more than the write."""
+def write_bytes(path: Path, data: bytes, mode: int | None = None, *,
+                durable: bool = True) -> None:
+    """`mode` None: what open() would give (0666 less the umask); else exactly `mode` (0600
+    for a file only its owner may read: mkstemp creates it so, it is never wider).
+    durable=False skips the fsync: still never half written (rename), but possibly lost in a
+    power cut; for state files rewritten several times a second (a node's progress), where an
+    fsync each costs more than the write."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        os.fchmod(fd, 0o666 & ~current_umask())
+        os.fchmod(fd, 0o666 & ~current_umask() if mode is None else mode)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -78,7 +81,7 @@ def write_bytes(path: Path, data: bytes, durable: bool = True) -> None:
 
 
 def write_text(path: Path, text: str, durable: bool = True) -> None:
-    write_bytes(path, text.encode("utf-8"), durable)
+    write_bytes(path, text.encode("utf-8"), durable=durable)
 
 
 def write_json(path: Path, obj: Any, durable: bool = True) -> None:
