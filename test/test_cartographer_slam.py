@@ -140,6 +140,39 @@ def test_optimizer_recovers_perturbed_ground_truth() -> None:
     assert np.abs(wrap_angle(x[:, 2] - truth[:, 2])).max() < 1e-5
 
 
+def test_arrowhead_solve_equals_the_sparse_solver() -> None:
+    """The Schur-complement solve of a chain bordered by submaps gives SuperLU's answer, and
+    declines what is not such a system; optimize() with the chain hint gives the same poses."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    from slam_bench.slam.cartographer.optimizer import solve_arrowhead
+
+    rng = np.random.default_rng(3)
+    nc, nb = 60, 9
+    band = sp.diags([rng.normal(size=nc - k) for k in range(1, 6)], list(range(1, 6)))
+    border = sp.random(nc, nb, density=0.3, random_state=4)
+    upper = sp.bmat([[band, border], [None, sp.random(nb, nb, density=0.5, random_state=5)]])
+    a = (upper + upper.T + sp.identity(nc + nb) * 40.0).tocsc()
+    g = rng.normal(size=nc + nb)
+    assert np.allclose(solve_arrowhead(a, g, nc), spsolve(a, g), atol=1e-12)
+    assert solve_arrowhead(a + sp.csc_matrix(([1.0, 1.0], ([0, 30], [30, 0])),
+                                             shape=a.shape), g, nc) is None  # off the band
+    assert solve_arrowhead(-a, g, nc) is None  # not positive definite
+
+    subs, nodes = _square_graph(rng)
+    res = _residuals(subs, nodes, [(0, 39, relative(subs[0], nodes[39]))])
+    # nodes first, submaps last, the first submap fixed: as the pose graph calls it
+    order = np.r_[len(subs):len(subs) + len(nodes), 0:len(subs)]
+    where = np.argsort(order)
+    res2 = type(res)(i=where[res.i], j=where[res.j], z=res.z, w_t=res.w_t, w_r=res.w_r,
+                     robust=res.robust)
+    start = np.vstack([nodes, subs]) + rng.normal(0.0, 0.1, (len(order), 3))
+    plain, _ = optimize(start, res2, 10.0, 50, fixed=len(nodes))
+    fast, _ = optimize(start, res2, 10.0, 50, fixed=len(nodes), chain=len(nodes))
+    assert np.abs(fast - plain).max() < 1e-8
+
+
 def test_huber_loss_limits_a_wrong_loop_closure() -> None:
     """One loop closure 1 m off among five right ones: with the Huber loss the nodes stay
     within a millimetre and the worst pose moves a fraction of what a squared loss allows."""
@@ -175,6 +208,9 @@ def test_local_slam_follows_a_path_in_the_room() -> None:
     assert (grid.data >= 0).sum() > 1000 and (grid.data > 60).sum() > 100
     core.finish()
     core.close()
+    final = core.final_trajectory()  # one pose per scan, in the optimised graph
+    assert len(final) == len(truth)
+    assert math.hypot(final[-1].x - truth[-1][0], final[-1].y - truth[-1][1]) < 0.05
     g = core.map_to_odom()
     assert g is not None
     # map -> odom carries the last odometry to the last pose
@@ -182,6 +218,43 @@ def test_local_slam_follows_a_path_in_the_room() -> None:
     pose = compose(np.array([g.x, g.y, g.yaw]), last_odom)
     assert math.hypot(pose[0] - truth[-1][0], pose[1] - truth[-1][1]) < 0.05
     assert inverse(pose).shape == (3,)
+
+
+def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
+    """The pose-graph worker takes new nodes' searches and optimisations before the searches
+    of older nodes (pose_graph.py), drops nothing before wait() (but what a budget leaves),
+    and close() drops the rest."""
+    import threading
+    import time
+
+    from slam_bench.slam.cartographer.pose_graph import PoseGraph
+
+    graph = PoseGraph({**DEFAULTS, "background_optimization": True})
+    gate, order = threading.Event(), []
+    graph._submit(gate.wait)  # keeps the worker busy while the others queue up
+    while graph.backlog():  # until the worker has taken it
+        time.sleep(0.001)
+    graph._submit(lambda: order.append("older nodes"), urgent=False)
+    graph._submit(lambda: order.append("new node"))
+    graph._submit(lambda: order.append("optimisation"))
+    assert graph.backlog() == 3
+    gate.set()
+    graph.wait()
+    assert order == ["new node", "optimisation", "older nodes"]
+    gate.clear()  # a budget: what has not started within it is dropped, the running ends
+    graph._submit(gate.wait)
+    graph._submit(lambda: order.append("past the budget"), urgent=False)
+    while graph.backlog() > 1:  # until the worker has taken the gate
+        time.sleep(0.001)
+    threading.Timer(0.3, gate.set).start()
+    graph.wait(budget_s=0.05)
+    assert graph.stats.dropped_tasks == 1 and gate.is_set() and graph.backlog() == 0
+    gate.clear()
+    graph._submit(gate.wait)
+    graph._submit(lambda: order.append("dropped"), urgent=False)
+    threading.Timer(0.2, gate.set).start()
+    graph.close()
+    assert order == ["new node", "optimisation", "older nodes"] and graph.backlog() == 0
 
 
 def test_unknown_parameter_is_an_error() -> None:
