@@ -26,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
     parser.add_argument("--no-report", action="store_true", help="do not build the HTML report")
+    parser.add_argument("--progress", choices=("auto", "plain", "off"), default="auto",
+                        help="live progress of the runs in flight: auto = a live display on a "
+                             "terminal, plain lines otherwise (default)")
     parser.add_argument("--baseline", type=Path, metavar="DIR",
                         help="after the benchmark, compare with this results folder and gate on "
                              "--thresholds (`slam-bench compare`): the exit code is the gate's")
@@ -44,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
         _check_gate(args)
     elif args.thresholds is not None:
         raise ConfigError("--thresholds needs --baseline DIR (the results to compare with)")
-    code = orchestrate(config, args.output, resume=args.resume, report=not args.no_report)
+    code = orchestrate(config, args.output, resume=args.resume, report=not args.no_report,
+                       progress=args.progress)
     if args.baseline is None or code != 0:
         return code
     return gate(args.baseline, args.output, args.thresholds, None)

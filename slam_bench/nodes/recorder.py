@@ -166,7 +166,7 @@ class RecorderNode(Node):
 
     def write_state(self, done: bool) -> None:
         self._state_written = self._counts()
-        write_json(
+        write_json(  # rewritten 4 times a second while poses come: an fsync only at the end
             self.dir / layout.LOGS_DIR / STATE_FILE,
             {
                 "done": done,
@@ -182,6 +182,7 @@ class RecorderNode(Node):
                 "final_trajectory_poses": None if self.final is None else len(self.final),
                 "map_storage": self.budget.summary(),
             },
+            durable=done,
         )
 
     def finish(self) -> None:

@@ -54,9 +54,13 @@ def ensure_dir(path: Path | str, what: str = "output folder") -> Path:
     return path
 
 
-def write_bytes(path: Path, data: bytes, mode: int | None = None) -> None:
+def write_bytes(path: Path, data: bytes, mode: int | None = None, *,
+                durable: bool = True) -> None:
     """`mode` None: what open() would give (0666 less the umask); else exactly `mode` (0600
-    for a file only its owner may read: mkstemp creates it so, it is never wider)."""
+    for a file only its owner may read: mkstemp creates it so, it is never wider).
+    durable=False skips the fsync: still never half written (rename), but possibly lost in a
+    power cut; for state files rewritten several times a second (a node's progress), where an
+    fsync each costs more than the write."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -65,7 +69,8 @@ def write_bytes(path: Path, data: bytes, mode: int | None = None) -> None:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -75,17 +80,17 @@ def write_bytes(path: Path, data: bytes, mode: int | None = None) -> None:
         raise
 
 
-def write_text(path: Path, text: str) -> None:
-    write_bytes(path, text.encode("utf-8"))
+def write_text(path: Path, text: str, durable: bool = True) -> None:
+    write_bytes(path, text.encode("utf-8"), durable=durable)
 
 
-def write_json(path: Path, obj: Any) -> None:
+def write_json(path: Path, obj: Any, durable: bool = True) -> None:
     """Strict JSON (no NaN/Infinity tokens); see the module docstring for non-finite values."""
     clean, replaced = finite_or_null(obj)
     if replaced and isinstance(clean, dict):
         clean[NON_FINITE_KEY] = sorted(set(clean.get(NON_FINITE_KEY, [])) | set(replaced))
     text = json.dumps(clean, indent=2, sort_keys=False, default=_jsonable, allow_nan=False)
-    write_text(path, text + "\n")
+    write_text(path, text + "\n", durable)
 
 
 def finite_or_null(obj: Any, where: str = "") -> tuple[Any, list[str]]:
