@@ -87,13 +87,26 @@ def _environ(pid: int) -> dict[bytes, bytes] | None:
     return env
 
 
+def _pid_namespace(pid: int | str) -> str | None:
+    try:
+        return os.readlink(f"/proc/{pid}/ns/pid")
+    except OSError:
+        return None
+
+
 def end_orphans_of_dead_supervisors() -> list[int]:
-    """SIGKILL the run processes whose supervisor no longer exists; returns their PIDs."""
+    """SIGKILL the run processes whose supervisor no longer exists; returns their PIDs.
+
+    Only processes of this PID namespace: a benchmark in a container names its supervisor by
+    the container's PIDs, which mean another process (or none) out here."""
     token_key, sup_key = RUN_TOKEN_ENV.encode(), SUPERVISOR_ENV.encode()
     me = os.getpid()
+    own_namespace = _pid_namespace(me)
     orphans = []
     for entry in os.scandir("/proc"):
         if not entry.name.isdigit() or int(entry.name) == me:
+            continue
+        if _pid_namespace(entry.name) != own_namespace:
             continue
         env = _environ(int(entry.name))
         if not env or token_key not in env or sup_key not in env:
