@@ -220,7 +220,7 @@ def _domain_base(top: dict[str, Any], label: str) -> int:
         except ValueError:
             raise ConfigError(f"{DOMAIN_BASE_ENV}={env!r}: must be an integer") from None
     value = top.get("domain_base", DEFAULT_DOMAIN_BASE)
-    return _int_in(value, 0, DOMAIN_ID_MAX, label, "domain_base")
+    return int_in(value, 0, DOMAIN_ID_MAX, label, "domain_base")
 
 
 def _check_domains(cfg: BenchmarkConfig, label: str) -> None:
@@ -505,7 +505,9 @@ def _positive_int(value: Any, label: str, key: str) -> int:
     return value
 
 
-def _int_in(value: Any, lo: int, hi: int, label: str, key: str) -> int:
+def int_in(value: Any, lo: int, hi: int, label: str, key: str) -> int:
+    """An integer in lo..hi (bool refused); public because the service's settings check theirs
+    with the same words."""
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
         raise ConfigError(f"{label}: {key} must be an integer in {lo}..{hi}, got {value!r}")
     return value

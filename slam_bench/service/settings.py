@@ -15,7 +15,12 @@ from typing import Any
 from slam_bench.core.input_files import check_input
 from slam_bench.core.safe_yaml import load_yaml
 from slam_bench.errors import ConfigError
-from slam_bench.orchestration.config import DEFAULT_DOMAIN_BASE, DOMAIN_ID_MAX, parse_config
+from slam_bench.orchestration.config import (
+    DEFAULT_DOMAIN_BASE,
+    DOMAIN_ID_MAX,
+    int_in,
+    parse_config,
+)
 
 __all__ = ["SETTINGS_FILE", "READS", "ServiceSettings", "load_settings"]
 
@@ -85,9 +90,9 @@ def load_settings(data: Path) -> ServiceSettings:
     kw: dict[str, Any] = {}
     for key in ("max_jobs", "max_runs_per_job"):
         if key in doc:
-            kw[key] = _int(doc[key], 1, 64, label, key)
+            kw[key] = int_in(doc[key], 1, 64, label, key)
     if "domain_base" in doc:
-        kw["domain_base"] = _int(doc["domain_base"], 0, DOMAIN_ID_MAX, label, "domain_base")
+        kw["domain_base"] = int_in(doc["domain_base"], 0, DOMAIN_ID_MAX, label, "domain_base")
     for key in ("upload_limit_mb", "min_free_mb"):
         if key in doc:
             kw[key] = _number(doc[key], label, key)
@@ -128,12 +133,6 @@ def _algorithms(value: Any, label: str, data: Path) -> list[dict[str, Any]]:
     parse_config({"sequences": [{"name": "check", "synthetic": {}}], "algorithms": out},
                  base_dir=data, label=label)
     return out
-
-
-def _int(value: Any, lo: int, hi: int, label: str, key: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ConfigError(f"{label}: {key} must be an integer in {lo}..{hi}, got {value!r}")
-    return value
 
 
 def _number(value: Any, label: str, key: str) -> float:
