@@ -168,6 +168,7 @@ class SlamNode(Node):
         self.odom_seen = False
         self.last_odom_wall = 0.0
         self.odom_absent = False  # set once scans have waited odom_wait_s and none ever came
+        self.quiet_ticks = 0  # consecutive wall ticks that found the odometry stream quiet
         # scans waiting for the odometry after their stamp: (scan, wall time received), in order
         self.pending: deque[tuple[LaserScanMsg, float]] = deque()
         self.last_map_stamp: float | None = None
@@ -225,6 +226,7 @@ class SlamNode(Node):
         self.odom_seen = True
         self.odom_absent = False
         self.last_odom_wall = time.monotonic()
+        self.quiet_ticks = 0
         self._process_ready()
 
     def _on_scan(self, msg: LaserScanMsg) -> None:
@@ -238,8 +240,21 @@ class SlamNode(Node):
         sequence has none after some point); while odometry still flows, a backlog is just a
         slow SLAM and the scans keep waiting for their interpolation."""
         now = time.monotonic()
-        while (
+        quiet = bool(
             self.pending
+            and now - self.pending[0][1] >= self.odom_wait_s
+            and now - self.last_odom_wall >= self.odom_wait_s
+        )
+        # rclpy's executor hands out a due timer before messages already queued, so the first
+        # tick after a long callback (a map built and published) can see the stream "quiet"
+        # while the odometry it waits for sits in the queue. Seen in CI: 3 of 86 scans of the
+        # large-motion e2e sequence processed with stale odometry although the player had sent
+        # it within 20 ms (the likely cause; not proven). Only a second quiet tick in a row,
+        # with the queue served in between, means the odometry has really stopped.
+        self.quiet_ticks = self.quiet_ticks + 1 if quiet else 0
+        while (
+            self.quiet_ticks >= 2
+            and self.pending
             and now - self.pending[0][1] >= self.odom_wait_s
             and now - self.last_odom_wall >= self.odom_wait_s
         ):
