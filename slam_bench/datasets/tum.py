@@ -7,10 +7,12 @@ text that reads back to the same float64, so a write/read round trip is exact.
 
 Reading has two paths with one result. A plain file (digits, signs, points, exponents, spaces,
 tabs and newlines only; eight fields a line; finite; no zero quaternion; no repeated stamp) is
-parsed whole by numpy.loadtxt, 8x faster on 100,000 poses than line by line. Anything else goes
+parsed whole: by numpy.loadtxt, 8x faster on 100,000 poses than line by line, or from 256 kB on
+by the numba parser of datasets/_fast_numbers.py, 3x faster again (loadtxt's correctly rounded
+conversion takes a big-integer slow path on every number of 16 or more digits). Anything else goes
 the line-by-line way, which names the file and line of every problem and merges repeated poses.
-Both parse with a correctly rounded decimal-to-float conversion and take yaw with math.atan2,
-so they give the same floats (test/test_tum_fast.py checks it).
+All parse with a correctly rounded decimal-to-float conversion and take yaw with the C
+library's atan2 (math.atan2), so they give the same floats (test/test_tum_fast.py checks it).
 """
 from __future__ import annotations
 
@@ -37,6 +39,9 @@ SAME_POSE_RAD = 1e-6
 # Bytes a plain TUM file is made of: anything else (comments, commas, "nan", \r, non-ASCII)
 # takes the line-by-line path.
 _PLAIN_BYTES = b"0123456789.+-eE \t\n"
+# From this size on (about 2,500 poses) a plain file is parsed by datasets/_fast_numbers.py
+# (numba): below it numpy.loadtxt's CPU is smaller than loading numba would cost.
+FAST_PARSE_MIN_BYTES = 256 * 1024
 
 
 def read_tum(path: Path | str) -> Trajectory:
@@ -53,14 +58,17 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
-    if data.translate(None, _PLAIN_BYTES):
-        return None
-    try:
-        with warnings.catch_warnings():  # "input contained no data": the line path says so
-            warnings.simplefilter("ignore", UserWarning)
-            rows = np.loadtxt(io.BytesIO(data), dtype=np.float64, ndmin=2)
-    except ValueError:  # a malformed number or a line of another length
-        return None
+    big = len(data) >= FAST_PARSE_MIN_BYTES
+    rows = _parse_big(data) if big else None  # its grammar allows only _PLAIN_BYTES
+    if rows is None:
+        if data.translate(None, _PLAIN_BYTES):
+            return None
+        try:
+            with warnings.catch_warnings():  # "input contained no data": the line path says so
+                warnings.simplefilter("ignore", UserWarning)
+                rows = np.loadtxt(io.BytesIO(data), dtype=np.float64, ndmin=2)
+        except ValueError:  # a malformed number or a line of another length
+            return None
     if rows.shape[0] == 0 or rows.shape[1] != 8 or not np.isfinite(rows).all():
         return None
     t, x, y, _z, qx, qy, qz, qw = rows.T
@@ -71,10 +79,24 @@ def _read_plain(path: Path) -> Trajectory | None:
         return None  # a repeated stamp: same pose (merged) or an error, line by line
     # Element-wise IEEE operations in quaternion_to_yaw's order, then its math.atan2 (numpy's
     # vectorised arctan2 may round differently in the last bit).
-    num = (2.0 * (qw * qz + qx * qy)).tolist()
-    den = (1.0 - 2.0 * (qy * qy + qz * qz)).tolist()
-    yaw = np.fromiter(map(math.atan2, num, den), dtype=np.float64, count=len(num))
+    num = 2.0 * (qw * qz + qx * qy)
+    den = 1.0 - 2.0 * (qy * qy + qz * qz)
+    if big:
+        from slam_bench.datasets._fast_numbers import atan2_each
+
+        yaw = atan2_each(num, den)
+    else:
+        yaw = np.fromiter(map(math.atan2, num.tolist(), den.tolist()), dtype=np.float64,
+                          count=len(num))
     return Trajectory(t.copy(), np.column_stack([x, y]), yaw)
+
+
+def _parse_big(data: bytes) -> np.ndarray | None:
+    """The rows of a large plain file by the numba parser (same floats as loadtxt's, 3x less
+    CPU or better); None when it is not plain by that parser's grammar (loadtxt decides)."""
+    from slam_bench.datasets._fast_numbers import parse_rows
+
+    return parse_rows(data, 8)
 
 
 def _read_lines(path: Path) -> Trajectory:
