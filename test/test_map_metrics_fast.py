@@ -13,10 +13,10 @@ import pytest
 import slam_bench.metrics.maps.corners as corners
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.metrics.maps import compute_map_metrics, load_map, write_map
-from slam_bench.metrics.maps.enclosed import count_enclosed_areas
+from slam_bench.metrics.maps.enclosed import count_enclosed_areas, enclosed_counts
 from slam_bench.metrics.maps.harris import harris_response
 from slam_bench.metrics.maps.occupied import occupied_proportion
-from slam_bench.metrics.maps.params import CornerParams
+from slam_bench.metrics.maps.params import CornerParams, EnclosedParams
 
 
 def _reference_corners(grid: OccupancyGrid, p: CornerParams) -> int:
@@ -93,6 +93,40 @@ def test_corners_equal_the_plain_pipeline_for_other_parameters(params: dict) -> 
     grid = _random_map(np.random.default_rng(len(str(params))), 220)
     p = CornerParams(**params)
     assert corners.count_corners(grid, p) == _reference_corners(grid, p)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_corners_by_strips_equal_the_whole_image(seed: int) -> None:
+    """The strip-wise path (huge maps) counts what the whole-image path counts, whatever the
+    strip height: strips thinner than their context, blobs and groups across boundaries."""
+    rng = np.random.default_rng(50 + seed)
+    grid = _random_map(rng, int(rng.integers(150, 320)))
+    params = [CornerParams(), CornerParams(min_component_area=0, merge_distance=0),
+              CornerParams(gaussian_sigma=2.0, laplacian_ksize=5, harris_block_size=5)]
+    p = params[seed % len(params)]
+    whole = corners.count_corners(grid, p)
+    for rows in (5, 40, int(rng.integers(41, 200))):
+        assert corners.count_corners(grid, p, strip_rows=rows) == whole, rows
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_enclosed_by_strips_equal_the_whole_image(seed: int) -> None:
+    """The strip-wise sweep (huge maps) gives the whole-image sweep's count at every unknown
+    level: components and added cells across strip boundaries, one-row strips, min_area 1."""
+    rng = np.random.default_rng(70 + seed)
+    grid = _random_map(rng, int(rng.integers(120, 300)))
+    p = EnclosedParams(unknown_steps=int(rng.choice([16, 256])), min_area=[1, 3, 20][seed % 3])
+    whole = enclosed_counts(grid, p)
+    for rows in (1, 2, 13, int(rng.integers(14, 150))):
+        assert enclosed_counts(grid, p, strip_rows=rows) == whole, rows
+
+
+def test_free_box_is_opencvs_bounding_rect() -> None:
+    grid = _random_map(np.random.default_rng(8), 300)
+    ref = cv2.boundingRect(corners.freeness_image(grid.data))
+    assert corners._free_box(grid.data) == ref
+    empty = np.full((40, 30), -1, dtype=np.int8)
+    assert corners._free_box(empty) == cv2.boundingRect(corners.freeness_image(empty))
 
 
 @pytest.mark.parametrize("ksize", [1, 3, 5, 7])

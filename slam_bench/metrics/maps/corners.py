@@ -34,6 +34,26 @@ def freeness_image(data: np.ndarray) -> np.ndarray:
     return cv2.LUT(np.ascontiguousarray(data, dtype=np.int8).view(np.uint8), _FREENESS_LUT)
 
 
+# Maps above this many (padded, cropped) cells are worked in strips of about STRIP_CELLS.
+STRIP_MIN_CELLS = 60_000_000
+STRIP_CELLS = 24_000_000
+
+
+def _free_box(data: np.ndarray) -> tuple[int, int, int, int]:
+    """cv2.boundingRect of the cells with some freeness (known, below 100 %), found a block
+    of rows at a time so that no map-sized image is made for it."""
+    cells = np.ascontiguousarray(data, dtype=np.int8).view(np.uint8)
+    h = cells.shape[0]
+    step = max(1, STRIP_CELLS // max(cells.shape[1], 1))
+    x0, y0, x1, y1 = cells.shape[1], h, -1, -1
+    for r in range(0, h, step):
+        x, y, w, hh = cv2.boundingRect(freeness_image(cells[r:r + step]))
+        if w and hh:
+            x0, x1 = min(x0, x), max(x1, x + w)
+            y0, y1 = min(y0, r + y), max(y1, r + y + hh)
+    return (0, 0, 0, 0) if x1 < 0 else (x0, y0, x1 - x0, y1 - y0)
+
+
 def _margin(p: CornerParams) -> int:
     return (int(math.ceil(4 * p.gaussian_sigma)) + 1 + p.laplacian_ksize // 2
             + p.harris_block_size + p.harris_ksize // 2 + p.merge_distance // 2 + 3)
@@ -87,21 +107,11 @@ def _references(p: CornerParams) -> tuple[float, float]:
     return edge_peak, corner_peak if corner_peak > 0 else 1.0
 
 
-def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None,
-                  notes: list[str] | None = None) -> int:
-    """Structural corners of the free space. More = doubled or bent walls, lower quality."""
-    p = resolve(CornerParams, params, "corners")
-    notes = notes if notes is not None else []
-    f = freeness_image(grid.data)
-    x, y, w, h = cv2.boundingRect(f)  # of the cells with some freeness
-    if w == 0 or h == 0:
-        notes.append("corners: the map has no free cell, so no structure: reported 0")
-        return 0
-    m = _margin(p)
-    f = cv2.copyMakeBorder(f[y:y + h, x:x + w], m, m, m, m, cv2.BORDER_CONSTANT, value=0)
-    edge_peak, corner_peak = _references(p)
+def _corner_like(f: np.ndarray, p: CornerParams, edge_peak: float,
+                 corner_peak: float) -> np.ndarray:
+    """uint8 mask of the corner-like cells of a zero-padded freeness image, dilated by the
+    merge distance: what step 4 counts the blobs of."""
     s = _log_magnitude(f, p)
-    del f
     response = _harris(s, p, p.structure_threshold * edge_peak)
     del s
     # float32 response against the threshold as float32, as numpy compared them before
@@ -111,8 +121,93 @@ def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None
         d = p.merge_distance + 1
         corner_like = cv2.dilate(corner_like,
                                  cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d)))
-    n = int(cv2.connectedComponents(corner_like, connectivity=8, ltype=cv2.CV_32S)[0]) - 1
-    if not np.asarray(grid.data).any():
+    return corner_like
+
+
+def _strip_reach(p: CornerParams) -> int:
+    """Rows beyond a strip that its corner-like mask depends on: the LoG and Harris apertures,
+    the dilation, and the small-group removal (a group is cut at the strip's edge, but one that
+    reaches that far from the strip has at least min_component_area cells, so it is kept, as
+    in the whole image)."""
+    return _margin(p) + max(p.min_component_area, 1) + 1
+
+
+def _count_blobs_by_strips(data: np.ndarray, box: tuple[int, int, int, int], p: CornerParams,
+                           edge_peak: float, corner_peak: float, strip_rows: int) -> int:
+    """Step 4's blob count over the padded freeness image, a strip of rows at a time, without
+    the whole image or its float copies: each strip is computed with `_strip_reach` rows of
+    context either side (so its mask is the whole image's, cell for cell), its blobs are
+    labelled, and blobs that touch across a strip boundary (8-connected) are joined."""
+    x, y, w, h = box
+    m = _margin(p)
+    reach = _strip_reach(p)
+    height = h + 2 * m  # rows of the padded image; padded row r is data row y - m + r
+    parent: dict[int, int] = {}
+
+    def find(a: int) -> int:
+        while parent.get(a, a) != a:
+            a = parent[a]
+        return a
+
+    n_blobs = 0
+    offset = 0
+    last_row: np.ndarray | None = None  # global labels of the previous strip's last row
+    for r0 in range(0, height, strip_rows):
+        r1 = min(r0 + strip_rows, height)
+        a0, a1 = max(r0 - reach, 0), min(r1 + reach, height)
+        d0, d1 = max(y - m + a0, y), min(y - m + a1, y + h)  # data rows inside the crop
+        f = freeness_image(data[d0:d1, x:x + w]) if d1 > d0 else np.zeros((0, w), np.uint8)
+        top = (d0 - (y - m)) - a0 if d1 > d0 else a1 - a0
+        bottom = (a1 - a0) - top - f.shape[0]
+        f = cv2.copyMakeBorder(f, top, bottom, m, m, cv2.BORDER_CONSTANT, value=0)
+        core = np.ascontiguousarray(_corner_like(f, p, edge_peak, corner_peak)[r0 - a0:r1 - a0])
+        del f
+        n, labels = cv2.connectedComponents(core, connectivity=8, ltype=cv2.CV_32S)
+        n_blobs += n - 1
+        first = np.where(labels[0] > 0, labels[0] + offset, 0)
+        if last_row is not None:  # join blobs across the boundary (8-neighbours)
+            for shift in (-1, 0, 1):
+                up = last_row[max(shift, 0):len(last_row) + min(shift, 0)]
+                dn = first[max(-shift, 0):len(first) + min(-shift, 0)]
+                both = (up > 0) & (dn > 0)
+                for a, b in set(zip(up[both].tolist(), dn[both].tolist())):
+                    ra, rb = find(a), find(b)
+                    if ra != rb:
+                        parent[rb] = ra
+                        n_blobs -= 1
+        last_row = np.where(labels[-1] > 0, labels[-1] + offset, 0)
+        offset += n
+    return n_blobs
+
+
+def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None,
+                  notes: list[str] | None = None, *, strip_rows: int | None = None) -> int:
+    """Structural corners of the free space. More = doubled or bent walls, lower quality.
+
+    A map of more than STRIP_MIN_CELLS cells (or any, with `strip_rows`) is worked a strip of
+    rows at a time, with the same count: its float images would otherwise take 4 bytes a cell
+    each, several at once (6.5 GB peak on a 20,000 x 20,000 map)."""
+    p = resolve(CornerParams, params, "corners")
+    notes = notes if notes is not None else []
+    data = np.asarray(grid.data)
+    x, y, w, h = _free_box(data)  # of the cells with some freeness
+    if w == 0 or h == 0:
+        notes.append("corners: the map has no free cell, so no structure: reported 0")
+        return 0
+    m = _margin(p)
+    edge_peak, corner_peak = _references(p)
+    if strip_rows is None and (h + 2 * m) * (w + 2 * m) > STRIP_MIN_CELLS:
+        strip_rows = max(256, STRIP_CELLS // (w + 2 * m))
+    if strip_rows is not None:
+        n = _count_blobs_by_strips(data, (x, y, w, h), p, edge_peak, corner_peak,
+                                   max(1, int(strip_rows)))
+    else:
+        f = cv2.copyMakeBorder(freeness_image(data[y:y + h, x:x + w]), m, m, m, m,
+                               cv2.BORDER_CONSTANT, value=0)
+        corner_like = _corner_like(f, p, edge_peak, corner_peak)
+        del f
+        n = int(cv2.connectedComponents(corner_like, connectivity=8, ltype=cv2.CV_32S)[0]) - 1
+    if not data.any():
         notes.append(f"corners: every cell is free; the only structure is the grid's own"
                      f" outline (beyond it is unknown): reported {n}")
     return n

@@ -34,6 +34,8 @@ from slam_bench.metrics.maps.params import EnclosedParams, resolve
 
 _FLT_EPSILON = float(np.finfo(np.float32).eps)
 PARALLEL_MAX_CELLS = 50_000_000  # larger crops sweep one side at a time (memory, not speed)
+STRIP_MIN_CELLS = 60_000_000  # larger crops are labelled in strips of about STRIP_CELLS
+STRIP_CELLS = 24_000_000
 GREY_OF_PERCENT = np.rint(255.0 * (1.0 - np.arange(101) / 100.0)).astype(np.int64)
 
 
@@ -167,6 +169,7 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     free = cv2.LUT(percent, lut)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(free, connectivity=4,
                                                            ltype=cv2.CV_32S)
+    del free  # a huge map's peak memory is this side's labels: hold nothing else map-sized
     h, w = percent.shape
     left, top = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
     right = left + stats[:, cv2.CC_STAT_WIDTH]
@@ -175,39 +178,215 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     pct = percent[rows, cols]
     order = np.argsort(pct, kind="stable")
     rows, cols, pct = rows[order], cols[order], pct[order]
+    del order
     total = n + rows.size
     parent = np.arange(total, dtype=np.int64)
     area = np.zeros(total, dtype=np.int64)
     area[:n] = stats[:, cv2.CC_STAT_AREA]
     is_open = np.zeros(total, dtype=np.bool_)
     is_open[:n] = (left == 0) | (top == 0) | (right == w) | (bottom == h)
-    counts = _sweep(labels, parent, area, is_open, n, rows.astype(np.int64),
-                    cols.astype(np.int64), pct.astype(np.int64),
+    counts = _sweep(labels, parent, area, is_open, n, rows.astype(np.int64, copy=False),
+                    cols.astype(np.int64, copy=False), pct.astype(np.int64),
                     np.asarray(cutoffs, dtype=np.int64), int(min_area))
     return counts.tolist()
 
 
+@njit(cache=True, nogil=True)
+def _union(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b: int,
+           min_area: int) -> int:
+    """Join the sets of a and b; the change in the count of closed sets of min_area cells."""
+    a = _find(parent, a)
+    b = _find(parent, b)
+    if a == b:
+        return 0
+    change = 0
+    if not is_open[a] and area[a] >= min_area:
+        change -= 1
+    if not is_open[b] and area[b] >= min_area:
+        change -= 1
+    if area[a] < area[b]:
+        a, b = b, a
+    parent[b] = a
+    area[a] += area[b]
+    is_open[a] = is_open[a] or is_open[b]
+    if not is_open[a] and area[a] >= min_area:
+        change += 1
+    return change
+
+
+@njit(cache=True, nogil=True)
+def _sweep_graph(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, n_base: int,
+                 pairs: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: int, w: int,
+                 pct: np.ndarray, neighbours: np.ndarray, cutoffs: np.ndarray,
+                 min_area: int) -> np.ndarray:
+    """_sweep on a graph instead of a label image, for maps worked in strips: nodes 1..n_base-1
+    are the strips' base components (joined first along `pairs`, the strip boundaries), then
+    the added cells in cutoff order; neighbours[i] holds cell i's four neighbours as a base
+    node (> 0), -(1 + the index of an added cell) (< 0), or 0 (never free on this side)."""
+    for k in range(pairs.shape[0]):
+        _union(parent, area, is_open, pairs[k, 0], pairs[k, 1], min_area)
+    closed = 0
+    for r in range(1, n_base):
+        if parent[r] == r and not is_open[r] and area[r] >= min_area:
+            closed += 1
+    out = np.empty(cutoffs.size, dtype=np.int64)
+    added = np.zeros(rows.size, dtype=np.bool_)
+    i = 0
+    for j in range(cutoffs.size):
+        while i < rows.size and pct[i] < cutoffs[j]:
+            y, x = rows[i], cols[i]
+            node = n_base + i
+            area[node] = 1
+            is_open[node] = y == 0 or x == 0 or y == h - 1 or x == w - 1
+            if not is_open[node] and min_area <= 1:
+                closed += 1
+            added[i] = True
+            for k in range(4):
+                v = neighbours[i, k]
+                if v == 0:
+                    continue
+                if v > 0:
+                    other = v
+                else:
+                    if not added[-v - 1]:
+                        continue
+                    other = n_base + (-v - 1)
+                closed += _union(parent, area, is_open, node, other, min_area)
+            i += 1
+        out[j] = closed
+    return out
+
+
+def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
+                       min_area: int, strip_rows: int) -> list[int]:
+    """_sweep_side with the base components labelled a strip of rows at a time, so that no
+    map-sized label image exists (4 bytes a cell): each strip's components get global node
+    numbers, components that touch across a strip boundary are joined in the sweep, and each
+    added cell keeps only its four neighbours' nodes. Counts equal _sweep_side's."""
+    k0, k1 = cutoffs[0], cutoffs[-1]
+    lut = np.zeros(256, dtype=np.uint8)  # 1 = free in the smallest free set
+    lut[:k0] = 1
+    lut[101:] = 1 if unknown_free else 0
+    h, w = percent.shape
+    areas: list[np.ndarray] = [np.zeros(1, dtype=np.int64)]  # node 0: none
+    opens: list[np.ndarray] = [np.ones(1, dtype=np.bool_)]
+    pairs: list[np.ndarray] = []
+    cells: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # rows, cols, base neighbours
+    offset = 1
+    prev_last: np.ndarray | None = None  # global nodes of the previous strip's last row
+    pending: tuple[np.ndarray, np.ndarray] | None = None  # its added cells' down neighbours
+    for r0 in range(0, h, strip_rows):
+        r1 = min(r0 + strip_rows, h)
+        strip = np.ascontiguousarray(percent[r0:r1])
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(
+            cv2.LUT(strip, lut), connectivity=4, ltype=cv2.CV_32S)
+        left, top = stats[1:, cv2.CC_STAT_LEFT], stats[1:, cv2.CC_STAT_TOP]
+        areas.append(stats[1:, cv2.CC_STAT_AREA].astype(np.int64))
+        opens.append((left == 0) | (left + stats[1:, cv2.CC_STAT_WIDTH] == w)
+                     | ((top == 0) & (r0 == 0))
+                     | ((top + stats[1:, cv2.CC_STAT_HEIGHT] == r1 - r0) & (r1 == h)))
+        nodes = labels  # strip labels as global node numbers (0 stays "not free")
+        np.add(nodes, offset - 1, out=nodes, where=nodes > 0)
+        del labels
+        if prev_last is not None:
+            both = (prev_last > 0) & (nodes[0] > 0)
+            pairs.append(np.column_stack([prev_last[both], nodes[0][both]]))
+        if pending is not None:  # the previous strip's last-row cells: their down neighbour
+            index, x = pending
+            cells[-1][2][index, 1] = nodes[0][x]
+        ys, xs = np.nonzero(cv2.inRange(strip, k0, k1 - 1))  # k0 <= percent < k1
+        nb = np.zeros((ys.size, 4), dtype=np.int64)  # up, down, left, right: base nodes
+        sh = r1 - r0
+        inner = ys > 0
+        nb[inner, 0] = nodes[ys[inner] - 1, xs[inner]]
+        if prev_last is not None:
+            nb[~inner, 0] = prev_last[xs[~inner]]
+        inner = ys < sh - 1
+        nb[inner, 1] = nodes[ys[inner] + 1, xs[inner]]
+        pending = (np.flatnonzero(~inner), xs[~inner]) if r1 < h else None
+        inner = xs > 0
+        nb[inner, 2] = nodes[ys[inner], xs[inner] - 1]
+        inner = xs < w - 1
+        nb[inner, 3] = nodes[ys[inner], xs[inner] + 1]
+        cells.append((ys + r0, xs, nb))
+        prev_last = nodes[-1].copy()
+        del nodes
+        offset += n - 1
+    rows = np.concatenate([c[0] for c in cells]).astype(np.int64)
+    cols = np.concatenate([c[1] for c in cells]).astype(np.int64)
+    nbs = np.concatenate([c[2] for c in cells])
+    del cells
+    pct = percent[rows, cols].astype(np.int64)
+    order = np.argsort(pct, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    # neighbours that are added cells: by their row-major position (rows, cols are in that
+    # order), as -(1 + their rank in the sweep); base nodes stay as they are
+    lin = rows * w + cols
+    for k, (dy, dx) in enumerate(((-1, 0), (1, 0), (0, -1), (0, 1))):
+        y, x = rows + dy, cols + dx
+        ok = (nbs[:, k] == 0) & (y >= 0) & (y < h) & (x >= 0) & (x < w)
+        pos = np.searchsorted(lin, y[ok] * w + x[ok])
+        pos = np.minimum(pos, lin.size - 1)
+        hit = lin[pos] == y[ok] * w + x[ok]
+        column = nbs[:, k]
+        sel = np.flatnonzero(ok)[hit]
+        column[sel] = -(1 + rank[pos[hit]])
+    rows, cols, pct, nbs = rows[order], cols[order], pct[order], nbs[order]
+    area = np.concatenate(areas)
+    n_base = area.size
+    total = n_base + rows.size
+    area = np.concatenate([area, np.zeros(rows.size, dtype=np.int64)])
+    is_open = np.concatenate([np.concatenate(opens), np.zeros(rows.size, dtype=np.bool_)])
+    parent = np.arange(total, dtype=np.int64)
+    pair_array = (np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)).astype(
+        np.int64)
+    counts = _sweep_graph(parent, area, is_open, n_base, pair_array, rows, cols, h, w, pct,
+                          nbs, np.asarray(cutoffs, dtype=np.int64), int(min_area))
+    return counts.tolist()
+
+
 def _crop(data: np.ndarray) -> np.ndarray:
-    known = ((data >= 0) & (data <= 100)).astype(np.uint8)
-    x, y, w, h = cv2.boundingRect(known)
-    r0, r1 = max(y - 1, 0), min(y + h + 1, data.shape[0])
-    c0, c1 = max(x - 1, 0), min(x + w + 1, data.shape[1])
-    return np.ascontiguousarray(data[r0:r1, c0:c1])
+    """The known cells' bounding box plus one cell, as a view (OpenCV reads strided rows, so a
+    huge map is not copied)."""
+    cells = data.view(np.uint8)
+    lut = np.zeros(256, dtype=np.uint8)
+    lut[:101] = 1  # known
+    x0, y0, x1, y1 = cells.shape[1], cells.shape[0], -1, -1
+    step = max(1, (1 << 24) // max(cells.shape[1], 1))  # a block of rows at a time
+    for r in range(0, cells.shape[0], step):
+        x, y, w, h = cv2.boundingRect(cv2.LUT(np.ascontiguousarray(cells[r:r + step]), lut))
+        if w and h:
+            x0, x1 = min(x0, x), max(x1, x + w)
+            y0, y1 = min(y0, r + y), max(y1, r + y + h)
+    if x1 < 0:
+        return data[0:0, 0:0]
+    r0, r1 = max(y0 - 1, 0), min(y1 + 1, data.shape[0])
+    c0, c1 = max(x0 - 1, 0), min(x1 + 1, data.shape[1])
+    return data[r0:r1, c0:c1]
 
 
 def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
-                    histogram: tuple[np.ndarray, int] | None = None) -> dict[int, int]:
+                    histogram: tuple[np.ndarray, int] | None = None,
+                    strip_rows: int | None = None) -> dict[int, int]:
     """Closed-region count at each unknown grey level that starts a distinct binarisation.
 
     The two sides of the unknown (occupied, free) are independent sweeps: the second runs in
-    a thread beside the first (OpenCV and the numba sweep release the GIL)."""
-    percent = _crop(np.asarray(grid.data, dtype=np.int8)).view(np.uint8)  # >100: unknown
+    a thread beside the first (OpenCV and the numba sweep release the GIL). A crop of more than
+    STRIP_MIN_CELLS cells (or any, with `strip_rows`) is labelled a strip of rows at a time."""
+    data = np.ascontiguousarray(grid.data, dtype=np.int8)
+    percent = _crop(data).view(np.uint8)  # >100: unknown
     sweep = binarisations(grid, params, histogram=histogram)
     groups = [(side, sorted((k, u) for k, s, u in sweep if s == side)) for side in (False, True)]
     groups = [(side, group) for side, group in groups if group]
+    if strip_rows is None and percent.size > STRIP_MIN_CELLS:
+        strip_rows = max(64, STRIP_CELLS // max(percent.shape[1], 1))
 
     def side_counts(side: bool, group: list[tuple[int, int]]) -> dict[int, int]:
-        counts = _sweep_side(percent, [k for k, _ in group], side, params.min_area)
+        cutoffs = [k for k, _ in group]
+        counts = (_sweep_side(percent, cutoffs, side, params.min_area) if strip_rows is None
+                  else _sweep_side_strips(percent, cutoffs, side, params.min_area,
+                                          max(1, int(strip_rows))))
         return {u: c for (_, u), c in zip(group, counts)}
 
     result: dict[int, int] = {}
@@ -228,12 +407,13 @@ def count_enclosed_areas(grid: OccupancyGrid, params: EnclosedParams | dict | No
     """Max number of free regions bounded by occupied/unknown cells. More = lower quality."""
     p = resolve(EnclosedParams, params, "enclosed_areas")
     notes = notes if notes is not None else []
-    data = np.asarray(grid.data, dtype=np.int8)
-    if not ((data >= 0) & (data <= 100)).any():
+    histogram = histogram if histogram is not None else occupancy_histogram(grid)
+    known = histogram[0]
+    if not known.any():
         notes.append("enclosed_areas: the map has no known cell: reported 0")
         return 0
     best = max(enclosed_counts(grid, p, histogram=histogram).values())
-    if best == 0 and not (data != 0).any():
+    if best == 0 and int(known[0]) == grid.data.size:
         notes.append("enclosed_areas: every cell is free, nothing can enclose an area:"
                      " reported 0")
     return best
