@@ -2,7 +2,7 @@
 code before the speed-up and beside evo 1.38.1 on the same files, each in a fresh process.
 
     .venv/bin/python benchmarks/bench_ate.py [--poses 100000] [--repeat 5]
-        [--before /tmp/metrics-base]   # a checkout of main at 9e7330d (git worktree add ...)
+        [--before /tmp/metrics-base]   # another checkout, e.g. main (git worktree add ...)
 
 The trajectories (deterministic): a reference at 20 Hz along a wandering path; an estimate of
 as many poses, 13 ms off the reference stamps (so association interpolates), with drift and
@@ -76,7 +76,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--poses", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--before", type=Path, help="checkout of main at 9e7330d to time as well")
+    ap.add_argument("--before", type=Path, help="another checkout (e.g. main) to time as well")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench_ate_") as tmp:
         ref, est = make_files(Path(tmp), args.poses)

@@ -2,7 +2,7 @@
 the speed-up and beside cartographer-tuner 0.1.2, each in a fresh process, on the same files.
 
 Run: .venv/bin/python benchmarks/bench_map_metrics.py [--size 4000] [--repeat 5]
-         [--before /tmp/metrics-base]   # a checkout of main at 9e7330d (git worktree add ...)
+         [--before /tmp/metrics-base]   # another checkout, e.g. main (git worktree add ...)
          [--large 20000]                # also a 20,000 x 20,000 map: time and peak RSS
 The map (deterministic): unknown outside a building, rooms off corridors, walls 3-4 cells thick
 with blurred probabilities (as a scale-mode SLAM map has), door gaps, furniture, sensor specks,
@@ -89,6 +89,8 @@ def office_map(size: int = 4000, seed: int = 7) -> OccupancyGrid:
     return OccupancyGrid(data=data, resolution=0.05)
 
 
+BEFORE_LABEL = ["main at 9e7330d"]  # the --before folder, once given
+
 QUOTED = {  # issue 12's figures for main at 9e7330d, used when --before is not given
     "warm": {"wall": 0.475, "cpu": float("nan")},
     "cold": {"wall": 1.24, "cpu": float("nan")},
@@ -157,7 +159,7 @@ def compare(title: str, ours: dict, before: dict | None, quoted: dict,
     print(title)
     print(row("ours", ours))
     if before is not None:
-        print(row("before (main at 9e7330d)", before, ours))
+        print(row(f"before ({BEFORE_LABEL[0]})", before, ours))
     else:
         print(row("before (issue 12's quoted figure)", quoted, ours))
     if peer is not None:
@@ -168,10 +170,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=4000)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--before", type=Path, help="checkout of main at 9e7330d to time as well")
+    ap.add_argument("--before", type=Path, help="another checkout (e.g. main) to time as well")
     ap.add_argument("--large", type=int, metavar="N", help="also an N x N map (e.g. 20000)")
     args = ap.parse_args()
     before_dir = args.before.resolve() if args.before is not None else None
+    if before_dir is not None:
+        BEFORE_LABEL[0] = str(args.before)
     print(f"machine: {load_average()}")
     t0 = time.perf_counter()
     grid = office_map(args.size)

@@ -22,6 +22,7 @@ import numpy as np
 
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.metrics.maps.harris import drop_unkept, harris_response
+from slam_bench.metrics.maps.labels import label_stats
 from slam_bench.metrics.maps.params import CornerParams, resolve
 
 _FREENESS_LUT = np.zeros(256, dtype=np.uint8)  # int8 cell (as uint8) -> 100 * (1 - p)
@@ -74,9 +75,8 @@ def _structure_groups(s: np.ndarray, threshold: float,
     kept (at least min_area cells; label 0, the rest, never). The cleaned structure is s where
     keep[labels], which harris_response reads without making it."""
     mask = (s > np.float32(threshold)).view(np.uint8)  # s is float32: compare as float32
-    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8,
-                                                           ltype=cv2.CV_32S)
-    keep = (stats[:, cv2.CC_STAT_AREA] >= min_area).astype(np.uint8)
+    n, labels = cv2.connectedComponents(mask, connectivity=8, ltype=cv2.CV_32S)
+    keep = (label_stats(labels, n)[0] >= min_area).astype(np.uint8)
     keep[0] = 0  # label 0 is the background
     return labels, keep
 

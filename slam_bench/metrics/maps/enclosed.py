@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.metrics.maps.labels import BOTTOM, LEFT, RIGHT, TOP, label_stats
 from slam_bench.metrics.maps.occupied import occupancy_histogram
 from slam_bench.metrics.maps.params import EnclosedParams, resolve
 
@@ -167,13 +168,9 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     lut[:k0] = 1
     lut[101:] = 1 if unknown_free else 0
     free = cv2.LUT(percent, lut)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(free, connectivity=4,
-                                                           ltype=cv2.CV_32S)
+    n, labels = cv2.connectedComponents(free, connectivity=4, ltype=cv2.CV_32S)
     del free  # a huge map's peak memory is this side's labels: hold nothing else map-sized
-    h, w = percent.shape
-    left, top = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
-    right = left + stats[:, cv2.CC_STAT_WIDTH]
-    bottom = top + stats[:, cv2.CC_STAT_HEIGHT]
+    base_area, edges = label_stats(labels, n)
     rows, cols = np.nonzero(cv2.inRange(percent, k0, k1 - 1))  # k0 <= percent < k1
     pct = percent[rows, cols]
     order = np.argsort(pct, kind="stable")
@@ -182,9 +179,9 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     total = n + rows.size
     parent = np.arange(total, dtype=np.int64)
     area = np.zeros(total, dtype=np.int64)
-    area[:n] = stats[:, cv2.CC_STAT_AREA]
+    area[:n] = base_area
     is_open = np.zeros(total, dtype=np.bool_)
-    is_open[:n] = (left == 0) | (top == 0) | (right == w) | (bottom == h)
+    is_open[:n] = edges != 0
     counts = _sweep(labels, parent, area, is_open, n, rows.astype(np.int64, copy=False),
                     cols.astype(np.int64, copy=False), pct.astype(np.int64),
                     np.asarray(cutoffs, dtype=np.int64), int(min_area))
@@ -278,13 +275,12 @@ def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bo
     for r0 in range(0, h, strip_rows):
         r1 = min(r0 + strip_rows, h)
         strip = np.ascontiguousarray(percent[r0:r1])
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(
-            cv2.LUT(strip, lut), connectivity=4, ltype=cv2.CV_32S)
-        left, top = stats[1:, cv2.CC_STAT_LEFT], stats[1:, cv2.CC_STAT_TOP]
-        areas.append(stats[1:, cv2.CC_STAT_AREA].astype(np.int64))
-        opens.append((left == 0) | (left + stats[1:, cv2.CC_STAT_WIDTH] == w)
-                     | ((top == 0) & (r0 == 0))
-                     | ((top + stats[1:, cv2.CC_STAT_HEIGHT] == r1 - r0) & (r1 == h)))
+        n, labels = cv2.connectedComponents(cv2.LUT(strip, lut), connectivity=4,
+                                            ltype=cv2.CV_32S)
+        strip_area, edges = label_stats(labels, n)
+        areas.append(strip_area[1:])
+        sides = (LEFT | RIGHT) | (TOP if r0 == 0 else 0) | (BOTTOM if r1 == h else 0)
+        opens.append((edges[1:] & sides) != 0)  # the map's edges, not the strip's
         nodes = labels  # strip labels as global node numbers (0 stays "not free")
         np.add(nodes, offset - 1, out=nodes, where=nodes > 0)
         del labels
