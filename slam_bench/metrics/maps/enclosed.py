@@ -160,6 +160,17 @@ def _sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np
     return out
 
 
+def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.nonzero of a uint8 mask (rows, cols in row-major order, int64), by cv2.findNonZero:
+    the same cells in the same order, in a fraction of numpy's time."""
+    points = cv2.findNonZero(mask)
+    if points is None:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty.copy()
+    xy = points.reshape(-1, 2)
+    return xy[:, 1].astype(np.int64), xy[:, 0].astype(np.int64)
+
+
 def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
                 min_area: int) -> list[int]:
     """Closed-region counts for ascending cutoffs with unknown on one side."""
@@ -171,7 +182,7 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     n, labels = cv2.connectedComponents(free, connectivity=4, ltype=cv2.CV_32S)
     del free  # a huge map's peak memory is this side's labels: hold nothing else map-sized
     base_area, edges = label_stats(labels, n)
-    rows, cols = np.nonzero(cv2.inRange(percent, k0, k1 - 1))  # k0 <= percent < k1
+    rows, cols = _nonzero(cv2.inRange(percent, k0, k1 - 1))  # k0 <= percent < k1
     pct = percent[rows, cols]
     order = np.argsort(pct, kind="stable")
     rows, cols, pct = rows[order], cols[order], pct[order]
@@ -290,7 +301,7 @@ def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bo
         if pending is not None:  # the previous strip's last-row cells: their down neighbour
             index, x = pending
             cells[-1][2][index, 1] = nodes[0][x]
-        ys, xs = np.nonzero(cv2.inRange(strip, k0, k1 - 1))  # k0 <= percent < k1
+        ys, xs = _nonzero(cv2.inRange(strip, k0, k1 - 1))  # k0 <= percent < k1
         nb = np.zeros((ys.size, 4), dtype=np.int64)  # up, down, left, right: base nodes
         sh = r1 - r0
         inner = ys > 0

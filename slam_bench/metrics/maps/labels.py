@@ -17,10 +17,20 @@ def _stats(labels: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     h, w = labels.shape
     area = np.zeros(n, dtype=np.int64)
     edges = np.zeros(n, dtype=np.uint8)
-    for y in range(h):
+    for y in range(h):  # counted by runs: labels come in long runs of one component
         row = labels[y]
+        run_label = row[0] if w > 0 else 0
+        run = 0
         for x in range(w):
-            area[row[x]] += 1
+            v = row[x]
+            if v == run_label:
+                run += 1
+            else:
+                area[run_label] += run
+                run_label = v
+                run = 1
+        if w > 0:
+            area[run_label] += run
     if h > 0 and w > 0:
         for x in range(w):
             edges[labels[0, x]] |= TOP
