@@ -87,10 +87,10 @@ def _to_double(w: np.uint64, q: int, negative: bool, t_hi: np.ndarray, t_lo: np.
         d = d * tens[q] if q >= 0 else d / tens[-q]
         return (-d if negative else d), True
     lz = 0
-    top = np.uint64(1) << np.uint64(63)
-    while (w & top) == np.uint64(0):
-        w = w << np.uint64(1)
-        lz += 1
+    for step in (32, 16, 8, 4, 2, 1):  # leading zeros by halves
+        if (w >> np.uint64(64 - step)) == np.uint64(0):
+            w = w << np.uint64(step)
+            lz += step
     idx = q - SMALLEST_Q
     upper, lower = _mul128(w, t_hi[idx])
     if (upper & np.uint64(0x1FF)) == np.uint64(0x1FF) and lower + w < lower:
@@ -120,21 +120,13 @@ def _to_double(w: np.uint64, q: int, negative: bool, t_hi: np.ndarray, t_lo: np.
     if mantissa >= (np.uint64(1) << np.uint64(53)):
         mantissa = np.uint64(1) << np.uint64(52)
         lz -= 1
-    mantissa = mantissa & ~(np.uint64(1) << np.uint64(52))
-    exponent = (((152170 + 65536) * q) >> 16) + 1024 + 63 - lz
+    exponent = (((152170 + 65536) * q) >> 16) + 1024 + 63 - lz  # IEEE biased exponent
     if exponent < 1 or exponent > 2046:
         return 0.0, False
-    bits = mantissa | (np.uint64(exponent) << np.uint64(52))
-    if negative:
-        bits = bits | top
-    return _bits_to_double(bits), True
-
-
-@njit(cache=True, nogil=True)
-def _bits_to_double(bits: np.uint64) -> float:
-    a = np.empty(1, dtype=np.uint64)
-    a[0] = bits
-    return a.view(np.float64)[0]
+    # mantissa is the 53-bit significand (2**52 <= mantissa < 2**53): float() of it is exact,
+    # and so is the scaling by a power of two within the normal range
+    d = math.ldexp(float(mantissa), exponent - 1075)
+    return (-d if negative else d), True
 
 
 @njit(cache=True, nogil=True)
