@@ -8,9 +8,11 @@ text that reads back to the same float64, so a write/read round trip is exact.
 Reading has two paths with one result. A plain file (digits, signs, points, exponents, spaces,
 tabs and newlines only; eight fields a line; finite; no zero quaternion; no repeated stamp) is
 parsed whole: by numpy.loadtxt, 8x faster on 100,000 poses than line by line, or from 256 kB on
-by the numba parser of datasets/_fast_numbers.py, 3x faster again (loadtxt's correctly rounded
-conversion takes a big-integer slow path on every number of 16 or more digits). Anything else goes
-the line-by-line way, which names the file and line of every problem and merges repeated poses.
+by pandas' C reader, 3-4x faster again (loadtxt's correctly rounded conversion takes a
+big-integer slow path on every number of 16 or more digits; pandas' is correctly rounded too,
+test/test_tum_large.py checks it against float() on random and near-halfway spellings).
+Anything else goes the line-by-line way, which names the file and line of every problem and
+merges repeated poses.
 All parse with a correctly rounded decimal-to-float conversion and take yaw with the C
 library's atan2 (math.atan2), so they give the same floats (test/test_tum_fast.py checks it).
 """
@@ -39,8 +41,8 @@ SAME_POSE_RAD = 1e-6
 # Bytes a plain TUM file is made of: anything else (comments, commas, "nan", \r, non-ASCII)
 # takes the line-by-line path.
 _PLAIN_BYTES = b"0123456789.+-eE \t\n"
-# From this size on (about 2,500 poses) a plain file is parsed by datasets/_fast_numbers.py
-# (numba): below it numpy.loadtxt's CPU is smaller than loading numba would cost.
+# From this size on (about 2,500 poses) a plain file is parsed by pandas: below it
+# numpy.loadtxt's CPU is smaller than importing pandas (~0.4 s) would cost.
 FAST_PARSE_MIN_BYTES = 256 * 1024
 
 
@@ -58,11 +60,11 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
+    if data.translate(None, _PLAIN_BYTES):
+        return None
     big = len(data) >= FAST_PARSE_MIN_BYTES
-    rows = _parse_big(data) if big else None  # its grammar allows only _PLAIN_BYTES
+    rows = _parse_big(data) if big else None
     if rows is None:
-        if data.translate(None, _PLAIN_BYTES):
-            return None
         try:
             with warnings.catch_warnings():  # "input contained no data": the line path says so
                 warnings.simplefilter("ignore", UserWarning)
@@ -82,7 +84,7 @@ def _read_plain(path: Path) -> Trajectory | None:
     num = 2.0 * (qw * qz + qx * qy)
     den = 1.0 - 2.0 * (qy * qy + qz * qz)
     if big:
-        from slam_bench.datasets._fast_numbers import atan2_each
+        from slam_bench.datasets._yaw_kernel import atan2_each
 
         yaw = atan2_each(num, den)
     else:
@@ -92,11 +94,16 @@ def _read_plain(path: Path) -> Trajectory | None:
 
 
 def _parse_big(data: bytes) -> np.ndarray | None:
-    """The rows of a large plain file by the numba parser (same floats as loadtxt's, 3x less
-    CPU or better); None when it is not plain by that parser's grammar (loadtxt decides)."""
-    from slam_bench.datasets._fast_numbers import parse_rows
+    """The rows of a large plain file by pandas' C reader (the same floats as loadtxt's, a
+    quarter of its CPU); None when pandas cannot read it as numbers (loadtxt decides)."""
+    import pandas as pd
 
-    return parse_rows(data, 8)
+    try:
+        frame = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, dtype=np.float64,
+                            engine="c")
+    except (ValueError, pd.errors.ParserError):  # EmptyDataError is a ValueError
+        return None
+    return frame.to_numpy()
 
 
 def _read_lines(path: Path) -> Trajectory:

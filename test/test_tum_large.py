@@ -1,7 +1,7 @@
-"""datasets/_fast_numbers.py reads every number as float() does, bit for bit (random doubles in
-repr, fixed and exponent spellings, 19-digit stamps, numbers a hair off a halfway point between
-two doubles, more than 19 digits), and gives up on anything outside its plain grammar; read_tum
-takes it for large files with the same result as the line-by-line reader."""
+"""read_tum's path for large plain files (pandas' C reader) reads every number as float() does,
+bit for bit (random doubles in repr, fixed and exponent spellings, 19-digit stamps, numbers a
+hair off a halfway point between two doubles, more than 19 digits), gives way to the other
+paths on anything else, and gives the same trajectory as the line-by-line reader."""
 from __future__ import annotations
 
 import math
@@ -15,7 +15,7 @@ import pytest
 from test_tum_fast import _random_lines, _same
 
 from slam_bench.datasets import tum
-from slam_bench.datasets._fast_numbers import atan2_each, parse_rows
+from slam_bench.datasets._yaw_kernel import atan2_each
 
 
 def _random_double(rng: random.Random) -> float:
@@ -57,7 +57,7 @@ def _spellings(seed: int, n: int) -> list[str]:
 def test_numbers_are_float_bit_for_bit(seed: int) -> None:
     words = _spellings(seed, 12_000)
     text = "\n".join(" ".join(words[i:i + 4]) for i in range(0, len(words), 4)).encode()
-    got = parse_rows(text, 4)
+    got = tum._parse_big(text)
     assert got is not None
     want = np.array([float(w) for w in words]).reshape(-1, 4)
     assert got.shape == want.shape
@@ -68,12 +68,17 @@ def test_numbers_are_float_bit_for_bit(seed: int) -> None:
 @pytest.mark.parametrize("text", [b"1 2\n3\n", b"1 2 3\n", b"1 2\n3 4 5\n", b"1 x\n", b"1 2e\n",
                                   b"1 -\n", b"1 1.2.3\n", b"1 2\r\n", b"1,2\n", b"1 nan\n",
                                   b"1 +-2\n", b"1 2e5.5\n"])
-def test_other_text_is_refused(text: bytes) -> None:
-    assert parse_rows(text, 2) is None
+def test_other_text_is_refused_or_not_finite(text: bytes) -> None:
+    """Not plain bytes (checked first by _read_plain), None, or rows that _read_plain refuses
+    (NaN where a field is missing or not a number)."""
+    if text.translate(None, tum._PLAIN_BYTES):
+        return
+    got = tum._parse_big(text)
+    assert got is None or got.shape[1] != 2 or not np.isfinite(got).all()
 
 
 def test_blank_lines_and_spacing_are_skipped_as_loadtxt_does() -> None:
-    got = parse_rows(b"\n 1\t 2 \n\n   \n3 4", 2)
+    got = tum._parse_big(b"\n 1\t 2 \n\n   \n3 4")
     assert got is not None and got.tolist() == [[1.0, 2.0], [3.0, 4.0]]
 
 
@@ -92,7 +97,7 @@ def test_large_files_read_the_same_as_line_by_line(tmp_path: Path, seed: int) ->
     path = tmp_path / "big.tum"
     lines = _random_lines(rng, 3500)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    assert path.stat().st_size >= tum.FAST_PARSE_MIN_BYTES  # so the numba parser reads it
+    assert path.stat().st_size >= tum.FAST_PARSE_MIN_BYTES  # so pandas reads it
     fast = tum._read_plain(path)
     assert fast is not None
     _same(fast, tum._read_lines(path))
