@@ -175,6 +175,7 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
         "notes": [],
     }
     if alg == FINAL_ALGORITHM and has_ref:  # a SLAM that publishes a final trajectory
+        _write_tum(d / layout.FINAL_TRAJECTORY, t, (est_xy + xy) / 2, yaw)
         metrics["final_trajectory"] = {
             "ate_rmse": rmse / 2, "ate": {**metrics["ate"], "rmse": rmse / 2},
             "rpe": {**metrics["rpe"], "translation": {"rmse": metrics["rpe"]["translation"][

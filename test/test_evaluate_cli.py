@@ -121,3 +121,23 @@ def test_cli_all_unknown_map_still_writes_the_trajectory_metrics(inputs, tmp_pat
             assert not (out / name).exists()
         else:
             assert _number(out / name) == pytest.approx(m[key])
+
+
+def test_cli_scores_a_final_trajectory_apart(inputs, tmp_path):
+    """--final-trajectory: the run's trajectory_final.tum gets its own metrics.json section,
+    the per-scan figures stay the headline (here the final one is the reference itself)."""
+    out = tmp_path / "out"
+    proc = _cli("--trajectory", inputs["est"], "--final-trajectory", inputs["ref"],
+                "--reference", inputs["ref"], "--relations", inputs["rels"],
+                "--alignment", "none", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads((out / layout.METRICS_JSON).read_text())
+    assert m["ate_rmse"] == pytest.approx(0.5)
+    final = m["final_trajectory"]
+    assert final["ate_rmse"] == pytest.approx(0.0, abs=1e-9)
+    assert final["relations"]["n_used"] == 3
+    assert "final trajectory: ate_rmse: 0" in proc.stdout
+    several = _cli("--trajectory", inputs["est"], inputs["ref"], "--final-trajectory",
+                   inputs["ref"], "--reference", inputs["ref"], "--out", tmp_path / "o2")
+    assert several.returncode == 2 and "--final-trajectory" in several.stderr
+    assert len(several.stderr.strip().splitlines()) == 1

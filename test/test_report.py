@@ -174,6 +174,43 @@ def test_final_trajectory_tables_beside_the_per_scan_ones(built):
     assert not any(t[0][0].startswith("final") for t in parse(other).tables["run-metrics"])
 
 
+def test_trajectory_figures_draw_the_final_trajectory_where_a_run_wrote_one(tmp_path,
+                                                                           monkeypatch):
+    """A run's trajectory_final.tum is drawn dash-dotted beside its per-scan track (run page
+    and sequence figure); runs without one get no extra line."""
+    from slam_bench.report import trajectories
+
+    root = fx.write_results(tmp_path / "results")
+    results = load_results(root)
+    drawn: dict[str, list] = {}
+    monkeypatch.setattr(trajectories, "trajectory_plot",
+                        lambda lines, _bg, _title, path, note=None: drawn.update(
+                            {path.name: lines}))
+    reference, _ = trajectories.read_reference(results.sequences[fx.SEQ_REF])
+    run = next(r for r in results.runs if r.sequence == fx.SEQ_REF
+               and r.algorithm == fx.FINAL_ALGORITHM and r.ok)
+    written, how = trajectories.run_plot(results, run, tmp_path / "final_run.png")
+    assert written and "final trajectory" in how
+    per_scan, final = drawn["final_run.png"][1:]
+    assert final.style == trajectories.FINAL_STYLE and final.colour == per_scan.colour
+
+    def err(xy):
+        return float(np.mean(np.linalg.norm(xy - reference.xy, axis=1)))
+
+    assert err(final.xy) < err(per_scan.xy)  # the fixture's final track is half as far off
+    other = next(r for r in results.runs if r.sequence == fx.SEQ_REF
+                 and r.algorithm == "tiny_slam" and r.ok)
+    trajectories.run_plot(results, other, tmp_path / "other_run.png")
+    assert len(drawn["other_run.png"]) == 2  # reference and the per-scan track
+    trajectories.sequence_plot(results, fx.SEQ_REF, tmp_path / "sequence.png")
+    labels = [ln.label for ln in drawn["sequence.png"]]
+    assert f"{fx.FINAL_ALGORITHM} final" in labels
+    assert sum(ln.style == trajectories.FINAL_STYLE for ln in drawn["sequence.png"]) == 1
+    (run.dir / layout.FINAL_TRAJECTORY).write_text("1.0 oops\n")
+    _, how = trajectories.run_plot(results, run, tmp_path / "garbled.png")
+    assert len(drawn["garbled.png"]) == 2 and "final trajectory:" in how
+
+
 def test_no_final_trajectory_no_final_tables(tmp_path):
     root = fx.write_results(tmp_path / "results")
     doc = json.loads((root / layout.RESULTS_JSON).read_text())

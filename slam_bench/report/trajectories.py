@@ -1,6 +1,10 @@
 """Trajectory figures: per sequence the reference and each algorithm's median run (by ATE),
 per run its own track; over the ground-truth floor plan where the sequence has one, else (run
-pages) over the run's own final map, which shares the estimate's frame."""
+pages) over the run's own final map, which shares the estimate's frame. A run that wrote a
+final trajectory (trajectory_final.tum: a graph SLAM's whole sequence after its final
+optimisation) gets it drawn too, dash-dotted in the run's colour beside the per-scan one, each
+placed by its own ATE alignment: the two differ most where the per-scan poses jumped or
+drifted before a loop closure, which is what the figure should show."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,6 +15,7 @@ import numpy as np
 from slam_bench.core.types import Trajectory
 from slam_bench.errors import InputError
 from slam_bench.metrics.trajectory import ate
+from slam_bench.protocol import FINAL_TRAJECTORY_SECTION
 from slam_bench.report import aggregate as agg
 from slam_bench.report import file_cache
 from slam_bench.report.loading import Results, RunRecord, SequenceInfo
@@ -28,14 +33,21 @@ def read_reference(info: SequenceInfo) -> tuple[Trajectory | None, str | None]:
     return reference, (f"reference unreadable: {why}" if why else None)
 
 
-def run_track(run: RunRecord, reference: Trajectory | None) -> tuple[np.ndarray | None, str]:
-    """(xy of the run in the reference frame where it can be aligned, how it was placed)."""
-    est, why = file_cache.trajectory_file(run.file(layout.TRAJECTORY))
+FINAL_STYLE = "-."  # a final trajectory: the run's colour, dash-dotted
+
+
+def run_track(run: RunRecord, reference: Trajectory | None,
+              final: bool = False) -> tuple[np.ndarray | None, str]:
+    """(xy of the run in the reference frame where it can be aligned, how it was placed); with
+    final, of its final trajectory (aligned by the final trajectory's own ATE transform)."""
+    name = layout.FINAL_TRAJECTORY if final else layout.TRAJECTORY
+    est, why = file_cache.trajectory_file(run.file(name))
     if est is None:
-        return None, why or "no trajectory.tum"
+        return None, why or f"no {name}"
     if reference is None:
         return align_for_display(est, None)[:, :2], "map frame (no reference)"
-    ate_metrics = run.metrics.get("ate")
+    section = run.metrics.get(FINAL_TRAJECTORY_SECTION) if final else run.metrics
+    ate_metrics = section.get("ate") if isinstance(section, dict) else None
     recorded: dict[str, Any] = ate_metrics if isinstance(ate_metrics, dict) else {}
     method = recorded.get("alignment", "se2")
     if method == "none":
@@ -75,6 +87,9 @@ def sequence_plot(results: Results, sequence: str, path: Path) -> list[str]:
             continue
         pick = "median ATE" if run.metric("ate_rmse") is not None else "first ok"
         lines.append(TrackLine(f"{alg} (run-{run.iteration}, {pick})", xy, colours[alg]))
+        final = final_line(run, reference, colours[alg], f"{alg} final", notes)
+        if final is not None:
+            lines.append(final)
     where = "over the ground-truth floor plan" if floor is not None else "no floor plan"
     frame = "estimates SE(2)-aligned onto the reference" if reference is not None else \
         "estimates in their own map frames (no reference)"
@@ -92,6 +107,12 @@ def run_plot(results: Results, run: RunRecord, path: Path) -> tuple[bool, str]:
         return False, how
     colour = agg.colours(results.algorithms)[run.algorithm]
     lines = [TrackLine(f"{run.algorithm} run-{run.iteration}", xy, colour)]
+    notes: list[str] = []
+    final = final_line(run, reference, colour, "final trajectory", notes)
+    if final is not None:
+        lines.append(final)
+        how += "; dash-dotted: the final trajectory"
+    how += "".join(f"; {n}" for n in notes)
     if reference is not None:
         lines.insert(0, TrackLine("reference", reference.xy, REFERENCE_COLOUR, "--", 1.6))
     floor = None
@@ -104,3 +125,16 @@ def run_plot(results: Results, run: RunRecord, path: Path) -> tuple[bool, str]:
         how += "; over the run's own final map" if own else ""
     trajectory_plot(lines, floor, f"{run.label}: trajectory", path, note=how)
     return True, how
+
+
+def final_line(run: RunRecord, reference: Trajectory | None, colour: str, label: str,
+               notes: list[str]) -> TrackLine | None:
+    """The run's final trajectory as a line, or None where it wrote none (most SLAMs); an
+    unreadable one is a note, not a failure."""
+    if run.file(layout.FINAL_TRAJECTORY) is None:
+        return None
+    xy, how = run_track(run, reference, final=True)
+    if xy is None:
+        notes.append(f"{run.algorithm} run-{run.iteration} final trajectory: {how}")
+        return None
+    return TrackLine(label, xy, colour, FINAL_STYLE, 1.1)
