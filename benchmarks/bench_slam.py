@@ -17,6 +17,17 @@ update is reported apart (update_median_ms, update_p95_ms, and the same in CPU t
 
     .venv/bin/python benchmarks/bench_slam.py --algorithms odom,gmapping --keep-every 40
 
+`--maps DIR` writes each core's final map (after a graph SLAM's final optimisation, as the
+node publishes it at the end) to DIR/<algorithm>.yaml + .png (map_server format, the harness's
+trinary thresholds) and adds its map metrics (occupied proportion, corners, enclosed areas,
+docs/metrics.md §2) to the row: a doubled corridor shows as more corners and fewer enclosed
+areas than the single map has.
+
+`--trajectories DIR` writes each core's poses as DIR/<algorithm>.tum, for a graph SLAM also
+<algorithm>_final.tum and <algorithm>_local_to_global.txt (stamp x y yaw of the scans at which
+a new local-to-global transform, i.e. an optimisation's result, was first used): what a
+per-scan error plotted against time needs.
+
 `--keep-every K` replays only every K-th scan with its odometry (a 40 Hz sequence becomes a
 1 Hz one, with large motion between scans), `--seed N` sets the core's seed where it has one.
 
@@ -82,6 +93,7 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
     update_times: list[float] = []  # of the scans that ran a filter update (gmapping)
     update_cpu: list[float] = []
     during_opt: list[bool] = []  # True where a background optimisation ran during the scan
+    landed: list[tuple[float, float, float, float]] = []  # (stamp, local-to-global) changes
     graph = getattr(core, "graph", None)
     beams = 0
     w0 = time.perf_counter()
@@ -109,6 +121,10 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
         during_opt.append(busy or (graph is not None and graph.optimizing.is_set()))
         stamps.append(scan.stamp)
         poses.append((p.x, p.y, p.yaw))
+        if graph is not None:
+            l2g = tuple(float(v) for v in graph.local_to_global)
+            if not landed or landed[-1][1:] != l2g:
+                landed.append((scan.stamp, *l2g))
         beams = len(scan.ranges)
     poses_a = np.array(poses)
     traj = Trajectory(np.array(stamps), poses_a[:, :2], poses_a[:, 2])
@@ -128,6 +144,7 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
         # every scan after the final optimisation, as the node publishes it at the end
         final = np.array([(q.x, q.y, q.yaw) for q in core.final_trajectory()])
         extra["final_trajectory"] = Trajectory(np.array(stamps), final[:, :2], final[:, 2])
+        extra["local_to_global"] = landed
     return {
         "algorithm": name,
         "scans": len(stamps),
@@ -210,6 +227,30 @@ def accuracy(result: dict, seq: Sequence, relations) -> dict:
     return out
 
 
+def write_trajectories(res: dict, folder: Path, name: str) -> None:
+    from slam_bench.datasets.tum import write_tum
+
+    folder.mkdir(parents=True, exist_ok=True)
+    write_tum(folder / f"{name}.tum", res["trajectory"])
+    if "final_trajectory" in res:
+        write_tum(folder / f"{name}_final.tum", res["final_trajectory"])
+        (folder / f"{name}_local_to_global.txt").write_text("".join(
+            f"{t:.6f} {x:.6f} {y:.6f} {yaw:.6f}\n" for t, x, y, yaw in res["local_to_global"]))
+
+
+def final_map(core, stem: Path) -> dict:
+    """Write the core's map (stem.yaml + stem.png) and return its map metrics."""
+    from slam_bench.metrics.maps import compute_map_metrics
+    from slam_bench.metrics.maps.io import write_map
+
+    grid = core.occupancy_grid()
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    write_map(grid, stem.with_suffix(".yaml"), image_format="png")
+    m = compute_map_metrics(grid)
+    return {"map": str(stem.with_suffix(".png")), "map_size_px": [grid.width, grid.height],
+            **{k: m[k] for k in ("occupied_proportion", "corners", "enclosed_areas")}}
+
+
 def open_sequence(arg: str, synth_dir: str, synth_options: dict | None = None) -> Sequence:
     """`synthetic` = the synthetic sequence (the default one unless options are given;
     generated once into synth_dir, cached by the generator), `synthetic-large-motion` = its
@@ -259,6 +300,10 @@ def main() -> None:
         help="core parameter override ALGO.KEY=VALUE (JSON value)",
     )
     ap.add_argument("--json", default=None, help="write the table as JSON here")
+    ap.add_argument("--trajectories", default=None, metavar="DIR",
+                    help="write each core's trajectories (TUM) here")
+    ap.add_argument("--maps", default=None, metavar="DIR",
+                    help="write each core's final map here and add its map metrics")
     ap.add_argument("--keep-every", type=int, default=1,
                     help="replay every K-th scan only, with its odometry (large motion)")
     ap.add_argument("--seed", type=int, default=None, help="seed of the stochastic cores")
@@ -289,11 +334,15 @@ def main() -> None:
                 overrides[k] = json.loads(value)
         res = run(seq, name, args.limit, overrides, max(1, args.keep_every), args.pace)
         row = {k: v for k, v in res.items()
-               if k not in ("trajectory", "core", "final_trajectory")}
+               if k not in ("trajectory", "core", "final_trajectory", "local_to_global")}
         row.update(accuracy(res, seq, relations))
         if "final_trajectory" in res:
             final = accuracy({"trajectory": res["final_trajectory"]}, seq, relations)
             row.update({f"final_{k}": v for k, v in final.items()})
+        if args.trajectories:
+            write_trajectories(res, Path(args.trajectories), name)
+        if args.maps:
+            row.update(final_map(res["core"], Path(args.maps) / name))
         rows.append(row)
         print(json.dumps(row), flush=True)
     if args.json:
