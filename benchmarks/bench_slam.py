@@ -18,10 +18,10 @@ update is reported apart (update_median_ms, update_p95_ms, and the same in CPU t
     .venv/bin/python benchmarks/bench_slam.py --algorithms odom,gmapping --keep-every 40
 
 `--maps DIR` writes each core's final map (after a graph SLAM's final optimisation, as the
-node publishes it at the end) to DIR/<algorithm>.yaml + .png (map_server format, the harness's
-trinary thresholds) and adds its map metrics (occupied proportion, corners, enclosed areas,
-docs/metrics.md §2) to the row: a doubled corridor shows as more corners and fewer enclosed
-areas than the single map has.
+node publishes it at the end) to DIR/<algorithm>.yaml + .png in map_server's scale mode (what a
+harness run records and scores) and DIR/<algorithm>_trinary.* (map_saver's thresholds), and
+adds the map metrics of both (occupied proportion, corners, enclosed areas, docs/metrics.md §2)
+to the row.
 
 `--trajectories DIR` writes each core's poses as DIR/<algorithm>.tum, for a graph SLAM also
 <algorithm>_final.tum and <algorithm>_local_to_global.txt (stamp x y yaw of the scans at which
@@ -241,14 +241,20 @@ def write_trajectories(res: dict, folder: Path, name: str) -> None:
 def final_map(core, stem: Path) -> dict:
     """Write the core's map (stem.yaml + stem.png) and return its map metrics."""
     from slam_bench.metrics.maps import compute_map_metrics
-    from slam_bench.metrics.maps.io import write_map
+    from slam_bench.metrics.maps.io import load_map, write_map
 
     grid = core.occupancy_grid()
     stem.parent.mkdir(parents=True, exist_ok=True)
-    write_map(grid, stem.with_suffix(".yaml"), image_format="png")
-    m = compute_map_metrics(grid)
+    keys = ("occupied_proportion", "corners", "enclosed_areas")
+    # scale: what the harness's recorder writes and its evaluator scores
+    write_map(grid, stem.with_suffix(".yaml"), mode="scale", image_format="png")
+    m = compute_map_metrics(load_map(stem.with_suffix(".yaml")))
+    # trinary (map_saver's thresholds): a map's geometry without its probabilities between
+    tri = stem.with_name(stem.name + "_trinary.yaml")
+    write_map(grid, tri, mode="trinary", image_format="png")
+    t = compute_map_metrics(load_map(tri))
     return {"map": str(stem.with_suffix(".png")), "map_size_px": [grid.width, grid.height],
-            **{k: m[k] for k in ("occupied_proportion", "corners", "enclosed_areas")}}
+            **{k: m[k] for k in keys}, **{f"trinary_{k}": t[k] for k in keys}}
 
 
 def open_sequence(arg: str, synth_dir: str, synth_options: dict | None = None) -> Sequence:

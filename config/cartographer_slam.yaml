@@ -58,7 +58,11 @@
     optimizer_max_iterations: 50
     max_num_final_iterations: 200
     # slam_bench
-    use_odometry: true                   # odometry as the pose extrapolator (cartographer_ros use_odometry)
+    # odometry as the pose extrapolator (cartographer_ros use_odometry). false (constant velocity
+    # from the matched poses): on config/long-tour.yaml (odometry 5 % long) final ATE 0.010 m
+    # against 0.049 m (local SLAM takes part of odometry's scale error), but intel-raw-part
+    # loses track (50.6 m): see slam_bench/slam/cartographer/slam.py
+    use_odometry: true
     odometry_constraints: false          # odometry residuals between consecutive nodes
     background_optimization: true        # false: loop closure and optimisation on the scan thread
     max_search_lag_nodes: 30             # a new node's searches waiting longer go behind newer work

@@ -3,7 +3,7 @@
 # ATE exceeds 0.3 m. Deterministic (seed 1); every option not named here is the default
 # sequence's (docs/inputs.md §5). The figures of the built-ins on it (measured with
 # benchmarks/bench_slam.py, which gives a harness run's poses without ROS) are in
-# docs/long-tour.md.
+# the README ("config/long-tour.yaml").
 #   slam-bench orchestrate config/long-tour.yaml --output results-long-tour
 # The same sequence without ROS (per-scan and final trajectories, maps and their metrics):
 #   .venv/bin/python benchmarks/bench_slam.py --sequence synthetic --synth length=400 \

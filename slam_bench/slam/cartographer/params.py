@@ -69,7 +69,9 @@ DEFAULTS: dict[str, Any] = {
     "optimizer_max_iterations": 50,
     "max_num_final_iterations": 200,
     # --- slam_bench ---
-    # odometry as the pose extrapolator's motion between scans (cartographer_ros use_odometry)
+    # odometry as the pose extrapolator's motion between scans (cartographer_ros use_odometry);
+    # false: constant velocity, better where odometry has a scale error and scans come fast
+    # (long tour: final ATE 0.010 against 0.049 m), lost on intel-raw-part (slam.py)
     "use_odometry": True,
     # odometry as residuals between consecutive nodes (cartographer: when use_odometry)
     "odometry_constraints": False,
