@@ -67,8 +67,9 @@ a fraction of odometry's scale error, which loop closures between equally scaled
 not remove. With use_odometry false (the constant-velocity extrapolator of cartographer_ros's
 stock 2D configurations, backpack_2d.lua and revo_lds.lua) the same tour gives 0.054 m per-scan
 and 0.010 m final, but intel-raw-part (5 Hz, abrupt turns) loses track entirely (relations
-50.6 +- 63.1 m): use_odometry stays true, and a user whose odometry has a scale error and whose
-scans come fast can set it false.
+50.6 +- 63.1 m) and the default synthetic sequence is a little worse (0.030 / 0.0098 m
+against 0.026 / 0.0093 m): use_odometry stays true, and a user whose odometry has a scale
+error and whose scans come fast can set it false.
 """
 from __future__ import annotations
 
