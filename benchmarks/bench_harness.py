@@ -1,6 +1,6 @@
-"""What does the harness cost beside the SLAM it measures? CPU of the player, recorder and
-evaluator per scan played, its ratio to the SLAM's CPU, and the per-scan latency, for this
-checkout and (with --before TREE) another checkout of slam_bench side by side.
+"""What does the harness cost beside the SLAM it measures? CPU of the player and the recorder
+(which is the evaluator too) per scan played, its ratio to the SLAM's CPU, and the per-scan
+latency, for this checkout and (with --before TREE) another checkout of slam_bench side by side.
 
     python benchmarks/bench_harness.py [--algorithms tiny_slam,odom_slam] [--length 100]
         [--before /tmp/slam_bench-before] [--repeat 1] [--output DIR]
@@ -15,7 +15,13 @@ they do not depend on the machine's load much, the latency figures do: the scrip
 
 Where --before is not given, the figures issue 12 quotes for the code before it (measured on
 the default benchmark: player 1.0, recorder 0.6, evaluator 0.25 ms per scan) are printed
-beside this checkout's, labelled as quoted.
+beside this checkout's, labelled as quoted. A checkout that still runs the evaluator as a
+process of its own has it counted in the "recorder + evaluator" row (its own row beside).
+
+Numba caches its compiled kernels next to the sources, per checkout: the first run of a fresh
+checkout compiles the SLAM's and the metrics' kernels (~40 s of CPU in the evaluator alone,
+measured), which is not what a benchmark costs. --warmup (default 1) runs that many short
+discarded runs per checkout and algorithm first.
 """
 from __future__ import annotations
 
@@ -30,8 +36,10 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
-PROCESSES = ("player", "recorder", "evaluator")
+PROCESSES = ("player", "recorder", "evaluator")  # "evaluator": checkouts where it is its own
+RECORDER_ROW = "recorder + evaluator"
 QUOTED_BEFORE_MS = {"player": 1.0, "recorder": 0.6, "evaluator": 0.25}  # issue 12
+WARMUP_LENGTH_M = 5.0
 LIMITS = {"startup_timeout_s": 120, "wall_timeout_s": 1800}  # generous: a loaded machine
 TARGET_MS_PER_SCAN = 0.5
 TARGET_FRACTION_OF_TINY = 0.25
@@ -76,13 +84,14 @@ def _figures(run: dict[str, Any]) -> dict[str, Any]:
     scans = res.get("scans_published") or res.get("scans_processed")
     by = res.get("harness_cpu_by_process") or {}
     ms = {p: 1e3 * by[p] / scans for p in PROCESSES if by.get(p) is not None}
+    ms[RECORDER_ROW] = ms.get("recorder", 0.0) + ms.get("evaluator", 0.0)
     during = res.get("harness_cpu_during_playback_by_process") or {}  # newer checkouts only
     play = [v for v in during.values() if v is not None]
     lat = res.get("per_scan_latency_ms") or {}
     return {
         "scans": scans,
         "ms_per_scan": ms,
-        "harness_ms_per_scan": sum(ms.values()),
+        "harness_ms_per_scan": sum(v for k, v in ms.items() if k in PROCESSES),
         "playback_ms_per_scan": 1e3 * sum(play) / scans if play else None,
         "slam_ms_per_scan": 1e3 * res["cpu_seconds"] / scans,
         "latency_median_ms": lat.get("median"),
@@ -97,7 +106,7 @@ def _median_of(figs: list[dict[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, val in figs[0].items():
         if isinstance(val, dict):
-            out[key] = {k: statistics.median(f[key][k] for f in figs) for k in val}
+            out[key] = {k: statistics.median(f[key].get(k, 0.0) for f in figs) for k in val}
         elif isinstance(val, (int, float)):
             vals = [f[key] for f in figs if f[key] is not None]
             out[key] = statistics.median(vals) if vals else None
@@ -109,6 +118,8 @@ def _median_of(figs: list[dict[str, Any]]) -> dict[str, Any]:
 def _measure(tree: Path, algorithm: str, seq: dict[str, Any], args: argparse.Namespace,
              tmp: Path, label: str) -> dict[str, Any]:
     figs = []
+    for k in range(args.warmup):  # numba's caches of this checkout (see the docstring)
+        _one_run(tree, algorithm, args.warmup_sequence, tmp / f"{label}-{algorithm}-warmup{k}")
     for k in range(args.repeat):
         out = tmp / f"{label}-{algorithm}-{k}"
         figs.append(_figures(_one_run(tree, algorithm, seq, out)))
@@ -128,8 +139,10 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
         ratio = f"{a / b:.2f}" if a is not None and b else "-"
         print(f"  {name:34s}{_fmt(b, digits):>26s}{_fmt(a, digits):>12s}{ratio:>14s}")
 
-    for p in PROCESSES:
-        b = QUOTED_BEFORE_MS[p] if before is None else before["ms_per_scan"].get(p)
+    quoted = {**QUOTED_BEFORE_MS, RECORDER_ROW: QUOTED_BEFORE_MS["recorder"]
+              + QUOTED_BEFORE_MS["evaluator"]}
+    for p in (*PROCESSES, RECORDER_ROW):
+        b = quoted[p] if before is None else before["ms_per_scan"].get(p)
         row(f"{p} CPU ms/scan", b, after["ms_per_scan"].get(p))
     b_total = sum(QUOTED_BEFORE_MS.values()) if before is None else before["harness_ms_per_scan"]
     row("harness CPU ms/scan", b_total, after["harness_ms_per_scan"])
@@ -152,6 +165,8 @@ def main() -> int:
     parser.add_argument("--before", type=Path, help="another slam_bench checkout to compare")
     parser.add_argument("--repeat", type=int, default=1, help="runs per figure (median)")
     parser.add_argument("--output", type=Path, help="keep the results here (default: temp)")
+    parser.add_argument("--warmup", type=int, default=1,
+                        help="short discarded runs per checkout and algorithm (numba caches)")
     args = parser.parse_args()
     os.environ.setdefault("SLAM_BENCH_DOMAIN_BASE", "21")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -160,6 +175,7 @@ def main() -> int:
         tmp = args.output or Path(t)
         tmp.mkdir(parents=True, exist_ok=True)
         seq = _sequence(tmp, args.length)
+        args.warmup_sequence = _sequence(tmp / "warmup", WARMUP_LENGTH_M) if args.warmup else None
         for algorithm in args.algorithms.split(","):
             before = (_measure(args.before.resolve(), algorithm, seq, args, tmp, "before")
                       if args.before else None)

@@ -7,7 +7,9 @@ part of its length and whole (2,954 s, 2.1 km).
 The short part still drives the whole outer ring (~700 m), so the map spans the building at
 both lengths: what differs is the number of scans, poses and map updates. Peak RSS is the
 orchestrator's sampler's (every 0.5 s, the process and its children: resources.json
-harness_peak_rss_by_process). Target: the same peak within 20 % at both lengths.
+harness_peak_rss_by_process). Target: the same peak within 20 % at both lengths. The evaluator
+runs inside the recorder's process (recorder.py --evaluate), so the recorder's figure holds
+both; runs of a checkout where it was a process of its own also print its row.
 ROS_DOMAIN_IDs: SLAM_BENCH_DOMAIN_BASE (default 40) for the short run, the next for the long.
 """
 from __future__ import annotations
@@ -58,6 +60,8 @@ def main() -> int:
         worst = 0.0
         for name in ("recorder", "evaluator", "player"):
             a, b = p_short.get(name), p_long.get(name)
+            if name == "evaluator" and name not in p_short and name not in p_long:
+                continue  # in the recorder's process
             if not a or not b:
                 print(f"{name:9s} peak RSS not recorded")
                 continue

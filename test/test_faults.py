@@ -214,7 +214,7 @@ def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
         stats = out / "synth" / "odom" / "run-2" / layout.LOGS_DIR / protocol.PLAYER_STATS
         _wait_for(lambda: _playing(stats), 60, "the second run to play")
         tree = psutil.Process(proc.pid).children(recursive=True)
-        assert len(tree) >= 4, log_path.read_text()  # player, recorder, evaluator, SLAM
+        assert len(tree) >= 3, log_path.read_text()  # player, recorder (+ evaluator), SLAM
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=90) == 143, log_path.read_text()
     finally:
@@ -263,7 +263,7 @@ def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> N
         stats = out / "synth" / "odom" / "run-1" / layout.LOGS_DIR / protocol.PLAYER_STATS
         _wait_for(lambda: _playing(stats), 90, "the run to play")
         tree = psutil.Process(proc.pid).children(recursive=True)
-        assert len(tree) >= 4  # player, recorder, evaluator, SLAM
+        assert len(tree) >= 3  # player, recorder (+ evaluator), SLAM
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
         _wait_for(lambda: not any(alive(p.pid) for p in tree), 20,

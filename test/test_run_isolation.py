@@ -132,7 +132,7 @@ def test_children_get_no_discovery_widening_variables(daemon_benchmark: dict) ->
     assert run["status"] == "ok", b["log"]  # discovery works on loopback alone
     envs = b["watcher"].envs
     harness = {pid: env for pid, env in envs.items() if "ROS_DOMAIN_ID" in env}
-    assert len(harness) >= 4, b["watcher"].names  # player, recorder, evaluator, SLAM
+    assert len(harness) >= 3, b["watcher"].names  # player, recorder (+ evaluator), SLAM
     profile = b["out"] / "synth" / "daemon" / "run-1" / layout.LOGS_DIR / PROFILE_NAME
     for pid, env in harness.items():
         leaked = {k: v for k, v in env.items() if WIDENING.get(k) == v}

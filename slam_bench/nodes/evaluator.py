@@ -5,7 +5,9 @@
  [--poses-from FILE]`
 
 Poses come from the pose output (pose_sources.py, any pose type), or with --poses-from from the
-TUM file the recorder streams (a benchmark run does that: one pose subscriber fewer per scan).
+TUM file the recorder streams. A benchmark run does neither: the recorder runs the evaluation in
+its own process (recorder.py --evaluate, with LiveMetrics and run_final_evaluation from here),
+which saves a process start-up, a DDS participant and a /map subscription per run.
 
 Live (every --period wall seconds, latched, under /slam_bench/):
   ate_rmse (std_msgs/Float64, only with a reference: ATE of the poses so far),
@@ -37,6 +39,7 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Int64, String
 
 from slam_bench import protocol
+from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum_tail import TumTail
@@ -58,99 +61,83 @@ TOPIC_PREFIX = "/slam_bench/"
 LIVE_ATE_GROWTH = 0.1
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="evaluator", description="live and final SLAM metrics")
-    p.add_argument("--output-dir", required=True, help="the run folder")
+def add_evaluation_args(p: argparse.ArgumentParser) -> None:
+    """What the live and the final evaluation take (the evaluator's and recorder --evaluate's)."""
     p.add_argument("--reference", default=None, help="reference trajectory (TUM)")
     p.add_argument("--relations", default=None, help="Kümmerle relations file")
     p.add_argument("--params", default="{}", help="JSON metric parameters (evaluate_files params)")
+    p.add_argument("--period", type=float, default=1.0, help="wall s between live updates")
+
+
+def check_evaluation_args(args: argparse.Namespace) -> None:
+    """ValueError for --params that are not JSON (a start-up check)."""
+    json.loads(args.params)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="evaluator", description="live and final SLAM metrics")
+    p.add_argument("--output-dir", required=True, help="the run folder")
+    add_evaluation_args(p)
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
     p.add_argument("--poses-from", default=None,
                    help="live poses from this TUM file another node appends to (the recorder's "
                         "stream) instead of subscribing to the pose output")
-    p.add_argument("--period", type=float, default=1.0, help="wall s between live updates")
     p.add_argument("--no-final", action="store_true", help="live metrics only")
     return p
 
 
-class EvaluatorNode(Node):
-    def __init__(self, args: argparse.Namespace) -> None:
-        super().__init__("slam_bench_evaluator", **qos.HARNESS_NODE_OPTIONS)
+class LiveMetrics:
+    """The live values and their latched topics, on any node: the evaluator's own, or the
+    recorder's when one process records and evaluates (a benchmark run: recorder.py
+    --evaluate), which hands over its poses and maps instead of subscribing a second time.
+
+    `stamps`, `xy`, `yaw`: the pose lists to measure (appended to by their owner)."""
+
+    def __init__(self, node: Node, args: argparse.Namespace, stamps: list[float],
+                 xy: list[tuple[float, float]], yaw: list[float],
+                 tail: TumTail | None = None) -> None:
         self.args = args
         self.reference: Trajectory | None = None
         if args.reference:
             from slam_bench.datasets.tum import read_tum
 
             self.reference = read_tum(Path(args.reference))
-        self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
-        if self.tail is not None:  # the same lists, filled by the tail instead of _on_pose
-            self.stamps, self.xy, self.yaw = self.tail.stamps, self.tail.xy, self.tail.yaw
-        else:
-            self.stamps, self.xy, self.yaw = [], [], []
+        self.tail = tail
+        self.stamps, self.xy, self.yaw = stamps, xy, yaw
         self.map_stamps: deque[float] = deque(maxlen=10)
         self.maps_received = 0
-        self.latest_map: bytes | None = None  # serialized: deserialized only when used
+        self.latest_map: bytes | OccupancyGrid | None = None  # bytes: deserialized when used
         self.map_dirty = False
         self.values: dict[str, Any] = {"ate_rmse": None, "occupied_proportion": None,
                                        "map_update_rate": None, "scans_processed": 0}
         self.wall_start = time.monotonic()
         self.pubs = {
-            "ate_rmse": self.create_publisher(
+            "ate_rmse": node.create_publisher(
                 Float64, TOPIC_PREFIX + "ate_rmse", qos.latched_qos()
             ),
-            "occupied_proportion": self.create_publisher(
+            "occupied_proportion": node.create_publisher(
                 Float64, TOPIC_PREFIX + "occupied_proportion", qos.latched_qos()
             ),
-            "map_update_rate": self.create_publisher(
+            "map_update_rate": node.create_publisher(
                 Float64, TOPIC_PREFIX + "map_update_rate", qos.latched_qos()
             ),
-            "scans_processed": self.create_publisher(
+            "scans_processed": node.create_publisher(
                 Int64, TOPIC_PREFIX + "scans_processed", qos.latched_qos()
             ),
         }
-        self.status_pub = self.create_publisher(
+        self.status_pub = node.create_publisher(
             String, protocol.EVALUATOR_STATUS_TOPIC, qos.latched_qos()
         )
-        self.poses: PoseSource | None = None
-        if self.tail is None:
-            self.poses = PoseSource(
-                self,
-                args.pose_type,
-                args.pose_topic,
-                on_pose=self._on_pose,
-                frames=frames_from_args(args),
-            )
-        self.ready = ReadyAnnouncer(
-            self, "evaluator", self.poses.matched if self.poses is not None else lambda: True
-        )
         self._ate_at = -1  # number of poses the live ATE was last computed on
-        self.create_subscription(
-            OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True
-        )
-        self.create_timer(args.period, self.update, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        node.create_timer(args.period, self.update, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _on_pose(self, ns: int, p: Pose2D) -> None:
-        self.stamps.append(ns_to_stamp(ns))
-        self.xy.append((p.x, p.y))
-        self.yaw.append(p.yaw)
-
-    def _on_map(self, raw: bytes) -> None:
+    def add_map(self, stamp: float, latest: bytes | OccupancyGrid) -> None:
+        """A map update: its stamp, and the map (serialized or converted) for the next update."""
         self.maps_received += 1
-        self.map_stamps.append(ns_to_stamp(header_stamp_ns(raw)))
-        self.latest_map = raw
+        self.map_stamps.append(stamp)
+        self.latest_map = latest
         self.map_dirty = True
-
-    def progress(self) -> int:
-        """What drain() watches: messages handled so far."""
-        return (self.poses.received if self.poses is not None else 0) + self.maps_received
-
-    def finish_poses(self) -> None:
-        """The end: every pose the run produced is in (tf: the last stamp is final now)."""
-        if self.poses is not None:
-            self.poses.flush()
-        if self.tail is not None:
-            self.tail.poll()
 
     def update(self, final: bool = False) -> None:
         """Recompute what changed and publish every live value (cheap: at most once a period)."""
@@ -167,8 +154,10 @@ class EvaluatorNode(Node):
             self.map_dirty = False
             from slam_bench.metrics.maps import occupied_proportion  # first map only pays it
 
-            msg = deserialize_message(self.latest_map, OccupancyGridMsg)
-            v["occupied_proportion"] = float(occupied_proportion(msg_to_grid(msg)))
+            grid = self.latest_map
+            if isinstance(grid, bytes):
+                grid = msg_to_grid(deserialize_message(grid, OccupancyGridMsg))
+            v["occupied_proportion"] = float(occupied_proportion(grid))
         if len(self.map_stamps) >= 2 and self.map_stamps[-1] > self.map_stamps[0]:
             v["map_update_rate"] = (len(self.map_stamps) - 1) / (
                 self.map_stamps[-1] - self.map_stamps[0]
@@ -203,6 +192,57 @@ class EvaluatorNode(Node):
             return None  # too few poses inside the reference's time span so far
 
 
+class EvaluatorNode(Node):
+    """The evaluator on its own: subscribes to the maps and the poses (or tails a TUM file)."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        super().__init__("slam_bench_evaluator", **qos.HARNESS_NODE_OPTIONS)
+        self.args = args
+        self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
+        if self.tail is not None:  # the same lists, filled by the tail instead of _on_pose
+            self.stamps, self.xy, self.yaw = self.tail.stamps, self.tail.xy, self.tail.yaw
+        else:
+            self.stamps, self.xy, self.yaw = [], [], []
+        self.live = LiveMetrics(self, args, self.stamps, self.xy, self.yaw, self.tail)
+        self.poses: PoseSource | None = None
+        if self.tail is None:
+            self.poses = PoseSource(
+                self,
+                args.pose_type,
+                args.pose_topic,
+                on_pose=self._on_pose,
+                frames=frames_from_args(args),
+            )
+        self.ready = ReadyAnnouncer(
+            self, "evaluator", self.poses.matched if self.poses is not None else lambda: True
+        )
+        self.create_subscription(
+            OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True
+        )
+
+    def _on_pose(self, ns: int, p: Pose2D) -> None:
+        self.stamps.append(ns_to_stamp(ns))
+        self.xy.append((p.x, p.y))
+        self.yaw.append(p.yaw)
+
+    def _on_map(self, raw: bytes) -> None:
+        self.live.add_map(ns_to_stamp(header_stamp_ns(raw)), raw)
+
+    def progress(self) -> int:
+        """What drain() watches: messages handled so far."""
+        return (self.poses.received if self.poses is not None else 0) + self.live.maps_received
+
+    def finish_poses(self) -> None:
+        """The end: every pose the run produced is in (tf: the last stamp is final now)."""
+        if self.poses is not None:
+            self.poses.flush()
+        if self.tail is not None:
+            self.tail.poll()
+
+    def update(self, final: bool = False) -> None:
+        self.live.update(final)
+
+
 def final_evaluation(args: argparse.Namespace) -> dict:
     """evaluate_files on the run folder the recorder has just flushed."""
     from slam_bench.metrics.evaluate import evaluate_files
@@ -225,11 +265,27 @@ def final_evaluation(args: argparse.Namespace) -> dict:
     )
 
 
+def run_final_evaluation(args: argparse.Namespace, prog: str = "evaluator") -> int:
+    """metrics.json from the run folder: 0 when written, 1 when the evaluation failed (one
+    line on stderr)."""
+    try:
+        t0 = time.perf_counter()
+        metrics = final_evaluation(args)
+        print(
+            f"{prog}: metrics.json written in {time.perf_counter() - t0:.2f} s "
+            f"(ate_rmse={metrics.get('ate_rmse')})"
+        )
+    except SlamBenchError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
-        json.loads(args.params)
+        check_evaluation_args(args)
         validate_pose_type(args.pose_type)
     except (ValueError, SlamBenchError) as exc:
         print(f"evaluator: error: {exc}", file=sys.stderr)
@@ -249,17 +305,7 @@ def main(argv: list[str] | None = None) -> int:
         lifecycle.shutdown(node)
     if args.no_final:
         return 0
-    try:
-        t0 = time.perf_counter()
-        metrics = final_evaluation(args)
-        print(
-            f"evaluator: metrics.json written in {time.perf_counter() - t0:.2f} s "
-            f"(ate_rmse={metrics.get('ate_rmse')})"
-        )
-    except SlamBenchError as exc:
-        print(f"evaluator: error: {exc}", file=sys.stderr)
-        return 1
-    return 0
+    return run_final_evaluation(args)
 
 
 if __name__ == "__main__":

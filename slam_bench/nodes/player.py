@@ -6,7 +6,8 @@
 - Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
   (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports
   (/tf only while something subscribes to it).
-- /clock follows the stamps but never goes back: clock = max(clock so far, stamp). Message
+- /clock (only while something subscribes to it, like /tf) follows the stamps but never goes
+  back: clock = max(clock so far, stamp). Message
   stamps stay the recorded ones, so the trajectory can be compared with the reference on the
   sequence's own clock, while sim-time timers and TF buffers downstream never see time jump
   backwards (a log whose stamps go back, like intel-raw-part, shows it only in the headers).
@@ -253,6 +254,10 @@ class PlayerNode(Node):
         if due <= 0 or (not force and due < CLOCK_MIN_STEP_S):
             return
         self.clock_published = self.clock
+        # Only for a reader of /clock (a SLAM on sim time; the built-ins take their time from
+        # the stamps): a publish costs ~60 µs of CPU here even with no one listening.
+        if self.clock_pub.get_subscription_count() == 0:
+            return
         self.clock_messages += 1
         self.clock_pub.publish(cdr.clock(wire.header_ns(self.clock)))
 

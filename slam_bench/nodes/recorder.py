@@ -1,7 +1,8 @@
 """The recorder: stores what the SLAM under test publishes, in the run folder (results/layout.py).
 
 `python -m slam_bench.nodes.recorder --output-dir RUN_DIR [--pose-topic T] [--pose-type TYPE]
- [--map-topic /map] [--map-mode scale|trinary]`
+ [--map-topic /map] [--map-mode scale|trinary] [--evaluate [--reference TUM] [--relations FILE]
+ [--params JSON] [--period 1.0]]`
 
 - every /map update -> maps/map_NNNN.png + .yaml (map_server format, lossless 8-bit grey PNG,
   its stamp in the YAML), thinned evenly to stay within --map-budget-bytes
@@ -19,6 +20,13 @@
 - logs/recorder.state.json (atomic, after each map and at the end): counts, the last map
   stamp, which run.py reads to know the final map has arrived, and `map_storage` (how many
   updates were kept of how many, MapBudget.summary), which run.json carries.
+
+With --evaluate the recorder is the evaluator too (a benchmark run: run.py starts one process
+for both): the evaluator's live metrics (evaluator.LiveMetrics, on this node, fed with the poses
+and maps received here) and, after the files above, its final evaluation (metrics.json; exit 1
+when it failed, as the evaluator's). One process instead of two saves a Python and ROS start-up
+(rclpy, numpy, a DDS participant: ~1 s of CPU on the 2-core test machine), one more /map
+subscriber for the SLAM to send every map to, and the evaluator's wake-ups.
 
 Maps are written in map_server's "scale" mode by default: the metrics work on the
 probabilities the SLAM published, which "trinary" would collapse to three values.
@@ -45,8 +53,14 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum import ns_stamp_text, tum_line, write_tum
-from slam_bench.errors import ConfigError
+from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.nodes import lifecycle, qos
+from slam_bench.nodes.evaluator import (
+    LiveMetrics,
+    add_evaluation_args,
+    check_evaluation_args,
+    run_final_evaluation,
+)
 from slam_bench.nodes.lifecycle import ReadyAnnouncer
 from slam_bench.nodes.map_evolution import MapEvolution
 from slam_bench.nodes.pose_sources import (
@@ -76,6 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
     p.add_argument("--gif-frame-ms", type=int, default=120)
+    p.add_argument("--evaluate", action="store_true",
+                   help="also be the evaluator: live metrics, and metrics.json at the end")
+    add_evaluation_args(p)
     return p
 
 
@@ -112,6 +129,9 @@ class RecorderNode(Node):
         )
         self._state_written: tuple[int, ...] = (-1, -1)
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # the evaluator's live metrics on the same lists of poses (--evaluate)
+        self.live = (LiveMetrics(self, args, self.stamps, self.xy, self.yaw)
+                     if args.evaluate else None)
 
     def progress(self) -> int:
         return self.poses.received + self.budget.received + self.finals_received
@@ -158,6 +178,8 @@ class RecorderNode(Node):
         self.maps_log.flush()
         self.budget.add(index, files, written)
         self.evolution.add(index, grid)
+        if self.live is not None:
+            self.live.add_map(grid.stamp, grid)
         self.last_grid = grid
         self.last_map_stamp = grid.stamp
         self.map_write_s += time.perf_counter() - t0
@@ -224,10 +246,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
         validate_pose_type(args.pose_type)
+        check_evaluation_args(args)
         if args.map_budget_bytes < 0:
             raise ConfigError(f"--map-budget-bytes must be >= 0 (0: no limit), got "
                               f"{args.map_budget_bytes}")
-    except ConfigError as exc:
+    except (ConfigError, ValueError) as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
     stop = lifecycle.init_ros(argv)
@@ -237,9 +260,14 @@ def main(argv: list[str] | None = None) -> int:
         lifecycle.spin_until(node, stop)
         lifecycle.drain(node, node.progress)
         node.finish()
+        if node.live is not None:
+            node.live.update(final=True)
+    except SlamBenchError as exc:  # an unreadable --reference
+        print(f"recorder: error: {exc}", file=sys.stderr)
+        return 2
     finally:
         lifecycle.shutdown(node)
-    return 0
+    return run_final_evaluation(args, "recorder") if args.evaluate else 0
 
 
 if __name__ == "__main__":

@@ -20,7 +20,10 @@ scans before subscribing, so JIT compilation is not counted in the first scan's 
 wait_for_pose_subscribers (0; the harness sets 2: subscribe to /scan only once that many
 readers of the pose are matched, so no pose is lost), publish_map_to_odom (false: where the
 core offers `map_to_odom()` and tf2_msgs exists, also publish map -> odom on /tf after every
-scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time. A core may also offer
+scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time (accepted, then turned off:
+the built-ins take their time from the scan stamps, and the final map's stamp from the player's
+last clock in its "finished" status, so they do not subscribe to /clock: one message per scan
+fewer for the player to send and for them to handle). A core may also offer
 `finish()` (run when the player announces the end, before the final map: a graph SLAM's final
 optimisation), `final_trajectory()` (after finish(): one pose per processed scan, in the order
 processed, as the core sees them at the end; published once as a nav_msgs/Path, reliable and
@@ -46,6 +49,7 @@ from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import LaserScan as LaserScanMsg
 from std_msgs.msg import String
 
@@ -146,6 +150,9 @@ class SlamNode(Node):
         self, node_name: str, core_factory: Callable[[dict], SlamCore], defaults: dict[str, Any]
     ) -> None:
         super().__init__(node_name)
+        # No /clock subscription (see the module docstring): time comes from the stamps.
+        self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
+        self.final_clock = 0.0  # the player's last clock, from its "finished" status
         merged = {**COMMON_DEFAULTS, **defaults}
         self.params: dict[str, Any] = {}
         for name, default in merged.items():
@@ -275,9 +282,12 @@ class SlamNode(Node):
 
     def _on_status(self, msg: String) -> None:
         try:
-            state = json.loads(msg.data).get("state")
+            status = json.loads(msg.data)
+            state = status.get("state")
         except (ValueError, AttributeError):
             return
+        if isinstance(status.get("last_clock"), (int, float)):
+            self.final_clock = float(status["last_clock"])
         if state == protocol.PlayerState.FINISHED and not self.finished:
             self.finished = True
             while self.pending:
@@ -334,7 +344,7 @@ class SlamNode(Node):
         grid = self.core.occupancy_grid()
         stamp = self.last_scan_stamp or 0.0
         if final:
-            stamp = max(stamp, self.get_clock().now().nanoseconds * 1e-9)
+            stamp = max(stamp, self.final_clock)
         self.map_pub.publish(grid_to_msg(grid, self.map_frame, stamp=stamp_to_msg(stamp)))
         self.last_map_stamp = self.last_scan_stamp
 

@@ -3,7 +3,9 @@ resources.json. `execute_run(spec)` is the single function every executor calls.
 
 Processes (each in its own process group, ROS_DOMAIN_ID = spec.domain_id, discovery on
 localhost, logs in logs/<name>.stdout.log / .stderr.log), started in this order:
-recorder, evaluator, SLAM, player (the player itself waits until the SLAM subscribes).
+recorder, SLAM, player (the player itself waits until the SLAM subscribes). The recorder is the
+evaluator too (recorder.py --evaluate): one process fewer per run, whose start-up (Python,
+rclpy, numpy, a DDS participant) cost about as much CPU as the evaluator's work.
 
 Outcomes (never raised; recorded in run.json and the RunResult):
 - the player never starts playing (SLAM never subscribes to /scan): failed, "startup timeout";
@@ -11,7 +13,7 @@ Outcomes (never raised; recorded in run.json and the RunResult):
 - no pose or map for stall_timeout_sim_s of sim time (the player sees it): timeout, "stalled";
 - wall_timeout_s exceeded: timeout; stop_event set: failed, "stopped";
 - the sequence ends: wait up to final_map_grace_s for a map stamped at or after the last scan,
-  then SIGINT recorder (it flushes), evaluator (it computes metrics.json), SLAM, in that order;
+  then SIGINT recorder (it flushes, then computes metrics.json), SLAM, in that order;
   ok if a trajectory, a final map and metrics.json exist, failed otherwise.
 Teardown always sends SIGINT, SIGTERM, SIGKILL to each group, kills whatever still carries the
 run's token (a daemon that left its group, subreaper.py) and removes the Fast DDS shared-memory
@@ -58,8 +60,8 @@ from slam_bench.results.atomic import write_json
 
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
-HARNESS_PROCESSES = ("player", "recorder", "evaluator")
-HARNESS_POSE_READERS = 2  # recorder, player (the evaluator follows the recorder's stream)
+HARNESS_PROCESSES = ("player", "recorder")  # the recorder process evaluates too
+HARNESS_POSE_READERS = 2  # recorder, player (the evaluator in the recorder uses its poses)
 RECORDER_FLUSH_S = 60.0
 EVALUATOR_S = 180.0
 
@@ -136,29 +138,20 @@ def _node(module: str) -> list[str]:
 
 
 def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str, list[str]]:
-    """argv of the four processes, in start order."""
+    """argv of the three processes, in start order."""
     alg, seq, lim = spec.algorithm, spec.sequence, spec.limits
     logs = run_dir / layout.LOGS_DIR
     # The harness nodes need no sim time (they read stamps from the messages): without it they
     # do not subscribe to /clock, which the player publishes once per event.
     topics = ["--pose-topic", alg.pose_topic, "--pose-type", alg.pose_type,
               "--map-topic", alg.map_topic]
-    # The evaluator's live ATE reads the poses the recorder streams rather than subscribing to
-    # them: one pose subscriber fewer, ~0.5 ms of CPU less per scan.
-    evaluator = [
-        *_node("evaluator"),
-        "--output-dir",
-        str(run_dir),
-        *topics,
-        "--params",
-        json.dumps(spec.metric_parameters),
-        "--poses-from",
-        str(logs / RECORDER_PARTIAL_TRAJECTORY),
-    ]
+    # The recorder is the evaluator too (--evaluate): the live metrics use the poses and maps
+    # it receives, and it writes metrics.json once its files are flushed.
+    evaluation = ["--evaluate", "--params", json.dumps(spec.metric_parameters)]
     if seq.reference:
-        evaluator += ["--reference", str(seq.reference)]
+        evaluation += ["--reference", str(seq.reference)]
     if seq.relations:
-        evaluator += ["--relations", str(seq.relations)]
+        evaluation += ["--relations", str(seq.relations)]
     slam = list(alg.command) + ["--ros-args", "--params-file", str(params_path)]
     for src, dst in alg.remappings.items():
         slam += ["-r", f"{src}:={dst}"]
@@ -182,7 +175,7 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
         "--linger",
         repr(float(lim.final_map_grace_s)),
         "--wait-ready",
-        "recorder,evaluator",
+        "recorder",
         "--stats-out",
         str(logs / PLAYER_STATS),
     ]
@@ -191,8 +184,7 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     return {
         "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics,
                      "--final-trajectory-topic", alg.final_trajectory_topic,
-                     "--map-budget-bytes", str(int(spec.map_budget_bytes))],
-        "evaluator": evaluator,
+                     "--map-budget-bytes", str(int(spec.map_budget_bytes)), *evaluation],
         "slam": slam,
         "player": player,
     }
@@ -294,8 +286,7 @@ class _Supervisor:
         params_path = write_params_file(self.logs / PARAMS_FILE, params)
         cmds = build_commands(spec, self.run_dir, params_path)
         env = _child_env(spec, self.logs, self.token)
-        for name in ("recorder", "evaluator"):
-            self._start(name, cmds[name], env)
+        self._start("recorder", cmds["recorder"], env)
         self._start("slam", cmds["slam"], env)
         self.timings["slam_started_s"] = round(self.elapsed(), 3)
         self._start("player", cmds["player"], env)
@@ -321,7 +312,7 @@ class _Supervisor:
             code = self.procs["player"].poll()
             if code is not None:
                 return self._player_ended(code, self.player_stats() or {})
-            if self._check_crashes(("slam", "recorder", "evaluator")):
+            if self._check_crashes(("slam", "recorder")):
                 return False
             if not started and self.elapsed() > backstop:
                 self.outcome.fail(
@@ -373,19 +364,19 @@ class _Supervisor:
         self.timings["final_map_s"] = None  # none arrived: the last map published is used
 
     def teardown(self) -> None:
-        """Player, recorder (flush), evaluator (metrics), SLAM; then anything left."""
+        """Player, recorder (flush, then metrics), SLAM; then anything left."""
         quick = self.stop_event is not None and self.stop_event.is_set()
         t = time.monotonic()
         own = {p.pid for p in self.procs.values()}  # reaped by ManagedProcess itself
         others = [pid for pid in carriers(self.token) if pid not in own]
-        waits = {"player": 5.0, "recorder": RECORDER_FLUSH_S,
-                 "evaluator": 10.0 if quick else EVALUATOR_S, "slam": 5.0}
-        for name in ("player", "recorder", "evaluator", "slam"):
+        # the recorder flushes its files, then evaluates them (a quick stop, or no map to
+        # evaluate, fails the evaluation fast)
+        evaluation = 10.0 if quick else EVALUATOR_S
+        waits = {"player": 5.0, "recorder": RECORDER_FLUSH_S + evaluation, "slam": 5.0}
+        for name in ("player", "recorder", "slam"):
             proc = self.procs.get(name)
             if proc is None:
                 continue
-            if name == "evaluator" and not (self.run_dir / layout.FINAL_MAP_YAML).is_file():
-                waits[name] = 10.0
             proc.stop(int_wait_s=waits[name])
             self._stop_sampler(name)
         for proc in self.procs.values():
@@ -422,7 +413,7 @@ class _Supervisor:
                 f"the SLAM published no map on {self.spec.algorithm.map_topic}",
             )
         elif not (self.run_dir / layout.METRICS_JSON).is_file():
-            ev = self.procs.get("evaluator")
+            ev = self.procs.get("recorder")  # the evaluator runs in the recorder's process
             tail = ev.stderr_tail() if ev else ""
             self.outcome.fail(
                 layout.STATUS_FAILED, "evaluation failed" + (f": {tail}" if tail else "")
@@ -463,7 +454,7 @@ class _Supervisor:
             "harness_cpu_by_process": harness,
             "harness_peak_rss_by_process": {
                 n: self.sampled.get(n, {}).get("peak_rss_bytes")
-                for n in ("player", "recorder", "evaluator") if n in self.procs
+                for n in HARNESS_PROCESSES if n in self.procs
             },
             "harness_cpu_during_playback_by_process": self._playback_cpu(),
             "harness_cpu_fraction_of_slam": (
