@@ -29,6 +29,7 @@ __all__ = [
     "PLAYER_STATUS_TOPIC",
     "POSE_TYPES",
     "RECORDER_PARTIAL_TRAJECTORY",
+    "PLAYER_POSE_STREAM",
     "RECORDER_STATE",
     "TF_POSE_TYPE",
     "TRAJECTORY_METRICS",
@@ -111,7 +112,8 @@ def ready_topic(node: str) -> str:
 # read by orchestration/run.py).
 PLAYER_STATS = "player.stats.json"
 RECORDER_STATE = "recorder.state.json"
-RECORDER_PARTIAL_TRAJECTORY = "recorder.trajectory.partial.tum"
+RECORDER_PARTIAL_TRAJECTORY = "recorder.trajectory.partial.tum"  # a recorder subscribing itself
+PLAYER_POSE_STREAM = "player.poses.partial.tum"  # a benchmark run's: the recorder reads it
 
 # Metric names: the config's `metrics:` sections, the evaluator's parameters, metrics.json keys.
 MAP_METRICS = ("occupied_proportion", "corners", "enclosed_areas")

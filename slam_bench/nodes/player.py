@@ -29,6 +29,10 @@
 - One thread: the player handles what arrives (answers, maps, ready) while it waits, in its
   own thread (pump()), instead of a spinner thread handing each pose over through a lock:
   a thread switch per scan cost more CPU than the pose itself.
+- --poses-out FILE: every pose received (pose_sources.py, any pose type) as a TUM line, in
+  arrival order, flushed every 0.25 s and at the end (with "tf", the last pose at exit). In a
+  benchmark run the player is the only reader of the SLAM's poses: the recorder reads this file
+  (--poses-from) instead of subscribing, one pose delivery per scan fewer.
 - Stall: no pose or map for --stall-timeout-sim seconds of sim time (or, in lockstep, of wall
   time) ends the playback with state "stalled".
 - Progress: every second while playing, the status topic gets {state, scans_published,
@@ -62,7 +66,9 @@ from std_msgs.msg import Int64, String
 
 from slam_bench import protocol
 from slam_bench.core import wire
+from slam_bench.core.geometry import yaw_to_quaternion
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
+from slam_bench.datasets.tum import ns_stamp_text, tum_line
 from slam_bench.errors import SlamBenchError
 from slam_bench.nodes import cdr, lifecycle, qos
 from slam_bench.nodes.cdr import header_stamp_ns
@@ -75,6 +81,7 @@ from slam_bench.protocol import PlayerExit, PlayerState
 from slam_bench.results.atomic import write_json
 
 CLOCK_MIN_STEP_S = 0.025
+STREAM_FLUSH_S = 0.25  # wall s between flushes of the pose stream (a killed run keeps it)
 PROGRESS_PERIOD_S = 1.0  # wall s between status messages and progress writes while playing
 MAP_STORE_WAIT_S = 3.0
 
@@ -137,6 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="after the end, keep /clock advancing this many wall s (or until SIGINT)",
     )
     p.add_argument("--stats-out", default=None, help="JSON file for the playback statistics")
+    p.add_argument("--poses-out", default=None,
+                   help="stream every pose received to this TUM file (the recorder reads it)")
     return p
 
 
@@ -158,11 +167,18 @@ class PlayerNode(Node):
                 TFMessage, protocol.Topics.TF_STATIC, qos.latched_qos()
             )
         self.tf_answers = args.pose_type == protocol.TF_POSE_TYPE
+        # The poses, streamed for the recorder (--poses-out): the player receives every pose
+        # anyway, and a second subscriber (the recorder's) cost ~0.2 ms of CPU per scan.
+        self.stream = open(args.poses_out, "w", encoding="utf-8") if args.poses_out else None
+        self.poses_written = 0
+        self.poses_streamed = 0  # of them, flushed to the file
+        self.stream_flushed = time.monotonic()
         self.poses = PoseSource(
             self,
             args.pose_type,
             args.pose_topic,
             on_answer=self._on_answer,
+            on_pose=self._on_pose if self.stream is not None else None,
             frames=frames_from_args(args),
         )
         self.map_sub = self.create_subscription(
@@ -227,6 +243,28 @@ class PlayerNode(Node):
         self.max_pose_ns_since_publish = max(self.max_pose_ns_since_publish, ns)
         self.poses_received += 1
         self._activity()
+
+    def _on_pose(self, ns: int, p: Pose2D) -> None:
+        assert self.stream is not None, "on_pose is only set with a stream"
+        qz, qw = yaw_to_quaternion(float(p.yaw))
+        self.stream.write(tum_line(ns_stamp_text(ns), p.x, p.y, qz, qw))
+        self.poses_written += 1
+        if time.monotonic() - self.stream_flushed >= STREAM_FLUSH_S:
+            self.flush_stream()
+
+    def flush_stream(self) -> None:
+        """What was written reaches the file (the recorder reads complete lines only)."""
+        if self.stream is not None and not self.stream.closed:
+            self.stream.flush()
+            self.poses_streamed = self.poses_written
+            self.stream_flushed = time.monotonic()
+
+    def close_stream(self) -> None:
+        """The end: with pose type "tf", the last map->odom pose is final only now."""
+        if self.stream is not None and not self.stream.closed:
+            self.poses.flush()
+            self.flush_stream()
+            self.stream.close()
 
     def _on_ready(self, name: str, _msg: String) -> None:
         self.ready.add(name)
@@ -531,6 +569,8 @@ class Playback:
             "scans_timed_out": self.scans_timed_out,
             "clock_messages": n.clock_messages,
             "poses_received": poses,
+            # lines of --poses-out flushed (what the recorder must have read for the end)
+            "poses_streamed": n.poses_streamed,
             "maps_received": maps,
             "sequence_duration_s": duration,
             "playback_wall_s": wall,
@@ -564,10 +604,12 @@ class Playback:
         }
 
     def _write_progress(self) -> None:
+        self.node.flush_stream()
         if self.args.stats_out:  # not durable: rewritten every second, replaced at the end
             write_json(Path(self.args.stats_out), self.progress(), durable=False)
 
     def finish(self) -> None:
+        self.node.flush_stream()
         self._write_stats()
         self.node.publish_status(self.summary())
 
@@ -579,6 +621,7 @@ class Playback:
         while not self.stop.is_set() and time.monotonic() < end:
             n.advance_clock(base + (time.monotonic() - t0))
             n.pump_until(min(end, time.monotonic() + 0.1), self.stop)
+            n.flush_stream()  # poses that still come (rate mode, a SLAM's late answers)
 
 
 def _open(args: argparse.Namespace) -> Any:
@@ -624,6 +667,7 @@ def main(argv: list[str] | None = None) -> int:
         code = PlayerExit.INPUT
     finally:
         stop.set()
+        node.close_stream()
         node.spinner.shutdown(timeout_sec=0.5)
         lifecycle.shutdown(node)
     return code

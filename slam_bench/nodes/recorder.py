@@ -10,6 +10,9 @@
 - every pose (pose_sources.py: a pose message, or map->odom TF composed with the player's
   odom->base_link) -> a line streamed to logs/recorder.trajectory.partial.tum (flushed every
   0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
+  with --poses-from FILE (a benchmark run: the player's --poses-out stream) the poses are read
+  from that file every 0.25 s instead of subscribed to: the player receives them anyway, and
+  each more subscriber of the pose output cost ~0.2 ms of CPU per scan here;
 - at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (up to
   --gif-max-frames updates on one canvas, downscaled as they arrived: map_evolution.py), then
   exit 0;
@@ -53,6 +56,7 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum import ns_stamp_text, tum_line, write_tum
+from slam_bench.datasets.tum_tail import TumTail
 from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.evaluator import (
@@ -90,6 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
     p.add_argument("--gif-frame-ms", type=int, default=120)
+    p.add_argument("--poses-from", default=None,
+                   help="the poses from this TUM file the player streams (its --poses-out) "
+                        "instead of subscribing to the pose output")
     p.add_argument("--evaluate", action="store_true",
                    help="also be the evaluator: live metrics, and metrics.json at the end")
     add_evaluation_args(p)
@@ -103,21 +110,27 @@ class RecorderNode(Node):
         self.dir = Path(args.output_dir)
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
-        self.stream = open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
+        # --poses-from: the poses come from the player's stream (TumTail), not a subscription
+        self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
+        self.stream = (None if self.tail is not None else
+                       open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8"))
         self.maps_log = open(self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w",
                              encoding="utf-8")
         self.maps_log.write("index\tstamp\twidth\theight\tbytes\n")
-        self.stamps: list[float] = []
-        self.xy: list[tuple[float, float]] = []
-        self.yaw: list[float] = []
+        self.stamps: list[float] = self.tail.stamps if self.tail is not None else []
+        self.xy: list[tuple[float, float]] = self.tail.xy if self.tail is not None else []
+        self.yaw: list[float] = self.tail.yaw if self.tail is not None else []
         self.evolution = MapEvolution(args.gif_max_px, args.gif_max_frames, args.gif_frame_ms)
         self.budget = MapBudget(args.map_budget_bytes)
         self.last_map_stamp: float | None = None
         self.last_grid: OccupancyGrid | None = None
         self.map_write_s = 0.0
-        self.poses = PoseSource(self, args.pose_type, args.pose_topic, on_pose=self._on_pose,
-                                frames=frames_from_args(args))
-        self.ready = ReadyAnnouncer(self, "recorder", self.poses.matched)
+        self.poses: PoseSource | None = None
+        if self.tail is None:
+            self.poses = PoseSource(self, args.pose_type, args.pose_topic,
+                                    on_pose=self._on_pose, frames=frames_from_args(args))
+        self.ready = ReadyAnnouncer(
+            self, "recorder", self.poses.matched if self.poses is not None else lambda: True)
         self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5))
         self.final: list[tuple[int, Pose2D]] | None = None  # the SLAM's final trajectory
         self.finals_received = 0
@@ -133,15 +146,25 @@ class RecorderNode(Node):
         self.live = (LiveMetrics(self, args, self.stamps, self.xy, self.yaw)
                      if args.evaluate else None)
 
+    def poses_received(self) -> int:
+        """Pose messages (or map->odom transforms) received; with --poses-from, poses read."""
+        return self.poses.received if self.poses is not None else len(self.stamps)
+
     def progress(self) -> int:
-        return self.poses.received + self.budget.received + self.finals_received
+        if self.tail is not None:
+            self.tail.poll()
+        return self.poses_received() + self.budget.received + self.finals_received
 
     def _counts(self) -> tuple[int, ...]:
-        return (self.poses.received, len(self.stamps), self.budget.received, self.finals_received)
+        return (self.poses_received(), len(self.stamps), self.budget.received,
+                self.finals_received)
 
     def _on_tick(self) -> None:
+        if self.tail is not None:
+            self.tail.poll()
         if self._state_written != self._counts():
-            self.stream.flush()
+            if self.stream is not None:
+                self.stream.flush()
             self.write_state(done=False)
 
     def _on_pose(self, ns: int, p: Pose2D) -> None:
@@ -150,6 +173,7 @@ class RecorderNode(Node):
         self.xy.append((p.x, p.y))
         self.yaw.append(p.yaw)
         qz, qw = yaw_to_quaternion(float(p.yaw))
+        assert self.stream is not None, "own poses are streamed"
         self.stream.write(tum_line(ns_stamp_text(ns), p.x, p.y, qz, qw))
 
     def _on_final(self, msg: PathMsg) -> None:
@@ -196,7 +220,7 @@ class RecorderNode(Node):
                 "last_map_stamp": self.last_map_stamp,
                 # pose messages (or map->odom transforms) received, comparable with the player's
                 # poses_received; trajectory_poses: what trajectory.tum holds so far
-                "poses": self.poses.received,
+                "poses": self.poses_received(),
                 "trajectory_poses": len(self.stamps),
                 "last_pose_stamp": self.stamps[-1] if self.stamps else None,
                 "map_write_s": round(self.map_write_s, 3),
@@ -211,8 +235,12 @@ class RecorderNode(Node):
         """Flush everything: trajectory.tum, the final map, the GIF, the state file."""
         from slam_bench.metrics.maps import write_map
 
-        self.poses.flush()  # "tf": the last map->odom stamp is final now
-        self.stream.close()
+        if self.poses is not None:
+            self.poses.flush()  # "tf": the last map->odom stamp is final now
+        if self.tail is not None:
+            self.tail.poll()  # the player has ended: its stream is complete
+        if self.stream is not None:
+            self.stream.close()
         self.maps_log.close()
         if self.stamps:
             write_tum(

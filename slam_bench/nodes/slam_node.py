@@ -17,7 +17,7 @@ laser), map_publish_period_s (2.0), scan_topic (/scan), odom_topic (/odom), pose
 no odometry has arrived for this long, wall time, a scan waiting for the odometry after its
 stamp is processed with the odometry available), warmup (true: run a throw-away core on fake
 scans before subscribing, so JIT compilation is not counted in the first scan's latency),
-wait_for_pose_subscribers (0; the harness sets 2: subscribe to /scan only once that many
+wait_for_pose_subscribers (0; the harness sets 1: subscribe to /scan only once that many
 readers of the pose are matched, so no pose is lost), publish_map_to_odom (false: where the
 core offers `map_to_odom()` and tf2_msgs exists, also publish map -> odom on /tf after every
 scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time (accepted, then turned off:
@@ -210,7 +210,7 @@ class SlamNode(Node):
 
     def _wait_for_pose_subscribers(self, n: int, timeout_s: float = 10.0) -> None:
         """Only subscribe to /scan (which starts the player) once the pose publisher has
-        matched `n` subscriptions (the recorder's, the evaluator's, the player's): a reliable
+        matched `n` subscriptions (in a benchmark run the player's, the one reader): a reliable
         volatile publisher drops what it sends before a reader is matched on its side."""
         deadline = time.monotonic() + timeout_s
         while self.pose_pub.get_subscription_count() < n and time.monotonic() < deadline:

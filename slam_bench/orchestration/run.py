@@ -49,6 +49,7 @@ from slam_bench.orchestration.subreaper import (
     supervisor_id,
 )
 from slam_bench.protocol import (
+    PLAYER_POSE_STREAM,
     PLAYER_STATS,
     RECORDER_PARTIAL_TRAJECTORY,
     RECORDER_STATE,
@@ -61,7 +62,9 @@ from slam_bench.results.atomic import write_json
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
 HARNESS_PROCESSES = ("player", "recorder")  # the recorder process evaluates too
-HARNESS_POSE_READERS = 2  # recorder, player (the evaluator in the recorder uses its poses)
+# The player is the one reader of the SLAM's poses: it streams them to a file the recorder
+# (and the evaluator in it) reads, as each more subscriber cost ~0.2 ms of CPU per scan here.
+HARNESS_POSE_READERS = 1
 RECORDER_FLUSH_S = 60.0
 EVALUATOR_S = 180.0
 
@@ -178,13 +181,16 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
         "recorder",
         "--stats-out",
         str(logs / PLAYER_STATS),
+        "--poses-out",
+        str(logs / PLAYER_POSE_STREAM),
     ]
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
     return {
         "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics,
                      "--final-trajectory-topic", alg.final_trajectory_topic,
-                     "--map-budget-bytes", str(int(spec.map_budget_bytes)), *evaluation],
+                     "--map-budget-bytes", str(int(spec.map_budget_bytes)),
+                     "--poses-from", str(logs / PLAYER_POSE_STREAM), *evaluation],
         "slam": slam,
         "player": player,
     }
@@ -195,7 +201,7 @@ def _clear_previous(run_dir: Path) -> None:
     for name in _RESULT_FILES:
         (run_dir / name).unlink(missing_ok=True)
     shutil.rmtree(run_dir / layout.MAPS_DIR, ignore_errors=True)
-    for name in (PLAYER_STATS, RECORDER_STATE, RECORDER_PARTIAL_TRAJECTORY):
+    for name in (PLAYER_STATS, RECORDER_STATE, RECORDER_PARTIAL_TRAJECTORY, PLAYER_POSE_STREAM):
         (run_dir / layout.LOGS_DIR / name).unlink(missing_ok=True)
 
 
@@ -345,10 +351,11 @@ class _Supervisor:
 
     def wait_final_map(self) -> None:
         """Up to final_map_grace_s for a map stamped at or after the last scan played, and for
-        the recorder to have every pose the player saw."""
+        the recorder to have every pose the player saw (read from the player's stream: as many
+        as the player had flushed when it finished)."""
         stats = self.player_stats() or {}
         last = stats.get("last_stamp")
-        poses = int(stats.get("poses_received") or 0)
+        poses = int(stats.get("poses_streamed", stats.get("poses_received")) or 0)
         deadline = time.monotonic() + self.spec.limits.final_map_grace_s
         while time.monotonic() < deadline:
             if self._check_limits() or self._check_crashes(("slam",)):
@@ -398,9 +405,10 @@ class _Supervisor:
     def check_outputs(self) -> None:
         """Promote the streamed trajectory if the recorder could not flush; judge the files."""
         traj = self.run_dir / layout.TRAJECTORY
-        partial = self.logs / RECORDER_PARTIAL_TRAJECTORY
-        if not traj.is_file() and partial.is_file() and partial.stat().st_size > 0:
-            shutil.copyfile(partial, traj)
+        for name in (PLAYER_POSE_STREAM, RECORDER_PARTIAL_TRAJECTORY):
+            partial = self.logs / name
+            if not traj.is_file() and partial.is_file() and partial.stat().st_size > 0:
+                shutil.copyfile(partial, traj)
         if self.outcome.failed:
             return
         if not traj.is_file() or traj.stat().st_size == 0:
