@@ -150,7 +150,7 @@ def test_children_bind_loopback_only(daemon_benchmark: dict) -> None:
     udp = b["watcher"].udp
     names = b["watcher"].names
     bound = {pid: addrs for pid, addrs in udp.items() if addrs}
-    assert len(bound) >= 4, (bound, names)  # every DDS participant of the run was seen
+    assert len(bound) >= 3, (bound, names)  # every DDS participant: player, recorder, SLAM
     wide = {names[pid]: addrs for pid, addrs in bound.items() if addrs != {"127.0.0.1"}}
     assert wide == {}, wide
 
