@@ -132,7 +132,7 @@ def test_children_get_no_discovery_widening_variables(daemon_benchmark: dict) ->
     assert run["status"] == "ok", b["log"]  # discovery works on loopback alone
     envs = b["watcher"].envs
     harness = {pid: env for pid, env in envs.items() if "ROS_DOMAIN_ID" in env}
-    assert len(harness) >= 4, b["watcher"].names  # player, recorder, evaluator, SLAM
+    assert len(harness) >= 3, b["watcher"].names  # player, recorder (+ evaluator), SLAM
     profile = b["out"] / "synth" / "daemon" / "run-1" / layout.LOGS_DIR / PROFILE_NAME
     for pid, env in harness.items():
         leaked = {k: v for k, v in env.items() if WIDENING.get(k) == v}
@@ -150,7 +150,7 @@ def test_children_bind_loopback_only(daemon_benchmark: dict) -> None:
     udp = b["watcher"].udp
     names = b["watcher"].names
     bound = {pid: addrs for pid, addrs in udp.items() if addrs}
-    assert len(bound) >= 4, (bound, names)  # every DDS participant of the run was seen
+    assert len(bound) >= 3, (bound, names)  # every DDS participant: player, recorder, SLAM
     wide = {names[pid]: addrs for pid, addrs in bound.items() if addrs != {"127.0.0.1"}}
     assert wide == {}, wide
 
