@@ -155,3 +155,70 @@ def test_plain_progress_during_a_real_orchestrate(tmp_path: Path,
     assert {t for _, t in played} == {scans}  # the total is the scans the run played
     assert all(p <= t for p, t in played)
     assert "\x1b" not in log
+
+
+class _Terminal(io.StringIO):
+    """A stream that says it is a terminal (what `auto` looks at)."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+class _Closed(io.StringIO):
+    def isatty(self) -> bool:
+        raise ValueError("I/O operation on closed file")
+
+
+class _Bare:
+    """An output object without isatty at all."""
+
+    def write(self, text: str) -> int:
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_auto_mode_falls_back_to_plain_lines_off_a_terminal() -> None:
+    """No terminal (a pipe, a CI log, a closed or bare stream): plain lines, at the plain
+    period; a terminal: the rich display, at the terminal period."""
+    from slam_bench.orchestration.progress import PLAIN_PERIOD_S, TTY_PERIOD_S
+
+    for out in (io.StringIO(), _Closed(), _Bare()):
+        live = LiveProgress(out, total_runs=1)  # type: ignore[arg-type]
+        assert not live.tty and live.period_s == PLAIN_PERIOD_S, type(out)
+    live = LiveProgress(_Terminal(), total_runs=1)
+    assert live.tty and live.period_s == TTY_PERIOD_S
+
+
+def test_progress_option_plain_forces_the_fallback_even_on_a_terminal() -> None:
+    from slam_bench.errors import ConfigError
+    from slam_bench.orchestration.orchestrate import ProgressOptions
+
+    plain = ProgressOptions("plain", None).display(_Terminal(), 3)
+    assert plain is not None and not plain.tty
+    auto = ProgressOptions("auto", None).display(_Terminal(), 3)
+    assert auto is not None and auto.tty
+    assert ProgressOptions("off", None).display(_Terminal(), 3) is None
+    with pytest.raises(ConfigError, match="progress: 'fancy' is not one of auto, plain, off"):
+        ProgressOptions("fancy", None)
+
+
+def test_plain_fallback_on_a_terminal_writes_no_escape_codes(tmp_path: Path) -> None:
+    """--progress plain on a terminal: the same plain lines as on a pipe."""
+    from slam_bench.orchestration.orchestrate import ProgressOptions
+
+    out = _Terminal()
+    _stats(tmp_path / "a", state="playing", scans_published=3, sequence_time_s=0.1,
+           playback_wall_s=0.2, real_time_factor=0.5)
+    live = ProgressOptions("plain", 0.05).display(out, 1)
+    assert live is not None
+    with live:
+        live.run_started("s/a/run-1", tmp_path / "a", 6, 0.2)
+        for _ in range(100):
+            if "[progress]" in out.getvalue():
+                break
+            time.sleep(0.05)
+    progress = [ln for ln in out.getvalue().splitlines() if ln.startswith("[progress]")]
+    assert progress and all(PLAIN.match(ln) for ln in progress)
+    assert "\x1b" not in out.getvalue()
