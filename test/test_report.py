@@ -312,3 +312,30 @@ def test_cli_rebuilds_and_drops_stale_pages(tmp_path, capsys):
     assert not stale.exists()
     assert not (root / "report" / "runs" / fx.SEQ_REF / "hector_slam").exists()
     assert not list(root.glob(".report-*"))
+
+
+def test_map_storage_note_says_how_maps_were_kept(tmp_path):
+    """The run page's map storage note (run.json recorder.map_storage): all kept, thinned to the
+    budget, the first and last alone over it, and a run.json from before the budget."""
+    from slam_bench.report.loading import RunRecord
+    from slam_bench.report.run_page import map_storage_note
+
+    maps = tmp_path / layout.MAPS_DIR
+    maps.mkdir()
+    for i in (0, 4, 9):
+        (maps / f"map_{i:04d}.yaml").write_text("image: x.png\n")
+
+    def note(storage):
+        run_json = None if storage is None else {"recorder": {"map_storage": storage}}
+        return map_storage_note(RunRecord("s", "a", 1, layout.STATUS_OK, None, tmp_path, {},
+                                          {}, 1.0, run_json=run_json))
+
+    full = {"budget_bytes": 200_000_000, "received": 3, "kept": 3, "stride": 1,
+            "bytes": 10, "thinned": False, "over_budget": False}
+    assert note(full) == "3 of 3 map updates kept in maps/."
+    thinned = {**full, "received": 10, "stride": 4, "thinned": True, "budget_bytes": 1_500_000}
+    assert note(thinned) == ("3 of 10 map updates kept in maps/, thinned evenly to one update "
+                             "in 4 (and the last) to stay within the run's map budget of 1.5 MB.")
+    over = {**thinned, "kept": 2, "stride": 8, "over_budget": True}
+    assert note(over).endswith("MB; the first and the last alone exceed the budget.")
+    assert note(None) == "3 map updates recorded in maps/."  # no map_storage: count the files
