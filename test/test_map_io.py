@@ -167,3 +167,42 @@ def test_write_2000_squared_is_one_plain_pgm(tmp_path: Path) -> None:
     grid = _grid(rng.integers(-1, 101, size=(2000, 2000)))
     write_map(grid, tmp_path / "big.yaml", extra={"stamp": 1.0})
     assert (tmp_path / "big.pgm").stat().st_size == 4_000_000 + len(b"P5\n2000 2000\n255\n")
+
+
+def test_flipped_lut_is_the_lookup_of_the_flipped_rows_for_any_slice() -> None:
+    """OpenCV's flip + LUT (render.flipped_lut, what write_map and map_image use) is exactly
+    numpy's lut[data[::-1]] on a whole grid, a column/row slice (strided rows), one row, one
+    column and an empty grid."""
+    from slam_bench.metrics.maps.render import flipped_lut
+
+    rng = np.random.default_rng(3)
+    data = rng.integers(-128, 128, size=(61, 47)).astype(np.int8)
+    lut = rng.integers(0, 256, size=256).astype(np.uint8)
+    for part in (data, data[5:40, 3:30], data[::2, 1:], data[7:8], data[:, 9:10], data[:0],
+                 data[:, :0]):
+        got = flipped_lut(part, lut)
+        assert got.dtype == np.uint8 and got.shape == part.shape
+        np.testing.assert_array_equal(got, lut[part[::-1].view(np.uint8)])
+
+
+def test_png_of_a_map_has_no_row_filter_and_reads_back(tmp_path: Path) -> None:
+    """maps/ PNGs are written unfiltered (filter type 0 on every row: libpng's adaptive choice
+    cost 4x the CPU on SLAM maps), and stay lossless."""
+    import zlib
+
+    values = np.full((40, 70), -1)
+    values[5:30, 10:60] = 0
+    values[5, 10:60] = 100
+    values[20, 15:18] = 37
+    grid = _grid(values)
+    write_map(grid, tmp_path / "m.yaml", mode="scale", image_format="png")
+    raw = (tmp_path / "m.png").read_bytes()
+    chunks, at = [], 8
+    while at < len(raw):  # PNG chunks: length, type, data, CRC
+        length = int.from_bytes(raw[at:at + 4], "big")
+        chunks.append((raw[at + 4:at + 8], raw[at + 8:at + 8 + length]))
+        at += 12 + length
+    pixels = zlib.decompress(b"".join(d for t, d in chunks if t == b"IDAT"))
+    rows = [pixels[r * 71] for r in range(40)]  # each row: its filter byte, then 70 pixels
+    assert rows == [0] * 40
+    np.testing.assert_array_equal(load_map(tmp_path / "m.yaml").data, grid.data)

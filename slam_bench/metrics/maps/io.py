@@ -26,6 +26,7 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.safe_yaml import load_yaml
 from slam_bench.errors import InputError
 from slam_bench.metrics.maps.pgm import encode_pgm, read_pgm
+from slam_bench.metrics.maps.render import flipped_lut
 from slam_bench.results.atomic import write_bytes, write_text
 
 OCCUPIED_THRESH = 0.65
@@ -237,7 +238,7 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinar
     if data.ndim != 2 or data.dtype != np.int8:
         raise ValueError(f"write_map: grid.data must be a 2-D int8 array, got {data.dtype}")
     image_path = yaml_path.with_suffix(f".{image_format}")
-    img = _LUTS[mode][data[::-1].view(np.uint8)]
+    img = flipped_lut(data, _LUTS[mode])
     write_bytes(image_path, encode_pgm(img) if image_format == "pgm" else encode_png(img))
     meta: dict[str, Any] = {
         "image": image_path.name,
@@ -260,14 +261,19 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinar
 
 
 def encode_png(img: np.ndarray) -> bytes:
-    """8-bit greyscale PNG of a 2-D uint8 image (lossless). Compression level 1 with the RLE
-    strategy: an occupancy grid is long runs of a few values, which RLE deflate packs smaller
-    than the default strategy does at level 1, 3 or 6, in the same CPU time (the large floor
-    plan, 4212 x 3239: 37 kB against 100 kB at level 1 and 43 kB at level 6, 70 ms)."""
+    """8-bit greyscale PNG of a 2-D uint8 image (lossless). Compression level 1, the RLE
+    strategy and no row filter: an occupancy grid is long runs of a few values, which RLE
+    deflate packs smaller than the default strategy does at level 1, 3 or 6 in the same time;
+    and libpng's adaptive filter choice (OpenCV's default) tries five filters on every row,
+    which on the maps a SLAM publishes cost 4x the CPU for files as large or larger (the large
+    floor run's maps/, 400 x 2,735 to 4,871 x 4,008: 3-58 ms against 12-228 ms, 241 kB against
+    265 kB for the largest). A clean binary plan (rows that repeat) would pack ~4x smaller
+    with the filters, but maps/ holds what a SLAM published, not plans."""
     if img.ndim != 2 or img.dtype != np.uint8:
         raise ValueError("encode_png needs a 2-D uint8 array")
     ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, PNG_LEVEL,
-                                         cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE])
+                                         cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE,
+                                         cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE])
     if not ok:
         raise ValueError("encode_png: OpenCV could not encode the image")
     return buf.tobytes()
