@@ -32,9 +32,13 @@ def map_image(grid: OccupancyGrid, unknown_white: bool = True) -> np.ndarray:
 
 def flipped_lut(data: np.ndarray, lut: np.ndarray) -> np.ndarray:
     """lut[cell] for every cell of a 2-D int8 grid (indexed by its uint8 view), rows flipped
-    (image order). OpenCV's flip and LUT: numpy's fancy indexing of a reversed view took ~100 ms
-    of CPU on a 4,871 x 4,008 map, once per map update in the recorder; these take ~17 ms."""
+    (image order). OpenCV's LUT, then its flip in place: numpy's fancy indexing of a reversed
+    view took ~100 ms of CPU on a 4,871 x 4,008 map, once per map update in the recorder; this
+    takes ~20 ms, and, flipping in place, needs no more memory than the image itself (a flip
+    into a new array would hold a second copy of the map at the recorder's peak)."""
     cells = data.view(np.uint8)
     if cells.size == 0:
         return lut[cells[::-1]]
-    return cv2.LUT(cv2.flip(cells, 0), lut)
+    image = cv2.LUT(cells, lut)
+    cv2.flip(image, 0, image)
+    return image
