@@ -6,13 +6,15 @@ part of its length and whole (2,954 s, 2.1 km).
                                       [--short-s 1000] [--save FILE] [--before FILE]
 
 The short part still drives the whole outer ring (~700 m), so the map spans the building at
-both lengths: what differs is the number of scans, poses and map updates. Peak RSS is the
+both lengths; but odom_slam's map is the odometry's, and its drift keeps widening it (measured:
+19.5 M cells at 1,000 s, 22.4 M at 2,200 s), so the long run's map is larger. Peak RSS is the
 orchestrator's sampler's (every 0.5 s, the process and its children: resources.json
 harness_peak_rss_by_process: whatever harness processes the run had, so a build that merges
 the recorder and the evaluator is measured the same way). Target: the same peak within 20 % at
 both lengths, for every harness process but the player. The final map's size is printed beside
-each run: with odom_slam the odometry's drift keeps growing the map, and a map the recorder and
-the evaluator hold a few copies of is memory no harness can avoid.
+each run, and each peak per million map cells: the recorder and the evaluator hold a few copies
+of the map, memory no harness can avoid, so a peak that grows with the map, not with the scans,
+is still flat in what the run's length adds.
 
 `--save FILE` writes the figures as JSON; `--before FILE` (another build's --save) prints its
 figures beside today's.
@@ -74,7 +76,8 @@ def compare(short: dict[str, Any], long: dict[str, Any],
         if name != PLAYER:
             worst = max(worst, abs(growth))
         line = (f"{name:9s} peak RSS short {a / 1e6:7.1f} MB, long {b / 1e6:7.1f} MB "
-                f"({growth * 100:+.1f} %)")
+                f"({growth * 100:+.1f} %); per M map cells {a / short['map_cells']:.1f} / "
+                f"{b / long['map_cells']:.1f} MB")
         old = (before or {}).get("long", {}).get("peak_rss", {}).get(name)
         old_short = (before or {}).get("short", {}).get("peak_rss", {}).get(name)
         if old and old_short:
