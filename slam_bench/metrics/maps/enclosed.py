@@ -111,6 +111,39 @@ def _find(parent: np.ndarray, a: int) -> int:
 
 
 @njit(cache=True, nogil=True)
+def _union(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b: int,
+           min_area: int) -> int:
+    """Join the sets of a and b; the change in the count of closed sets of min_area cells."""
+    a = _find(parent, a)
+    b = _find(parent, b)
+    if a == b:
+        return 0
+    change = 0
+    if not is_open[a] and area[a] >= min_area:
+        change -= 1
+    if not is_open[b] and area[b] >= min_area:
+        change -= 1
+    if area[a] < area[b]:
+        a, b = b, a
+    parent[b] = a
+    area[a] += area[b]
+    is_open[a] = is_open[a] or is_open[b]
+    if not is_open[a] and area[a] >= min_area:
+        change += 1
+    return change
+
+
+@njit(cache=True, nogil=True)
+def _add_cell(area: np.ndarray, is_open: np.ndarray, node: int, y: int, x: int, h: int, w: int,
+              min_area: int) -> int:
+    """A free cell as a set of its own (open where it touches the image's edge); the change in
+    the count of closed sets of min_area cells."""
+    area[node] = 1
+    is_open[node] = y == 0 or x == 0 or y == h - 1 or x == w - 1
+    return 1 if not is_open[node] and min_area <= 1 else 0
+
+
+@njit(cache=True, nogil=True)
 def _sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np.ndarray,
            n_base: int, rows: np.ndarray, cols: np.ndarray, pct: np.ndarray,
            cutoffs: np.ndarray, min_area: int) -> np.ndarray:
@@ -130,31 +163,14 @@ def _sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np
         while i < rows.size and pct[i] < cutoffs[j]:
             y, x = rows[i], cols[i]
             node = n_base + i
-            area[node] = 1
-            is_open[node] = y == 0 or x == 0 or y == h - 1 or x == w - 1
-            if not is_open[node] and min_area <= 1:
-                closed += 1
+            closed += _add_cell(area, is_open, node, y, x, h, w, min_area)
             labels[y, x] = node
             for k in range(4):
                 yy = y + (1 if k == 0 else -1 if k == 1 else 0)
                 xx = x + (1 if k == 2 else -1 if k == 3 else 0)
                 if yy < 0 or yy >= h or xx < 0 or xx >= w or labels[yy, xx] == 0:
                     continue
-                a = _find(parent, node)
-                b = _find(parent, labels[yy, xx])
-                if a == b:
-                    continue
-                if not is_open[a] and area[a] >= min_area:
-                    closed -= 1
-                if not is_open[b] and area[b] >= min_area:
-                    closed -= 1
-                if area[a] < area[b]:
-                    a, b = b, a
-                parent[b] = a
-                area[a] += area[b]
-                is_open[a] = is_open[a] or is_open[b]
-                if not is_open[a] and area[a] >= min_area:
-                    closed += 1
+                closed += _union(parent, area, is_open, node, labels[yy, xx], min_area)
             i += 1
         out[j] = closed
     return out
@@ -200,29 +216,6 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
 
 
 @njit(cache=True, nogil=True)
-def _union(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b: int,
-           min_area: int) -> int:
-    """Join the sets of a and b; the change in the count of closed sets of min_area cells."""
-    a = _find(parent, a)
-    b = _find(parent, b)
-    if a == b:
-        return 0
-    change = 0
-    if not is_open[a] and area[a] >= min_area:
-        change -= 1
-    if not is_open[b] and area[b] >= min_area:
-        change -= 1
-    if area[a] < area[b]:
-        a, b = b, a
-    parent[b] = a
-    area[a] += area[b]
-    is_open[a] = is_open[a] or is_open[b]
-    if not is_open[a] and area[a] >= min_area:
-        change += 1
-    return change
-
-
-@njit(cache=True, nogil=True)
 def _sweep_graph(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, n_base: int,
                  pairs: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: int, w: int,
                  pct: np.ndarray, neighbours: np.ndarray, cutoffs: np.ndarray,
@@ -244,10 +237,7 @@ def _sweep_graph(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, n_ba
         while i < rows.size and pct[i] < cutoffs[j]:
             y, x = rows[i], cols[i]
             node = n_base + i
-            area[node] = 1
-            is_open[node] = y == 0 or x == 0 or y == h - 1 or x == w - 1
-            if not is_open[node] and min_area <= 1:
-                closed += 1
+            closed += _add_cell(area, is_open, node, y, x, h, w, min_area)
             added[i] = True
             for k in range(4):
                 v = neighbours[i, k]
