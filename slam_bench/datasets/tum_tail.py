@@ -1,8 +1,9 @@
-"""Follow a TUM trajectory file another process is appending to (the recorder's stream).
+"""Follow a TUM trajectory file another process is appending to (the player's pose stream).
 
-The evaluator's live ATE reads the poses this way in a benchmark run rather than subscribing to
-the SLAM's pose output itself: every subscriber of a topic pays ~0.5 ms of CPU per message in
-rclpy + Fast DDS here, once per scan, and the recorder already has every pose.
+In a benchmark run the recorder (which hosts the evaluator's live metrics) reads the SLAM's
+poses this way rather than subscribing to the pose output itself: the player receives every
+pose anyway, and each more subscriber of a topic costs ~0.2 ms of CPU per message in rclpy +
+Fast DDS here, once per scan.
 """
 from __future__ import annotations
 
