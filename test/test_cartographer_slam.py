@@ -23,6 +23,7 @@ from slam_bench.slam.cartographer.optimizer import Residuals, optimize
 from slam_bench.slam.cartographer.range_data import (
     adaptive_voxel_filter,
     range_data_from_scan,
+    voxel_filter,
 )
 from slam_bench.slam.cartographer.submaps import Submap
 
@@ -45,6 +46,17 @@ def submap() -> Submap:
 def scan_points(pose: tuple[float, float, float], n_min: int = 100, seed: int = 99) -> np.ndarray:
     rd = range_data_from_scan(simulate(pose, noise=0.01, seed=seed), 0.0, 30.0, 5.0, 0.025)
     return adaptive_voxel_filter(rd.returns, 0.9, n_min, 50.0)
+
+
+@pytest.mark.parametrize("size", [0.001, 0.025, 0.3, 0.9, 7.0])
+def test_voxel_filter_keeps_the_first_point_of_each_voxel(size: float) -> None:
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-30.0, 30.0, (1040, 2))
+    pts[600:] = pts[:440] + rng.uniform(-0.01, 0.01, (440, 2))  # many points share voxels
+    cells = [tuple(np.floor(p / size).astype(int)) for p in pts]
+    first = sorted({c: i for i, c in reversed(list(enumerate(cells)))}.values())
+    np.testing.assert_array_equal(voxel_filter(pts, size), pts[first])
+    assert len(voxel_filter(pts[:0], size)) == 0
 
 
 @pytest.mark.parametrize("depth", [1, 3, 4])

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from slam_bench.core.types import LaserScan
 from slam_bench.slam.scan_points import split_beams
@@ -29,9 +30,31 @@ def voxel_filter(points: np.ndarray, size: float) -> np.ndarray:
     beam order the ray caster likes)."""
     if len(points) == 0 or size <= 0.0:
         return points
-    keys = np.floor(points / size).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    return points[np.sort(first)]
+    return points[_first_in_each_voxel(np.ascontiguousarray(points, dtype=np.float64), size)]
+
+
+@njit(cache=True, nogil=True)
+def _first_in_each_voxel(points: np.ndarray, size: float) -> np.ndarray:  # pragma: no cover
+    """Indices, ascending, of the first point in each voxel. In numba, since the adaptive
+    filter calls this ~10 times per scan: np.unique on the voxel rows (axis=0) cost 0.6 ms a
+    call on a 1,040-beam scan, half of cartographer_slam's time per scan (cProfile)."""
+    n = points.shape[0]
+    cx = np.empty(n, dtype=np.int64)
+    cy = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cx[i] = np.int64(np.floor(points[i, 0] / size))
+        cy[i] = np.int64(np.floor(points[i, 1] / size))
+    cx -= cx.min()
+    cy -= cy.min()
+    # voxel (row-major index into the bounding box, exact) and point index in one int64, so
+    # one plain sort orders by voxel and, within a voxel, by scan order
+    keyed = (cx * (cy.max() + 1) + cy) * n + np.arange(n)
+    keyed.sort()
+    keep = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        if j == 0 or keyed[j] // n != keyed[j - 1] // n:
+            keep[keyed[j] % n] = True
+    return np.flatnonzero(keep)
 
 
 def adaptive_voxel_filter(points: np.ndarray, max_length: float, min_num_points: int,
