@@ -4,6 +4,7 @@ part of its length and whole (2,954 s, 2.1 km).
 
     python benchmarks/bench_memory.py [--output DIR] [--long-output DIR] [--sequence-dir DIR]
                                       [--short-s 1000] [--save FILE] [--before FILE]
+                                      [--exact-odometry]
 
 The short part still drives the whole outer ring (~700 m), so the map spans the building at
 both lengths; but odom_slam's map is the odometry's, and its drift keeps widening it (measured:
@@ -14,7 +15,10 @@ the recorder and the evaluator is measured the same way). Target: the same peak 
 both lengths, for every harness process but the player. The final map's size is printed beside
 each run, and each peak per million map cells: the recorder and the evaluator hold a few copies
 of the map, memory no harness can avoid, so a peak that grows with the map, not with the scans,
-is still flat in what the run's length adds.
+is still flat in what the run's length adds. `--exact-odometry` generates the floor with
+odometry free of error (scale, heading bias and noise all 0; its own --sequence-dir): odom_slam's
+map is then the floor itself at both lengths, so what is left of the growth is what the harness
+holds per scan, which is what this benchmark is after.
 
 `--save FILE` writes the figures as JSON; `--before FILE` (another build's --save) prints its
 figures beside today's.
@@ -105,6 +109,8 @@ def main() -> int:
     parser.add_argument("--before", type=Path,
                         help="figures another build saved (--save): printed beside today's")
     parser.add_argument("--label", default=None, help="what --save calls this build")
+    parser.add_argument("--exact-odometry", action="store_true",
+                        help="odometry without error, so the map does not grow with drift")
     args = parser.parse_args()
     before = json.loads(args.before.read_text()) if args.before else None
     with tempfile.TemporaryDirectory(prefix="bench_memory.") as tmp:
@@ -112,9 +118,11 @@ def main() -> int:
         seq_dir = args.sequence_dir or root / "large-floor"
         base = int(os.environ.get("SLAM_BENCH_DOMAIN_BASE", "40"))
         os.environ["SLAM_BENCH_DOMAIN_BASE"] = str(base)
-        short = large_floor_run.run(root / "short", seq_dir, duration=args.short_s)
+        short = large_floor_run.run(root / "short", seq_dir, duration=args.short_s,
+                                    exact_odometry=args.exact_odometry)
         os.environ["SLAM_BENCH_DOMAIN_BASE"] = str(base + 1)
-        long = large_floor_run.run(args.long_output or root / "long", seq_dir)
+        long = large_floor_run.run(args.long_output or root / "long", seq_dir,
+                                   exact_odometry=args.exact_odometry)
         uptime = subprocess.run(["uptime"], capture_output=True, text=True, check=False)
         print(f"uptime: {uptime.stdout.strip()}")
         result = compare(figures(short), figures(long), before)

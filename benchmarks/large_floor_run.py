@@ -28,18 +28,25 @@ SEQUENCE = "large-floor"
 ALGORITHM = "odom_slam"
 
 
-def prepare(sequence_dir: Path) -> Any:
+# Odometry without error: odom_slam's map is then the floor's, not widened by drift.
+EXACT_ODOMETRY = {"odom_scale_error": 0.0, "odom_yaw_bias_deg_per_min": 0.0,
+                  "odom_trans_noise": 0.0, "odom_rot_noise": 0.0}
+
+
+def prepare(sequence_dir: Path, exact_odometry: bool = False) -> Any:
     """The large floor's bag, ground truth and floor plan (cached by options)."""
-    return generate(sequence_dir, SyntheticOptions(floor="large", length=LENGTH_M, seed=1))
+    extra: dict[str, Any] = EXACT_ODOMETRY if exact_odometry else {}
+    return generate(sequence_dir, SyntheticOptions(floor="large", length=LENGTH_M, seed=1,
+                                                   **extra))
 
 
 def run(out: Path, sequence_dir: Path, duration: float | None = None,
-        budget_mb: float | None = None) -> Path:
+        budget_mb: float | None = None, exact_odometry: bool = False) -> Path:
     """The run folder of one odom_slam run on the large floor (an existing ok run is reused)."""
     run_dir = layout.run_dir(out, SEQUENCE, ALGORITHM, 1)
     if _ok(run_dir, duration):
         return run_dir
-    seq = prepare(sequence_dir)
+    seq = prepare(sequence_dir, exact_odometry)
     entry: dict[str, Any] = {"name": SEQUENCE, "path": str(seq.bag), "preset": "mit_stata",
                              "reference": str(seq.ground_truth_tum),
                              "floorplan": str(seq.floorplan_yaml)}
