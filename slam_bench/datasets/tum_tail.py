@@ -9,18 +9,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from slam_bench.core.pose_log import PoseLog
 from slam_bench.datasets.tum import parse_tum_line
 
 
 class TumTail:
-    """New complete lines of a growing TUM file, parsed into stamps, xy and yaw lists."""
+    """New complete lines of a growing TUM file, parsed into `poses`."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
         self.offset = 0
-        self.stamps: list[float] = []
-        self.xy: list[tuple[float, float]] = []
-        self.yaw: list[float] = []
+        self.poses = PoseLog()
 
     def poll(self) -> int:
         """Read what was appended since the last call; returns the number of new poses.
@@ -33,12 +32,10 @@ class TumTail:
             return 0
         end = chunk.rfind(b"\n") + 1
         self.offset += end
-        before = len(self.stamps)
+        before = len(self.poses)
         for line in chunk[:end].decode("utf-8", "replace").splitlines():
             pose = parse_tum_line(line)
             if pose is None:
                 continue
-            self.stamps.append(pose[0])
-            self.xy.append((pose[1], pose[2]))
-            self.yaw.append(pose[3])
-        return len(self.stamps) - before
+            self.poses.append(*pose)
+        return len(self.poses) - before

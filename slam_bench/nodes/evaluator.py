@@ -29,7 +29,6 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import rclpy
 import rclpy.utilities
 from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
@@ -40,6 +39,7 @@ from std_msgs.msg import Float64, Int64, String
 
 from slam_bench import protocol
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.pose_log import PoseLog
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum_tail import TumTail
@@ -92,10 +92,9 @@ class LiveMetrics:
     recorder's when one process records and evaluates (a benchmark run: recorder.py
     --evaluate), which hands over its poses and maps instead of subscribing a second time.
 
-    `stamps`, `xy`, `yaw`: the pose lists to measure (appended to by their owner)."""
+    `poses`: the poses to measure (appended to by their owner)."""
 
-    def __init__(self, node: Node, args: argparse.Namespace, stamps: list[float],
-                 xy: list[tuple[float, float]], yaw: list[float],
+    def __init__(self, node: Node, args: argparse.Namespace, poses: PoseLog,
                  tail: TumTail | None = None) -> None:
         self.args = args
         self.reference: Trajectory | None = None
@@ -104,7 +103,7 @@ class LiveMetrics:
 
             self.reference = read_tum(Path(args.reference))
         self.tail = tail
-        self.stamps, self.xy, self.yaw = stamps, xy, yaw
+        self.poses = poses
         self.map_stamps: deque[float] = deque(maxlen=10)
         self.maps_received = 0
         self.latest_map: bytes | OccupancyGrid | None = None  # bytes: deserialized when used
@@ -144,7 +143,7 @@ class LiveMetrics:
         if self.tail is not None:
             self.tail.poll()
         v = self.values
-        n = len(self.stamps)
+        n = len(self.poses)
         v["scans_processed"] = n
         due = n >= self._ate_at * (1 + LIVE_ATE_GROWTH) or final
         if self.reference is not None and n >= 3 and n != self._ate_at and due:
@@ -171,7 +170,7 @@ class LiveMetrics:
         status = {
             **v,
             "maps_received": self.maps_received,
-            "sim_time": self.stamps[-1] if self.stamps else None,  # of the latest pose
+            "sim_time": self.poses.last_stamp,  # of the latest pose
             "wall_elapsed_s": round(time.monotonic() - self.wall_start, 1),
             "has_reference": self.reference is not None,
             "run_dir": str(self.args.output_dir),
@@ -183,9 +182,7 @@ class LiveMetrics:
 
         if self.reference is None:
             return None
-        est = Trajectory(
-            np.array(self.stamps), np.array(self.xy), np.array(self.yaw)
-        ).sorted_by_time()
+        est = self.poses.trajectory().sorted_by_time()
         try:
             return float(ate(est, self.reference).rmse)
         except SlamBenchError:
@@ -199,11 +196,9 @@ class EvaluatorNode(Node):
         super().__init__("slam_bench_evaluator", **qos.HARNESS_NODE_OPTIONS)
         self.args = args
         self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
-        if self.tail is not None:  # the same lists, filled by the tail instead of _on_pose
-            self.stamps, self.xy, self.yaw = self.tail.stamps, self.tail.xy, self.tail.yaw
-        else:
-            self.stamps, self.xy, self.yaw = [], [], []
-        self.live = LiveMetrics(self, args, self.stamps, self.xy, self.yaw, self.tail)
+        # the tail's poses when there is one (filled by it instead of _on_pose)
+        self.pose_log = self.tail.poses if self.tail is not None else PoseLog()
+        self.live = LiveMetrics(self, args, self.pose_log, self.tail)
         self.poses: PoseSource | None = None
         if self.tail is None:
             self.poses = PoseSource(
@@ -221,9 +216,7 @@ class EvaluatorNode(Node):
         )
 
     def _on_pose(self, ns: int, p: Pose2D) -> None:
-        self.stamps.append(ns_to_stamp(ns))
-        self.xy.append((p.x, p.y))
-        self.yaw.append(p.yaw)
+        self.pose_log.append(ns_to_stamp(ns), p.x, p.y, p.yaw)
 
     def _on_map(self, raw: bytes) -> None:
         self.live.add_map(ns_to_stamp(header_stamp_ns(raw)), raw)

@@ -53,6 +53,7 @@ from std_msgs.msg import Int64
 from slam_bench import protocol
 from slam_bench.core.geometry import yaw_to_quaternion
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.pose_log import PoseLog
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum import ns_stamp_text, tum_line, write_tum
@@ -117,9 +118,7 @@ class RecorderNode(Node):
         self.maps_log = open(self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w",
                              encoding="utf-8")
         self.maps_log.write("index\tstamp\twidth\theight\tbytes\n")
-        self.stamps: list[float] = self.tail.stamps if self.tail is not None else []
-        self.xy: list[tuple[float, float]] = self.tail.xy if self.tail is not None else []
-        self.yaw: list[float] = self.tail.yaw if self.tail is not None else []
+        self.pose_log = self.tail.poses if self.tail is not None else PoseLog()
         self.evolution = MapEvolution(args.gif_max_px, args.gif_max_frames, args.gif_frame_ms)
         self.budget = MapBudget(args.map_budget_bytes)
         self.last_map_stamp: float | None = None
@@ -142,13 +141,12 @@ class RecorderNode(Node):
         )
         self._state_written: tuple[int, ...] = (-1, -1)
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        # the evaluator's live metrics on the same lists of poses (--evaluate)
-        self.live = (LiveMetrics(self, args, self.stamps, self.xy, self.yaw)
-                     if args.evaluate else None)
+        # the evaluator's live metrics on the same poses (--evaluate)
+        self.live = LiveMetrics(self, args, self.pose_log) if args.evaluate else None
 
     def poses_received(self) -> int:
         """Pose messages (or map->odom transforms) received; with --poses-from, poses read."""
-        return self.poses.received if self.poses is not None else len(self.stamps)
+        return self.poses.received if self.poses is not None else len(self.pose_log)
 
     def progress(self) -> int:
         if self.tail is not None:
@@ -156,7 +154,7 @@ class RecorderNode(Node):
         return self.poses_received() + self.budget.received + self.finals_received
 
     def _counts(self) -> tuple[int, ...]:
-        return (self.poses_received(), len(self.stamps), self.budget.received,
+        return (self.poses_received(), len(self.pose_log), self.budget.received,
                 self.finals_received)
 
     def _on_tick(self) -> None:
@@ -169,9 +167,7 @@ class RecorderNode(Node):
 
     def _on_pose(self, ns: int, p: Pose2D) -> None:
         t = ns_to_stamp(ns)
-        self.stamps.append(t)
-        self.xy.append((p.x, p.y))
-        self.yaw.append(p.yaw)
+        self.pose_log.append(t, p.x, p.y, p.yaw)
         qz, qw = yaw_to_quaternion(float(p.yaw))
         assert self.stream is not None, "own poses are streamed"
         self.stream.write(tum_line(ns_stamp_text(ns), p.x, p.y, qz, qw))
@@ -221,8 +217,8 @@ class RecorderNode(Node):
                 # pose messages (or map->odom transforms) received, comparable with the player's
                 # poses_received; trajectory_poses: what trajectory.tum holds so far
                 "poses": self.poses_received(),
-                "trajectory_poses": len(self.stamps),
-                "last_pose_stamp": self.stamps[-1] if self.stamps else None,
+                "trajectory_poses": len(self.pose_log),
+                "last_pose_stamp": self.pose_log.last_stamp,
                 "map_write_s": round(self.map_write_s, 3),
                 # poses of the SLAM's final trajectory (None: it published none)
                 "final_trajectory_poses": None if self.final is None else len(self.final),
@@ -242,11 +238,8 @@ class RecorderNode(Node):
         if self.stream is not None:
             self.stream.close()
         self.maps_log.close()
-        if self.stamps:
-            write_tum(
-                self.dir / layout.TRAJECTORY,
-                Trajectory(np.array(self.stamps), np.array(self.xy), np.array(self.yaw)),
-            )
+        if len(self.pose_log):
+            write_tum(self.dir / layout.TRAJECTORY, self.pose_log.trajectory())
         if self.final:
             write_tum(
                 self.dir / layout.FINAL_TRAJECTORY,
@@ -265,7 +258,7 @@ class RecorderNode(Node):
                                  self.budget.received - 1)
         self.write_state(done=True)
         kept = self.budget.summary()
-        self.get_logger().info(f"recorded {len(self.stamps)} poses and {kept['received']} maps"
+        self.get_logger().info(f"recorded {len(self.pose_log)} poses and {kept['received']} maps"
                                f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
 
 
