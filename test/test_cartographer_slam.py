@@ -57,6 +57,8 @@ def test_voxel_filter_keeps_the_first_point_of_each_voxel(size: float) -> None:
     first = sorted({c: i for i, c in reversed(list(enumerate(cells)))}.values())
     np.testing.assert_array_equal(voxel_filter(pts, size), pts[first])
     assert len(voxel_filter(pts[:0], size)) == 0
+    far = np.array([[-1e6, -1e6], [1e6, 1e6], [1e6, 1e6 + 1e-3], [0.0, 0.0]])
+    assert len(voxel_filter(far, 7e-4)) == 4  # beyond the kernel's int64 keys: still exact
 
 
 @pytest.mark.parametrize("depth", [1, 3, 4])

@@ -267,3 +267,13 @@ def test_parameters_are_reported_and_validated() -> None:
         compute_map_metrics(grid(office()), {"enclosed_areas": {"min_area": "big"}})
     with pytest.raises(ConfigError, match="unknown_as"):
         occupied_proportion(grid(office()), {"unknown_as": 2.0})
+
+
+def test_enclosed_counts_of_a_map_with_no_known_cell_are_zero() -> None:
+    """The per-level counts (not only count_enclosed_areas, which returns early) on an empty
+    crop: every level 0, and both sweep paths agree."""
+    grid = OccupancyGrid(np.full((5, 7), -1, dtype=np.int8), 0.05)
+    params = EnclosedParams()
+    for strip_rows in (None, 2):
+        counts = enclosed_counts(grid, params, strip_rows=strip_rows)
+        assert counts and set(counts.values()) == {0}

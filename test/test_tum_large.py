@@ -68,10 +68,14 @@ def test_numbers_are_float_bit_for_bit(seed: int) -> None:
 @pytest.mark.parametrize("text", [b"1 2\n3\n", b"1 2 3\n", b"1 2\n3 4 5\n", b"1 x\n", b"1 2e\n",
                                   b"1 -\n", b"1 1.2.3\n", b"1 2\r\n", b"1,2\n", b"1 nan\n",
                                   b"1 +-2\n", b"1 2e5.5\n"])
-def test_other_text_is_refused_or_not_finite(text: bytes) -> None:
-    """Not plain bytes (checked first by _read_plain), None, or rows that _read_plain refuses
-    (NaN where a field is missing or not a number)."""
+def test_other_text_is_refused_or_not_finite(text: bytes, tmp_path: Path) -> None:
+    """Text that is not plain bytes never reaches the whole-file path (_read_plain gives it to
+    the line reader); plain text gives None, or rows that _read_plain refuses (another column
+    count, NaN where a field is missing or not a number)."""
     if text.translate(None, tum._PLAIN_BYTES):
+        path = tmp_path / "odd.tum"
+        path.write_bytes(text)
+        assert tum._read_plain(path) is None
         return
     got = tum._parse_big(text)
     assert got is None or got.shape[1] != 2 or not np.isfinite(got).all()

@@ -14,7 +14,7 @@ Live (every --period wall seconds, latched, under /slam_bench/):
   occupied_proportion (Float64, of the latest map), map_update_rate (Float64, maps per
   sim-time second over the last updates), scans_processed (std_msgs/Int64, poses received),
   status (std_msgs/String, all of the above as JSON plus sim time and counts).
-On SIGINT/SIGTERM (run.py sends it once the recorder has flushed) it runs
+On SIGINT/SIGTERM (when run by hand; a benchmark run evaluates in the recorder) it runs
 metrics.evaluate.evaluate_files on the run folder (map.yaml, trajectory.tum, and
 trajectory_final.tum where the SLAM published a final trajectory) and exits:
 0 when metrics.json was written, 1 when the evaluation failed (one line on stderr).
@@ -81,8 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
     p.add_argument("--poses-from", default=None,
-                   help="live poses from this TUM file another node appends to (the recorder's "
-                        "stream) instead of subscribing to the pose output")
+                   help="live poses from this TUM file another node appends to (the player's "
+                        "or a recorder's stream) instead of subscribing to the pose output")
     p.add_argument("--no-final", action="store_true", help="live metrics only")
     return p
 

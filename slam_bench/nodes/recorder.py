@@ -283,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
         node.finish()
         if node.live is not None:
             node.live.update(final=True)
-    except SlamBenchError as exc:  # an unreadable --reference
+    except SlamBenchError as exc:  # an unreadable --reference, or a file that cannot be written
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
     finally:

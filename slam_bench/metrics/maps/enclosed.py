@@ -374,6 +374,8 @@ def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
     data = np.ascontiguousarray(grid.data, dtype=np.int8)
     percent = _crop(data).view(np.uint8)  # >100: unknown
     sweep = binarisations(grid, params, histogram=histogram)
+    if percent.size == 0:  # no known cell: nothing is free at any level, nothing is enclosed
+        return dict(sorted((u, 0) for _, _, u in sweep))
     groups = [(side, sorted((k, u) for k, s, u in sweep if s == side)) for side in (False, True)]
     groups = [(side, group) for side, group in groups if group]
     if strip_rows is None and percent.size > STRIP_MIN_CELLS:

@@ -30,12 +30,17 @@ def voxel_filter(points: np.ndarray, size: float) -> np.ndarray:
     beam order the ray caster likes)."""
     if len(points) == 0 or size <= 0.0:
         return points
-    return points[_first_in_each_voxel(np.ascontiguousarray(points, dtype=np.float64), size)]
+    first = _first_in_each_voxel(np.ascontiguousarray(points, dtype=np.float64), size)
+    if len(first) == 0:  # voxels x points beyond an int64 (e.g. 1e15 voxels x 4,000 points)
+        _, first = np.unique(np.floor(points / size).astype(np.int64), axis=0, return_index=True)
+        first.sort()
+    return points[first]
 
 
 @njit(cache=True, nogil=True)
 def _first_in_each_voxel(points: np.ndarray, size: float) -> np.ndarray:  # pragma: no cover
-    """Indices, ascending, of the first point in each voxel. In numba, since the adaptive
+    """Indices, ascending, of the first point in each voxel (none when the keys would not fit
+    in an int64; there is always a point otherwise). In numba, since the adaptive
     filter calls this ~10 times per scan: np.unique on the voxel rows (axis=0) cost 0.6 ms a
     call on a 1,040-beam scan, half of cartographer_slam's time per scan (cProfile)."""
     n = points.shape[0]
@@ -46,6 +51,8 @@ def _first_in_each_voxel(points: np.ndarray, size: float) -> np.ndarray:  # prag
         cy[i] = np.int64(np.floor(points[i, 1] / size))
     cx -= cx.min()
     cy -= cy.min()
+    if (cx.max() + 1.0) * (cy.max() + 1.0) * n >= 2.0 ** 62:
+        return np.empty(0, dtype=np.int64)  # no room for the keys below: the caller falls back
     # voxel (row-major index into the bounding box, exact) and point index in one int64, so
     # one plain sort orders by voxel and, within a voxel, by scan order
     keyed = (cx * (cy.max() + 1) + cy) * n + np.arange(n)
