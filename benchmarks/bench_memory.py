@@ -18,7 +18,9 @@ of the map, memory no harness can avoid, so a peak that grows with the map, not 
 is still flat in what the run's length adds. `--exact-odometry` generates the floor with
 odometry free of error (scale, heading bias and noise all 0; its own --sequence-dir): odom_slam's
 map is then the floor itself at both lengths, so what is left of the growth is what the harness
-holds per scan, which is what this benchmark is after.
+holds per scan, which is what this benchmark is after (measured at 6b8630d, quiet machine:
+both maps 4,397 x 3,468; recorder, which evaluates too, 652.3 MB at 1,000 s and 645.1 MB at
+2,954 s, -1.1 %; 29.5 min for both runs and the generation).
 
 `--save FILE` writes the figures as JSON; `--before FILE` (another build's --save) prints its
 figures beside today's.
