@@ -16,9 +16,9 @@ lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
 
-# What CI runs (.ci/run): lint, then every test.
+# What CI runs (.ci/run): lint, then every test; the 30 slowest are listed (where CI time goes).
 test: lint
-	$(VENV)/bin/python -m pytest -q test
+	$(VENV)/bin/python -m pytest -q --durations=30 test
 
 # The unit group only (no processes, no ROS: test/conftest.py enforces it), for the edit loop.
 test-fast: setup
