@@ -135,6 +135,12 @@ def tum_line(stamp: str, x: float, y: float, qz: float, qw: float) -> str:
     return f"{stamp} {float(x)!r} {float(y)!r} 0 0 0 {float(qz)!r} {float(qw)!r}\n"
 
 
+def pose_line(ns: int, x: float, y: float, yaw: float) -> str:
+    """The TUM line of a planar pose stamped in integer nanoseconds (parse_tum_line reads it)."""
+    qz, qw = yaw_to_quaternion(float(yaw))
+    return tum_line(ns_stamp_text(ns), x, y, qz, qw)
+
+
 def ns_stamp_text(ns: int) -> str:
     """Integer nanoseconds as TUM stamp text, exactly (no float rounding)."""
     return f"{ns // NS_PER_S}.{ns % NS_PER_S:09d}"

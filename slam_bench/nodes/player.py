@@ -66,9 +66,8 @@ from std_msgs.msg import Int64, String
 
 from slam_bench import protocol
 from slam_bench.core import wire
-from slam_bench.core.geometry import yaw_to_quaternion
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
-from slam_bench.datasets.tum import ns_stamp_text, tum_line
+from slam_bench.datasets.tum import pose_line
 from slam_bench.errors import SlamBenchError
 from slam_bench.nodes import cdr, lifecycle, qos
 from slam_bench.nodes.cdr import header_stamp_ns
@@ -246,8 +245,7 @@ class PlayerNode(Node):
 
     def _on_pose(self, ns: int, p: Pose2D) -> None:
         assert self.stream is not None, "on_pose is only set with a stream"
-        qz, qw = yaw_to_quaternion(float(p.yaw))
-        self.stream.write(tum_line(ns_stamp_text(ns), p.x, p.y, qz, qw))
+        self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
         self.poses_written += 1
         if time.monotonic() - self.stream_flushed >= STREAM_FLUSH_S:
             self.flush_stream()

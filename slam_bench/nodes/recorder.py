@@ -51,12 +51,11 @@ from rclpy.node import Node
 from std_msgs.msg import Int64
 
 from slam_bench import protocol
-from slam_bench.core.geometry import yaw_to_quaternion
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.pose_log import PoseLog
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
-from slam_bench.datasets.tum import ns_stamp_text, tum_line, write_tum
+from slam_bench.datasets.tum import pose_line, write_tum
 from slam_bench.datasets.tum_tail import TumTail
 from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.nodes import lifecycle, qos
@@ -168,9 +167,8 @@ class RecorderNode(Node):
     def _on_pose(self, ns: int, p: Pose2D) -> None:
         t = ns_to_stamp(ns)
         self.pose_log.append(t, p.x, p.y, p.yaw)
-        qz, qw = yaw_to_quaternion(float(p.yaw))
         assert self.stream is not None, "own poses are streamed"
-        self.stream.write(tum_line(ns_stamp_text(ns), p.x, p.y, qz, qw))
+        self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
 
     def _on_final(self, msg: PathMsg) -> None:
         self.final = path_poses(msg)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slam_bench.core.geometry import compose, yaw_to_quaternion
+from slam_bench.core.geometry import compose
 from slam_bench.datasets.hashing import sha256_file
 from slam_bench.datasets.synthetic import map_image
 from slam_bench.datasets.synthetic.bag_writer import ScanGeometry, write_bag
@@ -28,7 +28,7 @@ from slam_bench.datasets.synthetic.odometry import simulate as simulate_odometry
 from slam_bench.datasets.synthetic.options import SyntheticOptions
 from slam_bench.datasets.synthetic.tour import plan_tour
 from slam_bench.datasets.synthetic.trajectory import GroundTruthPath, build_path
-from slam_bench.datasets.tum import ns_stamp_text, tum_line
+from slam_bench.datasets.tum import pose_line
 from slam_bench.errors import InputError
 from slam_bench.results.atomic import write_bytes, write_json, write_text
 
@@ -193,8 +193,7 @@ def _write_all(paths: SyntheticOutput, o: SyntheticOptions, world: World) -> dic
 def _tum(stamps_ns: np.ndarray, poses: np.ndarray) -> str:
     lines = ["# ground truth: base_link in the floor plan (map) frame; t x y z qx qy qz qw\n"]
     for ns, (x, y, yaw) in zip(stamps_ns, poses):
-        qz, qw = yaw_to_quaternion(float(yaw))
-        lines.append(tum_line(ns_stamp_text(int(ns)), x, y, qz, qw))
+        lines.append(pose_line(int(ns), x, y, yaw))
     return "".join(lines)
 
 
