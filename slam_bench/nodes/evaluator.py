@@ -4,10 +4,11 @@
  [--params JSON] [--pose-topic T] [--pose-type TYPE] [--map-topic /map] [--period 1.0]
  [--poses-from FILE]`
 
-Poses come from the pose output (pose_sources.py, any pose type), or with --poses-from from the
-TUM file the recorder streams. A benchmark run does neither: the recorder runs the evaluation in
-its own process (recorder.py --evaluate, with LiveMetrics and run_final_evaluation from here),
-which saves a process start-up, a DDS participant and a /map subscription per run.
+Poses come (pose_intake.py) from the pose output (pose_sources.py, any pose type), or with
+--poses-from from a TUM file another process streams. A benchmark run does neither: the
+recorder runs the evaluation in its own process (recorder.py --evaluate, with LiveMetrics and
+run_final_evaluation from here), which saves a process start-up, a DDS participant and a /map
+subscription per run.
 
 Live (every --period wall seconds, latched, under /slam_bench/):
   ate_rmse (std_msgs/Float64, only with a reference: ATE of the poses so far),
@@ -39,19 +40,13 @@ from std_msgs.msg import Float64, Int64, String
 
 from slam_bench import protocol
 from slam_bench.core.occupancy import OccupancyGrid
-from slam_bench.core.pose_log import PoseLog
-from slam_bench.core.types import Pose2D, Trajectory
+from slam_bench.core.types import Trajectory
 from slam_bench.core.wire import ns_to_stamp
-from slam_bench.datasets.tum_tail import TumTail
 from slam_bench.errors import SlamBenchError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.cdr import header_stamp_ns
-from slam_bench.nodes.lifecycle import ReadyAnnouncer
-from slam_bench.nodes.pose_sources import (
-    PoseSource,
-    frames_from_args,
-    validate_pose_type,
-)
+from slam_bench.nodes.pose_intake import PoseIntake
+from slam_bench.nodes.pose_sources import validate_pose_type
 from slam_bench.nodes.ros_conversions import msg_to_grid
 from slam_bench.results import layout
 
@@ -92,18 +87,17 @@ class LiveMetrics:
     recorder's when one process records and evaluates (a benchmark run: recorder.py
     --evaluate), which hands over its poses and maps instead of subscribing a second time.
 
-    `poses`: the poses to measure (appended to by their owner)."""
+    `intake`: the owner's poses, which these measure (polled here when read from a stream)."""
 
-    def __init__(self, node: Node, args: argparse.Namespace, poses: PoseLog,
-                 tail: TumTail | None = None) -> None:
+    def __init__(self, node: Node, args: argparse.Namespace, intake: PoseIntake) -> None:
         self.args = args
         self.reference: Trajectory | None = None
         if args.reference:
             from slam_bench.datasets.tum import read_tum
 
             self.reference = read_tum(Path(args.reference))
-        self.tail = tail
-        self.poses = poses
+        self.intake = intake
+        self.poses = intake.log
         self.map_stamps: deque[float] = deque(maxlen=10)
         self.maps_received = 0
         self.latest_map: bytes | OccupancyGrid | None = None  # bytes: deserialized when used
@@ -140,8 +134,7 @@ class LiveMetrics:
 
     def update(self, final: bool = False) -> None:
         """Recompute what changed and publish every live value (cheap: at most once a period)."""
-        if self.tail is not None:
-            self.tail.poll()
+        self.intake.poll()
         v = self.values
         n = len(self.poses)
         v["scans_processed"] = n
@@ -195,42 +188,22 @@ class EvaluatorNode(Node):
     def __init__(self, args: argparse.Namespace) -> None:
         super().__init__("slam_bench_evaluator", **qos.HARNESS_NODE_OPTIONS)
         self.args = args
-        self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
-        # the tail's poses when there is one (filled by it instead of _on_pose)
-        self.pose_log = self.tail.poses if self.tail is not None else PoseLog()
-        self.live = LiveMetrics(self, args, self.pose_log, self.tail)
-        self.poses: PoseSource | None = None
-        if self.tail is None:
-            self.poses = PoseSource(
-                self,
-                args.pose_type,
-                args.pose_topic,
-                on_pose=self._on_pose,
-                frames=frames_from_args(args),
-            )
-        self.ready = ReadyAnnouncer(
-            self, "evaluator", self.poses.matched if self.poses is not None else lambda: True
-        )
+        self.intake = PoseIntake(self, args, "evaluator")
+        self.live = LiveMetrics(self, args, self.intake)
         self.create_subscription(
             OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True
         )
-
-    def _on_pose(self, ns: int, p: Pose2D) -> None:
-        self.pose_log.append(ns_to_stamp(ns), p.x, p.y, p.yaw)
 
     def _on_map(self, raw: bytes) -> None:
         self.live.add_map(ns_to_stamp(header_stamp_ns(raw)), raw)
 
     def progress(self) -> int:
         """What drain() watches: messages handled so far."""
-        return (self.poses.received if self.poses is not None else 0) + self.live.maps_received
+        return self.intake.progress() + self.live.maps_received
 
     def finish_poses(self) -> None:
         """The end: every pose the run produced is in (tf: the last stamp is final now)."""
-        if self.poses is not None:
-            self.poses.flush()
-        if self.tail is not None:
-            self.tail.poll()
+        self.intake.finish()
 
     def update(self, final: bool = False) -> None:
         self.live.update(final)

@@ -52,11 +52,9 @@ from std_msgs.msg import Int64
 
 from slam_bench import protocol
 from slam_bench.core.occupancy import OccupancyGrid
-from slam_bench.core.pose_log import PoseLog
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum import pose_line, write_tum
-from slam_bench.datasets.tum_tail import TumTail
 from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.nodes.evaluator import (
@@ -65,13 +63,9 @@ from slam_bench.nodes.evaluator import (
     check_evaluation_args,
     run_final_evaluation,
 )
-from slam_bench.nodes.lifecycle import ReadyAnnouncer
 from slam_bench.nodes.map_evolution import MapEvolution
-from slam_bench.nodes.pose_sources import (
-    PoseSource,
-    frames_from_args,
-    validate_pose_type,
-)
+from slam_bench.nodes.pose_intake import PoseIntake
+from slam_bench.nodes.pose_sources import validate_pose_type
 from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, path_poses
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
@@ -110,25 +104,19 @@ class RecorderNode(Node):
         self.dir = Path(args.output_dir)
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
-        # --poses-from: the poses come from the player's stream (TumTail), not a subscription
-        self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
-        self.stream = (None if self.tail is not None else
-                       open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8"))
+        # the poses: the player's stream with --poses-from (a benchmark run), else subscribed
+        self.intake = PoseIntake(self, args, "recorder", on_pose=self._stream_pose)
+        self.pose_log = self.intake.log
+        self.stream = (open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
+                       if self.intake.subscribed else None)
         self.maps_log = open(self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w",
                              encoding="utf-8")
         self.maps_log.write("index\tstamp\twidth\theight\tbytes\n")
-        self.pose_log = self.tail.poses if self.tail is not None else PoseLog()
         self.evolution = MapEvolution(args.gif_max_px, args.gif_max_frames, args.gif_frame_ms)
         self.budget = MapBudget(args.map_budget_bytes)
         self.last_map_stamp: float | None = None
         self.last_grid: OccupancyGrid | None = None
         self.map_write_s = 0.0
-        self.poses: PoseSource | None = None
-        if self.tail is None:
-            self.poses = PoseSource(self, args.pose_type, args.pose_topic,
-                                    on_pose=self._on_pose, frames=frames_from_args(args))
-        self.ready = ReadyAnnouncer(
-            self, "recorder", self.poses.matched if self.poses is not None else lambda: True)
         self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5))
         self.final: list[tuple[int, Pose2D]] | None = None  # the SLAM's final trajectory
         self.finals_received = 0
@@ -141,32 +129,24 @@ class RecorderNode(Node):
         self._state_written: tuple[int, ...] = (-1, -1)
         self.create_timer(0.25, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         # the evaluator's live metrics on the same poses (--evaluate)
-        self.live = LiveMetrics(self, args, self.pose_log) if args.evaluate else None
-
-    def poses_received(self) -> int:
-        """Pose messages (or map->odom transforms) received; with --poses-from, poses read."""
-        return self.poses.received if self.poses is not None else len(self.pose_log)
+        self.live = LiveMetrics(self, args, self.intake) if args.evaluate else None
 
     def progress(self) -> int:
-        if self.tail is not None:
-            self.tail.poll()
-        return self.poses_received() + self.budget.received + self.finals_received
+        return self.intake.progress() + self.budget.received + self.finals_received
 
     def _counts(self) -> tuple[int, ...]:
-        return (self.poses_received(), len(self.pose_log), self.budget.received,
+        return (self.intake.received(), len(self.pose_log), self.budget.received,
                 self.finals_received)
 
     def _on_tick(self) -> None:
-        if self.tail is not None:
-            self.tail.poll()
+        self.intake.poll()
         if self._state_written != self._counts():
             if self.stream is not None:
                 self.stream.flush()
             self.write_state(done=False)
 
-    def _on_pose(self, ns: int, p: Pose2D) -> None:
-        t = ns_to_stamp(ns)
-        self.pose_log.append(t, p.x, p.y, p.yaw)
+    def _stream_pose(self, ns: int, p: Pose2D) -> None:
+        """A subscribed pose (already in the log) -> the partial TUM file a killed run keeps."""
         assert self.stream is not None, "own poses are streamed"
         self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
 
@@ -214,7 +194,7 @@ class RecorderNode(Node):
                 "last_map_stamp": self.last_map_stamp,
                 # pose messages (or map->odom transforms) received, comparable with the player's
                 # poses_received; trajectory_poses: what trajectory.tum holds so far
-                "poses": self.poses_received(),
+                "poses": self.intake.received(),
                 "trajectory_poses": len(self.pose_log),
                 "last_pose_stamp": self.pose_log.last_stamp,
                 "map_write_s": round(self.map_write_s, 3),
@@ -229,10 +209,7 @@ class RecorderNode(Node):
         """Flush everything: trajectory.tum, the final map, the GIF, the state file."""
         from slam_bench.metrics.maps import write_map
 
-        if self.poses is not None:
-            self.poses.flush()  # "tf": the last map->odom stamp is final now
-        if self.tail is not None:
-            self.tail.poll()  # the player has ended: its stream is complete
+        self.intake.finish()
         if self.stream is not None:
             self.stream.close()
         self.maps_log.close()
