@@ -6,6 +6,8 @@
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PY="$(command -v "${1:-python3}")"
+# absolute (a venv's bin/, not the interpreter it links to): mrpt_slam runs it from a run's folder
+PY="$(cd "$(dirname "$PY")" && pwd)/$(basename "$PY")"
 BUILD="$HERE/build"
 if ! ls /usr/lib/*/cmake/mrpt-slam/mrpt-slam-config.cmake >/dev/null 2>&1 \
    && ! ls /usr/lib/cmake/mrpt-slam/mrpt-slam-config.cmake >/dev/null 2>&1; then
