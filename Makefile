@@ -2,6 +2,10 @@
 # up the environment first (scripts/setup-env.sh).
 VENV ?= .venv
 OUTPUT ?= results
+# Test files run side by side in this many pytest-xdist workers, each file whole in one worker
+# (--dist loadfile): a file's ROS_DOMAIN_IDs and module fixtures are its own. Much of a test's
+# time is waiting on ROS processes, so two workers on two cores took the suite from 23 to 17 min.
+TEST_WORKERS ?= 2
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
 .PHONY: setup benchmark lint test test-fast
@@ -18,7 +22,7 @@ lint: setup
 
 # What CI runs (.ci/run): lint, then every test; the 30 slowest are listed (where CI time goes).
 test: lint
-	$(VENV)/bin/python -m pytest -q --durations=30 test
+	$(VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=30 test
 
 # The unit group only (no processes, no ROS: test/conftest.py enforces it), for the edit loop.
 test-fast: setup
