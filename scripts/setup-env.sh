@@ -21,6 +21,10 @@ if [ ! -f "$STAMP" ] || [ "$ROOT/requirements-test.txt" -nt "$STAMP" ] || [ "$RO
   touch "$STAMP"
 fi
 "$ROOT/scripts/build-tf2-msgs.sh"
+# The map metrics' kernels compiled ahead of time (metrics/maps/kernels.py: a process evaluating
+# a map then never imports numba). Nothing to do when current; where it cannot be built, the
+# map metrics use numba's JIT, so setup goes on.
+"$VENV/bin/python" -m slam_bench.metrics.maps.build_kernels --if-stale || true
 
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"

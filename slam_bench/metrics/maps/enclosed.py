@@ -26,9 +26,9 @@ from concurrent.futures import ThreadPoolExecutor
 
 import cv2
 import numpy as np
-from numba import njit
 
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.metrics.maps.kernels import kernels
 from slam_bench.metrics.maps.labels import BOTTOM, LEFT, RIGHT, TOP, label_stats
 from slam_bench.metrics.maps.occupied import occupancy_histogram
 from slam_bench.metrics.maps.params import EnclosedParams, resolve
@@ -102,78 +102,9 @@ def count_holes(occupied: np.ndarray) -> int:
     return int(np.count_nonzero(hierarchy[0, :, 3] >= 0))  # RETR_CCOMP: holes have a parent
 
 
-@njit(cache=True, nogil=True)
-def _find(parent: np.ndarray, a: int) -> int:
-    while parent[a] != a:
-        parent[a] = parent[parent[a]]
-        a = parent[a]
-    return a
-
-
-@njit(cache=True, nogil=True)
-def _union(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b: int,
-           min_area: int) -> int:
-    """Join the sets of a and b; the change in the count of closed sets of min_area cells."""
-    a = _find(parent, a)
-    b = _find(parent, b)
-    if a == b:
-        return 0
-    change = 0
-    if not is_open[a] and area[a] >= min_area:
-        change -= 1
-    if not is_open[b] and area[b] >= min_area:
-        change -= 1
-    if area[a] < area[b]:
-        a, b = b, a
-    parent[b] = a
-    area[a] += area[b]
-    is_open[a] = is_open[a] or is_open[b]
-    if not is_open[a] and area[a] >= min_area:
-        change += 1
-    return change
-
-
-@njit(cache=True, nogil=True)
-def _add_cell(area: np.ndarray, is_open: np.ndarray, node: int, y: int, x: int, h: int, w: int,
-              min_area: int) -> int:
-    """A free cell as a set of its own (open where it touches the image's edge); the change in
-    the count of closed sets of min_area cells."""
-    area[node] = 1
-    is_open[node] = y == 0 or x == 0 or y == h - 1 or x == w - 1
-    return 1 if not is_open[node] and min_area <= 1 else 0
-
-
-@njit(cache=True, nogil=True)
-def _sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np.ndarray,
-           n_base: int, rows: np.ndarray, cols: np.ndarray, pct: np.ndarray,
-           cutoffs: np.ndarray, min_area: int) -> np.ndarray:
-    """Closed-region count after adding, in cutoff order, the cells with pct < each cutoff.
-
-    labels: 4-connected labels of the smallest free set (0 = occupied), updated in place;
-    parent/area/is_open: per node, base components first (node = label), then added cells.
-    """
-    h, w = labels.shape
-    closed = 0
-    for r in range(1, n_base):
-        if not is_open[r] and area[r] >= min_area:
-            closed += 1
-    out = np.empty(cutoffs.size, dtype=np.int64)
-    i = 0
-    for j in range(cutoffs.size):
-        while i < rows.size and pct[i] < cutoffs[j]:
-            y, x = rows[i], cols[i]
-            node = n_base + i
-            closed += _add_cell(area, is_open, node, y, x, h, w, min_area)
-            labels[y, x] = node
-            for k in range(4):
-                yy = y + (1 if k == 0 else -1 if k == 1 else 0)
-                xx = x + (1 if k == 2 else -1 if k == 3 else 0)
-                if yy < 0 or yy >= h or xx < 0 or xx >= w or labels[yy, xx] == 0:
-                    continue
-                closed += _union(parent, area, is_open, node, labels[yy, xx], min_area)
-            i += 1
-        out[j] = closed
-    return out
+def _int64(a: np.ndarray | list[int]) -> np.ndarray:
+    """C-ordered int64, the type the compiled sweeps take (the AOT build accepts no other)."""
+    return np.ascontiguousarray(a, dtype=np.int64)
 
 
 def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -209,50 +140,9 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     area[:n] = base_area
     is_open = np.zeros(total, dtype=np.bool_)
     is_open[:n] = edges != 0
-    counts = _sweep(labels, parent, area, is_open, n, rows.astype(np.int64, copy=False),
-                    cols.astype(np.int64, copy=False), pct.astype(np.int64),
-                    np.asarray(cutoffs, dtype=np.int64), int(min_area))
+    counts = kernels().sweep(labels, parent, area, is_open, n, _int64(rows), _int64(cols),
+                             _int64(pct), _int64(cutoffs), int(min_area))
     return counts.tolist()
-
-
-@njit(cache=True, nogil=True)
-def _sweep_graph(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, n_base: int,
-                 pairs: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: int, w: int,
-                 pct: np.ndarray, neighbours: np.ndarray, cutoffs: np.ndarray,
-                 min_area: int) -> np.ndarray:
-    """_sweep on a graph instead of a label image, for maps worked in strips: nodes 1..n_base-1
-    are the strips' base components (joined first along `pairs`, the strip boundaries), then
-    the added cells in cutoff order; neighbours[i] holds cell i's four neighbours as a base
-    node (> 0), -(1 + the index of an added cell) (< 0), or 0 (never free on this side)."""
-    for k in range(pairs.shape[0]):
-        _union(parent, area, is_open, pairs[k, 0], pairs[k, 1], min_area)
-    closed = 0
-    for r in range(1, n_base):
-        if parent[r] == r and not is_open[r] and area[r] >= min_area:
-            closed += 1
-    out = np.empty(cutoffs.size, dtype=np.int64)
-    added = np.zeros(rows.size, dtype=np.bool_)
-    i = 0
-    for j in range(cutoffs.size):
-        while i < rows.size and pct[i] < cutoffs[j]:
-            y, x = rows[i], cols[i]
-            node = n_base + i
-            closed += _add_cell(area, is_open, node, y, x, h, w, min_area)
-            added[i] = True
-            for k in range(4):
-                v = neighbours[i, k]
-                if v == 0:
-                    continue
-                if v > 0:
-                    other = v
-                else:
-                    if not added[-v - 1]:
-                        continue
-                    other = n_base + (-v - 1)
-                closed += _union(parent, area, is_open, node, other, min_area)
-            i += 1
-        out[j] = closed
-    return out
 
 
 def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
@@ -338,8 +228,9 @@ def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bo
     parent = np.arange(total, dtype=np.int64)
     pair_array = (np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)).astype(
         np.int64)
-    counts = _sweep_graph(parent, area, is_open, n_base, pair_array, rows, cols, h, w, pct,
-                          nbs, np.asarray(cutoffs, dtype=np.int64), int(min_area))
+    counts = kernels().sweep_graph(parent, area, is_open, n_base, _int64(pair_array),
+                                   _int64(rows), _int64(cols), h, w, _int64(pct), _int64(nbs),
+                                   _int64(cutoffs), int(min_area))
     return counts.tolist()
 
 

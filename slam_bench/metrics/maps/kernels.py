@@ -1,0 +1,59 @@
+"""Which build of the map metrics' kernels (map_kernels.py) a process uses: the ahead-of-time
+module where it is installed and was built from the current sources, else numba's JIT.
+
+Why: a process that evaluates one map (the recorder's final evaluation in every run,
+`slam-bench evaluate --map`) spent about half of its time in numba, with every kernel already
+in numba's disk cache: its import (0.6 s here) and, at the first call of any kernel, its
+registry set-up (0.9 s, which imports scipy.linalg for BLAS). The AOT module (built by
+build_kernels.py, which scripts/setup-env.sh runs) needs numpy only. The JIT serves where it is
+absent, stale (its digest of the sources differs: the sources were edited since) or forced
+with SLAM_BENCH_MAP_KERNELS=jit; both builds compute the same (test/test_map_kernels.py).
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+import os
+from functools import cache
+from pathlib import Path
+from types import ModuleType
+
+__all__ = ["AOT_MODULE", "KERNELS_ENV", "aot_kernels", "jit_kernels", "kernels", "source_digest"]
+
+AOT_MODULE = "slam_bench.metrics.maps._map_kernels_aot"
+KERNELS_ENV = "SLAM_BENCH_MAP_KERNELS"  # "jit": never the AOT module (tests, comparisons)
+_HERE = Path(__file__).resolve().parent
+# what the compiled code depends on: the kernels and the constants they import
+_SOURCES = ("map_kernels.py", "labels.py")
+
+
+def source_digest() -> int:
+    """A 62-bit digest of the kernels' sources, which the AOT module returns as it was built."""
+    h = hashlib.blake2b(digest_size=8)
+    for name in _SOURCES:
+        h.update((_HERE / name).read_bytes())
+    return int.from_bytes(h.digest(), "little") >> 2
+
+
+@cache
+def aot_kernels() -> ModuleType | None:
+    """The AOT module when it is installed and current, else None."""
+    try:
+        module = importlib.import_module(AOT_MODULE)
+    except ImportError:
+        return None
+    return module if module.source_digest() == source_digest() else None
+
+
+@cache
+def jit_kernels() -> ModuleType:
+    return importlib.import_module("slam_bench.metrics.maps.map_kernels")
+
+
+def kernels() -> ModuleType:
+    """The kernels to call: label_stats, drop_unkept, harris_response, sweep, sweep_graph."""
+    if os.environ.get(KERNELS_ENV) != "jit":
+        aot = aot_kernels()
+        if aot is not None:
+            return aot
+    return jit_kernels()
