@@ -339,7 +339,12 @@ launcher = subprocess.Popen([sys.executable, "-c", "import subprocess, sys, time
                              " time.sleep(300)"], stdout=subprocess.PIPE, text=True,
                             start_new_session=True, env={**os.environ, RUN_TOKEN_ENV: token})
 member = int(launcher.stdout.readline())
-others = [p for p in carriers(token) if p != launcher.pid]
+end = time.monotonic() + 5  # seen once in CI (two test workers) as not yet listed: look again
+while True:
+    others = [p for p in carriers(token) if p != launcher.pid]
+    if member in others or time.monotonic() > end:
+        break
+    time.sleep(0.05)
 launcher.kill(); launcher.wait(); time.sleep(0.2)
 os.killpg(launcher.pid, 9); time.sleep(0.2)
 state = open(f"/proc/{member}/stat").read().rsplit(")", 1)[1].split()[0]
