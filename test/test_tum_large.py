@@ -15,7 +15,6 @@ import pytest
 from test_tum_fast import _random_lines, _same
 
 from slam_bench.datasets import tum
-from slam_bench.datasets._yaw_kernel import atan2_each
 
 
 def _random_double(rng: random.Random) -> float:
@@ -84,15 +83,6 @@ def test_other_text_is_refused_or_not_finite(text: bytes, tmp_path: Path) -> Non
 def test_blank_lines_and_spacing_are_skipped_as_loadtxt_does() -> None:
     got = tum._parse_big(b"\n 1\t 2 \n\n   \n3 4")
     assert got is not None and got.tolist() == [[1.0, 2.0], [3.0, 4.0]]
-
-
-def test_atan2_each_is_math_atan2() -> None:
-    rng = np.random.default_rng(5)
-    a = rng.normal(size=20_000) * 10.0 ** rng.integers(-300, 300, 20_000)
-    b = rng.normal(size=20_000) * 10.0 ** rng.integers(-300, 300, 20_000)
-    a[:4], b[:4] = [0.0, -0.0, 1e-310, 3.0], [-0.0, 0.0, 0.0, -0.0]
-    want = np.array(list(map(math.atan2, a.tolist(), b.tolist())))
-    assert atan2_each(a, b).tobytes() == want.tobytes()
 
 
 @pytest.mark.parametrize("seed", range(2))
