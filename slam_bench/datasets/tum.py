@@ -44,8 +44,9 @@ _PLAIN_BYTES = b"0123456789.+-eE \t\n"
 # From this size on (about 2,500 poses) a plain file is parsed by pandas. Measured on the
 # 2-core test machine on files write_tum wrote: numpy.loadtxt 50 ms a MB, pandas' reader 16 ms
 # a MB, importing pandas 0.6 s. So a run's final evaluation (estimate and reference, ~10^4
-# poses each) spends ~0.5 s more than loadtxt would, and an ATE on 10^5 poses (10 MB each)
-# ~0.6 s less; 10^6 poses, ~6 s less. The threshold favours the large files.
+# poses each) spends ~0.5 s more than loadtxt would; an ATE on 10^5 poses (10 MB each) as
+# much as loadtxt in a fresh process and 0.66 s less in one that has pandas loaded; on 10^6
+# poses, ~6 s less. The threshold favours the large files and the repeated reads.
 FAST_PARSE_MIN_BYTES = 256 * 1024
 
 
