@@ -98,3 +98,40 @@ def test_a_stale_aot_build_is_set_aside(aot, tmp_path: Path, monkeypatch) -> Non
         assert kernels() is jit_kernels()
     finally:
         aot_kernels.cache_clear()
+
+
+
+def test_aot_kernels_release_the_gil(aot) -> None:
+    """Another thread runs while an AOT kernel does (the metrics' two threads rely on it).
+
+    With a switch interval far longer than the call, a kernel that held the GIL would leave the
+    other thread no moment to run between the two reads of its counter; one that releases it
+    lets it count during the call."""
+    import sys
+    import threading
+    import time
+
+    from slam_bench.metrics.maps.harris import _sobel_taps
+
+    s = np.ascontiguousarray(np.random.default_rng(3).random((1000, 1000), dtype=np.float32))
+    kd, ks = _sobel_taps(3)
+    ticks, stop = [0], threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            ticks[0] += 1
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(2.0)
+    thread = threading.Thread(target=spin)
+    try:
+        thread.start()
+        time.sleep(0.05)  # the spinner starts while this thread sleeps
+        before = ticks[0]
+        aot.harris_response(s, kd, ks, 3, 1.0 / 12.0, 0.04)  # ~0.05 s
+        counted = ticks[0] - before
+    finally:
+        stop.set()
+        sys.setswitchinterval(interval)
+        thread.join()
+    assert counted > 0

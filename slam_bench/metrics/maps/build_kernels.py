@@ -42,7 +42,17 @@ def build() -> Path:
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
+        import numba.pycc.compiler as pycc_compiler
         from numba.pycc import CC
+
+        base_flags = pycc_compiler.Flags
+
+        def flags_releasing_the_gil() -> object:
+            """pycc's compile flags with release_gil, which CC.export cannot set: the map
+            metrics run corners and enclosed areas in two threads, as the JIT's nogil allows."""
+            flags = base_flags()
+            setattr(flags, "release_gil", True)  # noqa: B010 (an Option, not a typed field)
+            return flags
 
         digest = source_digest()
 
@@ -57,7 +67,11 @@ def build() -> Path:
             for name, signature in map_kernels.SIGNATURES.items():
                 cc.export(name, signature)(getattr(map_kernels, name).py_func)
             cc.export("source_digest", "i8()")(digest_of_sources.py_func)
-            cc.compile()
+            setattr(pycc_compiler, "Flags", flags_releasing_the_gil)  # noqa: B010
+            try:
+                cc.compile()
+            finally:
+                setattr(pycc_compiler, "Flags", base_flags)  # noqa: B010
             (out,) = Path(tmp).glob(MODULE_NAME + "*")
             for old in built_files():
                 old.unlink()

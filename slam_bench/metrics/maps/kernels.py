@@ -23,8 +23,8 @@ __all__ = ["AOT_MODULE", "KERNELS_ENV", "aot_kernels", "jit_kernels", "kernels",
 AOT_MODULE = "slam_bench.metrics.maps._map_kernels_aot"
 KERNELS_ENV = "SLAM_BENCH_MAP_KERNELS"  # "jit": never the AOT module (tests, comparisons)
 _HERE = Path(__file__).resolve().parent
-# what the compiled code depends on: the kernels and the constants they import
-_SOURCES = ("map_kernels.py", "labels.py")
+# what the compiled code depends on: the kernels, the constants they import, how they are built
+_SOURCES = ("map_kernels.py", "labels.py", "build_kernels.py")
 
 
 def source_digest() -> int:

@@ -5,8 +5,9 @@ Each kernel is documented where it is used: label_stats in labels.py, drop_unkep
 harris_response in harris.py, sweep and sweep_graph in enclosed.py. The AOT module exports
 the public functions here with the signatures in SIGNATURES (the types their callers pass:
 they convert to them first, since an AOT function refuses any other). Compiled ahead of time
-they run on one core and hold the GIL (pycc compiles neither `parallel` nor `nogil`); the JIT
-runs harris_response and drop_unkept on every core.
+each runs on one core (pycc compiles no `parallel`) and releases the GIL (build_kernels sets
+it), so the corners and the enclosed areas still run side by side in two threads; the JIT
+also shares harris_response's and drop_unkept's rows between the cores.
 """
 from __future__ import annotations
 
