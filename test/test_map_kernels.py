@@ -54,16 +54,23 @@ def test_label_stats_and_drop_unkept_agree(aot, seed: int) -> None:
 
 
 @pytest.mark.parametrize("ksize, block", [(3, 3), (3, 2), (5, 3), (3, 5)])
-def test_harris_response_agrees(aot, ksize: int, block: int) -> None:
-    from slam_bench.metrics.maps.harris import _sobel_taps
+def test_harris_response_agrees(monkeypatch, ksize: int, block: int) -> None:
+    """harris_response (its chunks in threads) on either build, and one call of the JIT's
+    harris_chunks over all chunks: the same floats."""
+    from slam_bench.metrics.maps.harris import _sobel_taps, harris_response
 
     rng = np.random.default_rng(ksize * 10 + block)
-    s = np.ascontiguousarray(rng.random((97, 131)).astype(np.float32) * 100)
-    kd, ks = _sobel_taps(ksize)
-    scale = 1.0 / (float(1 << (ksize - 1)) * block)
-    got = aot.harris_response(s, kd, ks, block, scale, 0.04)
-    want = jit_kernels().harris_response(s, kd, ks, block, scale, 0.04)
+    s = np.ascontiguousarray(rng.random((397, 131)).astype(np.float32) * 100)
+    monkeypatch.delenv(KERNELS_ENV, raising=False)
+    got = harris_response(s, block, ksize, 0.04)
+    monkeypatch.setenv(KERNELS_ENV, "jit")
+    want = harris_response(s, block, ksize, 0.04)
     assert np.array_equal(got, want)
+    kd, ks = _sobel_taps(ksize)
+    whole = np.zeros_like(s)
+    jit_kernels().harris_chunks(s, kd, ks, block, 1.0 / (float(1 << (ksize - 1)) * block),
+                                0.04, whole, 0, 12, 12)
+    assert np.array_equal(got, whole)
 
 
 @pytest.mark.parametrize("strip_rows", [None, 7])
@@ -115,6 +122,7 @@ def test_aot_kernels_release_the_gil(aot) -> None:
 
     s = np.ascontiguousarray(np.random.default_rng(3).random((1000, 1000), dtype=np.float32))
     kd, ks = _sobel_taps(3)
+    out = np.zeros_like(s)
     ticks, stop = [0], threading.Event()
 
     def spin() -> None:
@@ -128,10 +136,24 @@ def test_aot_kernels_release_the_gil(aot) -> None:
         thread.start()
         time.sleep(0.05)  # the spinner starts while this thread sleeps
         before = ticks[0]
-        aot.harris_response(s, kd, ks, 3, 1.0 / 12.0, 0.04)  # ~0.05 s
+        aot.harris_chunks(s, kd, ks, 3, 1.0 / 12.0, 0.04, out, 0, 31, 31)  # ~0.05 s
         counted = ticks[0] - before
     finally:
         stop.set()
         sys.setswitchinterval(interval)
         thread.join()
     assert counted > 0
+
+
+def test_an_aot_build_for_another_cpu_is_set_aside(aot, monkeypatch) -> None:
+    """The AOT build is compiled for the CPU it was built on: on another one (other features,
+    e.g. a container image moved), the JIT serves."""
+    assert kernels_module.cpu_features()  # Linux: the first CPU's flags
+    monkeypatch.setattr(kernels_module, "cpu_features", lambda: b"flags : fpu sse2")
+    aot_kernels.cache_clear()
+    try:
+        assert aot_kernels() is None
+    finally:
+        monkeypatch.undo()
+        aot_kernels.cache_clear()
+    assert aot_kernels() is aot

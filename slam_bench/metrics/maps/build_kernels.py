@@ -64,6 +64,7 @@ def build() -> Path:
         with tempfile.TemporaryDirectory(prefix="slam_bench-kernels-") as tmp:
             cc.output_dir = tmp  # then moved into place: never a half-written module
             cc.verbose = False
+            cc.target_cpu = "host"  # as the JIT compiles; the digest holds the CPU's features
             for name, signature in map_kernels.SIGNATURES.items():
                 cc.export(name, signature)(getattr(map_kernels, name).py_func)
             cc.export("source_digest", "i8()")(digest_of_sources.py_func)

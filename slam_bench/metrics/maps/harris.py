@@ -12,9 +12,13 @@ last-bit differences this leaves cannot move a count unless a response sits with
 rounding of the threshold; test/test_map_metrics_fast.py compares the counts with the plain
 OpenCV pipeline on random maps and parameter sets). On the 4000 x 4000 benchmark map it takes
 about half the CPU of cv2.cornerHarris plus the masking it needed, and its rows are
-independent, so the JIT build shares them between the cores (prange).
+independent, so chunks of rows run in one thread a core (the kernels release the GIL).
 """
 from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 
 import cv2
 import numpy as np
@@ -22,6 +26,10 @@ import numpy as np
 from slam_bench.metrics.maps.kernels import kernels
 
 __all__ = ["drop_unkept", "harris_response"]
+
+CHUNK_ROWS = 32  # rows of a chunk at least: each recomputes `block` rows of derivatives
+MAX_CHUNKS = 64
+MAX_THREADS = 4
 
 
 def _sobel_taps(ksize: int) -> tuple[np.ndarray, np.ndarray]:
@@ -42,7 +50,20 @@ def harris_response(s: np.ndarray, block_size: int, ksize: int, k: float,
         drop_unkept(s, labels, keep)
     kd, ks = _sobel_taps(ksize)
     scale = 1.0 / (float(1 << (ksize - 1)) * block_size)
-    return kernels().harris_response(s, kd, ks, int(block_size), scale, float(k))
+    out = np.zeros(s.shape, dtype=np.float32)
+    n_chunks = max(1, min(MAX_CHUNKS, s.shape[0] // CHUNK_ROWS))
+    parts = max(1, min(os.cpu_count() or 1, MAX_THREADS, n_chunks))
+    bounds = [n_chunks * i // parts for i in range(parts + 1)]
+    run = partial(kernels().harris_chunks, s, kd, ks, int(block_size), scale, float(k), out)
+    if parts == 1:
+        run(0, n_chunks, n_chunks)
+        return out
+    with ThreadPoolExecutor(max_workers=parts - 1) as pool:
+        others = [pool.submit(run, a, b, n_chunks) for a, b in zip(bounds[1:-1], bounds[2:])]
+        run(bounds[0], bounds[1], n_chunks)
+        for part in others:
+            part.result()
+    return out
 
 
 def drop_unkept(s: np.ndarray, labels: np.ndarray, keep: np.ndarray) -> None:

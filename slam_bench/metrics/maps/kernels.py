@@ -6,8 +6,9 @@ Why: a process that evaluates one map (the recorder's final evaluation in every 
 in numba's disk cache: its import (0.6 s here) and, at the first call of any kernel, its
 registry set-up (0.9 s, which imports scipy.linalg for BLAS). The AOT module (built by
 build_kernels.py, which scripts/setup-env.sh runs) needs numpy only. The JIT serves where it is
-absent, stale (its digest of the sources differs: the sources were edited since) or forced
-with SLAM_BENCH_MAP_KERNELS=jit; both builds compute the same (test/test_map_kernels.py).
+absent, stale (its digest of the sources and the CPU's features differs: the sources were
+edited since, or the package moved to another CPU, e.g. in a container image) or forced with
+SLAM_BENCH_MAP_KERNELS=jit; both builds compute the same (test/test_map_kernels.py).
 """
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from functools import cache
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["AOT_MODULE", "KERNELS_ENV", "aot_kernels", "jit_kernels", "kernels", "source_digest"]
+__all__ = ["AOT_MODULE", "KERNELS_ENV", "aot_kernels", "cpu_features", "jit_kernels", "kernels",
+           "source_digest"]
 
 AOT_MODULE = "slam_bench.metrics.maps._map_kernels_aot"
 KERNELS_ENV = "SLAM_BENCH_MAP_KERNELS"  # "jit": never the AOT module (tests, comparisons)
@@ -27,11 +29,29 @@ _HERE = Path(__file__).resolve().parent
 _SOURCES = ("map_kernels.py", "labels.py", "build_kernels.py")
 
 
+def cpu_features() -> bytes:
+    """The first CPU's feature line in /proc/cpuinfo (b"" where there is none). The AOT build is
+    compiled for the CPU it is built on (pycc's generic x86-64 target ran the Harris response
+    1.8x slower than the JIT), so a machine with other features must not run it."""
+    try:
+        with open("/proc/cpuinfo", "rb") as fh:
+            for line in fh:
+                if line.startswith((b"flags", b"Features")):
+                    return line.strip()
+                if not line.strip():
+                    break
+    except OSError:
+        pass
+    return b""
+
+
 def source_digest() -> int:
-    """A 62-bit digest of the kernels' sources, which the AOT module returns as it was built."""
+    """A 62-bit digest of the kernels' sources and this CPU's features, which the AOT module
+    returns as it was built."""
     h = hashlib.blake2b(digest_size=8)
     for name in _SOURCES:
         h.update((_HERE / name).read_bytes())
+    h.update(cpu_features())
     return int.from_bytes(h.digest(), "little") >> 2
 
 

@@ -4,10 +4,10 @@ ahead-of-time module that build_kernels.py compiles from it (kernels.py chooses)
 Each kernel is documented where it is used: label_stats in labels.py, drop_unkept and
 harris_response in harris.py, sweep and sweep_graph in enclosed.py. The AOT module exports
 the public functions here with the signatures in SIGNATURES (the types their callers pass:
-they convert to them first, since an AOT function refuses any other). Compiled ahead of time
-each runs on one core (pycc compiles no `parallel`) and releases the GIL (build_kernels sets
-it), so the corners and the enclosed areas still run side by side in two threads; the JIT
-also shares harris_response's and drop_unkept's rows between the cores.
+they convert to them first, since an AOT function refuses any other). Every kernel releases
+the GIL (the JIT's nogil; build_kernels sets it for pycc), so Python threads share the work:
+harris.py runs harris_chunks in one thread a core, and the corners and the enclosed areas run
+side by side. pycc compiles no `parallel`, so only the JIT also shares drop_unkept's rows.
 """
 from __future__ import annotations
 
@@ -16,12 +16,12 @@ from numba import njit, prange
 
 from slam_bench.metrics.maps.labels import BOTTOM, LEFT, RIGHT, TOP
 
-__all__ = ["SIGNATURES", "drop_unkept", "harris_response", "label_stats", "sweep", "sweep_graph"]
+__all__ = ["SIGNATURES", "drop_unkept", "harris_chunks", "label_stats", "sweep", "sweep_graph"]
 
 SIGNATURES = {
     "label_stats": "Tuple((i8[::1], u1[::1]))(i4[:, ::1], i8)",
     "drop_unkept": "void(f4[:, ::1], i4[:, ::1], u1[::1])",
-    "harris_response": "f4[:, ::1](f4[:, ::1], f8[::1], f8[::1], i8, f8, f8)",
+    "harris_chunks": "void(f4[:, ::1], f8[::1], f8[::1], i8, f8, f8, f4[:, ::1], i8, i8, i8)",
     "sweep": "i8[::1](i4[:, ::1], i8[::1], i8[::1], b1[::1], i8, i8[::1], i8[::1], i8[::1],"
              " i8[::1], i8)",
     "sweep_graph": "i8[::1](i8[::1], i8[::1], b1[::1], i8, i8[:, ::1], i8[::1], i8[::1], i8, i8,"
@@ -99,9 +99,12 @@ def _box_row(dx: np.ndarray, dy: np.ndarray, block: int, ab: int, pad: int, w: i
 
 
 
-@njit(cache=True, nogil=True, parallel=True)
-def harris_response(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, scale: float,
-              k: float) -> np.ndarray:
+@njit(cache=True, nogil=True)
+def harris_chunks(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, scale: float,
+                  k: float, out: np.ndarray, first_chunk: int, last_chunk: int,
+                  n_chunks: int) -> None:
+    """The response rows of chunks first_chunk..last_chunk-1 of n_chunks into out (harris.py
+    runs the chunks in threads: the rows of one chunk need no other's)."""
     h, w = s.shape
     nd, ns = kd.size, ks.size
     ad, as_ = nd // 2, ns // 2
@@ -110,9 +113,7 @@ def harris_response(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, s
     pad = av + block  # zero columns either side: no bounds test in the x loops
     sobel3 = nd == 3 and ns == 3 and kd[0] == -1.0 and kd[1] == 0.0 and kd[2] == 1.0 \
         and ks[0] == 1.0 and ks[1] == 2.0 and ks[2] == 1.0
-    out = np.zeros((h, w), dtype=np.float32)
-    n_chunks = max(1, min(64, h // 32))
-    for chunk in prange(n_chunks):
+    for chunk in range(first_chunk, last_chunk):
         y0 = h * chunk // n_chunks
         y1 = h * (chunk + 1) // n_chunks
         # Dx, Dy of the rows a block of output rows needs, kept in a ring of `block` rows
@@ -192,7 +193,6 @@ def harris_response(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, s
                     orow[x - pad] = a * c - b * b - k * (a + c) * (a + c)
             else:
                 _box_row(dx, dy, block, ab, pad, w, k, col_a, col_b, col_c, out[y])
-    return out
 
 
 
