@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import random
 import struct
+import sys
 from decimal import Decimal, getcontext
 from pathlib import Path
 
@@ -86,12 +87,15 @@ def test_blank_lines_and_spacing_are_skipped_as_loadtxt_does() -> None:
 
 
 @pytest.mark.parametrize("seed", range(2))
-def test_large_files_read_the_same_as_line_by_line(tmp_path: Path, seed: int) -> None:
+@pytest.mark.parametrize("pandas", [True, False])
+def test_large_files_read_the_same_as_line_by_line(tmp_path: Path, seed: int, pandas: bool,
+                                                   monkeypatch) -> None:
     rng = np.random.default_rng(100 + seed)
     path = tmp_path / "big.tum"
     lines = _random_lines(rng, 3500)
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    assert path.stat().st_size >= tum.FAST_PARSE_MIN_BYTES  # so pandas reads it
+    assert path.stat().st_size >= tum.FAST_PARSE_MIN_BYTES  # pandas may read it
+    monkeypatch.setattr(tum, "_use_pandas", lambda size: pandas)  # both whole-file parsers
     fast = tum._read_plain(path)
     assert fast is not None
     _same(fast, tum._read_lines(path))
@@ -107,3 +111,19 @@ def test_large_written_file_round_trips(tmp_path: Path) -> None:
     back = tum.read_tum(tmp_path / "w.tum")
     assert np.array_equal(back.xy, traj.xy)
     _same(back, tum._read_lines(tmp_path / "w.tum"))
+
+
+def test_pandas_parses_only_once_its_import_pays(monkeypatch) -> None:
+    """A fresh process (no pandas yet) reads files below PANDAS_PAYS_BYTES with loadtxt; past
+    that many bytes parsed, or with pandas already imported, large files go to pandas."""
+    monkeypatch.delitem(sys.modules, "pandas", raising=False)
+    monkeypatch.setattr(tum, "_parsed_bytes", 0)
+    big = tum.FAST_PARSE_MIN_BYTES
+    assert not tum._use_pandas(big)  # a run's final evaluation: estimate ...
+    assert not tum._use_pandas(2 * big)  # ... and reference
+    assert not tum._use_pandas(big - 1)
+    assert tum._use_pandas(tum.PANDAS_PAYS_BYTES)  # the import pays from here on
+    monkeypatch.setattr(tum, "_parsed_bytes", 0)
+    assert not tum._use_pandas(big - 1)  # small files never
+    monkeypatch.setitem(sys.modules, "pandas", object())
+    assert tum._use_pandas(big)  # already imported: free

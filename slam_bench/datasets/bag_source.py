@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import os
 import tempfile
+import weakref
 from collections.abc import Collection, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.msg import normalize_msgtype
 
-from slam_bench.datasets.fast_multiecho import MULTI_ECHO_MD5, decode_ros1_first_echo
+from slam_bench.datasets.fast_ros1 import FAST_DECODERS
 from slam_bench.datasets.ros1_chunk_scan import Ros1ChunkScan
 from slam_bench.errors import InputError
 
@@ -96,9 +97,11 @@ class BagSource:
                              f" ({_flat(exc)})") from None
 
     def _ros1_decoder(self, msgtype: str, md5sum: str) -> Any:
-        """rosbags' deserializer, or the fast first-echo one for a standard MultiEchoLaserScan."""
-        if msgtype == "sensor_msgs/msg/MultiEchoLaserScan" and md5sum == MULTI_ECHO_MD5:
-            return lambda raw, _t: decode_ros1_first_echo(raw)
+        """rosbags' deserializer, or fast_ros1's for a standard LaserScan, Odometry or
+        MultiEchoLaserScan."""
+        fast = FAST_DECODERS.get((msgtype, md5sum))
+        if fast is not None:
+            return lambda raw, _t: fast(raw)
         return self.typestore.deserialize_ros1
 
     def describe_topics(self) -> str:
@@ -118,13 +121,21 @@ def _storage_path(path: Path, suffix: str) -> Iterator[Path]:
 
 
 class RosbagsSource(BagSource):
-    """ROS 1 or ROS 2 bag read through rosbags' own readers and index."""
+    """ROS 1 or ROS 2 bag read through rosbags' own readers and index.
+
+    The reader is opened once and kept until the source is closed or collected: rosbags reads
+    the bag's whole index at each open (0.12-0.2 s for the default benchmark's 100 m synthetic
+    bag on the 2-core test machine), and a Sequence reads its bag four to five times (the
+    probes of BagSequence, then the events), which cost the player ~0.6 s of CPU per run."""
 
     def __init__(self, path: Path, fmt: str, storage_suffix: str = "") -> None:
         self.path, self.format, self.notes = path, fmt, []
         self._ros2 = fmt == "ros2bag"
         self._suffix = storage_suffix
-        with self._reader() as reader:
+        self._reader_open: Any = None
+        self._close = weakref.finalize(self, lambda: None)
+        try:
+            reader = self._reader()
             conns = list(reader.connections)
             self.topics = {}
             for c in conns:
@@ -136,37 +147,50 @@ class RosbagsSource(BagSource):
                 count = c.msgcount + (old.count if old else 0)
                 self.topics[c.topic] = TopicInfo(c.topic, c.msgtype, count)
             defs = [(c.msgdef.format, c.msgdef.data, c.msgtype) for c in conns]
-        self.typestore = build_typestore(defs, self._ros2)
+            self.typestore = build_typestore(defs, self._ros2)
+        except BaseException:
+            self.close()
+            raise
         store = self.typestore
         self._decoder = store.deserialize_cdr if self._ros2 else store.deserialize_ros1
 
-    @contextmanager
-    def _reader(self) -> Iterator[Any]:
-        from rosbags import rosbag1, rosbag2
+    def _reader(self) -> Any:
+        """The open reader (opened at the first call)."""
+        if self._reader_open is None:
+            from rosbags import rosbag1, rosbag2
 
-        reader_class: Any = rosbag2.Reader if self._ros2 else rosbag1.Reader
-        with _storage_path(self.path, self._suffix) as p:
-            reader = reader_class(p)
-            reader.open()
+            reader_class: Any = rosbag2.Reader if self._ros2 else rosbag1.Reader
+            stack = ExitStack()
             try:
-                yield reader
-            finally:
-                reader.close()
+                reader = reader_class(stack.enter_context(_storage_path(self.path, self._suffix)))
+                reader.open()
+            except BaseException:
+                stack.close()
+                raise
+            stack.callback(reader.close)
+            self._reader_open = reader
+            self._close = weakref.finalize(self, stack.close)
+        return self._reader_open
+
+    def close(self) -> None:
+        """Close the reader (and remove the storage link); a later read opens it again."""
+        self._close()
+        self._reader_open = None
 
     def messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Any]]:
         wanted = set(topics)
         try:
-            with self._reader() as reader:
-                conns = [c for c in reader.connections if c.topic in wanted]
-                if not conns:
-                    return
-                decoders = {
-                    c.id: self._decoder if self._ros2 else self._ros1_decoder(c.msgtype, c.digest)
-                    for c in conns
-                }
-                for conn, t, raw in reader.messages(connections=conns):
-                    msg = self._decode(decoders[conn.id], raw, conn.msgtype, conn.topic)
-                    yield conn.topic, t, msg
+            reader = self._reader()
+            conns = [c for c in reader.connections if c.topic in wanted]
+            if not conns:
+                return
+            decoders = {
+                c.id: self._decoder if self._ros2 else self._ros1_decoder(c.msgtype, c.digest)
+                for c in conns
+            }
+            for conn, t, raw in reader.messages(connections=conns):
+                msg = self._decode(decoders[conn.id], raw, conn.msgtype, conn.topic)
+                yield conn.topic, t, msg
         except InputError:
             raise
         except Exception as exc:

@@ -43,7 +43,7 @@ def to_scan(msg: Any, msgtype: str, stamp: float | None, max_range: float | None
     `max_range` replaces range_max when given (the caller's override).
     """
     if msgtype == MULTI_ECHO:
-        fast = getattr(msg, "first_echo", None)  # fast_multiecho already kept echo 0
+        fast = getattr(msg, "first_echo", None)  # fast_ros1 already kept echo 0
         ranges = fast if fast is not None else first_echoes(msg)
     else:
         ranges = np.asarray(msg.ranges, dtype=np.float32)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import io
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -41,13 +42,26 @@ SAME_POSE_RAD = 1e-6
 # Bytes a plain TUM file is made of: anything else (comments, commas, "nan", \r, non-ASCII)
 # takes the line-by-line path.
 _PLAIN_BYTES = b"0123456789.+-eE \t\n"
-# From this size on (about 2,500 poses) a plain file is parsed by pandas. Measured on the
-# 2-core test machine on files write_tum wrote: numpy.loadtxt 50 ms a MB, pandas' reader 16 ms
-# a MB, importing pandas 0.6 s. So a run's final evaluation (estimate and reference, ~10^4
-# poses each) spends ~0.5 s more than loadtxt would; an ATE on 10^5 poses (10 MB each) as
-# much as loadtxt in a fresh process and 0.66 s less in one that has pandas loaded; on 10^6
-# poses, ~6 s less. The threshold favours the large files and the repeated reads.
+# From this size on (about 2,500 poses) a plain file is parsed by pandas, once pandas pays.
+# Measured on the 2-core test machine on files write_tum wrote: numpy.loadtxt 34-50 ms a MB,
+# pandas' reader 16 ms a MB, importing pandas 0.6 s. So pandas parses only in a process that
+# has it already (an earlier large read, or anything else imported it), or once the plain
+# bytes this process has parsed reach PANDAS_PAYS_BYTES, where the import has paid for itself.
+# A run's final evaluation (a fresh process; an estimate of ~0.5 MB, a reference as large)
+# never imports it (it did until the threshold counted the import: 0.5 s of CPU a run); an
+# ATE on 10^5 poses (10 MB each) imports it for the second file, and repeated reads in one
+# process go at pandas' speed from then on (10^6 poses: ~6 s less than loadtxt).
 FAST_PARSE_MIN_BYTES = 256 * 1024
+PANDAS_PAYS_BYTES = 16 * 1024 * 1024
+_parsed_bytes = 0  # plain TUM bytes this process has parsed
+
+
+def _use_pandas(size: int) -> bool:
+    global _parsed_bytes
+    _parsed_bytes += size
+    if size < FAST_PARSE_MIN_BYTES:
+        return False
+    return "pandas" in sys.modules or _parsed_bytes >= PANDAS_PAYS_BYTES
 
 
 def read_tum(path: Path | str) -> Trajectory:
@@ -66,8 +80,7 @@ def _read_plain(path: Path) -> Trajectory | None:
         return None  # _read_lines reports it
     if data.translate(None, _PLAIN_BYTES):
         return None
-    big = len(data) >= FAST_PARSE_MIN_BYTES
-    rows = _parse_big(data) if big else None
+    rows = _parse_big(data) if _use_pandas(len(data)) else None
     if rows is None:
         try:
             with warnings.catch_warnings():  # "input contained no data": the line path says so

@@ -114,6 +114,13 @@ def _child_env(spec: RunSpec, logs: Path, token: str) -> dict[str, str]:
     return env
 
 
+# Only for the harness's own processes (player, recorder): they do no linear algebra worth a
+# thread pool, and OpenBLAS (numpy's) starts one thread a core when numpy is imported, which
+# cost each ~0.13 s of CPU (`python -c "import numpy"`: 0.34 against 0.20 s, best of 6, on the
+# 2-core test machine). The SLAM's environment is its own, as configured.
+HARNESS_ONLY_ENV = {"OPENBLAS_NUM_THREADS": "1"}
+
+
 def _laser_pose(spec: RunSpec) -> list[float]:
     """The laser's pose on the base, which the SLAM gets as the laser_pose parameter: as
     prepared, or read from the sequence for a spec built without it."""
@@ -292,10 +299,11 @@ class _Supervisor:
         params_path = write_params_file(self.logs / PARAMS_FILE, params)
         cmds = build_commands(spec, self.run_dir, params_path)
         env = _child_env(spec, self.logs, self.token)
-        self._start("recorder", cmds["recorder"], env)
+        harness_env = {**env, **HARNESS_ONLY_ENV}
+        self._start("recorder", cmds["recorder"], harness_env)
         self._start("slam", cmds["slam"], env)
         self.timings["slam_started_s"] = round(self.elapsed(), 3)
-        self._start("player", cmds["player"], env)
+        self._start("player", cmds["player"], harness_env)
 
     def wait_playback(self) -> bool:
         """Until the sequence has been played; False when the run failed on the way."""
