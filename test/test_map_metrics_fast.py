@@ -121,14 +121,6 @@ def test_enclosed_by_strips_equal_the_whole_image(seed: int) -> None:
         assert enclosed_counts(grid, p, strip_rows=rows) == whole, rows
 
 
-def test_free_box_is_opencvs_bounding_rect() -> None:
-    grid = _random_map(np.random.default_rng(8), 300)
-    ref = cv2.boundingRect(corners.freeness_image(grid.data))
-    assert corners._free_box(grid.data) == ref
-    empty = np.full((40, 30), -1, dtype=np.int8)
-    assert corners._free_box(empty) == cv2.boundingRect(corners.freeness_image(empty))
-
-
 @pytest.mark.parametrize("ksize", [1, 3, 5, 7])
 @pytest.mark.parametrize("block", [1, 2, 3, 4])
 def test_harris_response_is_opencvs_to_float32_precision(ksize: int, block: int) -> None:

@@ -13,7 +13,7 @@ from typing import Any
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.errors import ConfigError
 from slam_bench.metrics.maps.io import load_map, write_map
-from slam_bench.metrics.maps.occupied import occupancy_histogram, occupied_proportion
+from slam_bench.metrics.maps.occupied import occupied_proportion
 from slam_bench.metrics.maps.params import (
     SECTIONS,
     CornerParams,
@@ -56,20 +56,22 @@ def compute_map_metrics(grid: OccupancyGrid,
     notes: list[str] = []
     corner_notes: list[str] = []
     enclosed_notes: list[str] = []
-    histogram = occupancy_histogram(grid)  # one pass, shared by two metrics
-    occupied = occupied_proportion(grid, occ_p, notes, histogram=histogram)
+    from slam_bench.metrics.maps.summary import map_summary
+
+    summary = map_summary(grid)  # one pass: the histogram and the boxes all three start from
+    occupied = occupied_proportion(grid, occ_p, notes, histogram=summary.histogram)
     # Corners (OpenCV + numba) and enclosed areas (OpenCV + numba) release the GIL: on a map
     # of usual size one runs in a thread beside the other. A huge map runs them one after the
     # other, as side by side their working images (several bytes a cell each) would add up.
     # Notes keep the order of the metrics.
     if grid.data.size <= PARALLEL_MAX_CELLS:
         with ThreadPoolExecutor(max_workers=1) as pool:
-            corners = pool.submit(count_corners, grid, cor_p, corner_notes)
-            enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, histogram=histogram)
+            corners = pool.submit(count_corners, grid, cor_p, corner_notes, summary=summary)
+            enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, summary=summary)
             n_corners = corners.result()
     else:
-        n_corners = count_corners(grid, cor_p, corner_notes)
-        enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, histogram=histogram)
+        n_corners = count_corners(grid, cor_p, corner_notes, summary=summary)
+        enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, summary=summary)
     return {
         "occupied_proportion": occupied,
         "corners": n_corners,

@@ -24,6 +24,7 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.metrics.maps.harris import drop_unkept, harris_response
 from slam_bench.metrics.maps.labels import label_stats
 from slam_bench.metrics.maps.params import CornerParams, resolve
+from slam_bench.metrics.maps.summary import MapSummary, map_summary
 
 _FREENESS_LUT = np.zeros(256, dtype=np.uint8)  # int8 cell (as uint8) -> 100 * (1 - p)
 _FREENESS_LUT[:101] = 100 - np.arange(101)
@@ -38,21 +39,6 @@ def freeness_image(data: np.ndarray) -> np.ndarray:
 # Maps above this many (padded, cropped) cells are worked in strips of about STRIP_CELLS.
 STRIP_MIN_CELLS = 60_000_000
 STRIP_CELLS = 24_000_000
-
-
-def _free_box(data: np.ndarray) -> tuple[int, int, int, int]:
-    """cv2.boundingRect of the cells with some freeness (known, below 100 %), found a block
-    of rows at a time so that no map-sized image is made for it."""
-    cells = np.ascontiguousarray(data, dtype=np.int8).view(np.uint8)
-    h = cells.shape[0]
-    step = max(1, STRIP_CELLS // max(cells.shape[1], 1))
-    x0, y0, x1, y1 = cells.shape[1], h, -1, -1
-    for r in range(0, h, step):
-        x, y, w, hh = cv2.boundingRect(freeness_image(cells[r:r + step]))
-        if w and hh:
-            x0, x1 = min(x0, x), max(x1, x + w)
-            y0, y1 = min(y0, r + y), max(y1, r + y + hh)
-    return (0, 0, 0, 0) if x1 < 0 else (x0, y0, x1 - x0, y1 - y0)
 
 
 def _margin(p: CornerParams) -> int:
@@ -181,16 +167,19 @@ def _count_blobs_by_strips(data: np.ndarray, box: tuple[int, int, int, int], p: 
 
 
 def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None,
-                  notes: list[str] | None = None, *, strip_rows: int | None = None) -> int:
+                  notes: list[str] | None = None, *, strip_rows: int | None = None,
+                  summary: MapSummary | None = None) -> int:
     """Structural corners of the free space. More = doubled or bent walls, lower quality.
 
     A map of more than STRIP_MIN_CELLS cells (or any, with `strip_rows`) is worked a strip of
     rows at a time, with the same count: its float images would otherwise take 4 bytes a cell
-    each, several at once (6.5 GB peak on a 20,000 x 20,000 map)."""
+    each, several at once (6.5 GB peak on a 20,000 x 20,000 map). `summary`: the grid's
+    map_summary, when the caller has it already."""
     p = resolve(CornerParams, params, "corners")
     notes = notes if notes is not None else []
     data = np.asarray(grid.data)
-    x, y, w, h = _free_box(data)  # of the cells with some freeness
+    summary = summary if summary is not None else map_summary(grid)
+    x, y, w, h = summary.free_box  # of the cells with some freeness
     if w == 0 or h == 0:
         notes.append("corners: the map has no free cell, so no structure: reported 0")
         return 0
@@ -207,7 +196,7 @@ def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None
         corner_like = _corner_like(f, p, edge_peak, corner_peak)
         del f
         n = int(cv2.connectedComponents(corner_like, connectivity=8, ltype=cv2.CV_32S)[0]) - 1
-    if not data.any():
+    if summary.all_free:
         notes.append(f"corners: every cell is free; the only structure is the grid's own"
                      f" outline (beyond it is unknown): reported {n}")
     return n

@@ -32,6 +32,7 @@ from slam_bench.metrics.maps.kernels import kernels
 from slam_bench.metrics.maps.labels import BOTTOM, LEFT, RIGHT, TOP, label_stats
 from slam_bench.metrics.maps.occupied import occupancy_histogram
 from slam_bench.metrics.maps.params import EnclosedParams, resolve
+from slam_bench.metrics.maps.summary import MapSummary, map_summary
 
 _FLT_EPSILON = float(np.finfo(np.float32).eps)
 PARALLEL_MAX_CELLS = 50_000_000  # larger crops sweep one side at a time (memory, not speed)
@@ -234,37 +235,30 @@ def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bo
     return counts.tolist()
 
 
-def _crop(data: np.ndarray) -> np.ndarray:
+def _crop(data: np.ndarray, known_box: tuple[int, int, int, int]) -> np.ndarray:
     """The known cells' bounding box plus one cell, as a view (OpenCV reads strided rows, so a
     huge map is not copied)."""
-    cells = data.view(np.uint8)
-    lut = np.zeros(256, dtype=np.uint8)
-    lut[:101] = 1  # known
-    x0, y0, x1, y1 = cells.shape[1], cells.shape[0], -1, -1
-    step = max(1, (1 << 24) // max(cells.shape[1], 1))  # a block of rows at a time
-    for r in range(0, cells.shape[0], step):
-        x, y, w, h = cv2.boundingRect(cv2.LUT(np.ascontiguousarray(cells[r:r + step]), lut))
-        if w and h:
-            x0, x1 = min(x0, x), max(x1, x + w)
-            y0, y1 = min(y0, r + y), max(y1, r + y + h)
-    if x1 < 0:
+    x, y, w, h = known_box
+    if w == 0 or h == 0:
         return data[0:0, 0:0]
-    r0, r1 = max(y0 - 1, 0), min(y1 + 1, data.shape[0])
-    c0, c1 = max(x0 - 1, 0), min(x1 + 1, data.shape[1])
+    r0, r1 = max(y - 1, 0), min(y + h + 1, data.shape[0])
+    c0, c1 = max(x - 1, 0), min(x + w + 1, data.shape[1])
     return data[r0:r1, c0:c1]
 
 
 def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
-                    histogram: tuple[np.ndarray, int] | None = None,
+                    summary: MapSummary | None = None,
                     strip_rows: int | None = None) -> dict[int, int]:
     """Closed-region count at each unknown grey level that starts a distinct binarisation.
 
     The two sides of the unknown (occupied, free) are independent sweeps: the second runs in
     a thread beside the first (OpenCV and the numba sweep release the GIL). A crop of more than
-    STRIP_MIN_CELLS cells (or any, with `strip_rows`) is labelled a strip of rows at a time."""
+    STRIP_MIN_CELLS cells (or any, with `strip_rows`) is labelled a strip of rows at a time.
+    `summary`: the grid's map_summary, when the caller has it already."""
+    summary = summary if summary is not None else map_summary(grid)
     data = np.ascontiguousarray(grid.data, dtype=np.int8)
-    percent = _crop(data).view(np.uint8)  # >100: unknown
-    sweep = binarisations(grid, params, histogram=histogram)
+    percent = _crop(data, summary.known_box).view(np.uint8)  # >100: unknown
+    sweep = binarisations(grid, params, histogram=summary.histogram)
     if percent.size == 0:  # no known cell: nothing is free at any level, nothing is enclosed
         return dict(sorted((u, 0) for _, _, u in sweep))
     groups = [(side, sorted((k, u) for k, s, u in sweep if s == side)) for side in (False, True)]
@@ -293,17 +287,17 @@ def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
 
 def count_enclosed_areas(grid: OccupancyGrid, params: EnclosedParams | dict | None = None,
                          notes: list[str] | None = None, *,
-                         histogram: tuple[np.ndarray, int] | None = None) -> int:
-    """Max number of free regions bounded by occupied/unknown cells. More = lower quality."""
+                         summary: MapSummary | None = None) -> int:
+    """Max number of free regions bounded by occupied/unknown cells. More = lower quality.
+    `summary`: the grid's map_summary, when the caller has it already."""
     p = resolve(EnclosedParams, params, "enclosed_areas")
     notes = notes if notes is not None else []
-    histogram = histogram if histogram is not None else occupancy_histogram(grid)
-    known = histogram[0]
-    if not known.any():
+    summary = summary if summary is not None else map_summary(grid)
+    if not summary.histogram[0].any():
         notes.append("enclosed_areas: the map has no known cell: reported 0")
         return 0
-    best = max(enclosed_counts(grid, p, histogram=histogram).values())
-    if best == 0 and int(known[0]) == grid.data.size:
+    best = max(enclosed_counts(grid, p, summary=summary).values())
+    if best == 0 and summary.all_free:
         notes.append("enclosed_areas: every cell is free, nothing can enclose an area:"
                      " reported 0")
     return best
