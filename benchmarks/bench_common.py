@@ -65,6 +65,23 @@ def run_snippet(python: str | Path, code: str, *, code_dir: Path | None = None,
     return result
 
 
+def interleaved(parties: dict[str, Callable[[], dict]], rounds: int) -> dict[str, dict]:
+    """Each party's best run (lowest wall) over `rounds` rounds that run every party once, in
+    an order rotated each round. Why: this machine's speed drifts by up to 1.7x within minutes
+    (other tenants), and parties timed one after the other would take the drift as their
+    difference; interleaved, each sees the fast and the slow spells alike."""
+    names = list(parties)
+    best: dict[str, dict] = {}
+    for r in range(max(1, rounds)):
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            got = parties[name]()
+            if "error" in got:
+                best.setdefault(name, got)
+            elif "error" in best.get(name, {"error": ""}) or got["wall"] < best[name]["wall"]:
+                best[name] = got
+    return best
+
+
 def peer_python(module: str) -> str | None:
     """An interpreter that can import `module`: .venv-bench first (benchmarks/setup-bench-env.sh
     makes it from requirements-bench.txt), then this one. None if neither can."""

@@ -1,6 +1,7 @@
 """What does the harness cost beside the SLAM it measures? CPU of the player and the recorder
 (which is the evaluator too) per scan played, its ratio to the SLAM's CPU, and the per-scan
-latency, for this checkout and (with --before TREE) another checkout of slam_bench side by side.
+latency, for this checkout and (with --before TREE) another checkout of slam_bench side by side
+(--repeat runs of each, in interleaved rounds, median).
 
     python benchmarks/bench_harness.py [--algorithms tiny_slam,odom_slam] [--length 100]
         [--before /tmp/slam_bench-before] [--repeat 1] [--output DIR]
@@ -115,15 +116,20 @@ def _median_of(figs: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def _measure(tree: Path, algorithm: str, seq: dict[str, Any], args: argparse.Namespace,
-             tmp: Path, label: str) -> dict[str, Any]:
-    figs = []
-    for k in range(args.warmup):  # numba's caches of this checkout (see the docstring)
-        _one_run(tree, algorithm, args.warmup_sequence, tmp / f"{label}-{algorithm}-warmup{k}")
+def _measure(trees: dict[str, Path], algorithm: str, seq: dict[str, Any],
+             args: argparse.Namespace, tmp: Path) -> dict[str, dict[str, Any]]:
+    """Each checkout's figures (median over --repeat), the runs of the checkouts interleaved
+    in rounds, the order rotated each round: the machine's speed drifts (bench_common.py)."""
+    for label, tree in trees.items():
+        for k in range(args.warmup):  # numba's caches of this checkout (see the docstring)
+            _one_run(tree, algorithm, args.warmup_sequence, tmp / f"{label}-{algorithm}-warmup{k}")
+    figs: dict[str, list[dict[str, Any]]] = {label: [] for label in trees}
+    labels = list(trees)
     for k in range(args.repeat):
-        out = tmp / f"{label}-{algorithm}-{k}"
-        figs.append(_figures(_one_run(tree, algorithm, seq, out)))
-    return _median_of(figs)
+        for label in labels[k % len(labels):] + labels[:k % len(labels)]:
+            out = tmp / f"{label}-{algorithm}-{k}"
+            figs[label].append(_figures(_one_run(trees[label], algorithm, seq, out)))
+    return {label: _median_of(f) for label, f in figs.items()}
 
 
 def _fmt(v: float | None, digits: int = 3) -> str:
@@ -163,7 +169,8 @@ def main() -> int:
     parser.add_argument("--algorithms", default="tiny_slam,odom_slam")
     parser.add_argument("--length", type=float, default=100.0, help="synthetic path, m")
     parser.add_argument("--before", type=Path, help="another slam_bench checkout to compare")
-    parser.add_argument("--repeat", type=int, default=1, help="runs per figure (median)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs per figure (median), in interleaved rounds")
     parser.add_argument("--output", type=Path, help="keep the results here (default: temp)")
     parser.add_argument("--warmup", type=int, default=1,
                         help="short discarded runs per checkout and algorithm (numba caches)")
@@ -177,9 +184,11 @@ def main() -> int:
         seq = _sequence(tmp, args.length)
         args.warmup_sequence = _sequence(tmp / "warmup", WARMUP_LENGTH_M) if args.warmup else None
         for algorithm in args.algorithms.split(","):
-            before = (_measure(args.before.resolve(), algorithm, seq, args, tmp, "before")
-                      if args.before else None)
-            after = _measure(REPO, algorithm, seq, args, tmp, "after")
+            trees = {"after": REPO}
+            if args.before:
+                trees["before"] = args.before.resolve()
+            measured = _measure(trees, algorithm, seq, args, tmp)
+            after, before = measured["after"], measured.get("before")
             _print(algorithm, after, before)
             if algorithm == "tiny_slam":
                 ms = after["harness_ms_per_scan"]

@@ -8,9 +8,12 @@ The map (deterministic): unknown outside a building, rooms off corridors, walls 
 with blurred probabilities (as a scale-mode SLAM map has), door gaps, furniture, sensor specks,
 unobserved patches behind furniture. Written as map.yaml + map.pgm (scale mode, as the recorder
 writes a run's final map). Prints, for ours, before and the peer:
-- warm: load_map + the three metrics, best of --repeat in one process after one warm-up run;
+- warm: load_map + the three metrics, best of --repeat in one process after one warm-up run,
+  the best of --rounds such processes per party, run in interleaved rounds (bench_common.py:
+  the machine's speed drifts);
 - cold: a whole `slam-bench evaluate --map` process (imports, numba's cached kernels), best of 3;
-- with --large: load + metrics on the large map in a fresh process, wall time and peak RSS;
+- with --large: load + metrics on the large map in a fresh process, wall time and peak RSS
+  (best of --rounds interleaved);
 then the per-metric times of ours in this process. cartographer-tuner (requirements-bench.txt,
 installed into .venv-bench by benchmarks/setup-bench-env.sh) computes its own versions of the
 three metrics (its own parameters), so its values differ; the figures compare the work.
@@ -33,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 from benchmarks.bench_common import (
     ROOT,
     best_of,
+    interleaved,
     load_average,
     peer_python,
     row,
@@ -172,6 +176,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--before", type=Path, help="another checkout (e.g. main) to time as well")
     ap.add_argument("--large", type=int, metavar="N", help="also an N x N map (e.g. 20000)")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="interleaved rounds of the warm and large processes (best of)")
     args = ap.parse_args()
     before_dir = args.before.resolve() if args.before is not None else None
     if before_dir is not None:
@@ -187,25 +193,31 @@ def main() -> None:
         write_map(grid, map_yaml, mode="scale")
         head = (f"MAP = {str(map_yaml)!r}\nPGM = {str(map_yaml.with_suffix('.pgm'))!r}\n"
                 f"REPEAT = {args.repeat}\n")
-        ours = run_snippet(sys.executable, head + OURS, code_dir=ROOT)
-        before = (run_snippet(sys.executable, head + OURS, code_dir=before_dir)
-                  if before_dir else None)
         carto_py = peer_python("cartographer_tuner")
-        carto = (run_snippet(carto_py, head + CARTO) if carto_py else
-                 {"error": "cartographer-tuner not installed (benchmarks/setup-bench-env.sh)"})
-        compare(f"warm: load_map + 3 metrics, best of {args.repeat} (target <= 250 ms wall)",
-                ours, before, QUOTED["warm"], carto, "cartographer-tuner 0.1.2")
+        parties = {"ours": lambda: run_snippet(sys.executable, head + OURS, code_dir=ROOT)}
+        if before_dir:
+            parties["before"] = lambda: run_snippet(sys.executable, head + OURS,
+                                                    code_dir=before_dir)
+        if carto_py:
+            parties["carto"] = lambda: run_snippet(carto_py, head + CARTO)
+        best = interleaved(parties, args.rounds)
+        carto = best.get("carto", {"error": "cartographer-tuner not installed"
+                                            " (benchmarks/setup-bench-env.sh)"})
+        compare(f"warm: load_map + 3 metrics, best of {args.repeat} in a process, best of"
+                f" {args.rounds} interleaved processes (target <= 250 ms wall)",
+                best["ours"], best.get("before"), QUOTED["warm"], carto,
+                "cartographer-tuner 0.1.2")
         out = Path(tmp) / "out"
         compare("cold: a `slam-bench evaluate --map` process, best of 3 (target <= 600 ms)",
                 cold_process(ROOT, map_yaml, out), cold_process(before_dir, map_yaml, out)
                 if before_dir else None, QUOTED["cold"])
         del grid
         if args.large:
-            large(args.large, Path(tmp), before_dir)
+            large(args.large, Path(tmp), before_dir, args.rounds)
     per_metric(args.size, args.repeat)
 
 
-def large(size: int, tmp: Path, before_dir: Path | None) -> None:
+def large(size: int, tmp: Path, before_dir: Path | None, rounds: int) -> None:
     """Build the big map in a child (it needs several GB while it is drawn), then time."""
     map_yaml = tmp / f"large{size}.yaml"
     build = (f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
@@ -218,11 +230,13 @@ def large(size: int, tmp: Path, before_dir: Path | None) -> None:
         print(f"large map not built: {made['error']}")
         return
     head = f"MAP = {str(map_yaml)!r}\n"
-    compare(f"large: load_map + 3 metrics on {size}x{size}, fresh process"
-            " (target <= 6 s, <= 1.5 GB peak RSS)",
-            run_snippet(sys.executable, head + LARGE, code_dir=ROOT),
-            run_snippet(sys.executable, head + LARGE, code_dir=before_dir)
-            if before_dir else None, QUOTED["large"])
+    parties = {"ours": lambda: run_snippet(sys.executable, head + LARGE, code_dir=ROOT)}
+    if before_dir:
+        parties["before"] = lambda: run_snippet(sys.executable, head + LARGE, code_dir=before_dir)
+    best = interleaved(parties, rounds)
+    compare(f"large: load_map + 3 metrics on {size}x{size}, fresh process, best of {rounds}"
+            " interleaved (target <= 6 s, <= 1.5 GB peak RSS)",
+            best["ours"], best.get("before"), QUOTED["large"])
 
 
 def per_metric(size: int, repeat: int) -> None:

@@ -64,23 +64,31 @@ def _first(row: np.ndarray, limit: int, start: int, stop: int, step: int) -> int
 def summary_rows(cells: np.ndarray, r0: int, r1: int) -> np.ndarray:
     h, w = cells.shape
     hist = np.zeros(256, dtype=np.int64)
+    unknown = 0
     box = np.array([w, h, -1, -1, w, h, -1, -1], dtype=np.int64)  # known, then free: x0 y0 x1 y1
     for y in range(r0, r1):
         row = cells[y]
-        if w == 0:
+        first = _first(row, 101, 0, w, 1)  # known: <= 100 percent
+        if first < 0:
+            unknown += w  # a row of unknown cells: nothing to count value by value
             continue
-        _add_runs(row, hist)
-        for j, limit in ((0, 101), (4, 100)):  # known: <= 100 percent; some freeness: < 100
-            first = _first(row, limit, 0, w, 1)
-            if first < 0:
-                continue
-            last = _first(row, limit, w - 1, first - 1, -1)
-            box[j] = min(box[j], first)
-            box[j + 1] = min(box[j + 1], y)
-            box[j + 2] = max(box[j + 2], last)
-            box[j + 3] = y
-    out = np.empty(264, dtype=np.int64)
-    out[:256] = hist
+        last = _first(row, 101, w - 1, first - 1, -1)
+        # only the known span is counted by value: the cells either side of it are unknown
+        _add_runs(row[first:last + 1], hist)
+        unknown += w - (last + 1 - first)
+        box[0] = min(box[0], first)
+        box[1] = min(box[1], y)
+        box[2] = max(box[2], last)
+        box[3] = y
+        free_first = _first(row, 100, first, last + 1, 1)  # some freeness: < 100 percent
+        if free_first >= 0:
+            box[4] = min(box[4], free_first)
+            box[5] = min(box[5], y)
+            box[6] = max(box[6], _first(row, 100, last, free_first - 1, -1))
+            box[7] = y
+    out = np.zeros(264, dtype=np.int64)
+    out[:101] = hist[:101]
+    out[101] = unknown + hist[101:].sum()  # unknown cells inside the known spans too
     out[256:] = box
     return out
 

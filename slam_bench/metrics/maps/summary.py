@@ -5,10 +5,10 @@ of the cells with some freeness (the corners' crop).
 Why one compiled pass: each of these was its own pass over the map (cv2.calcHist, and a
 cv2.LUT + cv2.boundingRect for each box, plus a final `any()`), four to five reads of every
 cell; on a 20,000 x 20,000 map they took ~2.5 s of the metrics' 16 s. The kernel
-(map_kernels.summary_rows) counts by runs, since a map row is long runs of one value (1.7 ns
-a cell on the benchmark maps, against 3.1 with four interleaved counters per value and 3 for
-calcHist), and finds a row's box edges by scanning in from both ends. Rows are split between
-one thread a core.
+(map_kernels.summary_rows) finds a row's known span by scanning in from both ends, counts the
+cells outside it as unknown and only the span value by value, by runs, since a map row is long
+runs of one value (1.7-2 ns a cell on the benchmark maps, against 3.1 with four interleaved
+counters per value and 3 for calcHist). Rows are split between one thread a core.
 """
 from __future__ import annotations
 
@@ -62,11 +62,11 @@ def map_summary(grid: OccupancyGrid) -> MapSummary:
         with ThreadPoolExecutor(max_workers=parts - 1) as pool:
             others = [pool.submit(run, cells, a, b) for a, b in zip(bounds[1:-1], bounds[2:])]
             results = [run(cells, bounds[0], bounds[1])] + [f.result() for f in others]
-    counts = np.sum([r[:256] for r in results], axis=0)
+    counts = np.sum([r[:102] for r in results], axis=0)  # percent 0..100, then unknown
     boxes = np.array([r[256:] for r in results])
     lo, hi = boxes.min(axis=0), boxes.max(axis=0)
     return MapSummary(
-        histogram=(counts[:101].astype(np.int64), int(counts[101:].sum())),
+        histogram=(counts[:101].astype(np.int64), int(counts[101])),
         known_box=_box(lo[0], lo[1], hi[2], hi[3]),
         free_box=_box(lo[4], lo[5], hi[6], hi[7]),
     )
