@@ -21,6 +21,7 @@ three metrics (its own parameters), so its values differ; the figures compare th
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import subprocess
 import sys
@@ -137,6 +138,19 @@ print(json.dumps({"wall": wall, "cpu": cpu, "value": value, "rss_mb": peak_rss_m
 """
 
 
+def kernel_build() -> str:
+    """Which build of the map kernels this checkout runs: a stale AOT module (the kernels edited
+    since setup-env.sh built it) silently means the JIT, whose cold start is seconds slower."""
+    from slam_bench.metrics.maps.kernels import KERNELS_ENV, aot_kernels
+
+    if os.environ.get(KERNELS_ENV) == "jit":
+        return f"JIT map kernels ({KERNELS_ENV}=jit)"
+    if aot_kernels() is not None:
+        return "AOT map kernels (current)"
+    return ("JIT map kernels: the AOT build is absent or stale (python -m"
+            " slam_bench.metrics.maps.build_kernels --if-stale), cold figures include numba")
+
+
 def cold_process(code_dir: Path, map_yaml: Path, out: Path, repeat: int = 3) -> dict:
     """Best wall time of a whole `python -m slam_bench evaluate --map` process (and its CPU)."""
     best: dict = {"error": "not run"}
@@ -183,6 +197,7 @@ def main() -> None:
     if before_dir is not None:
         BEFORE_LABEL[0] = str(args.before)
     print(f"machine: {load_average()}")
+    print(f"ours: {kernel_build()}")
     t0 = time.perf_counter()
     grid = office_map(args.size)
     print(f"map {args.size}x{args.size} built in {time.perf_counter() - t0:.2f} s;"
