@@ -13,7 +13,7 @@ import resource
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -65,20 +65,25 @@ def run_snippet(python: str | Path, code: str, *, code_dir: Path | None = None,
     return result
 
 
-def interleaved(parties: dict[str, Callable[[], dict]], rounds: int) -> dict[str, dict]:
-    """Each party's best run (lowest wall) over `rounds` rounds that run every party once, in
-    an order rotated each round. Why: this machine's speed drifts by up to 1.7x within minutes
-    (other tenants), and parties timed one after the other would take the drift as their
-    difference; interleaved, each sees the fast and the slow spells alike."""
-    names = list(parties)
-    best: dict[str, dict] = {}
+def rotated_rounds(names: list[str], rounds: int) -> Iterator[tuple[int, str]]:
+    """(round, name): every name once a round, the order rotated each round. Why: this
+    machine's speed drifts by up to 1.7x within minutes (other tenants), and parties timed one
+    after the other would take the drift as their difference; interleaved, each sees the fast
+    and the slow spells alike."""
     for r in range(max(1, rounds)):
         for name in names[r % len(names):] + names[:r % len(names)]:
-            got = parties[name]()
-            if "error" in got:
-                best.setdefault(name, got)
-            elif "error" in best.get(name, {"error": ""}) or got["wall"] < best[name]["wall"]:
-                best[name] = got
+            yield r, name
+
+
+def interleaved(parties: dict[str, Callable[[], dict]], rounds: int) -> dict[str, dict]:
+    """Each party's best run (lowest wall) over `rounds` rotated rounds (rotated_rounds)."""
+    best: dict[str, dict] = {}
+    for _r, name in rotated_rounds(list(parties), rounds):
+        got = parties[name]()
+        if "error" in got:
+            best.setdefault(name, got)
+        elif "error" in best.get(name, {"error": ""}) or got["wall"] < best[name]["wall"]:
+            best[name] = got
     return best
 
 

@@ -36,7 +36,11 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout, no install
+
+from benchmarks.bench_common import ROOT as REPO
+from benchmarks.bench_common import rotated_rounds
+
 PROCESSES = ("player", "recorder", "evaluator")  # "evaluator": checkouts where it is its own
 RECORDER_ROW = "recorder + evaluator"
 QUOTED_BEFORE_MS = {"player": 1.0, "recorder": 0.6, "evaluator": 0.25}  # issue 12
@@ -48,7 +52,6 @@ TARGET_FRACTION_OF_TINY = 0.25
 
 def _sequence(tmp: Path, length: float) -> dict[str, Any]:
     """The default benchmark's synthetic sequence, generated once for every run."""
-    sys.path.insert(0, str(REPO))
     from slam_bench.datasets.synthetic import SyntheticOptions, generate
 
     gen = generate(tmp / "sequence", SyntheticOptions.from_dict({"length": length, "seed": 1}))
@@ -124,11 +127,9 @@ def _measure(trees: dict[str, Path], algorithm: str, seq: dict[str, Any],
         for k in range(args.warmup):  # numba's caches of this checkout (see the docstring)
             _one_run(tree, algorithm, args.warmup_sequence, tmp / f"{label}-{algorithm}-warmup{k}")
     figs: dict[str, list[dict[str, Any]]] = {label: [] for label in trees}
-    labels = list(trees)
-    for k in range(args.repeat):
-        for label in labels[k % len(labels):] + labels[:k % len(labels)]:
-            out = tmp / f"{label}-{algorithm}-{k}"
-            figs[label].append(_figures(_one_run(trees[label], algorithm, seq, out)))
+    for k, label in rotated_rounds(list(trees), args.repeat):
+        out = tmp / f"{label}-{algorithm}-{k}"
+        figs[label].append(_figures(_one_run(trees[label], algorithm, seq, out)))
     return {label: _median_of(f) for label, f in figs.items()}
 
 
