@@ -31,14 +31,15 @@ _POSE = struct.Struct("<7d")  # position x y z, orientation x y z w
 _ODOM_TAIL = 8 * 36 + 8 * 6 + 8 * 36  # pose covariance, twist, twist covariance
 
 
-def _header(buf: memoryview) -> tuple[SimpleNamespace, int]:
-    """std_msgs/Header (seq, stamp, frame_id) and the offset after it."""
+def _header(buf: memoryview, errors: str = "strict") -> tuple[SimpleNamespace, int]:
+    """std_msgs/Header (seq, stamp, frame_id) and the offset after it; `errors`: how the
+    frame_id's UTF-8 is decoded."""
     _seq, sec, nsec = _HEAD.unpack_from(buf, 0)
     (flen,) = _U32.unpack_from(buf, 12)
     end = 16 + flen
     if end > len(buf):
         raise ValueError("frame_id runs past the end of the message")
-    frame = bytes(buf[16:end]).decode("utf-8")
+    frame = bytes(buf[16:end]).decode("utf-8", errors)
     return SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nsec), frame_id=frame), end
 
 
@@ -101,10 +102,7 @@ class FirstEchoScan:
 def decode_ros1_first_echo(raw: bytes | memoryview) -> FirstEchoScan:
     """Raises struct.error / ValueError on a payload that does not fit the layout."""
     buf = memoryview(raw)
-    _seq, sec, nsec = _HEAD.unpack_from(buf, 0)
-    (flen,) = _U32.unpack_from(buf, 12)
-    frame = bytes(buf[16 : 16 + flen]).decode("utf-8", "replace")
-    pos = 16 + flen
+    header, pos = _header(buf, errors="replace")  # as this decoder always read it
     a_min, _a_max, a_inc, _t_inc, _scan_t, r_min, r_max = _FLOATS.unpack_from(buf, pos)
     pos += _FLOATS.size
     (n,) = _U32.unpack_from(buf, pos)
@@ -118,7 +116,6 @@ def decode_ros1_first_echo(raw: bytes | memoryview) -> FirstEchoScan:
         pos += 4 + 4 * k
     if pos > len(buf):
         raise ValueError("MultiEchoLaserScan payload shorter than its echo counts")
-    header = SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nsec), frame_id=frame)
     return FirstEchoScan(header, a_min, a_inc, r_min, r_max, first)
 
 
