@@ -16,20 +16,16 @@ independent, so chunks of rows run in one thread a core (the kernels release the
 """
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-from functools import partial
-
 import cv2
 import numpy as np
 
 from slam_bench.metrics.maps.kernels import kernels
+from slam_bench.metrics.maps.parallel import in_parts
 
 __all__ = ["drop_unkept", "harris_response"]
 
 CHUNK_ROWS = 32  # rows of a chunk at least: each recomputes `block` rows of derivatives
 MAX_CHUNKS = 64
-MAX_THREADS = 4
 
 
 def _sobel_taps(ksize: int) -> tuple[np.ndarray, np.ndarray]:
@@ -52,17 +48,9 @@ def harris_response(s: np.ndarray, block_size: int, ksize: int, k: float,
     scale = 1.0 / (float(1 << (ksize - 1)) * block_size)
     out = np.zeros(s.shape, dtype=np.float32)
     n_chunks = max(1, min(MAX_CHUNKS, s.shape[0] // CHUNK_ROWS))
-    parts = max(1, min(os.cpu_count() or 1, MAX_THREADS, n_chunks))
-    bounds = [n_chunks * i // parts for i in range(parts + 1)]
-    run = partial(kernels().harris_chunks, s, kd, ks, int(block_size), scale, float(k), out)
-    if parts == 1:
-        run(0, n_chunks, n_chunks)
-        return out
-    with ThreadPoolExecutor(max_workers=parts - 1) as pool:
-        others = [pool.submit(run, a, b, n_chunks) for a, b in zip(bounds[1:-1], bounds[2:])]
-        run(bounds[0], bounds[1], n_chunks)
-        for part in others:
-            part.result()
+    run = kernels().harris_chunks
+    in_parts(lambda a, b: run(s, kd, ks, int(block_size), scale, float(k), out, a, b, n_chunks),
+             n_chunks)
     return out
 
 

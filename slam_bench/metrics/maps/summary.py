@@ -12,19 +12,17 @@ counters per value and 3 for calcHist). Rows are split between one thread a core
 """
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.metrics.maps.kernels import kernels
+from slam_bench.metrics.maps.parallel import MAX_THREADS, in_parts
 
 __all__ = ["MapSummary", "map_summary"]
 
 PARALLEL_MIN_CELLS = 2_000_000  # smaller maps take one thread (a thread costs ~0.1 ms)
-MAX_THREADS = 4
 
 Box = tuple[int, int, int, int]  # x, y, width, height as cv2.boundingRect; (0, 0, 0, 0): none
 
@@ -51,17 +49,9 @@ def map_summary(grid: OccupancyGrid) -> MapSummary:
     cells = np.ascontiguousarray(grid.data, dtype=np.int8).view(np.uint8)
     if cells.ndim != 2:
         cells = cells.reshape(0, 0)
-    h = cells.shape[0]
-    parts = 1 if cells.size < PARALLEL_MIN_CELLS else max(1, min(os.cpu_count() or 1,
-                                                                 MAX_THREADS, h))
-    bounds = [h * i // parts for i in range(parts + 1)]
     run = kernels().summary_rows
-    if parts == 1:
-        results = [run(cells, 0, h)]
-    else:
-        with ThreadPoolExecutor(max_workers=parts - 1) as pool:
-            others = [pool.submit(run, cells, a, b) for a, b in zip(bounds[1:-1], bounds[2:])]
-            results = [run(cells, bounds[0], bounds[1])] + [f.result() for f in others]
+    results = in_parts(lambda a, b: run(cells, a, b), cells.shape[0],
+                       1 if cells.size < PARALLEL_MIN_CELLS else MAX_THREADS)
     counts = np.sum([r[:102] for r in results], axis=0)  # percent 0..100, then unknown
     boxes = np.array([r[256:] for r in results])
     lo, hi = boxes.min(axis=0), boxes.max(axis=0)
