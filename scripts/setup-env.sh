@@ -28,7 +28,10 @@ fi
 
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
+  # Wait for the package lock (another setup, unattended upgrades) rather than fail: the
+  # report's browser checks need chromium.
+  $SUDO apt-get -o DPkg::Lock::Timeout=900 update -qq \
+    && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y -qq chromium >/dev/null
 fi
 
 # MRPT 2.5 from Debian and the bridge of its adapter (adapters/mrpt, config/third-party.yaml).
