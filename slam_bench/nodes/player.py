@@ -47,9 +47,11 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 import time
+from collections.abc import Iterable, Iterator
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -83,6 +85,7 @@ CLOCK_MIN_STEP_S = 0.025
 STREAM_FLUSH_S = 0.25  # wall s between flushes of the pose stream (a killed run keeps it)
 PROGRESS_PERIOD_S = 1.0  # wall s between status messages and progress writes while playing
 MAP_STORE_WAIT_S = 3.0
+READ_AHEAD_EVENTS = 256  # events the reader decodes at a time (see read_ahead)
 
 try:  # tf2_msgs is not on PyPI (setup generates it): /tf only where it imports.
     from tf2_msgs.msg import TFMessage
@@ -622,6 +625,15 @@ class Playback:
             n.flush_stream()  # poses that still come (rate mode, a SLAM's late answers)
 
 
+def read_ahead(events: Iterable[Any], batch: int = READ_AHEAD_EVENTS) -> Iterator[Any]:
+    """The events, decoded `batch` at a time: the reader's Python runs in a tight loop, warm in
+    the caches, instead of one event between two DDS sends and a wait for the SLAM; the memory
+    stays bounded (a batch of events, not the sequence)."""
+    it = iter(events)
+    while chunk := list(itertools.islice(it, batch)):
+        yield from chunk
+
+
 def _open(args: argparse.Namespace) -> Any:
     from slam_bench.datasets.open import open_sequence
 
@@ -649,7 +661,7 @@ def main(argv: list[str] | None = None) -> int:
     playback = Playback(node, args, stop)
     code: int = PlayerExit.OK
     try:
-        code = playback.run(seq.events(), seq.laser_pose)
+        code = playback.run(read_ahead(seq.events()), seq.laser_pose)
         playback.finish()
         st = playback.stats()
         node.get_logger().info(

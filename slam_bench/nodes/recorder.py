@@ -251,6 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     stop = lifecycle.init_ros(argv)
     node = None
+    opencv_threads = _opencv_threads(1)
     try:
         node = RecorderNode(args)
         lifecycle.spin_until(node, stop)
@@ -263,7 +264,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     finally:
         lifecycle.shutdown(node)
+    _opencv_threads(opencv_threads)  # the final evaluation's large maps gain from them
     return run_final_evaluation(args, "recorder") if args.evaluate else 0
+
+
+def _opencv_threads(n: int) -> int:
+    """Set OpenCV's worker threads, returning the number before. One while recording: a map
+    update's resize and LUT are small, and OpenCV's idle workers spin (sched_yield) after each
+    parallel call, which cost the recorder ~10 % of its CPU beside a SLAM on the other core."""
+    import cv2
+
+    before = int(cv2.getNumThreads())
+    cv2.setNumThreads(n)
+    return before
 
 
 if __name__ == "__main__":
