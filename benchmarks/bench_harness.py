@@ -130,7 +130,12 @@ def _measure(trees: dict[str, Path], algorithm: str, seq: dict[str, Any],
     for k, label in rotated_rounds(list(trees), args.repeat):
         out = tmp / f"{label}-{algorithm}-{k}"
         figs[label].append(_figures(_one_run(trees[label], algorithm, seq, out)))
-    return {label: _median_of(f) for label, f in figs.items()}
+    medians = {label: _median_of(f) for label, f in figs.items()}
+    if "before" in figs:  # round k's runs of both checkouts ran next to each other
+        medians["after"]["round_ratios"] = [
+            a["harness_ms_per_scan"] / b["harness_ms_per_scan"]
+            for a, b in zip(figs["after"], figs["before"], strict=True)]
+    return medians
 
 
 def _fmt(v: float | None, digits: int = 3) -> str:
@@ -163,6 +168,15 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
     row("latency p95 ms", before and before["latency_p95_ms"], after["latency_p95_ms"])
     row("run wall s", before and before["wall_s"], after["wall_s"], 1)
     row("ATE RMSE m", before and before["ate_rmse"], after["ate_rmse"], 4)
+    ratios = after.get("round_ratios") or []
+    if len(ratios) > 1:  # the spread says how far one figure can be trusted on this machine
+        print(f"  harness after/before by round: {', '.join(f'{r:.2f}' for r in ratios)}"
+              f" (min {min(ratios):.2f}, median {statistics.median(ratios):.2f},"
+              f" max {max(ratios):.2f})")
+    if before is not None:
+        scaled = TARGET_MS_PER_SCAN / sum(QUOTED_BEFORE_MS.values())
+        print(f"  the 0.5 ms/scan target as a ratio to the before code: <= {scaled:.2f}"
+              f" (0.5 of the {sum(QUOTED_BEFORE_MS.values()):.2f} ms/scan issue 12 quotes)")
 
 
 def main() -> int:
