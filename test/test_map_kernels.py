@@ -3,6 +3,7 @@ builds is installed and current, computes what the JIT computes, and is set asid
 from __future__ import annotations
 
 import shutil
+import warnings
 from pathlib import Path
 
 import cv2
@@ -14,6 +15,7 @@ from slam_bench.metrics.maps import kernels as kernels_module
 from slam_bench.metrics.maps.enclosed import enclosed_counts
 from slam_bench.metrics.maps.kernels import (
     KERNELS_ENV,
+    aot_current,
     aot_kernels,
     jit_kernels,
     kernels,
@@ -101,7 +103,11 @@ def test_a_stale_aot_build_is_set_aside(aot, tmp_path: Path, monkeypatch) -> Non
     assert aot.source_digest() != source_digest()
     aot_kernels.cache_clear()
     try:
-        assert aot_kernels() is None
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # build_kernels --if-stale asks without a warning
+            assert not aot_current()
+        with pytest.warns(RuntimeWarning, match="stale.*build_kernels --if-stale"):
+            assert aot_kernels() is None
         assert kernels() is jit_kernels()
     finally:
         aot_kernels.cache_clear()
@@ -152,7 +158,8 @@ def test_an_aot_build_for_another_cpu_is_set_aside(aot, monkeypatch) -> None:
     monkeypatch.setattr(kernels_module, "cpu_features", lambda: b"flags : fpu sse2")
     aot_kernels.cache_clear()
     try:
-        assert aot_kernels() is None
+        with pytest.warns(RuntimeWarning, match="stale"):
+            assert aot_kernels() is None
     finally:
         monkeypatch.undo()
         aot_kernels.cache_clear()

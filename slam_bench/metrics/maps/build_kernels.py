@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from slam_bench.metrics.maps.kernels import AOT_MODULE, aot_kernels, source_digest
+from slam_bench.metrics.maps.kernels import AOT_MODULE, aot_current, source_digest
 
 __all__ = ["build", "main"]
 
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--if-stale", action="store_true",
                    help="do nothing when the installed module is current")
     args = p.parse_args(argv)
-    if args.if_stale and aot_kernels() is not None:
+    if args.if_stale and aot_current():
         return 0
     try:
         target = build()

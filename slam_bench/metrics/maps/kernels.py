@@ -15,12 +15,13 @@ from __future__ import annotations
 import hashlib
 import importlib
 import os
+import warnings
 from functools import cache
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["AOT_MODULE", "KERNELS_ENV", "aot_kernels", "cpu_features", "jit_kernels", "kernels",
-           "source_digest"]
+__all__ = ["AOT_MODULE", "KERNELS_ENV", "STALE_MESSAGE", "aot_current", "aot_kernels",
+           "cpu_features", "jit_kernels", "kernels", "source_digest"]
 
 AOT_MODULE = "slam_bench.metrics.maps._map_kernels_aot"
 KERNELS_ENV = "SLAM_BENCH_MAP_KERNELS"  # "jit": never the AOT module (tests, comparisons)
@@ -55,14 +56,37 @@ def source_digest() -> int:
     return int.from_bytes(h.digest(), "little") >> 2
 
 
+STALE_MESSAGE = ("the compiled map kernels are stale (their sources or this CPU changed since"
+                 " they were built): numba's JIT serves, ~1.5 s slower to start a process;"
+                 " `python -m slam_bench.metrics.maps.build_kernels --if-stale` rebuilds them")
+
+
 @cache
 def aot_kernels() -> ModuleType | None:
-    """The AOT module when it is installed and current, else None."""
+    """The AOT module when it is installed and current, else None. A stale one is said once
+    per process (a RuntimeWarning): it is set aside silently otherwise, and every recorder's
+    final evaluation then pays numba's start-up without a hint why."""
+    module = _installed_aot()
+    if module is None:
+        return None
+    if module.source_digest() != source_digest():
+        warnings.warn(STALE_MESSAGE, RuntimeWarning, stacklevel=2)
+        return None
+    return module
+
+
+def aot_current() -> bool:
+    """The AOT module is installed and current (build_kernels --if-stale asks, without the
+    warning aot_kernels gives)."""
+    module = _installed_aot()
+    return module is not None and module.source_digest() == source_digest()
+
+
+def _installed_aot() -> ModuleType | None:
     try:
-        module = importlib.import_module(AOT_MODULE)
+        return importlib.import_module(AOT_MODULE)
     except ImportError:
         return None
-    return module if module.source_digest() == source_digest() else None
 
 
 @cache
