@@ -151,3 +151,49 @@ def test_recorder_and_evaluator_take_the_pose_output_and_a_stream(tmp_path: Path
     assert np.allclose(partial, est, atol=1e-9)
     state = json.loads((rec_dir / layout.LOGS_DIR / protocol.RECORDER_STATE).read_text())
     assert (state["poses"], state["trajectory_poses"], state["done"]) == (N_POSES, N_POSES, True)
+
+
+def test_recorder_on_a_stream_is_ready_once_the_slams_map_is_matched(tmp_path: Path) -> None:
+    """With --poses-from nothing else held the recorder's "ready" back, so a player could start
+    before its /map subscription matched and the maps sent until then were lost (but the last
+    the SLAM keeps). Now: no "ready" before the SLAM is up (its /scan subscriber), and after
+    it, two maps sent back to back at once are both stored."""
+    from nav_msgs.msg import OccupancyGrid
+    from sensor_msgs.msg import LaserScan
+    from std_msgs.msg import Int64
+
+    from slam_bench.nodes import qos
+
+    stream = tmp_path / "stream.tum"
+    stream.write_text("")
+    rec_dir = tmp_path / "rec"
+    probe = _Probe()
+    rec = _node("recorder", "--output-dir", str(rec_dir), "--pose-type", "PoseStamped",
+                "--pose-topic", "/pose", "--poses-from", str(stream))
+    written: list[int] = []
+    try:
+        probe.node.create_subscription(Int64, protocol.MAPS_WRITTEN_TOPIC,
+                                       lambda m: written.append(m.data), qos.latched_qos())
+        assert not probe.spin_until(lambda: "recorder" in probe.ready, timeout_s=3.0), \
+            "ready before any SLAM is up"
+        # the SLAM: /map publisher first, then its /scan subscriber, as the built-ins do
+        map_pub = probe.node.create_publisher(OccupancyGrid, protocol.Topics.MAP, qos.map_qos())
+        probe.node.create_subscription(LaserScan, protocol.Topics.SCAN, lambda _m: None,
+                                       qos.sensor_qos())
+        assert probe.spin_until(lambda: "recorder" in probe.ready, timeout_s=30.0)
+        for sec in (1, 2):
+            msg = OccupancyGrid()
+            msg.header.frame_id = "map"
+            msg.header.stamp.sec = sec
+            msg.info.resolution, msg.info.width, msg.info.height = 0.05, 4, 3
+            msg.data = [0, 100, -1, 50] * 3
+            map_pub.publish(msg)
+        assert probe.spin_until(lambda: 2_000_000_000 in written, timeout_s=30.0), written
+        code, out = _stop(rec)
+    finally:
+        if rec.poll() is None:
+            os.killpg(rec.pid, signal.SIGKILL)
+        probe.close()
+    assert code == 0, out[-2000:]
+    lines = (rec_dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG).read_text().splitlines()[1:]
+    assert [float(line.split("\t")[1]) for line in lines] == [1.0, 2.0]

@@ -27,10 +27,12 @@ __all__ = ["PoseIntake"]
 class PoseIntake:
     """The poses of one run for `node` (named `role` on the ready topic), from args.poses_from
     or from args.pose_type on args.pose_topic. `on_pose(ns, pose)` also sees each subscribed
-    pose after it is logged (the recorder streams them to its partial TUM file)."""
+    pose after it is logged (the recorder streams them to its partial TUM file); "ready" waits
+    for `also_ready()` too (the recorder's /map subscription)."""
 
     def __init__(self, node: Node, args: argparse.Namespace, role: str,
-                 on_pose: Callable[[int, Pose2D], None] | None = None) -> None:
+                 on_pose: Callable[[int, Pose2D], None] | None = None,
+                 also_ready: Callable[[], bool] | None = None) -> None:
         self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
         self.log = self.tail.poses if self.tail is not None else PoseLog()
         self.source: PoseSource | None = None
@@ -38,8 +40,10 @@ class PoseIntake:
         if self.tail is None:
             self.source = PoseSource(node, args.pose_type, args.pose_topic,
                                      on_pose=self._on_pose, frames=frames_from_args(args))
+        poses_ready = self.source.matched if self.source is not None else lambda: True
         self.ready = ReadyAnnouncer(
-            node, role, self.source.matched if self.source is not None else lambda: True)
+            node, role, poses_ready if also_ready is None else
+            lambda: poses_ready() and also_ready())
 
     @property
     def subscribed(self) -> bool:

@@ -20,6 +20,10 @@
   latched; the last message received wins) -> trajectory_final.tum at the end;
 - logs/recorder.maps.tsv: a line per map update received (index, stamp, width, height, bytes
   written), thinned or not;
+- "ready" (latched, protocol.ready_topic, which a lockstep player waits for): the poses can
+  no longer be missed (their subscription matched, or at once with --poses-from) and every
+  /map publisher the graph shows is matched to ours (at most MAP_MATCH_GRACE_S once the SLAM
+  is up), so the first maps are not lost to discovery;
 - logs/recorder.state.json (atomic, after each map and at the end): counts, the last map
   stamp, which run.py reads to know the final map has arrived, and `map_storage` (how many
   updates were kept of how many, MapBudget.summary), which run.json carries.
@@ -73,6 +77,9 @@ from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES, MapBudget
 
 STATE_FILE = protocol.RECORDER_STATE  # in logs/
 PARTIAL_TRAJECTORY = protocol.RECORDER_PARTIAL_TRAJECTORY  # in logs/
+# Wall s "ready" waits, once the SLAM is in the graph, for its /map publisher to match ours: one
+# whose QoS cannot match (a volatile /map) must not hold the start up for long.
+MAP_MATCH_GRACE_S = 5.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -80,6 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output-dir", required=True, help="the run folder")
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
+    p.add_argument("--scan-topic", default=protocol.Topics.SCAN,
+                   help="the SLAM's scan input: its subscriber there says the SLAM is up")
     p.add_argument("--final-trajectory-topic", default=protocol.Topics.FINAL_TRAJECTORY,
                    help="where the SLAM may publish its final trajectory (nav_msgs/Path)")
     p.add_argument("--map-mode", default="scale", choices=("scale", "trinary"))
@@ -104,8 +113,12 @@ class RecorderNode(Node):
         self.dir = Path(args.output_dir)
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
+        self.map_sub = self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map,
+                                                qos.map_qos(5))
+        self.slam_seen: float | None = None  # monotonic s when the SLAM's /scan reader appeared
         # the poses: the player's stream with --poses-from (a benchmark run), else subscribed
-        self.intake = PoseIntake(self, args, "recorder", on_pose=self._stream_pose)
+        self.intake = PoseIntake(self, args, "recorder", on_pose=self._stream_pose,
+                                 also_ready=self._map_matched)
         self.pose_log = self.intake.log
         self.stream = (open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
                        if self.intake.subscribed else None)
@@ -117,7 +130,6 @@ class RecorderNode(Node):
         self.last_map_stamp: float | None = None
         self.last_grid: OccupancyGrid | None = None
         self.map_write_s = 0.0
-        self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5))
         self.final: list[tuple[int, Pose2D]] | None = None  # the SLAM's final trajectory
         self.finals_received = 0
         self.create_subscription(PathMsg, args.final_trajectory_topic, self._on_final,
@@ -133,6 +145,22 @@ class RecorderNode(Node):
 
     def progress(self) -> int:
         return self.intake.progress() + self.budget.received + self.finals_received
+
+    def _map_matched(self) -> bool:
+        """Every /map publisher the graph shows is matched to our subscription, once the SLAM is
+        up (its pose publisher matched ours, or with --poses-from its /scan subscriber is seen;
+        the built-ins create /map before both): maps sent before the match are lost but what
+        the SLAM's history keeps, and with --poses-from nothing else held "ready" back (the
+        player starts on it). At most MAP_MATCH_GRACE_S after the SLAM appeared; a SLAM
+        without a /map publisher yet is not waited for."""
+        if self.slam_seen is None:
+            # asked only once the poses are ready: subscribed, that is the SLAM's match
+            if not self.intake.subscribed and self.count_subscribers(self.args.scan_topic) == 0:
+                return False
+            self.slam_seen = time.monotonic()
+        known = self.count_publishers(self.args.map_topic)
+        return (self.map_sub.get_publisher_count() >= known
+                or time.monotonic() - self.slam_seen > MAP_MATCH_GRACE_S)
 
     def _counts(self) -> tuple[int, ...]:
         return (self.intake.received(), len(self.pose_log), self.budget.received,
