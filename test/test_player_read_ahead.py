@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+import pytest
+
 from slam_bench.nodes.player import read_ahead
 
 
@@ -25,3 +27,17 @@ def test_reads_at_most_a_batch_ahead() -> None:
         assert next(played) == expected
         # the batch holding `expected` has been read, nothing past it
         assert len(pulled) == (expected // 10 + 1) * 10
+
+
+def test_a_reader_error_comes_after_the_events_before_it() -> None:
+    """A damaged record mid-batch: the events before it still play, then the error."""
+
+    def source() -> Iterator[int]:
+        yield from range(15)
+        raise ValueError("damaged record")
+
+    played = []
+    with pytest.raises(ValueError, match="damaged"):
+        for event in read_ahead(source(), batch=10):
+            played.append(event)
+    assert played == list(range(15))

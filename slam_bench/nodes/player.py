@@ -47,7 +47,6 @@
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import sys
 import time
@@ -628,9 +627,22 @@ class Playback:
 def read_ahead(events: Iterable[Any], batch: int = READ_AHEAD_EVENTS) -> Iterator[Any]:
     """The events, decoded `batch` at a time: the reader's Python runs in a tight loop, warm in
     the caches, instead of one event between two DDS sends and a wait for the SLAM; the memory
-    stays bounded (a batch of events, not the sequence)."""
+    stays bounded (a batch of events, not the sequence). A reader error (a damaged record)
+    comes after the events read before it, as it would unbatched."""
     it = iter(events)
-    while chunk := list(itertools.islice(it, batch)):
+    while True:
+        chunk: list[Any] = []
+        try:
+            for event in it:
+                chunk.append(event)
+                if len(chunk) == batch:
+                    break
+            else:
+                yield from chunk
+                return
+        except Exception:
+            yield from chunk
+            raise
         yield from chunk
 
 
