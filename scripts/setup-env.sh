@@ -29,9 +29,12 @@ fi
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   # Wait for the package lock (another setup, unattended upgrades) rather than fail: the
-  # report's browser checks need chromium.
-  $SUDO apt-get -o DPkg::Lock::Timeout=900 update -qq \
-    && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y -qq chromium >/dev/null
+  # report's browser checks need chromium, so without it setup stops, saying so.
+  { $SUDO apt-get -o DPkg::Lock::Timeout=900 update -qq \
+    && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y -qq chromium >/dev/null; } \
+    || { echo "setup-env: chromium could not be installed (apt-get's message above); the" \
+              "report's browser checks need it: install it (apt-get install chromium), then" \
+              "run setup again" >&2; exit 1; }
 fi
 
 # MRPT 2.5 from Debian and the bridge of its adapter (adapters/mrpt, config/third-party.yaml).
