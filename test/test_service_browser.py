@@ -34,9 +34,14 @@ pytestmark = [pytest.mark.e2e,
               pytest.mark.skipif(chromium_path() is None,
                                  reason="chromium is not installed (scripts/setup-env.sh)")]
 
-RUNS_JS = """JSON.stringify(Array.from(document.querySelectorAll('#runs tbody tr')).map(tr =>
+ROWS_JS = """Array.from(document.querySelectorAll('#runs tbody tr')).map(tr =>
   ({run: tr.dataset.run, state: tr.dataset.state,
-    cells: Array.from(tr.querySelectorAll('td')).map(td => td.textContent)})))"""
+    cells: Array.from(tr.querySelectorAll('td')).map(td => td.textContent)}))"""
+RUNS_JS = f"JSON.stringify({ROWS_JS})"
+# The rows, read at the moment a running row shows its progress ("12 %"), else "": one read, so
+# a short run that finishes between a check and a second read cannot fail the test.
+RUNS_WITH_PROGRESS_JS = (f"(rows => rows.some(r => r.state === 'running' && r.cells[3]"
+                         f".endsWith(' %')) ? JSON.stringify(rows) : '')({ROWS_JS})")
 
 
 def _runs(browser: HeadlessChromium) -> list[dict]:
@@ -90,10 +95,11 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
                        300)
             first = int(b.evaluate("document.body.dataset.updates"))
             b.wait_for(f"Number(document.body.dataset.updates) > {first}", 120)
+            rows = json.loads(b.wait_for(RUNS_WITH_PROGRESS_JS, 300))  # progress, live
             live_shot = b.screenshot(OUT / "live-page.png", full_page=True)
-            running = [r for r in _runs(b) if r["state"] == "running"]
+            running = [r for r in rows if r["state"] == "running"]
             assert running and all(r["run"].startswith("office/") for r in running)
-            assert any(r["cells"][3].endswith(" %") for r in running), running  # progress
+            assert any(r["cells"][3].endswith(" %") for r in running), running
 
             # A finished run, then SIGKILL of the server mid-job.
             b.wait_for("Array.from(document.querySelectorAll('#runs tbody tr')).some("
