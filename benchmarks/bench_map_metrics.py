@@ -141,11 +141,11 @@ print(json.dumps({"wall": wall, "cpu": cpu, "value": value, "rss_mb": peak_rss_m
 def kernel_build() -> str:
     """Which build of the map kernels this checkout runs: a stale AOT module (the kernels edited
     since setup-env.sh built it) silently means the JIT, whose cold start is seconds slower."""
-    from slam_bench.metrics.maps.kernels import KERNELS_ENV, aot_kernels
+    from slam_bench.metrics.maps.kernels import KERNELS_ENV, aot_current
 
     if os.environ.get(KERNELS_ENV) == "jit":
         return f"JIT map kernels ({KERNELS_ENV}=jit)"
-    if aot_kernels() is not None:
+    if aot_current():
         return "AOT map kernels (current)"
     return ("JIT map kernels: the AOT build is absent or stale (python -m"
             " slam_bench.metrics.maps.build_kernels --if-stale), cold figures include numba")

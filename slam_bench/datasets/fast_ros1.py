@@ -31,15 +31,21 @@ _POSE = struct.Struct("<7d")  # position x y z, orientation x y z w
 _ODOM_TAIL = 8 * 36 + 8 * 6 + 8 * 36  # pose covariance, twist, twist covariance
 
 
+def _string(buf: memoryview, pos: int, name: str, errors: str = "strict") -> tuple[str, int]:
+    """A string (uint32 length, then UTF-8 bytes) at pos, and the offset after it; `errors`:
+    how its UTF-8 is decoded."""
+    (n,) = _U32.unpack_from(buf, pos)
+    end = pos + 4 + n
+    if end > len(buf):
+        raise ValueError(f"{name} runs past the end of the message")
+    return bytes(buf[pos + 4:end]).decode("utf-8", errors), end
+
+
 def _header(buf: memoryview, errors: str = "strict") -> tuple[SimpleNamespace, int]:
     """std_msgs/Header (seq, stamp, frame_id) and the offset after it; `errors`: how the
     frame_id's UTF-8 is decoded."""
     _seq, sec, nsec = _HEAD.unpack_from(buf, 0)
-    (flen,) = _U32.unpack_from(buf, 12)
-    end = 16 + flen
-    if end > len(buf):
-        raise ValueError("frame_id runs past the end of the message")
-    frame = bytes(buf[16:end]).decode("utf-8", errors)
+    frame, end = _string(buf, 12, "frame_id", errors)
     return SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nsec), frame_id=frame), end
 
 
@@ -74,13 +80,9 @@ def decode_ros1_odometry(raw: bytes | memoryview) -> SimpleNamespace:
     """The header, child frame and pose of a nav_msgs/Odometry (what bagmsg.to_odom reads)."""
     buf = memoryview(raw)
     header, pos = _header(buf)
-    (clen,) = _U32.unpack_from(buf, pos)
-    pos += 4
-    if pos + clen > len(buf):
-        raise ValueError("child_frame_id runs past the end of the message")
-    child = bytes(buf[pos : pos + clen]).decode("utf-8")
-    px, py, pz, qx, qy, qz, qw = _POSE.unpack_from(buf, pos + clen)
-    _check_end(buf, pos + clen + _POSE.size + _ODOM_TAIL, "Odometry")
+    child, pos = _string(buf, pos, "child_frame_id")
+    px, py, pz, qx, qy, qz, qw = _POSE.unpack_from(buf, pos)
+    _check_end(buf, pos + _POSE.size + _ODOM_TAIL, "Odometry")
     pose = SimpleNamespace(position=SimpleNamespace(x=px, y=py, z=pz),
                            orientation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw))
     return SimpleNamespace(header=header, child_frame_id=child,
