@@ -31,6 +31,7 @@ __all__ = [
     "RECORDER_PARTIAL_TRAJECTORY",
     "PLAYER_POSE_STREAM",
     "RECORDER_STATE",
+    "SLAM_INPUT_TOPIC",
     "TF_POSE_TYPE",
     "TRAJECTORY_METRICS",
     "Frames",
@@ -100,6 +101,10 @@ DEFAULT_FRAMES = (Frames.MAP, Frames.ODOM, Frames.BASE)
 PLAYER_STATUS_TOPIC = "/slam_bench/player/status"  # latched std_msgs/String, JSON stats
 EVALUATOR_STATUS_TOPIC = "/slam_bench/status"
 MAPS_WRITTEN_TOPIC = "/slam_bench/recorder/map_written"  # std_msgs/Int64 stamp ns, latched
+# A built-in SLAM's counts of what it received (latched std_msgs/String, JSON {scans_received,
+# odom_received, reliability}), published when the player announces the end; the recorder keeps
+# it in its state file (slam_input) and the supervisor compares it with what the player sent.
+SLAM_INPUT_TOPIC = "/slam_bench/slam/input"
 
 
 def ready_topic(node: str) -> str:

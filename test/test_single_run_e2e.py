@@ -66,6 +66,18 @@ def test_trajectory_has_one_pose_per_scan(run) -> None:
     assert result.resources["scans_processed"] == scans
 
 
+def test_lockstep_input_is_best_effort_and_complete(run) -> None:
+    """In lockstep a built-in subscribes best effort (slam_node.py); its counts reach run.json
+    through the recorder and match what the player sent, message for message."""
+    _, out = run
+    rj = json.loads((out / layout.RUN_JSON).read_text())
+    got = rj["recorder"]["slam_input"]
+    assert got == {"scans_received": rj["player"]["scans_published"],
+                   "odom_received": rj["player"]["odom_published"],
+                   "reliability": "best_effort"}
+    assert rj["player"]["scans_timed_out"] == 0
+
+
 def test_trajectory_is_the_interpolated_odometry(run, synthetic) -> None:
     """odom_slam's pose is the odometry at the scan stamp: any lost, late or out-of-order
     odometry message between the player and the SLAM shows up here."""

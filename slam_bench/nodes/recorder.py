@@ -25,8 +25,10 @@
   /map publisher the graph shows is matched to ours (at most MAP_MATCH_GRACE_S once the SLAM
   is up), so the first maps are not lost to discovery;
 - logs/recorder.state.json (atomic, after each map and at the end): counts, the last map
-  stamp, which run.py reads to know the final map has arrived, and `map_storage` (how many
-  updates were kept of how many, MapBudget.summary), which run.json carries.
+  stamp, which run.py reads to know the final map has arrived, `map_storage` (how many
+  updates were kept of how many, MapBudget.summary), which run.json carries, and `slam_input`
+  (a built-in SLAM's counts of the scans and odometry it received, protocol.SLAM_INPUT_TOPIC),
+  which run.py compares with what the player sent.
 
 With --evaluate the recorder is the evaluator too (a benchmark run: run.py starts one process
 for both): the evaluator's live metrics (evaluator.LiveMetrics, on this node, fed with the poses
@@ -41,6 +43,7 @@ probabilities the SLAM published, which "trinary" would collapse to three values
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -52,7 +55,7 @@ from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 from nav_msgs.msg import Path as PathMsg
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from std_msgs.msg import Int64
+from std_msgs.msg import Int64, String
 
 from slam_bench import protocol
 from slam_bench.core.occupancy import OccupancyGrid
@@ -134,6 +137,9 @@ class RecorderNode(Node):
         self.finals_received = 0
         self.create_subscription(PathMsg, args.final_trajectory_topic, self._on_final,
                                  qos.map_qos(1))
+        self.slam_input: dict | None = None  # a built-in SLAM's counts of what it received
+        self.create_subscription(String, protocol.SLAM_INPUT_TOPIC, self._on_slam_input,
+                                 qos.latched_qos())
         # the stamp (ns) of each map once it is on disk: a lockstep player waits for it
         self.written_pub = self.create_publisher(
             Int64, protocol.MAPS_WRITTEN_TOPIC, qos.latched_qos()
@@ -182,6 +188,14 @@ class RecorderNode(Node):
         self.final = path_poses(msg)
         self.finals_received += 1
 
+    def _on_slam_input(self, msg: String) -> None:
+        try:
+            counts = json.loads(msg.data)
+        except ValueError:
+            counts = None
+        self.slam_input = counts if isinstance(counts, dict) else {"unreadable": msg.data[:200]}
+        self.write_state(done=False)
+
     def _on_map(self, msg: OccupancyGridMsg) -> None:
         from slam_bench.metrics.maps import write_map
 
@@ -229,6 +243,7 @@ class RecorderNode(Node):
                 # poses of the SLAM's final trajectory (None: it published none)
                 "final_trajectory_poses": None if self.final is None else len(self.final),
                 "map_storage": self.budget.summary(),
+                "slam_input": self.slam_input,
             },
             durable=done,
         )

@@ -18,7 +18,8 @@ no odometry has arrived for this long, wall time, a scan waiting for the odometr
 stamp is processed with the odometry available), warmup (true: run a throw-away core on fake
 scans before subscribing, so JIT compilation is not counted in the first scan's latency),
 wait_for_pose_subscribers (0; the harness sets 1: subscribe to /scan only once that many
-readers of the pose are matched, so no pose is lost), publish_map_to_odom (false: where the
+readers of the pose are matched, so no pose is lost), input_reliability ("reliable"; the
+harness sets "best_effort" in lockstep: see below), publish_map_to_odom (false: where the
 core offers `map_to_odom()` and tf2_msgs exists, also publish map -> odom on /tf after every
 scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time (accepted, then turned off:
 the built-ins take their time from the scan stamps, and the final map's stamp from the player's
@@ -29,6 +30,18 @@ optimisation), `final_trajectory()` (after finish(): one pose per processed scan
 processed, as the core sees them at the end; published once as a nav_msgs/Path, reliable and
 transient local, with the scans' own stamps, before the final map: docs/slam-contract.md
 §4.3) and `close()` (at shutdown).
+
+Input reliability: a reliable subscription made the player's DDS writer restart a timer (NACK
+suppression, per sample and reader) and wake its event thread for every scan and odometry
+message, ~15 % of the harness's CPU per scan (profiled: py-spy, /proc task times). In lockstep
+the player never has more than one scan and its odometry in flight, so reliability's resends
+buy nothing there once both sides are matched: the harness asks for "best_effort", and the node
+then subscribes only once the graph shows the /scan and /odom publishers (a best-effort reader
+created after it knows the writer is matched to it at once; one created before could miss what
+the writer sends while it has not). Nothing is trusted silently: the node counts what it
+received, and at the player's "finished" publishes the counts (latched, protocol.SLAM_INPUT_TOPIC)
+for the recorder, so the supervisor fails a run in which the SLAM got fewer scans or odometry
+messages than the player sent (docs/slam-contract.md §5.4).
 `core_factory` receives a dict with every parameter (core defaults overridden by the
 parameters file, plus the common ones above; laser_pose as a list of three floats).
 """
@@ -86,9 +99,11 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "odom_wait_s": 0.5,
     "warmup": True,
     "wait_for_pose_subscribers": 0,
+    "input_reliability": "reliable",
     "publish_map_to_odom": False,
 }
 
+INPUT_RELIABILITIES = ("reliable", "best_effort")
 WARMUP_BEAMS = 360
 
 
@@ -200,10 +215,19 @@ class SlamNode(Node):
                 and hasattr(self.core, "map_to_odom")):
             self.tf_pub = self.create_publisher(TFMessage, protocol.Topics.TF, qos.sensor_qos(100))
         self._wait_for_pose_subscribers(int(self.params["wait_for_pose_subscribers"]))
-        self.create_subscription(LaserScanMsg, self.params["scan_topic"], self._on_scan,
-                                 qos.sensor_qos())
-        self.create_subscription(Odometry, self.params["odom_topic"], self._on_odom,
-                                 qos.sensor_qos())
+        reliable = self._input_reliable()
+        inputs = (str(self.params["odom_topic"]), str(self.params["scan_topic"]))
+        if not reliable:
+            self._wait_for_publishers(inputs)
+        self.scans_received = self.odom_received = 0
+        self.input_pub = self.create_publisher(String, protocol.SLAM_INPUT_TOPIC,
+                                               qos.latched_qos())
+        # /odom first: the player starts once /scan is matched, and its first odometry must
+        # find the /odom reader there already
+        self.create_subscription(Odometry, inputs[0], self._on_odom,
+                                 qos.sensor_qos(reliable=reliable))
+        self.create_subscription(LaserScanMsg, inputs[1], self._on_scan,
+                                 qos.sensor_qos(reliable=reliable))
         self.create_subscription(String, protocol.PLAYER_STATUS_TOPIC, self._on_status,
                                  qos.latched_qos())
         self.create_timer(0.05, self._on_wall_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -220,6 +244,38 @@ class SlamNode(Node):
                 f"only {self.pose_pub.get_subscription_count()} of {n} pose subscribers matched"
             )
 
+    def _input_reliable(self) -> bool:
+        value = str(self.params["input_reliability"])
+        if value not in INPUT_RELIABILITIES:
+            raise SystemExit(f"parameter input_reliability: expected one of "
+                             f"{', '.join(INPUT_RELIABILITIES)}, got {value!r}")
+        return value == "reliable"
+
+    def _wait_for_publishers(self, topics: tuple[str, ...], timeout_s: float = 10.0) -> None:
+        """Best effort: subscribe only once the graph shows each input's publisher (see the
+        module docstring), so the reader is matched to the player's writer when it exists."""
+        deadline = time.monotonic() + timeout_s
+        missing = list(topics)
+        while missing and time.monotonic() < deadline:
+            missing = [t for t in missing if self.count_publishers(t) == 0]
+            if missing:
+                time.sleep(0.01)
+        if missing:
+            self.get_logger().warning(f"no publisher of {', '.join(missing)} after "
+                                      f"{timeout_s:g} s; subscribing anyway")
+
+    def publish_input_counts(self, status: dict[str, Any]) -> None:
+        """What the node received of what the player sent (its "finished" status counts), for
+        the recorder and the supervisor; a shortfall is also said here, in the SLAM's log."""
+        counts = {"scans_received": self.scans_received, "odom_received": self.odom_received,
+                  "reliability": str(self.params["input_reliability"])}
+        self.input_pub.publish(String(data=json.dumps(counts)))
+        sent = (status.get("scans_published"), status.get("odom_published"))
+        got = (self.scans_received, self.odom_received)
+        if any(isinstance(s, int) and g < s for s, g in zip(sent, got)):
+            self.get_logger().error(f"received {got[0]} of {sent[0]} scans and {got[1]} of "
+                                    f"{sent[1]} odometry messages the player sent")
+
     # --- inputs -------------------------------------------------------------------------
     # A scan is processed once the odometry that pairs with it has arrived (OdomBuffer.pair:
     # at its stamp exactly, or the two samples around it, the first such after the previous
@@ -229,6 +285,7 @@ class SlamNode(Node):
     # the odometry that covers them: they wait in `pending` rather than being processed with
     # stale odometry or a neighbour by stamp from elsewhere in the log.
     def _on_odom(self, msg: Odometry) -> None:
+        self.odom_received += 1
         self.odom.add(msg_to_stamp(msg.header.stamp), pose_from_msg(msg.pose.pose))
         self.odom_seen = True
         self.odom_absent = False
@@ -237,6 +294,7 @@ class SlamNode(Node):
         self._process_ready()
 
     def _on_scan(self, msg: LaserScanMsg) -> None:
+        self.scans_received += 1
         self.pending.append((msg, time.monotonic()))
         if len(self.pending) > MAX_PENDING_SCANS:
             self._process_head(fallback=True)
@@ -292,6 +350,7 @@ class SlamNode(Node):
             self.finished = True
             while self.pending:
                 self._process_head(fallback=True)
+            self.publish_input_counts(status)
             finish = getattr(self.core, "finish", None)
             if finish is not None:
                 finish()

@@ -143,6 +143,25 @@ def _cpu_seconds(pid: int | None) -> float | None:
     return float(t.user + t.system)
 
 
+def input_shortfall(player: dict[str, Any], recorder: dict[str, Any]) -> str | None:
+    """Why the SLAM's input was not what the player sent, or None: a built-in SLAM reports how
+    many scans and odometry messages it received (recorder state `slam_input`); fewer than the
+    player published means some were lost on the way (best-effort input) or dropped from a
+    full queue, and the run's figures would not be the sequence's. None without counts (an
+    external SLAM reports none)."""
+    got = recorder.get("slam_input")
+    if not isinstance(got, dict):
+        return None
+    pairs = [(name, got.get(f"{key}_received"), player.get(f"{key}_published"))
+             for name, key in (("scans", "scans"), ("odometry messages", "odom"))]
+    short = [(name, r, s) for name, r, s in pairs
+             if isinstance(r, int) and isinstance(s, int) and r < s]
+    if not short:
+        return None
+    said = " and ".join(f"{r} of the {s} {name}" for name, r, s in short)
+    return f"the SLAM received {said} the player sent ({got.get('reliability', '?')} input)"
+
+
 def _node(module: str) -> list[str]:
     return [sys.executable, "-m", f"slam_bench.nodes.{module}"]
 
@@ -295,6 +314,10 @@ class _Supervisor:
         params: dict[str, Any] = {"laser_pose": _laser_pose(spec), "seed": spec.seed}
         if is_builtin_command(spec.algorithm.command):
             params["wait_for_pose_subscribers"] = HARNESS_POSE_READERS
+            # Lockstep bounds what is in flight to one scan and its odometry: best effort
+            # costs the player's DDS a timer and a thread wake less per message, and the
+            # supervisor still checks the SLAM's counts (input_shortfall)
+            params["input_reliability"] = "best_effort" if spec.rate <= 0 else "reliable"
         params.update(spec.algorithm.parameters)
         params_path = write_params_file(self.logs / PARAMS_FILE, params)
         cmds = build_commands(spec, self.run_dir, params_path)
@@ -434,6 +457,10 @@ class _Supervisor:
             self.outcome.fail(
                 layout.STATUS_FAILED, "evaluation failed" + (f": {tail}" if tail else "")
             )
+        else:
+            short = input_shortfall(self.player_stats() or {}, self.recorder_state() or {})
+            if short:
+                self.outcome.fail(layout.STATUS_FAILED, short)
 
     def resources(self) -> dict[str, Any]:
         stats = self.player_stats() or {}
