@@ -50,7 +50,8 @@ class MapEvolution:
 
     def add(self, index: int, grid: OccupancyGrid) -> None:
         """Account one map update; its frame is made only if it lies on the stride."""
-        known = known_extent(grid)
+        cells = _known_cells(grid)  # once: the extent and the frame both take it
+        known = _extent(grid, cells)
         if known is not None:
             b = self.box
             self.box = known if b is None else (min(b[0], known[0]), min(b[1], known[1]),
@@ -58,7 +59,7 @@ class MapEvolution:
         self.resolution = min(self.resolution or grid.resolution, grid.resolution)
         if index % self.stride or known is None:
             return
-        self.frames[index] = self._frame(grid)
+        self.frames[index] = self._frame(grid, cells)
         while len(self.frames) > self.max_frames - 1:  # room for the final map
             self.stride *= 2
             self.frames = {i: f for i, f in self.frames.items() if i % self.stride == 0}
@@ -68,8 +69,9 @@ class MapEvolution:
         if self.box is None or self.resolution is None:
             return False
         frames = dict(self.frames)
-        if known_extent(final) is not None:
-            frames[final_index] = self._frame(final)
+        cells = _known_cells(final)
+        if _extent(final, cells) is not None:
+            frames[final_index] = self._frame(final, cells)
         if not frames:
             return False
         x0, y0, x1, y1 = self.box
@@ -87,11 +89,11 @@ class MapEvolution:
         write_bytes(path, buf.getvalue())
         return True
 
-    def _frame(self, grid: OccupancyGrid) -> _Frame:
-        """The known part of the grid (the rest is white on the canvas anyway) as an image,
-        its long side at most max_px: the canvas spans at least that part, so placing it
-        later only ever scales it down."""
-        r0, r1, c0, c1 = _known_cells(grid)
+    def _frame(self, grid: OccupancyGrid, cells: tuple[int, int, int, int]) -> _Frame:
+        """The known part of the grid (`cells`, _known_cells; the rest is white on the canvas
+        anyway) as an image, its long side at most max_px: the canvas spans at least that
+        part, so placing it later only ever scales it down."""
+        r0, r1, c0, c1 = cells
         part = OccupancyGrid(data=grid.data[r0:r1, c0:c1], resolution=grid.resolution)
         img = map_image(part)
         rows, cols = r1 - r0, c1 - c0
@@ -118,7 +120,11 @@ class MapEvolution:
 
 def known_extent(grid: OccupancyGrid) -> Box | None:
     """World box (x0, y0, x1, y1) of the cells that are not unknown; None if all are."""
-    r0, r1, c0, c1 = _known_cells(grid)
+    return _extent(grid, _known_cells(grid))
+
+
+def _extent(grid: OccupancyGrid, cells: tuple[int, int, int, int]) -> Box | None:
+    r0, r1, c0, c1 = cells
     if r1 == r0:
         return None
     r = grid.resolution

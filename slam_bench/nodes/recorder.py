@@ -212,6 +212,7 @@ class RecorderNode(Node):
             mode=self.args.map_mode,
             extra={"index": index, "received_wall": time.time()},
             image_format=layout.MAP_UPDATE_FORMAT,
+            durable=False,  # atomic still; two fsyncs per update cost more than the write
         )
         written = sum(f.stat().st_size for f in files)
         self.maps_log.write(f"{index}\t{grid.stamp!r}\t{grid.width}\t{grid.height}\t{written}\n")

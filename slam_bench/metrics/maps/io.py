@@ -38,7 +38,7 @@ DEFAULT_RESOLUTION = 0.05  # m/cell for a bare image, which carries none
 MODES = ("trinary", "scale", "raw")
 IMAGE_FORMATS = ("pgm", "png")
 PNG_LEVEL = 1
-
+_SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 def load_map(path: str | Path, *, unknown_value: int = UNKNOWN_PIXEL,
              resolution: float = DEFAULT_RESOLUTION) -> OccupancyGrid:
@@ -219,9 +219,11 @@ _LUTS = {m: _encode_lut(m) for m in ("trinary", "scale")}
 
 
 def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinary",
-              extra: dict | None = None, image_format: str = "pgm") -> list[Path]:
+              extra: dict | None = None, image_format: str = "pgm",
+              durable: bool = True) -> list[Path]:
     """Write <name>.pgm (or .png) and <name>.yaml (map_server format), each atomically, image
-    first; returns both paths (image, YAML).
+    first; returns both paths (image, YAML). durable=False skips the fsyncs (atomic.write_bytes):
+    for a run's intermediate maps, written every few seconds while the SLAM waits.
 
     trinary loses the probabilities between free_thresh and occupied_thresh (they become
     unknown, as map_saver does); scale keeps every value 0..100 and unknown exactly. The PNG is
@@ -239,7 +241,8 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinar
         raise ValueError(f"write_map: grid.data must be a 2-D int8 array, got {data.dtype}")
     image_path = yaml_path.with_suffix(f".{image_format}")
     img = flipped_lut(data, _LUTS[mode])
-    write_bytes(image_path, encode_pgm(img) if image_format == "pgm" else encode_png(img))
+    write_bytes(image_path, encode_pgm(img) if image_format == "pgm" else encode_png(img),
+                durable=durable)
     meta: dict[str, Any] = {
         "image": image_path.name,
         "mode": mode,
@@ -256,7 +259,9 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinar
         if key in meta and key != "stamp":
             raise ValueError(f"write_map: extra key '{key}' would overwrite a map_server key")
         meta[str(key)] = value.item() if isinstance(value, np.generic) else value
-    write_text(yaml_path, yaml.safe_dump(meta, sort_keys=False, default_flow_style=None))
+    # libyaml's emitter where PyYAML has it (the same text, ~4x less CPU than the Python one)
+    write_text(yaml_path, yaml.dump(meta, Dumper=_SAFE_DUMPER, sort_keys=False,
+                                    default_flow_style=None), durable=durable)
     return [image_path, yaml_path]
 
 
