@@ -17,7 +17,9 @@ they do not depend on the machine's load much, the latency figures do: the scrip
 Where --before is not given, the figures issue 12 quotes for the code before it (measured on
 the default benchmark: player 1.0, recorder 0.6, evaluator 0.25 ms per scan) are printed
 beside this checkout's, labelled as quoted. A checkout that still runs the evaluator as a
-process of its own has it counted in the "recorder + evaluator" row (its own row beside).
+process of its own has it counted in the "recorder + evaluator" row (its own row beside); one
+that runs the recorder inside the player's process in lockstep (this one) has all three in
+the player's row.
 
 Numba caches its compiled kernels next to the sources, per checkout: the first run of a fresh
 checkout compiles the SLAM's and the metrics' kernels (~40 s of CPU in the evaluator alone,
@@ -88,7 +90,8 @@ def _figures(run: dict[str, Any]) -> dict[str, Any]:
     scans = res.get("scans_published") or res.get("scans_processed")
     by = res.get("harness_cpu_by_process") or {}
     ms = {p: 1e3 * by[p] / scans for p in PROCESSES if by.get(p) is not None}
-    ms[RECORDER_ROW] = ms.get("recorder", 0.0) + ms.get("evaluator", 0.0)
+    if "recorder" in ms or "evaluator" in ms:  # else (lockstep) the recorder is in the player
+        ms[RECORDER_ROW] = ms.get("recorder", 0.0) + ms.get("evaluator", 0.0)
     during = res.get("harness_cpu_during_playback_by_process") or {}  # newer checkouts only
     play = [v for v in during.values() if v is not None]
     lat = res.get("per_scan_latency_ms") or {}
@@ -153,9 +156,11 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
 
     quoted = {**QUOTED_BEFORE_MS, RECORDER_ROW: QUOTED_BEFORE_MS["recorder"]
               + QUOTED_BEFORE_MS["evaluator"]}
+    in_player = RECORDER_ROW not in after["ms_per_scan"]
     for p in (*PROCESSES, RECORDER_ROW):
         b = quoted[p] if before is None else before["ms_per_scan"].get(p)
-        row(f"{p} CPU ms/scan", b, after["ms_per_scan"].get(p))
+        name = "player (+ recorder, evaluator)" if p == "player" and in_player else p
+        row(f"{name} CPU ms/scan", b, after["ms_per_scan"].get(p))
     b_total = sum(QUOTED_BEFORE_MS.values()) if before is None else before["harness_ms_per_scan"]
     row("harness CPU ms/scan", b_total, after["harness_ms_per_scan"])
     row("  of which during playback", before and before["playback_ms_per_scan"],

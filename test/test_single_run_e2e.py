@@ -1,5 +1,6 @@
 """One real benchmark run, end to end: player -> odom_slam -> recorder (+ evaluator) -> files,
-as separate processes over real DDS (domain 20), on a short synthetic sequence (~15 m).
+over real DDS (domain 20), on a short synthetic sequence (~15 m), in lockstep: the recorder
+runs in the player's process, the SLAM in its own.
 Checks every per-run file of results/layout.py exists and holds something sensible."""
 from __future__ import annotations
 
@@ -45,8 +46,9 @@ def test_run_is_ok(run) -> None:
     assert result.status == layout.STATUS_OK, result.reason
     assert result.dir == str(out)
     rj = json.loads((out / layout.RUN_JSON).read_text())
-    # the evaluator runs in the recorder's process
-    assert rj["status"] == "ok" and set(rj["exit_codes"]) == {"recorder", "slam", "player"}
+    # lockstep: the recorder (and the evaluator in it) runs in the player's process
+    assert rj["status"] == "ok" and set(rj["exit_codes"]) == {"slam", "player"}
+    assert "--recorder-args" in rj["commands"]["player"]
     assert all(code == 0 for code in rj["exit_codes"].values()), rj["exit_codes"]
     assert rj["commands"]["slam"][:3] == builtin_command("odom_slam")
     for proc in rj["processes"].values():
@@ -132,7 +134,8 @@ def test_resources(run) -> None:
     assert r["per_scan_latency_ms"]["median"] > 0
     assert r["sequence_duration_s"] > 10 and r["real_time_factor"] > 0
     assert r["harness_cpu_seconds"] > 0
-    assert set(r["harness_cpu_by_process"]) == {"player", "recorder"}
-    for name in ("player", "recorder", "slam"):
+    assert set(r["harness_cpu_by_process"]) == {"player"}
+    assert r["harness_cpu_by_process"]["player"] == r["harness_cpu_seconds"]
+    for name in ("player", "slam"):
         assert (out / layout.LOGS_DIR / f"{name}.stdout.log").is_file()
         assert (out / layout.LOGS_DIR / f"{name}.stderr.log").is_file()

@@ -1,7 +1,15 @@
 """The player: replays a sequence to the SLAM under test, drives sim time, watches the answers.
 
 `python -m slam_bench.nodes.player --sequence PATH [--reader-options JSON] [--rate R]
- [--start-offset S] [--duration D] [--pose-topic T] [--pose-type TYPE] [--stats-out FILE] ...`
+ [--start-offset S] [--duration D] [--pose-topic T] [--pose-type TYPE] [--stats-out FILE]
+ [--recorder-args JSON] ...`
+
+With --recorder-args (a JSON list of recorder.py's options; a lockstep benchmark run) the
+recorder runs in this process: its node beside the player's, spun by the same executor in this
+thread, on the same DDS participant, talking to the player over the same topics and pose stream
+as from a process of its own. It records until SIGINT/SIGTERM (the linger then has no time
+limit), finishes once the player's stream is closed, then evaluates; the exit code is the
+player's, else the evaluation's (1 failed, 2 the recorder could not write).
 
 - Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
   (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports
@@ -147,6 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stats-out", default=None, help="JSON file for the playback statistics")
     p.add_argument("--poses-out", default=None,
                    help="stream every pose received to this TUM file (the recorder reads it)")
+    p.add_argument("--recorder-args", default=None,
+                   help="JSON list of recorder options: run the recorder in this process "
+                        "(its node beside the player's, one executor, one DDS participant)")
     return p
 
 
@@ -613,9 +624,12 @@ class Playback:
         self._write_stats()
         self.node.publish_status(self.summary())
 
-    def linger(self) -> None:
-        """Keep sim time moving at real-time pace after the end, until --linger s or a signal."""
-        n, end = self.node, time.monotonic() + self.args.linger
+    def linger(self, until_stopped: bool = False) -> None:
+        """Keep sim time moving at real-time pace after the end, until --linger s or a signal
+        (only the signal with `until_stopped`: a recorder in this process records until then,
+        as one of its own would)."""
+        n = self.node
+        end = float("inf") if until_stopped else time.monotonic() + self.args.linger
         base = n.clock if n.clock > -float("inf") else 0.0
         t0 = time.monotonic()
         while not self.stop.is_set() and time.monotonic() < end:
@@ -658,11 +672,66 @@ def _open(args: argparse.Namespace) -> Any:
     return open_sequence(args.sequence, hash_sources=False, **options)
 
 
+def _recorder_args(args: argparse.Namespace) -> argparse.Namespace | None:
+    """--recorder-args parsed and checked by the recorder's own parser (None without it)."""
+    if args.recorder_args is None:
+        return None
+    from slam_bench.nodes import recorder
+
+    try:
+        argv = json.loads(args.recorder_args)
+    except ValueError as exc:
+        raise SlamBenchError(f"--recorder-args is not valid JSON: {exc}") from None
+    if not isinstance(argv, list) or not all(isinstance(a, str) for a in argv):
+        raise SlamBenchError("--recorder-args must be a JSON list of strings")
+    try:
+        return recorder.parse_args(argv)
+    except (ValueError, SlamBenchError) as exc:
+        raise SlamBenchError(f"--recorder-args: {exc}") from None
+    except SystemExit:  # argparse has said what is wrong on stderr
+        raise SlamBenchError("--recorder-args: not the recorder's options") from None
+
+
+class _Recording:
+    """The recorder as a node of the player's process (--recorder-args; a lockstep benchmark
+    run): one Python, rclpy and DDS participant fewer per run (~0.4 s of CPU at start and at
+    the end), and the recorder's topics and the player's pose stream, which it reads as it
+    would from another process, are delivered inside the process."""
+
+    def __init__(self, player: PlayerNode, args: argparse.Namespace) -> None:
+        from slam_bench.nodes import recorder
+
+        self.module, self.args, self.player = recorder, args, player
+        self.opencv_threads = recorder.opencv_single_thread()
+        self.node = recorder.RecorderNode(args)
+        player.spinner.add_node(self.node)
+        self.failed = False
+
+    def finish(self) -> None:
+        """Spinning has stopped (the player's stream is closed): the recorder's end."""
+        self.player.spinner.remove_node(self.node)
+        try:
+            self.module.finish_recording(self.node)
+        except SlamBenchError as exc:
+            print(f"recorder: error: {exc}", file=sys.stderr)
+            self.failed = True
+
+    def evaluate(self) -> int:
+        """The final evaluation (after the ROS shutdown, as the recorder's own process does)."""
+        from slam_bench.nodes.evaluator import run_final_evaluation
+
+        self.module.restore_opencv_threads(self.opencv_threads)
+        if self.failed:
+            return 2
+        return run_final_evaluation(self.args, "recorder") if self.args.evaluate else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
     ros_argv = rclpy.utilities.remove_ros_args(argv)
     args = build_parser().parse_args(ros_argv[1:])
     try:
+        recorder_args = _recorder_args(args)
         seq = _open(args)
         validate_pose_type(args.pose_type)
     except (SlamBenchError, TypeError) as exc:
@@ -671,8 +740,11 @@ def main(argv: list[str] | None = None) -> int:
     stop = lifecycle.init_ros(argv)
     node = PlayerNode(args)
     playback = Playback(node, args, stop)
+    recording: _Recording | None = None
     code: int = PlayerExit.OK
     try:
+        if recorder_args is not None:
+            recording = _Recording(node, recorder_args)
         code = playback.run(read_ahead(seq.events()), seq.laser_pose)
         playback.finish()
         st = playback.stats()
@@ -681,7 +753,7 @@ def main(argv: list[str] | None = None) -> int:
             f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}"
         )
         if code == PlayerExit.OK and playback.state == PlayerState.FINISHED:
-            playback.linger()
+            playback.linger(until_stopped=recording is not None)
     except SlamBenchError as exc:
         playback.state, playback.reason = PlayerState.FAILED, str(exc)
         playback.finish()
@@ -689,9 +761,16 @@ def main(argv: list[str] | None = None) -> int:
         code = PlayerExit.INPUT
     finally:
         stop.set()
-        node.close_stream()
+        node.close_stream()  # before the recorder's end: it reads the stream to its last line
+        if recording is not None:
+            recording.finish()
         node.spinner.shutdown(timeout_sec=0.5)
+        if recording is not None:
+            recording.node.destroy_node()
         lifecycle.shutdown(node)
+    if recording is not None:
+        evaluated = recording.evaluate()
+        return code if code != PlayerExit.OK else evaluated
     return code
 
 

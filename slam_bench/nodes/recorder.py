@@ -281,46 +281,65 @@ class RecorderNode(Node):
                                f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
 
 
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """The recorder's options (argv without the program name), checked: ConfigError or
+    ValueError in one line for a bad one."""
+    args = build_parser().parse_args(argv)
+    validate_pose_type(args.pose_type)
+    check_evaluation_args(args)
+    if args.map_budget_bytes < 0:
+        raise ConfigError(f"--map-budget-bytes must be >= 0 (0: no limit), got "
+                          f"{args.map_budget_bytes}")
+    return args
+
+
+def finish_recording(node: RecorderNode) -> None:
+    """The end, once spinning has stopped: what is still queued, then every file, then the
+    live metrics' final values."""
+    lifecycle.drain(node, node.progress)
+    node.finish()
+    if node.live is not None:
+        node.live.update(final=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
-    args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
-        validate_pose_type(args.pose_type)
-        check_evaluation_args(args)
-        if args.map_budget_bytes < 0:
-            raise ConfigError(f"--map-budget-bytes must be >= 0 (0: no limit), got "
-                              f"{args.map_budget_bytes}")
+        args = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     except (ConfigError, ValueError) as exc:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
     stop = lifecycle.init_ros(argv)
     node = None
-    opencv_threads = _opencv_threads(1)
+    opencv_threads = opencv_single_thread()
     try:
         node = RecorderNode(args)
         lifecycle.spin_until(node, stop)
-        lifecycle.drain(node, node.progress)
-        node.finish()
-        if node.live is not None:
-            node.live.update(final=True)
+        finish_recording(node)
     except SlamBenchError as exc:  # an unreadable --reference, or a file that cannot be written
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
     finally:
         lifecycle.shutdown(node)
-    _opencv_threads(opencv_threads)  # the final evaluation's large maps gain from them
+    restore_opencv_threads(opencv_threads)  # the final evaluation's large maps gain from them
     return run_final_evaluation(args, "recorder") if args.evaluate else 0
 
 
-def _opencv_threads(n: int) -> int:
-    """Set OpenCV's worker threads, returning the number before. One while recording: a map
-    update's resize and LUT are small, and OpenCV's idle workers spin (sched_yield) after each
-    parallel call, which cost the recorder ~10 % of its CPU beside a SLAM on the other core."""
+def opencv_single_thread() -> int:
+    """OpenCV on one thread while recording, returning the number before. A map update's
+    resize and LUT are small, and OpenCV's idle workers spin (sched_yield) after each parallel
+    call, which cost the recorder ~10 % of its CPU beside a SLAM on the other core."""
     import cv2
 
     before = int(cv2.getNumThreads())
-    cv2.setNumThreads(n)
+    cv2.setNumThreads(1)
     return before
+
+
+def restore_opencv_threads(n: int) -> None:
+    import cv2
+
+    cv2.setNumThreads(n)
 
 
 if __name__ == "__main__":

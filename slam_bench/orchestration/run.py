@@ -5,7 +5,10 @@ Processes (each in its own process group, ROS_DOMAIN_ID = spec.domain_id, discov
 localhost, logs in logs/<name>.stdout.log / .stderr.log), started in this order:
 recorder, SLAM, player (the player itself waits until the SLAM subscribes). The recorder is the
 evaluator too (recorder.py --evaluate): one process fewer per run, whose start-up (Python,
-rclpy, numpy, a DDS participant) cost about as much CPU as the evaluator's work.
+rclpy, numpy, a DDS participant) cost about as much CPU as the evaluator's work. In lockstep
+(rate 0) the recorder runs inside the player's process (player --recorder-args), one more
+start-up and participant saved: there the player waits for each map to be stored anyway; at a
+rate it stays a process of its own, so storing a large map never delays a timed send.
 
 Outcomes (never raised; recorded in run.json and the RunResult):
 - the player never starts playing (SLAM never subscribes to /scan): failed, "startup timeout";
@@ -61,7 +64,7 @@ from slam_bench.results.atomic import write_json
 
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
-HARNESS_PROCESSES = ("player", "recorder")  # the recorder process evaluates too
+HARNESS_PROCESSES = ("player", "recorder")  # the recorder evaluates too; lockstep: player only
 # The player is the one reader of the SLAM's poses: it streams them to a file the recorder
 # (and the evaluator in it) reads, as each more subscriber cost ~0.2 ms of CPU per scan here.
 HARNESS_POSE_READERS = 1
@@ -167,7 +170,8 @@ def _node(module: str) -> list[str]:
 
 
 def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str, list[str]]:
-    """argv of the three processes, in start order."""
+    """argv of the processes (recorder, SLAM, player; in lockstep SLAM, player), in start
+    order."""
     alg, seq, lim = spec.algorithm, spec.sequence, spec.limits
     logs = run_dir / layout.LOGS_DIR
     # The harness nodes need no sim time (they read stamps from the messages): without it they
@@ -212,14 +216,18 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     ]
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
-    return {
-        "recorder": [*_node("recorder"), "--output-dir", str(run_dir), *topics,
-                     "--final-trajectory-topic", alg.final_trajectory_topic,
-                     "--map-budget-bytes", str(int(spec.map_budget_bytes)),
-                     "--poses-from", str(logs / PLAYER_POSE_STREAM), *evaluation],
-        "slam": slam,
-        "player": player,
-    }
+    recorder = ["--output-dir", str(run_dir), *topics,
+                "--final-trajectory-topic", alg.final_trajectory_topic,
+                "--map-budget-bytes", str(int(spec.map_budget_bytes)),
+                "--poses-from", str(logs / PLAYER_POSE_STREAM), *evaluation]
+    if records_in_player(spec):
+        return {"slam": slam, "player": [*player, "--recorder-args", json.dumps(recorder)]}
+    return {"recorder": [*_node("recorder"), *recorder], "slam": slam, "player": player}
+
+
+def records_in_player(spec: RunSpec) -> bool:
+    """Lockstep: the recorder is a node of the player's process (see the module docstring)."""
+    return spec.rate <= 0
 
 
 def _clear_previous(run_dir: Path) -> None:
@@ -323,7 +331,8 @@ class _Supervisor:
         cmds = build_commands(spec, self.run_dir, params_path)
         env = _child_env(spec, self.logs, self.token)
         harness_env = {**env, **HARNESS_ONLY_ENV}
-        self._start("recorder", cmds["recorder"], harness_env)
+        if "recorder" in cmds:
+            self._start("recorder", cmds["recorder"], harness_env)
         self._start("slam", cmds["slam"], env)
         self.timings["slam_started_s"] = round(self.elapsed(), 3)
         self._start("player", cmds["player"], harness_env)
@@ -410,7 +419,9 @@ class _Supervisor:
         # the recorder flushes its files, then evaluates them (a quick stop, or no map to
         # evaluate, fails the evaluation fast)
         evaluation = 10.0 if quick else EVALUATOR_S
-        waits = {"player": 5.0, "recorder": RECORDER_FLUSH_S + evaluation, "slam": 5.0}
+        recorder = RECORDER_FLUSH_S + evaluation
+        waits = {"player": recorder if "recorder" not in self.procs else 5.0,
+                 "recorder": recorder, "slam": 5.0}
         for name in ("player", "recorder", "slam"):
             proc = self.procs.get(name)
             if proc is None:
@@ -452,7 +463,8 @@ class _Supervisor:
                 f"the SLAM published no map on {self.spec.algorithm.map_topic}",
             )
         elif not (self.run_dir / layout.METRICS_JSON).is_file():
-            ev = self.procs.get("recorder")  # the evaluator runs in the recorder's process
+            # the evaluator runs in the recorder, which runs in the player in lockstep
+            ev = self.procs.get("recorder") or self.procs.get("player")
             tail = ev.stderr_tail() if ev else ""
             self.outcome.fail(
                 layout.STATUS_FAILED, "evaluation failed" + (f": {tail}" if tail else "")
