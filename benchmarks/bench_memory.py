@@ -6,21 +6,22 @@ part of its length and whole (2,954 s, 2.1 km).
                                       [--short-s 1000] [--save FILE] [--before FILE]
                                       [--exact-odometry]
 
-The short part still drives the whole outer ring (~700 m), so the map spans the building at
-both lengths; but odom_slam's map is the odometry's, and its drift keeps widening it (measured:
-19.5 M cells at 1,000 s, 22.4 M at 2,200 s), so the long run's map is larger. Peak RSS is the
+The short part still drives the whole outer ring (~700 m), so the map spans the building at both
+lengths; but odom_slam's map is the odometry's, and its drift keeps widening it (measured: 19.5
+M cells at 1,000 s, 22.4 M at 2,200 s), so the long run's map is larger. Peak RSS is the
 orchestrator's sampler's (every 0.5 s, the process and its children: resources.json
-harness_peak_rss_by_process: whatever harness processes the run had, so a build that merges
-the recorder and the evaluator is measured the same way). Target: the same peak within 20 % at
-both lengths, for every harness process but the player. The final map's size is printed beside
-each run, and each peak per million map cells: the recorder and the evaluator hold a few copies
-of the map, memory no harness can avoid, so a peak that grows with the map, not with the scans,
-is still flat in what the run's length adds. `--exact-odometry` generates the floor with
-odometry free of error (scale, heading bias and noise all 0; its own --sequence-dir): odom_slam's
-map is then the floor itself at both lengths, so what is left of the growth is what the harness
-holds per scan, which is what this benchmark is after (measured at 6b8630d, quiet machine:
-both maps 4,397 x 3,468; recorder, which evaluates too, 652.3 MB at 1,000 s and 645.1 MB at
-2,954 s, -1.1 %; 29.5 min for both runs and the generation).
+harness_peak_rss_by_process: whatever harness processes the run had, so a build that merges the
+recorder and the evaluator is measured the same way). Target: the same peak within 20 % at both
+lengths, for every harness process but the player (rate 0 runs the recorder inside the player's
+process since cab5b2a: then for the player, which holds the maps). The final map's size is
+printed beside each run, and each peak per million map cells: the recorder and the evaluator
+hold a few copies of the map, memory no harness can avoid, so a peak that grows with the map,
+not with the scans, is still flat in what the run's length adds. `--exact-odometry` generates
+the floor with odometry free of error (scale, heading bias and noise all 0; its own
+--sequence-dir): odom_slam's map is then the floor itself at both lengths, so what is left of
+the growth is what the harness holds per scan, which is what this benchmark is after (measured
+at 6b8630d, quiet machine: both maps 4,397 x 3,468; recorder, which evaluates too, 652.3 MB at
+1,000 s and 645.1 MB at 2,954 s, -1.1 %; 29.5 min for both runs and the generation).
 
 `--save FILE` writes the figures as JSON; `--before FILE` (another build's --save) prints its
 figures beside today's.
@@ -69,6 +70,9 @@ def compare(short: dict[str, Any], long: dict[str, Any],
           f"final map {long['map_size']} ({long['map_cells'] / short['map_cells'] - 1:+.1%} "
           f"cells)")
     names = sorted(set(short["peak_rss"]) | set(long["peak_rss"]), key=lambda n: (n == PLAYER, n))
+    # the player holds no map, unless the recorder runs in its process (lockstep: the only
+    # harness process then), when it is what this measures
+    judged = [n for n in names if n != PLAYER] or names
     worst = 0.0
     growth_by: dict[str, float | None] = {}
     for name in names:
@@ -79,7 +83,7 @@ def compare(short: dict[str, Any], long: dict[str, Any],
             continue
         growth = b / a - 1.0
         growth_by[name] = growth
-        if name != PLAYER:
+        if name in judged:
             worst = max(worst, abs(growth))
         line = (f"{name:9s} peak RSS short {a / 1e6:7.1f} MB, long {b / 1e6:7.1f} MB "
                 f"({growth * 100:+.1f} %); per M map cells {a / short['map_cells']:.1f} / "
@@ -90,7 +94,9 @@ def compare(short: dict[str, Any], long: dict[str, Any],
             line += f"; before: short {old_short / 1e6:.1f} MB, long {old / 1e6:.1f} MB"
         print(line)
     verdict = "met" if worst <= TOLERANCE else "NOT met"
-    line = (f"harness processes but the player: worst change {worst * 100:.1f} % (target <= "
+    which = ("the player, the recorder in it" if judged == [PLAYER]
+             else "harness processes but the player")
+    line = (f"{which}: worst change {worst * 100:.1f} % (target <= "
             f"{TOLERANCE * 100:g} %): {verdict}")
     if before and before.get("worst") is not None:
         line += f"; before: {before['worst'] * 100:.1f} % ({before.get('label', '?')})"

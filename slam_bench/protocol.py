@@ -40,6 +40,7 @@ __all__ = [
     "Topics",
     "add_frame_args",
     "add_pose_args",
+    "input_shortfall",
     "ready_topic",
 ]
 
@@ -51,6 +52,7 @@ class PlayerExit(IntEnum):
     INPUT = 2  # bad input (the sequence could not be read): the one-line error is on stderr
     STALLED = 3  # no pose or map for the stall timeout
     STARTUP = 4  # the SLAM never subscribed to the scan topic (or never answered the first scan)
+    RECORDER = 5  # the recorder in the player's process (lockstep) could not write its files
 
 
 class PlayerState:
@@ -105,6 +107,20 @@ MAPS_WRITTEN_TOPIC = "/slam_bench/recorder/map_written"  # std_msgs/Int64 stamp 
 # odom_received, reliability}), published when the player announces the end; the recorder keeps
 # it in its state file (slam_input) and the supervisor compares it with what the player sent.
 SLAM_INPUT_TOPIC = "/slam_bench/slam/input"
+INPUT_STREAMS = (("scans", "scans"), ("odometry messages", "odom"))  # (said as, key stem)
+
+
+def input_shortfall(sent: dict, received: dict) -> list[tuple[str, int, int]]:
+    """(what, received, sent) for each input stream of which the SLAM received fewer messages
+    than the player sent: `sent` holds the player's {scans,odom}_published (its status or stats),
+    `received` the SLAM's {scans,odom}_received (SLAM_INPUT_TOPIC). Missing counts compare as
+    nothing missing."""
+    out = []
+    for said, key in INPUT_STREAMS:
+        got, put = received.get(f"{key}_received"), sent.get(f"{key}_published")
+        if isinstance(got, int) and isinstance(put, int) and got < put:
+            out.append((said, got, put))
+    return out
 
 
 def ready_topic(node: str) -> str:

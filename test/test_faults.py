@@ -142,6 +142,10 @@ def test_faults_end_only_their_own_runs(tmp_path: Path) -> None:
     child_pid = int(stderr.split("child pid ")[1].split(")")[0])
     assert not alive(slam_pid) and not alive(child_pid)
     assert group_members(slam_pid) == []
+    # lockstep: the recorder runs in the player's process, and still wrote its files
+    state = json.loads((hang_dir / "logs" / "recorder.state.json").read_text())
+    assert state["done"] is True and state["poses"] >= 15, state
+    assert (hang_dir / layout.TRAJECTORY).is_file()
 
     nomap = runs["synth", "faulty_nomap"]
     assert nomap["status"] == "failed" and "no map" in nomap["reason"]

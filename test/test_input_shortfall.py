@@ -3,7 +3,14 @@ player sent (run.input_shortfall): a shortfall fails the run with a line that sa
 lost; no counts (an external SLAM) or full counts pass."""
 from __future__ import annotations
 
-from slam_bench.orchestration.run import input_shortfall
+import json
+from pathlib import Path
+
+from slam_bench.orchestration.builtins import builtin_command
+from slam_bench.orchestration.run import _Supervisor, input_shortfall
+from slam_bench.orchestration.run_spec import AlgorithmSpec, RunSpec, SequenceSpec
+from slam_bench.protocol import PLAYER_STATS, RECORDER_STATE
+from slam_bench.results import layout
 
 PLAYER = {"scans_published": 918, "odom_published": 1149}
 
@@ -38,3 +45,32 @@ def test_unreadable_counts_do_not_fail_the_run() -> None:
     # the recorder keeps a message it could not parse as {"unreadable": ...}
     assert input_shortfall(PLAYER, {"slam_input": {"unreadable": "x"}}) is None
     assert input_shortfall({}, _state(1, 1)) is None  # no player stats: nothing to compare
+
+
+def _finished_run(tmp_path: Path, slam_input: dict | None) -> _Supervisor:
+    """A run folder as a finished run leaves it (files only, no process), judged."""
+    spec = RunSpec(sequence=SequenceSpec(name="s", path=str(tmp_path / "s.bag")),
+                   algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
+                   iteration=1, output_dir=str(tmp_path / "run"), domain_id=1)
+    run = tmp_path / "run"
+    (run / layout.LOGS_DIR).mkdir(parents=True)
+    (run / layout.TRAJECTORY).write_text("1.0 0 0 0 0 0 0 1\n")
+    (run / layout.FINAL_MAP_YAML).write_text("image: map.pgm\n")
+    (run / layout.METRICS_JSON).write_text("{}")
+    (run / layout.LOGS_DIR / PLAYER_STATS).write_text(json.dumps(PLAYER))
+    (run / layout.LOGS_DIR / RECORDER_STATE).write_text(json.dumps({"slam_input": slam_input}))
+    sup = _Supervisor(spec, None)
+    sup.check_outputs()
+    return sup
+
+
+def test_a_shortfall_fails_the_run(tmp_path: Path) -> None:
+    sup = _finished_run(tmp_path, _state(918, 1148)["slam_input"])
+    assert sup.outcome.status == layout.STATUS_FAILED
+    assert sup.outcome.reason == ("the SLAM received 1148 of the 1149 odometry messages the "
+                                  "player sent (best_effort input)")
+
+
+def test_complete_input_leaves_the_run_ok(tmp_path: Path) -> None:
+    assert not _finished_run(tmp_path, _state(918, 1149)["slam_input"]).outcome.failed
+    assert not _finished_run(tmp_path / "external", None).outcome.failed

@@ -51,7 +51,9 @@ def test_at_a_rate_the_recorder_is_its_own_process(tmp_path: Path) -> None:
     ("{oops", "--recorder-args is not valid JSON"),
     ('{"output_dir": "x"}', "--recorder-args must be a JSON list of strings"),
     ('["--map-budget-bytes", "-1", "--output-dir", "x"]', "--recorder-args: --map-budget-bytes"),
-    ('["--no-such-option"]', "--recorder-args: not the recorder's options"),
+    ('["--output-dir", "x", "--no-such-option"]',
+     "--recorder-args: unrecognized arguments: --no-such-option"),
+    ('["--pose-type", "Pose"]', "--recorder-args: the following arguments are required"),
 ])
 def test_bad_recorder_args_are_one_line(tmp_path: Path, value: str, said: str) -> None:
     env = {**os.environ, "PYTHONPATH": str(REPO), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}

@@ -150,7 +150,8 @@ def test_children_bind_loopback_only(daemon_benchmark: dict) -> None:
     udp = b["watcher"].udp
     names = b["watcher"].names
     bound = {pid: addrs for pid, addrs in udp.items() if addrs}
-    # every DDS participant: the player (lockstep: the recorder is a node of its process), SLAM
+    # every DDS participant: the player (lockstep: the recorder is a node of its process), the
+    # SLAM, and the fixture's daemon
     assert len(bound) >= 2, (bound, names)
     wide = {names[pid]: addrs for pid, addrs in bound.items() if addrs != {"127.0.0.1"}}
     assert wide == {}, wide

@@ -68,15 +68,15 @@ def test_trajectory_has_one_pose_per_scan(run) -> None:
     assert result.resources["scans_processed"] == scans
 
 
-def test_lockstep_input_is_best_effort_and_complete(run) -> None:
-    """In lockstep a built-in subscribes best effort (slam_node.py); its counts reach run.json
-    through the recorder and match what the player sent, message for message."""
+def test_input_counts_reach_run_json_and_match(run) -> None:
+    """A built-in's counts of what it received reach run.json through the recorder and match
+    what the player sent, message for message."""
     _, out = run
     rj = json.loads((out / layout.RUN_JSON).read_text())
     got = rj["recorder"]["slam_input"]
     assert got == {"scans_received": rj["player"]["scans_published"],
                    "odom_received": rj["player"]["odom_published"],
-                   "reliability": "best_effort"}
+                   "reliability": "reliable"}
     assert rj["player"]["scans_timed_out"] == 0
 
 

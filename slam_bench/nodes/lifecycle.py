@@ -79,6 +79,41 @@ def spin_until(node: Node, stop: StopFlag, slice_s: float = 0.1,
         executor.shutdown(timeout_sec=0.5)
 
 
+class BackgroundSpin:
+    """Spin `node` in a thread of its own, with its own executor, until close(): a second node
+    of a process whose work (a map written, a state file) must not hold up the first node's
+    callbacks (the player's answers, timed). An exception in a callback ends the spinning;
+    `error` keeps it for the owner to report, and `on_error()` (the owner's stop) is called."""
+
+    def __init__(self, node: Node, name: str, slice_s: float = 0.1,
+                 on_error: Callable[[], None] | None = None) -> None:
+        self.node, self.slice_s, self.on_error = node, slice_s, on_error
+        self.executor = new_executor()
+        self.executor.add_node(node)
+        self.error: BaseException | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name=name, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while not self._stop.is_set() and rclpy.ok():
+                self.executor.spin_once(timeout_sec=self.slice_s)
+        except BaseException as exc:  # reported by the owner (close() returns it)
+            self.error = exc
+            if self.on_error is not None:
+                self.on_error()
+
+    def close(self) -> BaseException | None:
+        """Stop spinning and release the node (for drain() or another executor); the error
+        that ended the spinning early, if any."""
+        self._stop.set()
+        self._thread.join()
+        self.executor.remove_node(self.node)
+        self.executor.shutdown(timeout_sec=0.5)
+        return self.error
+
+
 def drain(node: Node, progress: Callable[[], int], idle_s: float = 0.3, max_s: float = 5.0) -> None:
     """After a stop signal, keep handling what is already queued (poses still in flight when
     SIGINT arrived) until `progress()` has not changed for idle_s, at most max_s."""

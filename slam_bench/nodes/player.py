@@ -9,7 +9,8 @@ recorder runs in this process: its node beside the player's, spun by the same ex
 thread, on the same DDS participant, talking to the player over the same topics and pose stream
 as from a process of its own. It records until SIGINT/SIGTERM (the linger then has no time
 limit), finishes once the player's stream is closed, then evaluates; the exit code is the
-player's, else the evaluation's (1 failed, 2 the recorder could not write).
+player's (5: the recorder could not write while playing), else the evaluation's (1 failed,
+2 the recorder could not write its files).
 
 - Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
   (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports
@@ -150,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--linger",
         type=float,
         default=0.0,
-        help="after the end, keep /clock advancing this many wall s (or until SIGINT)",
+        help="after the end, keep /clock advancing this many wall s (or until SIGINT; "
+        "with --recorder-args until SIGINT only: the recorder records until then)",
     )
     p.add_argument("--stats-out", default=None, help="JSON file for the playback statistics")
     p.add_argument("--poses-out", default=None,
@@ -692,38 +694,32 @@ def _recorder_args(args: argparse.Namespace) -> argparse.Namespace | None:
         raise SlamBenchError("--recorder-args: not the recorder's options") from None
 
 
-class _Recording:
-    """The recorder as a node of the player's process (--recorder-args; a lockstep benchmark
-    run): one Python, rclpy and DDS participant fewer per run (~0.4 s of CPU at start and at
-    the end), and the recorder's topics and the player's pose stream, which it reads as it
-    would from another process, are delivered inside the process."""
+class _InProcessRecording:
+    """The recorder as a node of this process (--recorder-args; a lockstep benchmark run): one
+    Python, rclpy and DDS participant fewer per run (~0.4 s of CPU at start and at the end);
+    the recorder's topics and the player's pose stream, which it reads as it would from
+    another process, are delivered inside the process. Its node spins in a thread of its own
+    (lifecycle.BackgroundSpin): in the player's, a map stored or a state file written would
+    delay the player's handling of the answer that came meanwhile, and so the per-scan
+    latency it measures."""
 
-    def __init__(self, player: PlayerNode, args: argparse.Namespace) -> None:
-        from slam_bench.nodes import recorder
+    def __init__(self, args: argparse.Namespace, stop: lifecycle.StopFlag) -> None:
+        from slam_bench.nodes.recorder import Recording
 
-        self.module, self.args, self.player = recorder, args, player
-        self.opencv_threads = recorder.opencv_single_thread()
-        self.node = recorder.RecorderNode(args)
-        player.spinner.add_node(self.node)
-        self.failed = False
+        self.recording = Recording(args)
+        # a recorder that fails stops the playback: what is played unrecorded measures nothing
+        self.spin = lifecycle.BackgroundSpin(self.recording.node, "recorder", on_error=stop.set)
+
+    def failed_while_playing(self) -> BaseException | None:
+        """The error that stopped the recorder's thread, if any."""
+        return self.spin.error
 
     def finish(self) -> None:
-        """Spinning has stopped (the player's stream is closed): the recorder's end."""
-        self.player.spinner.remove_node(self.node)
-        try:
-            self.module.finish_recording(self.node)
-        except SlamBenchError as exc:
-            print(f"recorder: error: {exc}", file=sys.stderr)
-            self.failed = True
-
-    def evaluate(self) -> int:
-        """The final evaluation (after the ROS shutdown, as the recorder's own process does)."""
-        from slam_bench.nodes.evaluator import run_final_evaluation
-
-        self.module.restore_opencv_threads(self.opencv_threads)
-        if self.failed:
-            return 2
-        return run_final_evaluation(self.args, "recorder") if self.args.evaluate else 0
+        """The player has stopped and closed its stream: the recorder's end, here."""
+        error = self.spin.close()
+        if error is not None:
+            self.recording.fail(error)
+        self.recording.finish()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -740,12 +736,16 @@ def main(argv: list[str] | None = None) -> int:
     stop = lifecycle.init_ros(argv)
     node = PlayerNode(args)
     playback = Playback(node, args, stop)
-    recording: _Recording | None = None
+    recording: _InProcessRecording | None = None
     code: int = PlayerExit.OK
     try:
         if recorder_args is not None:
-            recording = _Recording(node, recorder_args)
+            recording = _InProcessRecording(recorder_args, stop)
         code = playback.run(read_ahead(seq.events()), seq.laser_pose)
+        failed = recording.failed_while_playing() if recording is not None else None
+        if failed is not None:
+            playback.state, playback.reason = PlayerState.FAILED, f"recorder: {failed}"
+            code = PlayerExit.RECORDER
         playback.finish()
         st = playback.stats()
         node.get_logger().info(
@@ -761,15 +761,19 @@ def main(argv: list[str] | None = None) -> int:
         code = PlayerExit.INPUT
     finally:
         stop.set()
-        node.close_stream()  # before the recorder's end: it reads the stream to its last line
-        if recording is not None:
-            recording.finish()
-        node.spinner.shutdown(timeout_sec=0.5)
-        if recording is not None:
-            recording.node.destroy_node()
-        lifecycle.shutdown(node)
+        try:
+            node.close_stream()  # before the recorder's end: it reads the stream to its end
+            if recording is not None:
+                recording.finish()
+        finally:
+            node.spinner.shutdown(timeout_sec=0.5)
+            if recording is not None:
+                recording.recording.node.destroy_node()
+            lifecycle.shutdown(node)
     if recording is not None:
-        evaluated = recording.evaluate()
+        if recording.recording.error is not None and code == PlayerExit.OK:
+            return PlayerExit.RECORDER
+        evaluated = recording.recording.evaluate()
         return code if code != PlayerExit.OK else evaluated
     return code
 

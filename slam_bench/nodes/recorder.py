@@ -47,6 +47,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 import rclpy
@@ -283,8 +284,14 @@ class RecorderNode(Node):
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """The recorder's options (argv without the program name), checked: ConfigError or
-    ValueError in one line for a bad one."""
-    args = build_parser().parse_args(argv)
+    ValueError in one line for a bad one (argparse's own complaint too, instead of its exit)."""
+    parser = build_parser()
+
+    def refuse(message: str) -> NoReturn:
+        raise ValueError(message)
+
+    parser.error = refuse  # type: ignore[method-assign]
+    args = parser.parse_args(argv)
     validate_pose_type(args.pose_type)
     check_evaluation_args(args)
     if args.map_budget_bytes < 0:
@@ -293,13 +300,44 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return args
 
 
-def finish_recording(node: RecorderNode) -> None:
-    """The end, once spinning has stopped: what is still queued, then every file, then the
-    live metrics' final values."""
-    lifecycle.drain(node, node.progress)
-    node.finish()
-    if node.live is not None:
-        node.live.update(final=True)
+class Recording:
+    """A recorder node from its start to its evaluation, in its own process (main below) or in
+    the player's (player --recorder-args): whoever spins it calls finish() once spinning has
+    stopped, shuts ROS down, then calls evaluate()."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+        self.opencv_threads = _opencv_threads(1)
+        self.node = RecorderNode(args)
+        self.error: str | None = None  # why the files could not be written
+
+    def finish(self) -> None:
+        """What is still queued, then every file, then the live metrics' final values; a file
+        that cannot be written is said in one line on stderr."""
+        try:
+            lifecycle.drain(self.node, self.node.progress)
+            self.node.finish()
+            if self.node.live is not None:
+                self.node.live.update(final=True)
+        except (SlamBenchError, OSError) as exc:
+            self.fail(exc)
+
+    def fail(self, exc: BaseException) -> None:
+        """Said in one line; anything but a file or input problem is a bug: its traceback too."""
+        self.error = str(exc)
+        if not isinstance(exc, (SlamBenchError, OSError)):
+            import traceback
+
+            traceback.print_exception(exc, file=sys.stderr)
+        print(f"recorder: error: {exc}", file=sys.stderr)
+
+    def evaluate(self) -> int:
+        """metrics.json (with --evaluate): 0 written, 1 the evaluation failed, 2 the recorder
+        could not write its files (nothing to evaluate)."""
+        _opencv_threads(self.opencv_threads)  # the final evaluation's large maps gain from them
+        if self.error is not None:
+            return 2
+        return run_final_evaluation(self.args, "recorder") if self.args.evaluate else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -310,36 +348,28 @@ def main(argv: list[str] | None = None) -> int:
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
     stop = lifecycle.init_ros(argv)
-    node = None
-    opencv_threads = opencv_single_thread()
+    recording = None
     try:
-        node = RecorderNode(args)
-        lifecycle.spin_until(node, stop)
-        finish_recording(node)
-    except SlamBenchError as exc:  # an unreadable --reference, or a file that cannot be written
+        recording = Recording(args)
+        lifecycle.spin_until(recording.node, stop)
+        recording.finish()
+    except (SlamBenchError, OSError) as exc:  # an unreadable --reference, a map not written
         print(f"recorder: error: {exc}", file=sys.stderr)
         return 2
     finally:
-        lifecycle.shutdown(node)
-    restore_opencv_threads(opencv_threads)  # the final evaluation's large maps gain from them
-    return run_final_evaluation(args, "recorder") if args.evaluate else 0
+        lifecycle.shutdown(recording.node if recording is not None else None)
+    return recording.evaluate()
 
 
-def opencv_single_thread() -> int:
-    """OpenCV on one thread while recording, returning the number before. A map update's
-    resize and LUT are small, and OpenCV's idle workers spin (sched_yield) after each parallel
-    call, which cost the recorder ~10 % of its CPU beside a SLAM on the other core."""
+def _opencv_threads(n: int) -> int:
+    """Set OpenCV's worker threads, returning the number before. One while recording: a map
+    update's resize and LUT are small, and OpenCV's idle workers spin (sched_yield) after each
+    parallel call, which cost the recorder ~10 % of its CPU beside a SLAM on the other core."""
     import cv2
 
     before = int(cv2.getNumThreads())
-    cv2.setNumThreads(1)
-    return before
-
-
-def restore_opencv_threads(n: int) -> None:
-    import cv2
-
     cv2.setNumThreads(n)
+    return before
 
 
 if __name__ == "__main__":

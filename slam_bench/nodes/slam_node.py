@@ -18,8 +18,8 @@ no odometry has arrived for this long, wall time, a scan waiting for the odometr
 stamp is processed with the odometry available), warmup (true: run a throw-away core on fake
 scans before subscribing, so JIT compilation is not counted in the first scan's latency),
 wait_for_pose_subscribers (0; the harness sets 1: subscribe to /scan only once that many
-readers of the pose are matched, so no pose is lost), input_reliability ("reliable"; the
-harness sets "best_effort" in lockstep: see below), publish_map_to_odom (false: where the
+readers of the pose are matched, so no pose is lost), input_reliability ("reliable", or
+"best_effort" as a robot's drivers publish: see below), publish_map_to_odom (false: where the
 core offers `map_to_odom()` and tf2_msgs exists, also publish map -> odom on /tf after every
 scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time (accepted, then turned off:
 the built-ins take their time from the scan stamps, and the final map's stamp from the player's
@@ -31,17 +31,17 @@ processed, as the core sees them at the end; published once as a nav_msgs/Path, 
 transient local, with the scans' own stamps, before the final map: docs/slam-contract.md
 §4.3) and `close()` (at shutdown).
 
-Input reliability: a reliable subscription made the player's DDS writer restart a timer (NACK
-suppression, per sample and reader) and wake its event thread for every scan and odometry
-message, ~15 % of the harness's CPU per scan (profiled: py-spy, /proc task times). In lockstep
-the player never has more than one scan and its odometry in flight, so reliability's resends
-buy nothing there once both sides are matched: the harness asks for "best_effort", and the node
-then subscribes only once the graph shows the /scan and /odom publishers (a best-effort reader
-created after it knows the writer is matched to it at once; one created before could miss what
-the writer sends while it has not). Nothing is trusted silently: the node counts what it
-received, and at the player's "finished" publishes the counts (latched, protocol.SLAM_INPUT_TOPIC)
-for the recorder, so the supervisor fails a run in which the SLAM got fewer scans or odometry
-messages than the player sent (docs/slam-contract.md §5.4).
+Input reliability: with "best_effort" the node subscribes only once the graph shows the /scan
+and /odom publishers (a best-effort reader created after it knows the writer is matched to it
+at once; one created before could miss what the writer sends meanwhile). The harness leaves it
+"reliable": best effort saved the player's DDS a timer restart and an event-thread wake per
+message (~10 % of the harness's CPU per scan, measured), but the burst of odometry between two
+scans of a ~1 Hz log (55 messages) overflowed the SLAM's UDP socket on a loaded machine: 11 of
+4,725 lost in CI. Whatever the reliability, the node counts what it received and publishes the
+counts (latched, protocol.SLAM_INPUT_TOPIC) at the player's "finished" and for each message
+after it, for the recorder, so the supervisor fails a run in which the SLAM got fewer scans or
+odometry messages than the player sent (a reliable KEEP_LAST queue drops too, when a SLAM falls
+1,000 messages behind at a rate): docs/slam-contract.md §5.4.
 `core_factory` receives a dict with every parameter (core defaults overridden by the
 parameters file, plus the common ones above; laser_pose as a list of three floats).
 """
@@ -198,6 +198,8 @@ class SlamNode(Node):
         self.scans_processed = 0
         self.odom_fallbacks = 0  # scans processed without odometry at or after their stamp
         self.finished = False
+        self.final_status: dict[str, Any] = {}  # the player's "finished" status
+        self.shortfall_said = False
         self.process_time_s = 0.0
 
         self.pose_pub = self.create_publisher(PoseStamped, self.params["pose_topic"],
@@ -266,15 +268,16 @@ class SlamNode(Node):
 
     def publish_input_counts(self, status: dict[str, Any]) -> None:
         """What the node received of what the player sent (its "finished" status counts), for
-        the recorder and the supervisor; a shortfall is also said here, in the SLAM's log."""
+        the recorder and the supervisor, latched: at "finished" and again for each message
+        that comes after it; a shortfall is also said here, in the SLAM's log."""
         counts = {"scans_received": self.scans_received, "odom_received": self.odom_received,
                   "reliability": str(self.params["input_reliability"])}
         self.input_pub.publish(String(data=json.dumps(counts)))
-        sent = (status.get("scans_published"), status.get("odom_published"))
-        got = (self.scans_received, self.odom_received)
-        if any(isinstance(s, int) and g < s for s, g in zip(sent, got)):
-            self.get_logger().error(f"received {got[0]} of {sent[0]} scans and {got[1]} of "
-                                    f"{sent[1]} odometry messages the player sent")
+        short = protocol.input_shortfall(status, counts)
+        if short and not self.shortfall_said:
+            self.shortfall_said = True  # said once; later counts (late messages) still go out
+            said = " and ".join(f"{got} of {sent} {what}" for what, got, sent in short)
+            self.get_logger().error(f"received {said} the player sent (so far)")
 
     # --- inputs -------------------------------------------------------------------------
     # A scan is processed once the odometry that pairs with it has arrived (OdomBuffer.pair:
@@ -286,6 +289,8 @@ class SlamNode(Node):
     # stale odometry or a neighbour by stamp from elsewhere in the log.
     def _on_odom(self, msg: Odometry) -> None:
         self.odom_received += 1
+        if self.finished:  # late (topics are not ordered with the status): count it too
+            self.publish_input_counts(self.final_status)
         self.odom.add(msg_to_stamp(msg.header.stamp), pose_from_msg(msg.pose.pose))
         self.odom_seen = True
         self.odom_absent = False
@@ -295,6 +300,8 @@ class SlamNode(Node):
 
     def _on_scan(self, msg: LaserScanMsg) -> None:
         self.scans_received += 1
+        if self.finished:
+            self.publish_input_counts(self.final_status)
         self.pending.append((msg, time.monotonic()))
         if len(self.pending) > MAX_PENDING_SCANS:
             self._process_head(fallback=True)
@@ -348,6 +355,7 @@ class SlamNode(Node):
             self.final_clock = float(status["last_clock"])
         if state == protocol.PlayerState.FINISHED and not self.finished:
             self.finished = True
+            self.final_status = status
             while self.pending:
                 self._process_head(fallback=True)
             self.publish_input_counts(status)

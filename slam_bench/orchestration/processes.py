@@ -150,13 +150,15 @@ class ManagedProcess:
             pass
         self.poll()
 
-    def stderr_tail(self, lines: int = 5, max_chars: int = 600) -> str:
-        """The last lines of stderr, on one line (for a run's reason)."""
+    def stderr_tail(self, lines: int = 5, max_chars: int = 600, prefix: str = "") -> str:
+        """The last lines of stderr, on one line (for a run's reason); only those that start
+        with `prefix` where there are any (one node's errors in a process of two nodes)."""
         try:
             text = self.stderr_path.read_bytes()[-8192:].decode("utf-8", "replace")
         except OSError:
             return ""
-        tail = [ln.strip() for ln in text.splitlines() if ln.strip()][-lines:]
+        kept = [ln.strip() for ln in text.splitlines() if ln.strip()]
+        tail = ([ln for ln in kept if ln.startswith(prefix)] or kept)[-lines:]
         return " | ".join(tail)[-max_chars:]
 
     def describe(self) -> dict:

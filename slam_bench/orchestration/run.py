@@ -15,9 +15,11 @@ Outcomes (never raised; recorded in run.json and the RunResult):
 - the SLAM (or a harness node) exits during the run: failed, exit code + stderr tail;
 - no pose or map for stall_timeout_sim_s of sim time (the player sees it): timeout, "stalled";
 - wall_timeout_s exceeded: timeout; stop_event set: failed, "stopped";
-- the sequence ends: wait up to final_map_grace_s for a map stamped at or after the last scan,
-  then SIGINT recorder (it flushes, then computes metrics.json), SLAM, in that order;
-  ok if a trajectory, a final map and metrics.json exist, failed otherwise.
+- the sequence ends: wait up to final_map_grace_s for a map stamped at or after the last scan
+  (and for a built-in SLAM's input counts), then SIGINT player, recorder (it flushes, then
+  computes metrics.json; in lockstep inside the player's process), SLAM, in that order;
+  ok if a trajectory, a final map and metrics.json exist and a built-in SLAM received every
+  scan and odometry message the player sent, failed otherwise.
 Teardown always sends SIGINT, SIGTERM, SIGKILL to each group, kills whatever still carries the
 run's token (a daemon that left its group, subreaper.py) and removes the Fast DDS shared-memory
 files the run's processes left behind.
@@ -59,6 +61,7 @@ from slam_bench.protocol import (
     PlayerExit,
     PlayerState,
 )
+from slam_bench.protocol import input_shortfall as protocol_input_shortfall
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 
@@ -69,6 +72,8 @@ HARNESS_PROCESSES = ("player", "recorder")  # the recorder evaluates too; lockst
 # (and the evaluator in it) reads, as each more subscriber cost ~0.2 ms of CPU per scan here.
 HARNESS_POSE_READERS = 1
 RECORDER_FLUSH_S = 60.0
+# States of the player's stats file after which playback cannot go on (besides "finished")
+ENDED_STATES = (PlayerState.STALLED, PlayerState.STARTUP_TIMEOUT, PlayerState.FAILED)
 EVALUATOR_S = 180.0
 
 _RESULT_FILES = (layout.TRAJECTORY, layout.FINAL_MAP_PGM, layout.FINAL_MAP_YAML, layout.MAP_GIF,
@@ -155,10 +160,7 @@ def input_shortfall(player: dict[str, Any], recorder: dict[str, Any]) -> str | N
     got = recorder.get("slam_input")
     if not isinstance(got, dict):
         return None
-    pairs = [(name, got.get(f"{key}_received"), player.get(f"{key}_published"))
-             for name, key in (("scans", "scans"), ("odometry messages", "odom"))]
-    short = [(name, r, s) for name, r, s in pairs
-             if isinstance(r, int) and isinstance(s, int) and r < s]
+    short = protocol_input_shortfall(player, got)
     if not short:
         return None
     said = " and ".join(f"{r} of the {s} {name}" for name, r, s in short)
@@ -226,7 +228,8 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
 
 
 def records_in_player(spec: RunSpec) -> bool:
-    """Lockstep: the recorder is a node of the player's process (see the module docstring)."""
+    """Lockstep (rate 0): the recorder is a node of the player's process (see the module
+    docstring)."""
     return spec.rate <= 0
 
 
@@ -237,6 +240,8 @@ def _clear_previous(run_dir: Path) -> None:
     shutil.rmtree(run_dir / layout.MAPS_DIR, ignore_errors=True)
     for name in (PLAYER_STATS, RECORDER_STATE, RECORDER_PARTIAL_TRAJECTORY, PLAYER_POSE_STREAM):
         (run_dir / layout.LOGS_DIR / name).unlink(missing_ok=True)
+    for log in (run_dir / layout.LOGS_DIR).glob("*.std*.log"):  # a process this run may not have
+        log.unlink(missing_ok=True)
 
 
 class _Supervisor:
@@ -322,10 +327,10 @@ class _Supervisor:
         params: dict[str, Any] = {"laser_pose": _laser_pose(spec), "seed": spec.seed}
         if is_builtin_command(spec.algorithm.command):
             params["wait_for_pose_subscribers"] = HARNESS_POSE_READERS
-            # Lockstep bounds what is in flight to one scan and its odometry: best effort
-            # costs the player's DDS a timer and a thread wake less per message, and the
-            # supervisor still checks the SLAM's counts (input_shortfall)
-            params["input_reliability"] = "best_effort" if spec.rate <= 0 else "reliable"
+            # input_reliability stays "reliable": best effort would save the player's DDS a
+            # timer restart and a thread wake per message (~10 % of the harness's CPU), but
+            # the odometry burst between two scans of a ~1 Hz log overflowed the SLAM's UDP
+            # socket on a loaded machine (CI: 4,714 of 4,725 received; input_shortfall said so)
         params.update(spec.algorithm.parameters)
         params_path = write_params_file(self.logs / PARAMS_FILE, params)
         cmds = build_commands(spec, self.run_dir, params_path)
@@ -358,6 +363,8 @@ class _Supervisor:
             code = self.procs["player"].poll()
             if code is not None:
                 return self._player_ended(code, self.player_stats() or {})
+            if state in ENDED_STATES:  # final already: the player may still be recording
+                return self._player_ended(None, stats or {})
             if self._check_crashes(("slam", "recorder")):
                 return False
             if not started and self.elapsed() > backstop:
@@ -368,7 +375,9 @@ class _Supervisor:
                 return False
             time.sleep(POLL_S)
 
-    def _player_ended(self, code: int, stats: dict[str, Any]) -> bool:
+    def _player_ended(self, code: int | None, stats: dict[str, Any]) -> bool:
+        """The outcome of a playback that did not finish (code None: the player has said so in
+        its stats but is still finishing the recording in its process)."""
         state, why = stats.get("state"), stats.get("reason")
         if code == PlayerExit.OK and state == PlayerState.FINISHED:
             self.timings["playback_finished_s"] = round(self.elapsed(), 3)
@@ -381,6 +390,8 @@ class _Supervisor:
         elif state == PlayerState.STALLED or code == PlayerExit.STALLED:
             self._check_crashes(("slam",))
             self.outcome.fail(layout.STATUS_TIMEOUT, f"stalled: {why or 'no pose or map'}")
+        elif code is None:
+            self.outcome.fail(layout.STATUS_FAILED, f"the player failed: {why or state}")
         else:
             tail = self.procs["player"].stderr_tail()
             self.outcome.fail(
@@ -392,26 +403,29 @@ class _Supervisor:
     def wait_final_map(self) -> None:
         """Up to final_map_grace_s for a map stamped at or after the last scan played, and for
         the recorder to have every pose the player saw (read from the player's stream: as many
-        as the player had flushed when it finished)."""
+        as the player had flushed when it finished) and, from a built-in SLAM, its input
+        counts (else they may come after the stop, and the run goes unchecked)."""
         stats = self.player_stats() or {}
         last = stats.get("last_stamp")
         poses = int(stats.get("poses_streamed", stats.get("poses_received")) or 0)
+        counts = is_builtin_command(self.spec.algorithm.command)  # a built-in reports its input
         deadline = time.monotonic() + self.spec.limits.final_map_grace_s
         while time.monotonic() < deadline:
             if self._check_limits() or self._check_crashes(("slam",)):
                 return
             st = self.recorder_state() or {}
             stamp = st.get("last_map_stamp")
-            if (last is None or (stamp is not None and stamp >= last - 1e-6)) and int(
-                st.get("poses") or 0
-            ) >= poses:
+            if ((last is None or (stamp is not None and stamp >= last - 1e-6))
+                    and int(st.get("poses") or 0) >= poses
+                    and (not counts or st.get("slam_input") is not None)):
                 self.timings["final_map_s"] = round(self.elapsed(), 3)
                 return
             time.sleep(POLL_S)
         self.timings["final_map_s"] = None  # none arrived: the last map published is used
 
     def teardown(self) -> None:
-        """Player, recorder (flush, then metrics), SLAM; then anything left."""
+        """Player, recorder (flush, then metrics; in lockstep both are the player), SLAM; then
+        anything left."""
         quick = self.stop_event is not None and self.stop_event.is_set()
         t = time.monotonic()
         own = {p.pid for p in self.procs.values()}  # reaped by ManagedProcess itself
@@ -420,7 +434,7 @@ class _Supervisor:
         # evaluate, fails the evaluation fast)
         evaluation = 10.0 if quick else EVALUATOR_S
         recorder = RECORDER_FLUSH_S + evaluation
-        waits = {"player": recorder if "recorder" not in self.procs else 5.0,
+        waits = {"player": recorder if records_in_player(self.spec) else 5.0,
                  "recorder": recorder, "slam": 5.0}
         for name in ("player", "recorder", "slam"):
             proc = self.procs.get(name)
@@ -465,7 +479,7 @@ class _Supervisor:
         elif not (self.run_dir / layout.METRICS_JSON).is_file():
             # the evaluator runs in the recorder, which runs in the player in lockstep
             ev = self.procs.get("recorder") or self.procs.get("player")
-            tail = ev.stderr_tail() if ev else ""
+            tail = ev.stderr_tail(prefix="recorder:") if ev else ""
             self.outcome.fail(
                 layout.STATUS_FAILED, "evaluation failed" + (f": {tail}" if tail else "")
             )

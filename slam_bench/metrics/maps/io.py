@@ -40,6 +40,7 @@ IMAGE_FORMATS = ("pgm", "png")
 PNG_LEVEL = 1
 _SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
+
 def load_map(path: str | Path, *, unknown_value: int = UNKNOWN_PIXEL,
              resolution: float = DEFAULT_RESOLUTION) -> OccupancyGrid:
     """Read a map_server YAML (and its image) or a bare PGM/PNG.
