@@ -104,8 +104,9 @@ PLAYER_STATUS_TOPIC = "/slam_bench/player/status"  # latched std_msgs/String, JS
 EVALUATOR_STATUS_TOPIC = "/slam_bench/status"
 MAPS_WRITTEN_TOPIC = "/slam_bench/recorder/map_written"  # std_msgs/Int64 stamp ns, latched
 # A built-in SLAM's counts of what it received (latched std_msgs/String, JSON {scans_received,
-# odom_received, reliability}), published when the player announces the end; the recorder keeps
-# it in its state file (slam_input) and the supervisor compares it with what the player sent.
+# odom_received, reliability}), published when the player announces the end and again for each
+# message after it; the recorder keeps the last in its state file (slam_input) and the
+# supervisor compares it with what the player sent.
 SLAM_INPUT_TOPIC = "/slam_bench/slam/input"
 INPUT_STREAMS = (("scans", "scans"), ("odometry messages", "odom"))  # (said as, key stem)
 

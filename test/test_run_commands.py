@@ -64,3 +64,26 @@ def test_bad_recorder_args_are_one_line(tmp_path: Path, value: str, said: str) -
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith(f"player: error: {said}"), proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_a_recorder_that_cannot_start_fails_the_player_in_one_line(tmp_path: Path) -> None:
+    """An unreadable --reference inside --recorder-args: exit 5 (the recorder failed), its
+    reason in the stats file and one recorder: line on stderr, no traceback."""
+    from slam_bench.datasets.synthetic import SyntheticOptions, generate
+
+    seq = generate(tmp_path / "seq", SyntheticOptions(length=1.0, beams=90))
+    stats = tmp_path / "stats.json"
+    rec = ["--output-dir", str(tmp_path / "run"), "--evaluate",
+           "--reference", str(tmp_path / "missing.tum")]
+    env = {**os.environ, "PYTHONPATH": str(REPO), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "ROS_DOMAIN_ID": "174"}  # this test's
+    proc = subprocess.run([sys.executable, "-m", "slam_bench.nodes.player", "--sequence",
+                           str(seq.bag), "--stats-out", str(stats),
+                           "--recorder-args", json.dumps(rec)],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 5, proc.stderr
+    assert "Traceback" not in proc.stderr
+    said = [ln for ln in proc.stderr.splitlines() if ln.startswith("recorder: error:")]
+    assert len(said) == 1 and "missing.tum" in said[0], proc.stderr
+    st = json.loads(stats.read_text())
+    assert st["state"] == "failed" and st["reason"].startswith("recorder: ")

@@ -106,11 +106,12 @@ class BackgroundSpin:
 
     def close(self) -> BaseException | None:
         """Stop spinning and release the node (for drain() or another executor); the error
-        that ended the spinning early, if any."""
-        self._stop.set()
-        self._thread.join()
-        self.executor.remove_node(self.node)
-        self.executor.shutdown(timeout_sec=0.5)
+        that ended the spinning early, if any. Again: nothing more (a `finally` may ask)."""
+        if not self._stop.is_set():
+            self._stop.set()
+            self._thread.join()
+            self.executor.remove_node(self.node)
+            self.executor.shutdown(timeout_sec=0.5)
         return self.error
 
 

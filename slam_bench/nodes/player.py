@@ -5,12 +5,12 @@
  [--recorder-args JSON] ...`
 
 With --recorder-args (a JSON list of recorder.py's options; a lockstep benchmark run) the
-recorder runs in this process: its node beside the player's, spun by the same executor in this
-thread, on the same DDS participant, talking to the player over the same topics and pose stream
-as from a process of its own. It records until SIGINT/SIGTERM (the linger then has no time
-limit), finishes once the player's stream is closed, then evaluates; the exit code is the
-player's (5: the recorder could not write while playing), else the evaluation's (1 failed,
-2 the recorder could not write its files).
+recorder runs in this process: its node beside the player's, on the same DDS participant but
+spun in a thread of its own, talking to the player over the same topics and pose stream as from
+a process of its own. It records until SIGINT/SIGTERM (the linger then has no time limit),
+finishes once the player's stream is closed, then evaluates; the exit code is the player's
+(5: the recorder failed: it could not start or write its files), else the evaluation's
+(1: it failed).
 
 - Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
   (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports
@@ -35,9 +35,9 @@ player's (5: the recorder could not write while playing), else the evaluation's 
   "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
   so no early message is lost; once the pose publisher is seen, for those nodes' "ready" up to
   --startup-timeout; then --settle (0.5 s) for the SLAM's side of discovery.
-- One thread: the player handles what arrives (answers, maps, ready) while it waits, in its
-  own thread (pump()), instead of a spinner thread handing each pose over through a lock:
-  a thread switch per scan cost more CPU than the pose itself.
+- One thread for the player's node: it handles what arrives (answers, maps, ready) while it
+  waits, in its own thread (pump()), instead of a spinner thread handing each pose over
+  through a lock: a thread switch per scan cost more CPU than the pose itself.
 - --poses-out FILE: every pose received (pose_sources.py, any pose type) as a TUM line, in
   arrival order, flushed every 0.25 s and at the end (with "tf", the last pose at exit). In a
   benchmark run the player is the only reader of the SLAM's poses: the recorder reads this file
@@ -159,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stream every pose received to this TUM file (the recorder reads it)")
     p.add_argument("--recorder-args", default=None,
                    help="JSON list of recorder options: run the recorder in this process "
-                        "(its node beside the player's, one executor, one DDS participant)")
+                        "(its node beside the player's, one DDS participant, its own thread)")
     return p
 
 
@@ -740,7 +740,13 @@ def main(argv: list[str] | None = None) -> int:
     code: int = PlayerExit.OK
     try:
         if recorder_args is not None:
-            recording = _InProcessRecording(recorder_args, stop)
+            try:
+                recording = _InProcessRecording(recorder_args, stop)
+            except (SlamBenchError, OSError) as exc:  # an unreadable --reference, a folder
+                playback.state, playback.reason = PlayerState.FAILED, f"recorder: {exc}"
+                playback.finish()
+                print(f"recorder: error: {exc}", file=sys.stderr)
+                return PlayerExit.RECORDER  # (the finally below still shuts down)
         code = playback.run(read_ahead(seq.events()), seq.laser_pose)
         failed = recording.failed_while_playing() if recording is not None else None
         if failed is not None:
@@ -768,11 +774,12 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             node.spinner.shutdown(timeout_sec=0.5)
             if recording is not None:
+                recording.spin.close()  # (done already, unless close_stream failed)
                 recording.recording.node.destroy_node()
             lifecycle.shutdown(node)
     if recording is not None:
-        if recording.recording.error is not None and code == PlayerExit.OK:
-            return PlayerExit.RECORDER
+        if recording.recording.error is not None:
+            return code if code != PlayerExit.OK else PlayerExit.RECORDER
         evaluated = recording.recording.evaluate()
         return code if code != PlayerExit.OK else evaluated
     return code

@@ -154,9 +154,9 @@ def _cpu_seconds(pid: int | None) -> float | None:
 def input_shortfall(player: dict[str, Any], recorder: dict[str, Any]) -> str | None:
     """Why the SLAM's input was not what the player sent, or None: a built-in SLAM reports how
     many scans and odometry messages it received (recorder state `slam_input`); fewer than the
-    player published means some were lost on the way (best-effort input) or dropped from a
-    full queue, and the run's figures would not be the sequence's. None without counts (an
-    external SLAM reports none)."""
+    player published means some were lost on the way (best-effort input, a full socket) or
+    dropped from a full queue, and the run's figures would not be the sequence's. None
+    without counts (an external SLAM reports none)."""
     got = recorder.get("slam_input")
     if not isinstance(got, dict):
         return None
@@ -409,19 +409,28 @@ class _Supervisor:
         last = stats.get("last_stamp")
         poses = int(stats.get("poses_streamed", stats.get("poses_received")) or 0)
         counts = is_builtin_command(self.spec.algorithm.command)  # a built-in reports its input
+        # in lockstep the player records until it is stopped: an exit now is the recorder failing
+        watched = ("slam", "player") if records_in_player(self.spec) else ("slam",)
         deadline = time.monotonic() + self.spec.limits.final_map_grace_s
         while time.monotonic() < deadline:
-            if self._check_limits() or self._check_crashes(("slam",)):
+            if self._check_limits() or self._check_crashes(watched):
                 return
             st = self.recorder_state() or {}
             stamp = st.get("last_map_stamp")
             if ((last is None or (stamp is not None and stamp >= last - 1e-6))
                     and int(st.get("poses") or 0) >= poses
-                    and (not counts or st.get("slam_input") is not None)):
+                    and (not counts or self._counts_complete(stats, st))):
                 self.timings["final_map_s"] = round(self.elapsed(), 3)
                 return
             time.sleep(POLL_S)
         self.timings["final_map_s"] = None  # none arrived: the last map published is used
+
+    @staticmethod
+    def _counts_complete(player: dict[str, Any], state: dict[str, Any]) -> bool:
+        """A built-in's counts are in, and short of nothing: a message still on its way when
+        the player finished is counted when it arrives (the SLAM publishes them again)."""
+        got = state.get("slam_input")
+        return isinstance(got, dict) and not protocol_input_shortfall(player, got)
 
     def teardown(self) -> None:
         """Player, recorder (flush, then metrics; in lockstep both are the player), SLAM; then
