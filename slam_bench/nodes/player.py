@@ -778,9 +778,8 @@ def main(argv: list[str] | None = None) -> int:
                 recording.recording.node.destroy_node()
             lifecycle.shutdown(node)
     if recording is not None:
-        if recording.recording.error is not None:
-            return code if code != PlayerExit.OK else PlayerExit.RECORDER
-        evaluated = recording.recording.evaluate()
+        done = recording.recording
+        evaluated = PlayerExit.RECORDER if done.error is not None else done.evaluate()
         return code if code != PlayerExit.OK else evaluated
     return code
 

@@ -429,8 +429,7 @@ class _Supervisor:
     def _counts_complete(player: dict[str, Any], state: dict[str, Any]) -> bool:
         """A built-in's counts are in, and short of nothing: a message still on its way when
         the player finished is counted when it arrives (the SLAM publishes them again)."""
-        got = state.get("slam_input")
-        return isinstance(got, dict) and not protocol_input_shortfall(player, got)
+        return isinstance(state.get("slam_input"), dict) and input_shortfall(player, state) is None
 
     def teardown(self) -> None:
         """Player, recorder (flush, then metrics; in lockstep both are the player), SLAM; then
