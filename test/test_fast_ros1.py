@@ -16,6 +16,7 @@ from slam_bench.datasets.fast_ros1 import (
     FAST_DECODERS,
     decode_ros1_laser_scan,
     decode_ros1_odometry,
+    decode_ros1_tf_message,
 )
 from slam_bench.datasets.msgbuild import Msgs
 from slam_bench.datasets.open import open_sequence
@@ -25,6 +26,7 @@ from slam_bench.datasets.synthetic import SyntheticOptions, generate
 SCAN = "sensor_msgs/msg/LaserScan"
 MAX_NS = 2_000_000_000 * 10**9  # ROS 1 time: 32-bit seconds
 ODOM = "nav_msgs/msg/Odometry"
+TF_TYPES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
 
 
 @pytest.fixture(scope="module")
@@ -80,20 +82,49 @@ def test_odometry_as_rosbags_decodes_it(store) -> None:
                                                                slow.child_frame_id)
 
 
+def _tf_bytes(store, rng: np.random.Generator, msgtype: str, count: int) -> bytes:
+    msgs = Msgs(store, ros1=True)
+    frames = ["map", "odom", "/base_link", "läser", ""]
+    transforms = [msgs.transform(int(rng.integers(0, MAX_NS)), frames[i % 5], frames[(i + 1) % 5],
+                                 *rng.uniform(-50, 50, 2), rng.uniform(-3.1, 3.1))
+                  for i in range(count)]
+    for t in transforms:  # a translation's z and a rotation off the plane must come through too
+        t.transform.translation.z = rng.uniform(-1, 1)
+        t.transform.rotation.x = rng.uniform(-0.1, 0.1)
+    return bytes(store.serialize_ros1(msgs.tf(transforms, msgtype), msgtype))
+
+
+def _tf_fields(msg) -> list[tuple]:
+    return [(t.header.stamp.sec, t.header.stamp.nanosec, t.header.frame_id, t.child_frame_id,
+             t.transform.translation.x, t.transform.translation.y, t.transform.translation.z,
+             t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+             t.transform.rotation.w) for t in msg.transforms]
+
+
+@pytest.mark.parametrize("msgtype", TF_TYPES)
+@pytest.mark.parametrize("count", [0, 1, 7])
+def test_tf_message_as_rosbags_decodes_it(store, msgtype: str, count: int) -> None:
+    raw = _tf_bytes(store, np.random.default_rng(count), msgtype, count)
+    fast, slow = decode_ros1_tf_message(raw), store.deserialize_ros1(raw, msgtype)
+    assert len(fast.transforms) == count
+    assert _tf_fields(fast) == _tf_fields(slow)
+
+
 @pytest.mark.parametrize("decoder,make", [
+    (decode_ros1_tf_message, lambda s, r: _tf_bytes(s, r, TF_TYPES[0], 3)),
     (decode_ros1_laser_scan, lambda s, r: _scan_bytes(s, r, 50, "laser", 50)),
     (decode_ros1_odometry, lambda s, r: _odom_bytes(s, r, "odom", "base")),
 ])
 def test_damaged_payloads_are_refused_like_rosbags(store, decoder, make) -> None:
     raw = make(store, np.random.default_rng(3))
-    msgtype = SCAN if decoder is decode_ros1_laser_scan else ODOM
+    msgtype = {decode_ros1_laser_scan: SCAN, decode_ros1_odometry: ODOM}.get(decoder, TF_TYPES[0])
     for bad in (raw[:-1], raw + b"\x00", raw[:10], raw[:20], b""):
         with pytest.raises(SerdeError):  # rosbags refuses it ...
             store.deserialize_ros1(bad, msgtype)
         with pytest.raises((struct.error, ValueError)):  # ... and so does the fast path
             decoder(bad)
     bad_utf8 = bytearray(raw)
-    bad_utf8[16] = 0xFF  # the first byte of the header's frame_id
+    bad_utf8[16 + 4 * (decoder is decode_ros1_tf_message)] = 0xFF  # the header's frame_id
     with pytest.raises(UnicodeDecodeError):
         decoder(bytes(bad_utf8))
 
@@ -140,3 +171,15 @@ def test_a_sequence_opens_its_bag_once(synthetic_bag: Path, monkeypatch) -> None
     assert sum(1 for _ in seq.events()) > 100
     assert sum(1 for _ in seq.scans()) > 50
     assert len(opens) == 1
+
+
+def test_a_standard_bag_replays_without_building_the_typestore(synthetic_bag: Path,
+                                                               monkeypatch) -> None:
+    """Every topic of a synthetic bag (scans, odometry, /tf) has a fast decoder: the ROS 1
+    typestore, ~85 ms of CPU to build, is never built for it."""
+    def refuse(*_args, **_kwargs):
+        raise AssertionError("the typestore was built")
+
+    monkeypatch.setattr(bag_source, "build_typestore", refuse)
+    seq = open_sequence(synthetic_bag)
+    assert sum(1 for _ in seq.events()) > 100

@@ -63,7 +63,8 @@ def test_written_files_round_trip_through_the_fast_path(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("text", [
-    "# t x y z qx qy qz qw\n1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n",  # a comment
+    "1 0 0 0 0 0 0 1\n# half way\n2 1 0 0 0 0 0 1\n",  # a comment after a pose
+    "# t x y z qx qy qz qw\n1 0 0 0 0 0 0 1\n2 nan 0 0 0 0 0 1\n",  # a header, then bad
     "1,0,0,0,0,0,0,1\n2,1,0,0,0,0,0,1\n",  # commas
     "1 0 0 0 0 0 0 1\r\n2 1 0 0 0 0 0 1\r\n",  # CRLF
     "1 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n",  # a pose written twice
@@ -92,6 +93,22 @@ def test_other_files_go_line_by_line(tmp_path: Path, text: str) -> None:
         assert str(got.value) == str(exc)
     else:
         _same(tum.read_tum(path), expected)
+
+
+@pytest.mark.parametrize("header", [
+    "# t x y z qx qy qz qw\n",
+    "\n  # ground truth: base_link in map\n\n#another\n",
+    "#no newline before the data\n",
+])
+def test_a_leading_header_keeps_the_whole_file_path(tmp_path: Path, header: str) -> None:
+    """Comment lines before the first pose (the synthetic ground truth has one) are skipped as
+    the line path skips them, and the rest is read whole."""
+    path = tmp_path / "h.tum"
+    lines = _random_lines(np.random.default_rng(len(header)), 300)
+    path.write_text(header + "\n".join(lines) + "\n", encoding="utf-8")
+    fast = tum._read_plain(path)
+    assert fast is not None
+    _same(fast, tum._read_lines(path))
 
 
 def test_not_utf8_and_missing_files_report_as_before(tmp_path: Path) -> None:

@@ -13,6 +13,7 @@ lacks tf2_msgs; a ROS 1 bag's own definition of tf2_msgs/TFMessage fills the gap
 """
 from __future__ import annotations
 
+import functools
 import os
 import tempfile
 import weakref
@@ -58,13 +59,19 @@ def _types_from_def(fmt: Any, text: str, msgtype: str) -> dict[str, Any]:
     return {}
 
 
-def build_typestore(defs: list[tuple[Any, str, str]], ros2: bool) -> Any:
-    """Typestore = the distribution's store plus the (format, text, msgtype) definitions given;
-    where a bag's definition conflicts with the store, the bag's own wins."""
-    base = Stores.ROS2_JAZZY if ros2 else Stores.ROS1_NOETIC
+def parse_definitions(defs: list[tuple[Any, str, str]]) -> dict[str, Any]:
+    """The types of the (format, text, msgtype) definitions a bag carries; a damaged text
+    raises here, when the bag is opened."""
     typs: dict[str, Any] = {}
     for fmt, text, msgtype in defs:
         typs.update(_types_from_def(fmt, text, msgtype))
+    return typs
+
+
+def build_typestore(typs: dict[str, Any], ros2: bool) -> Any:
+    """Typestore = the distribution's store plus the bag's own types (parse_definitions);
+    where a bag's definition conflicts with the store, the bag's own wins."""
+    base = Stores.ROS2_JAZZY if ros2 else Stores.ROS1_NOETIC
     store = get_typestore(base)
     try:
         store.register(typs)
@@ -78,13 +85,24 @@ def build_typestore(defs: list[tuple[Any, str, str]], ros2: bool) -> Any:
 
 
 class BagSource:
-    """Base: `topics` in connection order, `messages(topics)` re-reads the file each call."""
+    """Base: `topics` in connection order, `messages(topics)` re-reads the file each call.
+
+    The typestore is built at its first use, not at open: the distribution's store costs ~85
+    ms of CPU to build (rosbags creates a class per message type; measured on the 2-core test
+    machine), and a ROS 1 bag of the standard LaserScan and Odometry (every benchmark bag the
+    synthetic generator writes) is decoded by fast_ros1 without it. The bag's own definitions
+    are still parsed at open (`_types`), so a damaged one is refused there as before."""
 
     path: Path
     format: str
     notes: list[str]
     topics: dict[str, TopicInfo]
-    typestore: Any
+    _types: dict[str, Any]
+    _ros2: bool
+
+    @functools.cached_property
+    def typestore(self) -> Any:
+        return build_typestore(self._types, self._ros2)
 
     def messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Any]]:
         raise NotImplementedError
@@ -146,20 +164,20 @@ class RosbagsSource(BagSource):
                 old = self.topics.get(c.topic)
                 count = c.msgcount + (old.count if old else 0)
                 self.topics[c.topic] = TopicInfo(c.topic, c.msgtype, count)
-            defs = [(c.msgdef.format, c.msgdef.data, c.msgtype) for c in conns]
-            self.typestore = build_typestore(defs, self._ros2)
+            self._types = parse_definitions(
+                [(c.msgdef.format, c.msgdef.data, c.msgtype) for c in conns])
         except BaseException:
             self.close()
             raise
-        store = self.typestore
-        self._decoder = store.deserialize_cdr if self._ros2 else store.deserialize_ros1
 
     def _reader(self) -> Any:
         """The open reader (opened at the first call)."""
         if self._reader_open is None:
-            from rosbags import rosbag1, rosbag2
-
-            reader_class: Any = rosbag2.Reader if self._ros2 else rosbag1.Reader
+            # one of the two: rosbag2's import costs ~60 ms of CPU (its storage plugins)
+            if self._ros2:
+                from rosbags.rosbag2 import Reader as reader_class
+            else:
+                from rosbags.rosbag1 import Reader as reader_class  # type: ignore[assignment]
             stack = ExitStack()
             try:
                 reader = reader_class(stack.enter_context(_storage_path(self.path, self._suffix)))
@@ -185,7 +203,8 @@ class RosbagsSource(BagSource):
             if not conns:
                 return
             decoders = {
-                c.id: self._decoder if self._ros2 else self._ros1_decoder(c.msgtype, c.digest)
+                c.id: self.typestore.deserialize_cdr if self._ros2
+                else self._ros1_decoder(c.msgtype, c.digest)
                 for c in conns
             }
             for conn, t, raw in reader.messages(connections=conns):
@@ -213,7 +232,7 @@ class ChunkScanSource(BagSource):
             self.topics[c.topic] = TopicInfo(c.topic, msgtype, count)
         defs = [(MessageDefinitionFormat.MSG, c.msgdef, normalize_msgtype(c.msgtype))
                 for c in self._conns.values() if c.msgdef]
-        self.typestore = build_typestore(defs, ros2=False)
+        self._types, self._ros2 = parse_definitions(defs), False
         r = self._scan.report
         self.notes = [
             "ROS 1 bag read by walking its records, not through its index: rosbags refused it"

@@ -1,16 +1,18 @@
-"""Fast decoding of the ROS 1 messages a replay reads most: LaserScan, Odometry and
-MultiEchoLaserScan (first echo only), straight from the wire layout.
+"""Fast decoding of the ROS 1 messages a replay reads most: LaserScan, Odometry,
+MultiEchoLaserScan (first echo only) and TFMessage, straight from the wire layout.
 
 Why: rosbags' generic deserializer builds every nested message and array of a message.
 For a MultiEchoLaserScan that is one LaserEcho object and one numpy array per beam (~7 ms per
 1079-beam scan, 97 scans/s); for the LaserScan and the Odometry of every replay it is ~37 us a
 message (a Header, a Time, six nested poses and vectors, two covariances), half of what the
 player spent reading a bag. These read only the fields bagmsg.to_scan and bagmsg.to_odom use
-(the same attribute paths as rosbags' objects), in 3-6 us. A decoder is used only when the
-connection's md5sum is the standard one (so the layout is known); anything else goes through
-rosbags. A payload that does not fit the layout, or has bytes left over, raises
-struct.error or ValueError, as rosbags does (bag_source.py turns either into an InputError).
-test/test_fast_ros1.py checks them against rosbags' decoding.
+(the same attribute paths as rosbags' objects), in 3-6 us. TFMessage is here less for its own
+speed than for what it spares: opening a bag probes /tf for the laser's pose, and rosbags
+needs the whole ROS 1 typestore for that, ~85 ms of CPU to build in every player. A decoder
+is used only when the connection's md5sum is the standard one (so the layout is known);
+anything else goes through rosbags. A payload that does not fit the layout, or has bytes left
+over, raises struct.error or ValueError, as rosbags does (bag_source.py turns either into an
+InputError). test/test_fast_ros1.py checks them against rosbags' decoding.
 """
 from __future__ import annotations
 
@@ -23,11 +25,12 @@ import numpy as np
 MULTI_ECHO_MD5 = "6fefb0c6da89d7c8abe4b339f5c2f8fb"
 LASER_SCAN_MD5 = "90c7ef2dc6895d81024acba2ac42f369"
 ODOMETRY_MD5 = "cd5e73d190d741a2f92e81eda573aca7"
+TF_MESSAGE_MD5 = "94810edda583a504dfda3829e70d7eec"  # tf2_msgs/TFMessage and tf/tfMessage
 
 _U32 = struct.Struct("<I")
 _HEAD = struct.Struct("<III")  # seq, stamp sec, stamp nsec
 _FLOATS = struct.Struct("<7f")  # angle_min .. range_max
-_POSE = struct.Struct("<7d")  # position x y z, orientation x y z w
+_POSE = struct.Struct("<7d")  # position x y z, orientation x y z w (a Transform's too)
 _ODOM_TAIL = 8 * 36 + 8 * 6 + 8 * 36  # pose covariance, twist, twist covariance
 
 
@@ -89,6 +92,27 @@ def decode_ros1_odometry(raw: bytes | memoryview) -> SimpleNamespace:
                            pose=SimpleNamespace(pose=pose))
 
 
+def decode_ros1_tf_message(raw: bytes | memoryview) -> SimpleNamespace:
+    """Every TransformStamped of a TFMessage: header, child frame, translation and rotation
+    (what tfchain reads)."""
+    buf = memoryview(raw)
+    (n,) = _U32.unpack_from(buf, 0)
+    pos, transforms = 4, []
+    for _ in range(n):
+        _seq, sec, nsec = _HEAD.unpack_from(buf, pos)
+        frame, pos = _string(buf, pos + _HEAD.size, "frame_id")
+        child, pos = _string(buf, pos, "child_frame_id")
+        tx, ty, tz, qx, qy, qz, qw = _POSE.unpack_from(buf, pos)
+        pos += _POSE.size
+        header = SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nsec), frame_id=frame)
+        transform = SimpleNamespace(translation=SimpleNamespace(x=tx, y=ty, z=tz),
+                                    rotation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw))
+        transforms.append(SimpleNamespace(header=header, child_frame_id=child,
+                                          transform=transform))
+    _check_end(buf, pos, "TFMessage")
+    return SimpleNamespace(transforms=transforms)
+
+
 @dataclass(frozen=True)
 class FirstEchoScan:
     """The fields of a MultiEchoLaserScan that bagmsg.to_scan reads, plus `first_echo`."""
@@ -126,4 +150,6 @@ FAST_DECODERS = {
     ("sensor_msgs/msg/LaserScan", LASER_SCAN_MD5): decode_ros1_laser_scan,
     ("nav_msgs/msg/Odometry", ODOMETRY_MD5): decode_ros1_odometry,
     ("sensor_msgs/msg/MultiEchoLaserScan", MULTI_ECHO_MD5): decode_ros1_first_echo,
+    ("tf2_msgs/msg/TFMessage", TF_MESSAGE_MD5): decode_ros1_tf_message,
+    ("tf/msg/tfMessage", TF_MESSAGE_MD5): decode_ros1_tf_message,
 }

@@ -39,8 +39,9 @@ SAME_POSE_M = 1e-6
 SAME_POSE_RAD = 1e-6
 
 
-# Bytes a plain TUM file is made of: anything else (comments, commas, "nan", \r, non-ASCII)
-# takes the line-by-line path.
+# Bytes a plain TUM file is made of, after its leading comment lines (a header such as the
+# synthetic generator's ground truth writes): anything else (a comment further down, commas,
+# "nan", \r, non-ASCII) takes the line-by-line path.
 _PLAIN_BYTES = b"0123456789.+-eE \t\n"
 # From this size on (about 2,500 poses) a plain file is parsed by pandas, once pandas pays.
 # Measured on the 2-core test machine on files write_tum wrote: numpy.loadtxt 34-50 ms a MB,
@@ -78,6 +79,7 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
+    data = data[_header_end(data):]
     if data.translate(None, _PLAIN_BYTES):
         return None
     rows = _parse_big(data) if _use_pandas(len(data)) else None
@@ -104,6 +106,21 @@ def _read_plain(path: Path) -> Trajectory | None:
     yaw = np.fromiter(map(math.atan2, num.tolist(), den.tolist()), dtype=np.float64,
                       count=len(num))
     return Trajectory(t.copy(), np.column_stack([x, y]), yaw)
+
+
+def _header_end(data: bytes) -> int:
+    """The offset after the file's leading blank and `#` comment lines, which the line path
+    skips too (a header on a 6,000-pose reference sent it all down that path: ~50 ms, twice
+    a run, against ~5 ms plain)."""
+    pos = 0
+    while pos < len(data):
+        end = data.find(b"\n", pos)
+        end = len(data) if end < 0 else end + 1
+        line = data[pos:end].strip()
+        if line and not line.startswith(b"#"):
+            break
+        pos = end
+    return pos
 
 
 def _parse_big(data: bytes) -> np.ndarray | None:

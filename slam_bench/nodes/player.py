@@ -79,7 +79,7 @@ from slam_bench.core import wire
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
 from slam_bench.datasets.tum import pose_line
 from slam_bench.errors import SlamBenchError
-from slam_bench.nodes import cdr, lifecycle, qos
+from slam_bench.nodes import cdr, lifecycle, node_log, qos
 from slam_bench.nodes.cdr import header_stamp_ns
 from slam_bench.nodes.pose_sources import (
     PoseSource,
@@ -433,7 +433,7 @@ class Playback:
         missing = [i for i, c in enumerate(checks) if not c()]
         if missing:
             names = ["/odom subscriber", "pose publisher", f"ready of {sorted(wanted - n.ready)}"]
-            n.get_logger().warning("starting without: " + ", ".join(names[i] for i in missing))
+            node_log.warning(n, "starting without: " + ", ".join(names[i] for i in missing))
         # Matching is seen from our side only: the SLAM's pose publisher matches our (and the
         # recorder's) subscription when *it* has our announcement, which no API here shows. A
         # pose it sends before that is lost, and in lockstep a lost first pose costs the whole
@@ -754,7 +754,8 @@ def main(argv: list[str] | None = None) -> int:
             code = PlayerExit.RECORDER
         playback.finish()
         st = playback.stats()
-        node.get_logger().info(
+        node_log.info(
+            node,
             f"{st['state']}: {st['scans_published']} scans, {st['poses_received']} poses, "
             f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}"
         )

@@ -64,7 +64,7 @@ from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum import pose_line, write_tum
 from slam_bench.errors import ConfigError, SlamBenchError
-from slam_bench.nodes import lifecycle, qos
+from slam_bench.nodes import lifecycle, node_log, qos
 from slam_bench.nodes.evaluator import (
     LiveMetrics,
     add_evaluation_args,
@@ -203,7 +203,7 @@ class RecorderNode(Node):
         t0 = time.perf_counter()
         grid = msg_to_grid(msg)
         if grid.width == 0 or grid.height == 0:
-            self.get_logger().warning("empty /map message ignored")
+            node_log.warning(self, "empty /map message ignored")
             return
         index = self.budget.received
         name = layout.map_update_name(index)
@@ -278,8 +278,8 @@ class RecorderNode(Node):
                                  self.budget.received - 1)
         self.write_state(done=True)
         kept = self.budget.summary()
-        self.get_logger().info(f"recorded {len(self.pose_log)} poses and {kept['received']} maps"
-                               f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
+        node_log.info(self, f"recorded {len(self.pose_log)} poses and {kept['received']} maps"
+                            f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
