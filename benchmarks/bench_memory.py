@@ -9,7 +9,8 @@ part of its length and whole (2,954 s, 2.1 km).
 The short part still drives the whole outer ring (~700 m), so the map spans the building at both
 lengths; but odom_slam's map is the odometry's, and its drift keeps widening it (measured: 19.5
 M cells at 1,000 s, 22.4 M at 2,200 s), so the long run's map is larger. Peak RSS is the
-orchestrator's sampler's (every 0.5 s, the process and its children: resources.json
+orchestrator's sampler's (every 0.5 s, the process and its children), or wait4's exact figure
+where larger (a peak in the last half second, which the sampler misses: resources.json
 harness_peak_rss_by_process: whatever harness processes the run had, so a build that merges the
 recorder and the evaluator is measured the same way). Target: the same peak within 20 % at both
 lengths, for every harness process but the player (rate 0 runs the recorder inside the player's

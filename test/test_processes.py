@@ -39,6 +39,26 @@ def test_exit_code_and_cpu_time_are_the_commands_own(tmp_path: Path) -> None:
 
 
 @pytest.mark.e2e
+def test_a_peak_in_the_last_instant_is_the_childs_own(tmp_path: Path) -> None:
+    """A child that touches more memory than the orchestrator ever held and exits at once (no
+    sampler sees it) gets that peak from wait4; one smaller than what it could have inherited
+    gets None, not the orchestrator's size."""
+    import resource
+
+    mine = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    big = mine + 150 * 2**20
+    p = ManagedProcess("big", [sys.executable, "-c", f"b = b'x' * {big}"], dict(os.environ),
+                       tmp_path).start()
+    small = ManagedProcess("small", ["true"], dict(os.environ), tmp_path).start()
+    for proc in (p, small):
+        while proc.poll() is None:
+            time.sleep(0.02)
+    assert p.own_peak_rss_bytes is not None and p.own_peak_rss_bytes >= big
+    assert p.describe()["own_peak_rss_bytes"] == p.own_peak_rss_bytes
+    assert small.peak_rss_bytes is not None and small.own_peak_rss_bytes is None
+
+
+@pytest.mark.e2e
 @pytest.mark.skipif(SETPRIV is None, reason="util-linux setpriv is not installed")
 def test_child_dies_when_its_parent_is_killed_outright(tmp_path: Path) -> None:
     parent = textwrap.dedent(f"""

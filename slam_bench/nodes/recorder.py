@@ -225,7 +225,9 @@ class RecorderNode(Node):
         self.last_grid = grid
         self.last_map_stamp = grid.stamp
         self.map_write_s += time.perf_counter() - t0
-        self.write_state(done=False)
+        # the state file follows on the next tick (its counts changed), not here: a rewrite per
+        # map cost ~0.4 ms of CPU (create + rename), and nothing waits for it per map (the
+        # lockstep player waits for MAPS_WRITTEN_TOPIC below)
         self.written_pub.publish(Int64(data=msg_to_ns(msg.header.stamp)))
 
     def write_state(self, done: bool) -> None:

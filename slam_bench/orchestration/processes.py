@@ -3,9 +3,14 @@ torn down SIGINT -> SIGTERM -> SIGKILL so nothing outlives the run.
 
 Why not plain Popen.wait: os.wait4 also returns the child's exact CPU time, which the resource
 figures need even for a process that has already exited (a sampler cannot see it any more).
-Its ru_maxrss is kept in run.json for reference only: Linux starts it from the parent's RSS at
-fork, so it is not the child's own peak (resources.py measures that). Popen is only used to
-spawn; its returncode is set from our own wait4.
+Its ru_maxrss is the child's own peak only where it is above what the child inherited: Linux
+starts a child's maxrss from its parent's memory at fork (a vfork: the parent's high-water
+mark), so a figure no larger than the orchestrator's own ru_maxrss right after the spawn says
+nothing about the child. Above it, it is exact, to the end of the process, where a sampler
+(resources.py) reads the high-water mark only until its last sample: a node that peaks in its
+last half second (the recorder's final evaluation of a 15 M-cell map: +200 MB measured, in one
+run of two) is seen only by wait4. `own_peak_rss_bytes` is that exact figure, or None.
+Popen is only used to spawn; its returncode is set from our own wait4.
 
 Each child is also started with a parent-death signal (util-linux `setpriv --pdeathsig KILL`,
 which then execs the command): if the orchestrator (or the Dask worker) is killed outright and
@@ -15,6 +20,7 @@ cannot tear its runs down, the kernel kills their processes instead of leaving t
 from __future__ import annotations
 
 import os
+import resource
 import shutil
 import signal
 import subprocess
@@ -54,8 +60,17 @@ class ManagedProcess:
     started_wall: float | None = None  # time.monotonic()
     ended_wall: float | None = None
     cpu_seconds: float | None = None
-    peak_rss_bytes: int | None = None
+    peak_rss_bytes: int | None = None  # wait4's ru_maxrss (see the module docstring)
+    inherited_rss_bound: int | None = None  # the orchestrator's ru_maxrss after the spawn
     signals_sent: list[str] = field(default_factory=list)
+
+    @property
+    def own_peak_rss_bytes(self) -> int | None:
+        """The child's own peak RSS from wait4, where ru_maxrss is above anything it could
+        have inherited; else None (then only a sampler knows)."""
+        if self.peak_rss_bytes is None or self.inherited_rss_bound is None:
+            return None
+        return self.peak_rss_bytes if self.peak_rss_bytes > self.inherited_rss_bound else None
 
     @property
     def stdout_path(self) -> Path:
@@ -82,6 +97,9 @@ class ManagedProcess:
                 raise RunError(
                     f"cannot start {self.name} ({self.argv[0]}): {exc.strerror}"
                 ) from None
+        # after Popen returns the child has exec'd: what it inherited is fixed, and the
+        # orchestrator's own maxrss only grows, so this bounds it
+        self.inherited_rss_bound = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
         self.started_wall = time.monotonic()
         return self
 
@@ -172,6 +190,7 @@ class ManagedProcess:
             "wall_time_s": wall,
             "cpu_seconds": self.cpu_seconds,
             "peak_rss_bytes": self.peak_rss_bytes,
+            "own_peak_rss_bytes": self.own_peak_rss_bytes,
             "signals_sent": self.signals_sent,
             "stdout": str(self.stdout_path),
             "stderr": str(self.stderr_path),

@@ -7,9 +7,10 @@ last CPU times seen for every (pid, create_time) are kept and summed at the end.
 Peak memory: each process's kernel high-water mark (VmHWM in /proc/<pid>/status, exact since
 its exec, between samples too) is kept, and the peak of the tree is the larger of the summed
 high-water marks (exact for a one-process SLAM, an upper bound for a tree) and the largest
-summed RSS sample. Not wait4's ru_maxrss: on Linux a child inherits its parent's high-water
-mark at fork and keeps it across exec, so every run would report at least the orchestrator's
-own size.
+summed RSS sample. The high-water mark is read until the last sample only: a peak in the last
+half second is missed here, and run.py takes wait4's ru_maxrss beside it where that is the
+process's own (processes.py: on Linux a child inherits its parent's high-water mark at fork
+and keeps it across exec, so ru_maxrss alone would report at least the orchestrator's size).
 """
 from __future__ import annotations
 

@@ -496,6 +496,13 @@ class _Supervisor:
             if short:
                 self.outcome.fail(layout.STATUS_FAILED, short)
 
+    def _peak_rss(self, name: str) -> int | None:
+        """A harness process's peak RSS: its sampler's high-water mark, or wait4's exact figure
+        where that is larger (the last half second: a final evaluation)."""
+        found = [v for v in (self.sampled.get(name, {}).get("peak_rss_bytes"),
+                             self.procs[name].own_peak_rss_bytes) if v]
+        return max(found) if found else None
+
     def resources(self) -> dict[str, Any]:
         stats = self.player_stats() or {}
         rec = self.recorder_state() or {}
@@ -506,9 +513,10 @@ class _Supervisor:
             for v in (slam.cpu_seconds if slam else None, sampled.get("cpu_seconds"))
             if v is not None
         ]
-        # Only the sampler's figure: wait4's ru_maxrss starts from the orchestrator's own RSS
-        # (inherited at fork), see orchestration/resources.py.
-        rss = [v for v in (sampled.get("peak_rss_bytes"),) if v]
+        # The sampler's figure, and wait4's where that is the process's own (processes.py:
+        # exact to the exit, where the sampler stops at its last sample)
+        rss = [v for v in (sampled.get("peak_rss_bytes"),
+                           slam.own_peak_rss_bytes if slam else None) if v]
         harness = {n: self.procs[n].cpu_seconds for n in HARNESS_PROCESSES if n in self.procs}
         harness_total = sum(v for v in harness.values() if v is not None) if harness else None
         slam_cpu = max(cpu) if cpu else None
@@ -530,8 +538,7 @@ class _Supervisor:
             # beyond layout.py's keys (additive):
             "harness_cpu_by_process": harness,
             "harness_peak_rss_by_process": {
-                n: self.sampled.get(n, {}).get("peak_rss_bytes")
-                for n in HARNESS_PROCESSES if n in self.procs
+                n: self._peak_rss(n) for n in HARNESS_PROCESSES if n in self.procs
             },
             "harness_cpu_during_playback_by_process": self._playback_cpu(),
             "harness_cpu_fraction_of_slam": (
