@@ -8,8 +8,8 @@ starts a child's maxrss from its parent's memory at fork (a vfork: the parent's 
 mark), so a figure no larger than the orchestrator's own ru_maxrss right after the spawn says
 nothing about the child. Above it, it is exact, to the end of the process, where a sampler
 (resources.py) reads the high-water mark only until its last sample: a node that peaks in its
-last half second (the recorder's final evaluation of a 15 M-cell map: +200 MB measured, in one
-run of two) is seen only by wait4. `own_peak_rss_bytes` is that exact figure, or None.
+last half second (a final evaluation, the end of a SLAM) is seen only by wait4.
+`own_peak_rss_bytes` is that exact figure, or None.
 Popen is only used to spawn; its returncode is set from our own wait4.
 
 Each child is also started with a parent-death signal (util-linux `setpriv --pdeathsig KILL`,
