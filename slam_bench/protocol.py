@@ -124,6 +124,12 @@ def input_shortfall(sent: dict, received: dict) -> list[tuple[str, int, int]]:
     return out
 
 
+def shortfall_text(short: list[tuple[str, int, int]]) -> str:
+    """input_shortfall's list in words ("917 of the 918 scans and 3 of the 5 odometry
+    messages"), one wording for the SLAM's log and the run's reason."""
+    return " and ".join(f"{got} of the {sent} {what}" for what, got, sent in short)
+
+
 def ready_topic(node: str) -> str:
     """Latched topic on which a harness node says its pose subscription is matched to the
     SLAM's publisher; the player waits for it so the first poses are not lost."""

@@ -86,4 +86,4 @@ def test_counts_and_shortfall_are_published(tmp_path: Path) -> None:
         node.destroy_node()
         rclpy.shutdown(context=ctx)
     assert got[-1] == {"scans_received": 3, "odom_received": 4, "reliability": "best_effort"}
-    assert "received 3 of 5 scans the player sent (so far)" in out, out
+    assert "received 3 of the 5 scans the player sent (so far)" in out, out

@@ -276,8 +276,8 @@ class SlamNode(Node):
         short = protocol.input_shortfall(status, counts)
         if short and not self.shortfall_said:
             self.shortfall_said = True  # said once; later counts (late messages) still go out
-            said = " and ".join(f"{got} of {sent} {what}" for what, got, sent in short)
-            self.get_logger().error(f"received {said} the player sent (so far)")
+            self.get_logger().error(
+                f"received {protocol.shortfall_text(short)} the player sent (so far)")
 
     # --- inputs -------------------------------------------------------------------------
     # A scan is processed once the odometry that pairs with it has arrived (OdomBuffer.pair:

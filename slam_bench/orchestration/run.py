@@ -60,6 +60,7 @@ from slam_bench.protocol import (
     RECORDER_STATE,
     PlayerExit,
     PlayerState,
+    shortfall_text,
 )
 from slam_bench.protocol import input_shortfall as protocol_input_shortfall
 from slam_bench.results import layout
@@ -170,8 +171,8 @@ def input_shortfall(player: dict[str, Any], recorder: dict[str, Any]) -> str | N
     short = protocol_input_shortfall(player, got)
     if not short:
         return None
-    said = " and ".join(f"{r} of the {s} {name}" for name, r, s in short)
-    return f"the SLAM received {said} the player sent ({got.get('reliability', '?')} input)"
+    return (f"the SLAM received {shortfall_text(short)} the player sent"
+            f" ({got.get('reliability', '?')} input)")
 
 
 def _node(module: str) -> list[str]:
