@@ -184,6 +184,20 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
               f" (0.5 of the {sum(QUOTED_BEFORE_MS.values()):.2f} ms/scan issue 12 quotes)")
 
 
+def _print_scaled(after: dict[str, Any], before: dict[str, Any]) -> None:
+    """The 0.5 ms/scan target as a ratio to the before code, which issue 12 measured at 1.85
+    ms/scan: this machine's speed drifts (the same before code has measured 2.8-3.0 since),
+    so the ratio is what carries over. Judged on the ratio of the medians and on the median
+    round, both printed."""
+    limit = TARGET_MS_PER_SCAN / sum(QUOTED_BEFORE_MS.values())
+    ratio = after["harness_ms_per_scan"] / before["harness_ms_per_scan"]
+    rounds = after.get("round_ratios") or [ratio]
+    mid = statistics.median(rounds)
+    print(f"  target as a ratio to the before code (<= {limit:.2f}): ratio of the medians"
+          f" {ratio:.2f}, median round {mid:.2f}:"
+          f" {'met' if max(ratio, mid) <= limit else 'NOT met'}")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algorithms", default="tiny_slam,odom_slam")
@@ -217,6 +231,8 @@ def main() -> int:
                       f"{'met' if ms <= TARGET_MS_PER_SCAN else 'NOT met'}"
                       f"; <= {TARGET_FRACTION_OF_TINY} x tiny_slam: "
                       f"{'met' if frac <= TARGET_FRACTION_OF_TINY else 'NOT met'}")
+                if before is not None:  # the same target at today's speed of this machine
+                    _print_scaled(after, before)
     print("load:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
     return 0
 
