@@ -129,10 +129,11 @@ def _child_env(spec: RunSpec, logs: Path, token: str) -> dict[str, str]:
 # 2-core test machine). And glibc's malloc serves every block of 1 MB or more by mmap, so a
 # freed map-sized array goes back to the system: by default the threshold rises to the size of
 # the largest block freed (up to 32 MB), after which map-sized arrays come from the heap, whose
-# freed memory stays with the process. Measured on the large floor (odom_slam, 1,000 s, a 15 M
-# cell map, the recorder in the player): peak RSS before the final evaluation 298 against
-# 394 MB, at the end 613 MB against 638-766 MB in three runs without it (benchmarks/
-# bench_memory.py). Blocks under 1 MB (the default benchmark's maps) are served as before.
+# freed memory stays with the process. Measured on the large floor (odom_slam, a 15 M cell
+# map, the recorder in the player), peak RSS of the first 1,000 s: 613 MB against 638-766 MB
+# in three runs without it (before the final evaluation, in an instrumented run: 298 against
+# 394 MB); benchmarks/bench_memory.py --exact-odometry: 547 and 580 MB at the two lengths.
+# Blocks under 1 MB (the default benchmark's maps) are served as before.
 # The SLAM's environment is its own, as configured.
 HARNESS_ONLY_ENV = {"OPENBLAS_NUM_THREADS": "1", "MALLOC_MMAP_THRESHOLD_": str(1 << 20)}
 
