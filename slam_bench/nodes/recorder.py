@@ -43,6 +43,7 @@ probabilities the SLAM published, which "trinary" would collapse to three values
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import sys
 import time
@@ -339,7 +340,20 @@ class Recording:
         _opencv_threads(self.opencv_threads)  # the final evaluation's large maps gain from them
         if self.error is not None:
             return 2
+        _return_free_heap()
         return run_final_evaluation(self.args, "recorder") if self.args.evaluate else 0
+
+
+def _return_free_heap() -> None:
+    """Give the heap's free pages back to the system before the final evaluation, whose
+    working images (several bytes a map cell) are the run's peak: glibc serves map-sized
+    arrays from the heap once one was freed (its mmap threshold rises to it) and keeps what is
+    freed there, so the playback's map updates left the process holding memory the evaluation
+    then adds to. malloc_trim is glibc's; elsewhere nothing is done."""
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -126,16 +126,12 @@ def _child_env(spec: RunSpec, logs: Path, token: str) -> dict[str, str]:
 # Only for the harness's own processes (player, recorder): they do no linear algebra worth a
 # thread pool, and OpenBLAS (numpy's) starts one thread a core when numpy is imported, which
 # cost each ~0.13 s of CPU (`python -c "import numpy"`: 0.34 against 0.20 s, best of 6, on the
-# 2-core test machine). And glibc's malloc serves every block of 1 MB or more by mmap, so a
-# freed map-sized array goes back to the system: by default the threshold rises to the size of
-# the largest block freed (up to 32 MB), after which map-sized arrays come from the heap, whose
-# freed memory stays with the process. Measured on the large floor (odom_slam, a 15 M cell
-# map, the recorder in the player), peak RSS of the first 1,000 s: 613 MB against 638-766 MB
-# in three runs without it (before the final evaluation, in an instrumented run: 298 against
-# 394 MB); benchmarks/bench_memory.py --exact-odometry: 547 and 580 MB at the two lengths.
-# Blocks under 1 MB (the default benchmark's maps) are served as before.
-# The SLAM's environment is its own, as configured.
-HARNESS_ONLY_ENV = {"OPENBLAS_NUM_THREADS": "1", "MALLOC_MMAP_THRESHOLD_": str(1 << 20)}
+# 2-core test machine). The SLAM's environment is its own, as configured. (Not glibc's
+# MALLOC_MMAP_THRESHOLD_ at 1 MB, which returns each freed map-sized array to the system: on
+# the large floor it lowered the merged player's peak RSS by ~25 % but cost it +26-45 % CPU
+# (the SLAM's own, in the same runs: +8-15 %), an mmap and page faults for every map-sized
+# array; recorder.py trims the heap once, before the final evaluation, instead.)
+HARNESS_ONLY_ENV = {"OPENBLAS_NUM_THREADS": "1"}
 
 
 def _laser_pose(spec: RunSpec) -> list[float]:
