@@ -117,9 +117,11 @@ def test_a_stale_aot_build_is_set_aside(aot, tmp_path: Path, monkeypatch) -> Non
 def test_aot_kernels_release_the_gil(aot) -> None:
     """Another thread runs while an AOT kernel does (the metrics' two threads rely on it).
 
-    With a switch interval far longer than the call, a kernel that held the GIL would leave the
-    other thread no moment to run between the two reads of its counter; one that releases it
-    lets it count during the call."""
+    With a switch interval far longer than the calls, a kernel that held the GIL would leave
+    the other thread no moment to run between the two reads of its counter; one that releases
+    it lets it count during a call. Up to 20 calls (~1 s of the 10 s interval): on a loaded
+    machine (CI's test workers on two cores) the other thread may not get a core during one
+    call of ~0.05 s, which once failed a single-call version."""
     import sys
     import threading
     import time
@@ -134,15 +136,19 @@ def test_aot_kernels_release_the_gil(aot) -> None:
     def spin() -> None:
         while not stop.is_set():
             ticks[0] += 1
+            time.sleep(0)  # gives the GIL back at once: the main thread never waits for it
 
     interval = sys.getswitchinterval()
-    sys.setswitchinterval(2.0)
+    sys.setswitchinterval(10.0)
     thread = threading.Thread(target=spin)
     try:
         thread.start()
         time.sleep(0.05)  # the spinner starts while this thread sleeps
         before = ticks[0]
-        aot.harris_chunks(s, kd, ks, 3, 1.0 / 12.0, 0.04, out, 0, 31, 31)  # ~0.05 s
+        for _ in range(20):
+            aot.harris_chunks(s, kd, ks, 3, 1.0 / 12.0, 0.04, out, 0, 31, 31)  # ~0.05 s
+            if ticks[0] != before:
+                break
         counted = ticks[0] - before
     finally:
         stop.set()
