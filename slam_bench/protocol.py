@@ -42,6 +42,7 @@ __all__ = [
     "add_pose_args",
     "input_shortfall",
     "ready_topic",
+    "shortfall_text",
 ]
 
 

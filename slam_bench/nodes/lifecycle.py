@@ -88,17 +88,14 @@ class BackgroundSpin:
     def __init__(self, node: Node, name: str, slice_s: float = 0.1,
                  on_error: Callable[[], None] | None = None) -> None:
         self.node, self.slice_s, self.on_error = node, slice_s, on_error
-        self.executor = new_executor()
-        self.executor.add_node(node)
         self.error: BaseException | None = None
-        self._stop = threading.Event()
+        self._stop = StopFlag()  # never installed as a signal handler: close() sets it
         self._thread = threading.Thread(target=self._spin, name=name, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
         try:
-            while not self._stop.is_set() and rclpy.ok():
-                self.executor.spin_once(timeout_sec=self.slice_s)
+            spin_until(self.node, self._stop, self.slice_s)  # its executor is this thread's
         except BaseException as exc:  # reported by the owner (close() returns it)
             self.error = exc
             if self.on_error is not None:
@@ -110,8 +107,6 @@ class BackgroundSpin:
         if not self._stop.is_set():
             self._stop.set()
             self._thread.join()
-            self.executor.remove_node(self.node)
-            self.executor.shutdown(timeout_sec=0.5)
         return self.error
 
 

@@ -502,10 +502,11 @@ class _Supervisor:
                 self.outcome.fail(layout.STATUS_FAILED, short)
 
     def _peak_rss(self, name: str) -> int | None:
-        """A harness process's peak RSS: its sampler's high-water mark, or wait4's exact figure
-        where that is larger (the last half second: a final evaluation)."""
+        """A process's peak RSS: its sampler's high-water mark, or wait4's exact figure where
+        that is larger (a peak in the last half second, which the sampler misses)."""
+        proc = self.procs.get(name)
         found = [v for v in (self.sampled.get(name, {}).get("peak_rss_bytes"),
-                             self.procs[name].own_peak_rss_bytes) if v]
+                             proc.own_peak_rss_bytes if proc else None) if v]
         return max(found) if found else None
 
     def resources(self) -> dict[str, Any]:
@@ -518,10 +519,6 @@ class _Supervisor:
             for v in (slam.cpu_seconds if slam else None, sampled.get("cpu_seconds"))
             if v is not None
         ]
-        # The sampler's figure, and wait4's where that is the process's own (processes.py:
-        # exact to the exit, where the sampler stops at its last sample)
-        rss = [v for v in (sampled.get("peak_rss_bytes"),
-                           slam.own_peak_rss_bytes if slam else None) if v]
         harness = {n: self.procs[n].cpu_seconds for n in HARNESS_PROCESSES if n in self.procs}
         harness_total = sum(v for v in harness.values() if v is not None) if harness else None
         slam_cpu = max(cpu) if cpu else None
@@ -529,7 +526,7 @@ class _Supervisor:
         return {
             "wall_time_s": round(self.elapsed(), 3),
             "cpu_seconds": slam_cpu,
-            "peak_rss_bytes": max(rss) if rss else None,
+            "peak_rss_bytes": self._peak_rss("slam"),
             "cpu_percent": sampled.get("cpu_percent", []),
             "per_scan_latency_ms": {
                 "median": lat.get("median"),
