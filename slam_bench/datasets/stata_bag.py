@@ -1,6 +1,5 @@
 """The MIT Stata Center bag layout (ROS 1), written in one place for every writer of it.
 
-<<<<<<< HEAD
 The layout (docs/inputs.md; the names are the `mit_stata` preset's): /base_scan
 sensor_msgs/LaserScan in base_laser_link; odometry both as tf2_msgs/TFMessage on /tf
 (odom_combined -> base_link, one per odometry sample, plus base_link -> base_laser_link) and as
@@ -8,13 +7,6 @@ nav_msgs/Odometry on /base_odometry/odom. The tests, the benchmarks (`write_stat
 core events) and the synthetic generator (StataBagWriter, streaming) all write through
 StataBagWriter. The ROS 1 typestore lacks tf2_msgs, so its definition is registered from the
 one-line .msg text (as a ROS 1 recorder would embed it).
-=======
-Layout (docs/inputs.md §3): /base_scan sensor_msgs/LaserScan in base_laser_link; odometry both as
-tf2_msgs/TFMessage on /tf (odom_combined -> base_link, one per odometry sample, plus
-base_link -> base_laser_link) and as nav_msgs/Odometry on /base_odometry/odom. Used to build
-test and benchmark bags with rosbags' writer; the ROS 1 typestore lacks tf2_msgs, so its
-definition is registered from the one-line .msg text (as a ROS 1 recorder would embed it).
->>>>>>> docs
 """
 from __future__ import annotations
 
