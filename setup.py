@@ -1,5 +1,6 @@
 """ament_python package: `colcon build` puts the executables in lib/slam_bench (for `ros2 run`);
 `pip install` puts the same entry points in the environment's bin/."""
+
 import re
 from pathlib import Path
 
@@ -37,8 +38,9 @@ setup(
     name=PACKAGE,
     version=_version(),
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={PACKAGE: ["data/*", "report/assets/*", "service/templates/*",
-                            "service/static/*"]},
+    package_data={
+        PACKAGE: ["data/*", "report/assets/*", "service/templates/*", "service/static/*"]
+    },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

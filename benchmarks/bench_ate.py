@@ -11,6 +11,7 @@ process (benchmarks/setup-bench-env.sh puts it in .venv-bench; .venv has it for 
 evo associates by nearest stamp (max_diff 0.02 s) and aligns in SE(3), so its RMSE differs a
 little from ours (interpolation, SE(2)); the figures compare the work, the values are shown.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -81,8 +82,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bench_ate_") as tmp:
         ref, est = make_files(Path(tmp), args.poses)
         head = f"REF = {str(ref)!r}\nEST = {str(est)!r}\nREPEAT = {args.repeat}\n"
-        print(f"ATE on {args.poses} poses, read + associate + align + RMSE, best of"
-              f" {args.repeat} ({load_average()})")
+        print(
+            f"ATE on {args.poses} poses, read + associate + align + RMSE, best of"
+            f" {args.repeat} ({load_average()})"
+        )
         ours = run_snippet(sys.executable, head + OURS, code_dir=ROOT)
         print(row("ours", ours))
         if args.before is not None:
@@ -91,8 +94,11 @@ def main() -> None:
         else:
             print(row("before (issue 12's quoted figure)", BEFORE_QUOTED, ours))
         evo_py = peer_python("evo")
-        evo = (run_snippet(evo_py, head + EVO) if evo_py else
-               {"error": "evo not installed (benchmarks/setup-bench-env.sh)"})
+        evo = (
+            run_snippet(evo_py, head + EVO)
+            if evo_py
+            else {"error": "evo not installed (benchmarks/setup-bench-env.sh)"}
+        )
         print(row("evo 1.38.1", evo, ours))
         print("  target: ours <= 150 ms wall")
 

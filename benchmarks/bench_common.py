@@ -4,6 +4,7 @@ code from another checkout, or a peer in its own venv) and printing figures side
 Each measurement runs in its own process so that one implementation's imports, caches and
 memory never flatter or burden another's; the snippet prints one JSON line with its figures.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -19,6 +20,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_VENV = ROOT / ".venv-bench"
+
 
 def best_of(fn: Callable[[], Any], repeat: int) -> tuple[float, float, Any]:
     """Best wall time of `repeat` calls, the CPU time of that call (all threads), its result."""
@@ -37,12 +39,16 @@ def peak_rss_mb() -> float:
 
 
 # What every child snippet starts with: the two helpers above, by their own source.
-TIMER = ("import json, resource, time\nfrom typing import Any, Callable\n"
-         + inspect.getsource(best_of) + inspect.getsource(peak_rss_mb))
+TIMER = (
+    "import json, resource, time\nfrom typing import Any, Callable\n"
+    + inspect.getsource(best_of)
+    + inspect.getsource(peak_rss_mb)
+)
 
 
-def run_snippet(python: str | Path, code: str, *, code_dir: Path | None = None,
-                timeout: float = 1800.0) -> dict:
+def run_snippet(
+    python: str | Path, code: str, *, code_dir: Path | None = None, timeout: float = 1800.0
+) -> dict:
     """Run `code` (after TIMER) in `python`; `code_dir` goes first on sys.path (a checkout of
     slam_bench to measure). Returns the JSON the snippet printed last, or {"error": ...}."""
     env = dict(os.environ)
@@ -52,9 +58,15 @@ def run_snippet(python: str | Path, code: str, *, code_dir: Path | None = None,
     try:
         # cwd: `python -c` puts the working folder first on sys.path, so run where it finds
         # only the checkout being measured (or nothing, for a peer)
-        proc = subprocess.run([str(python), "-c", TIMER + code], env=env, text=True,
-                              cwd=str(code_dir) if code_dir is not None else "/",
-                              capture_output=True, timeout=timeout, check=False)
+        proc = subprocess.run(
+            [str(python), "-c", TIMER + code],
+            env=env,
+            text=True,
+            cwd=str(code_dir) if code_dir is not None else "/",
+            capture_output=True,
+            timeout=timeout,
+            check=False,
+        )
     except (OSError, subprocess.TimeoutExpired) as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
@@ -71,7 +83,7 @@ def rotated_rounds(names: list[str], rounds: int) -> Iterator[tuple[int, str]]:
     after the other would take the drift as their difference; interleaved, each sees the fast
     and the slow spells alike."""
     for r in range(max(1, rounds)):
-        for name in names[r % len(names):] + names[:r % len(names)]:
+        for name in names[r % len(names) :] + names[: r % len(names)]:
             yield r, name
 
 
@@ -92,8 +104,13 @@ def peer_python(module: str) -> str | None:
     makes it from requirements-bench.txt), then this one. None if neither can."""
     candidates = [BENCH_VENV / "bin" / "python", Path(sys.executable)]
     for py in candidates:
-        if py.exists() and subprocess.run([str(py), "-c", f"import {module}"],
-                                          capture_output=True, check=False).returncode == 0:
+        if (
+            py.exists()
+            and subprocess.run(
+                [str(py), "-c", f"import {module}"], capture_output=True, check=False
+            ).returncode
+            == 0
+        ):
             return str(py)
     return None
 

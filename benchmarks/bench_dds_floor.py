@@ -17,6 +17,7 @@ ROS_DOMAIN_ID: SLAM_BENCH_DOMAIN_BASE (default 21).
 Why: session 8's profile of the player found 0.8 ms/scan against ~0.1 ms/scan of its own
 Python; this says how much of the rest any change above DDS can reach.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -98,6 +99,7 @@ def _waiter(kind: str, node: Any) -> Any:
                 taken = s.handle.take_message(s.msg_type, True)
                 if taken is not None:
                     s.callback(taken[0])
+
     return wait
 
 
@@ -125,13 +127,17 @@ def _pinger(kind: str, trips: int) -> tuple[float, float]:
     pong = node.create_subscription(PoseStamped, "/pong", on_pong, qos.sensor_qos(), raw=True)
     wait = _waiter(kind, node)
     deadline = time.monotonic() + 30
-    while (ping.get_subscription_count() < 1 or pong.get_publisher_count() < 1
-           or scan.get_subscription_count() < 1) and time.monotonic() < deadline:
+    while (
+        ping.get_subscription_count() < 1
+        or pong.get_publisher_count() < 1
+        or scan.get_subscription_count() < 1
+    ) and time.monotonic() < deadline:
         time.sleep(0.01)
     time.sleep(0.5)  # the echo's side of discovery
     raw_ping = serialize_message(PoseStamped())
-    raw_scan = cdr.laser_scan(1, "laser", -2.27, 2.27, 4.54 / BEAMS, 0.1, 30.0,
-                              np.ones(BEAMS, np.float32))
+    raw_scan = cdr.laser_scan(
+        1, "laser", -2.27, 2.27, 4.54 / BEAMS, 0.1, 30.0, np.ones(BEAMS, np.float32)
+    )
     raw_odom = cdr.odometry(1, "odom", "base_link", 1.0, 2.0, 0.3)
     c0, w0 = time.process_time(), time.monotonic()
     for i in range(trips):
@@ -167,8 +173,12 @@ def main() -> int:
     p.add_argument("--trips", type=int, default=3000)
     p.add_argument("--delays-ms", default="0,5", help="the echo's time per answer")
     p.add_argument("--executors", default="events,single,waitset")
-    p.add_argument("--profile", type=Path, default=None,
-                   help="a Fast DDS XML profile to try instead of the harness's (transports)")
+    p.add_argument(
+        "--profile",
+        type=Path,
+        default=None,
+        help="a Fast DDS XML profile to try instead of the harness's (transports)",
+    )
     p.add_argument("--role", default="main", help=argparse.SUPPRESS)
     p.add_argument("--kind", default="events", help=argparse.SUPPRESS)
     p.add_argument("--delay", type=float, default=0.0, help=argparse.SUPPRESS)
@@ -189,13 +199,28 @@ def main() -> int:
         for delay_ms in (float(d) for d in args.delays_ms.split(",")):
             for kind in args.executors.split(","):
                 budget = 30 + args.trips * (delay_ms / 1e3 + 0.005) * 2
-                echo = subprocess.Popen([*me, "--role", "echo", "--delay", str(delay_ms / 1e3),
-                                         "--seconds", str(budget)], env=env,
-                                        start_new_session=True)
+                echo = subprocess.Popen(
+                    [
+                        *me,
+                        "--role",
+                        "echo",
+                        "--delay",
+                        str(delay_ms / 1e3),
+                        "--seconds",
+                        str(budget),
+                    ],
+                    env=env,
+                    start_new_session=True,
+                )
                 try:
-                    out = subprocess.run([*me, "--role", "pinger", "--kind", kind, "--trips",
-                                          str(args.trips)], env=env, check=True, text=True,
-                                         capture_output=True, timeout=budget).stdout.split()
+                    out = subprocess.run(
+                        [*me, "--role", "pinger", "--kind", kind, "--trips", str(args.trips)],
+                        env=env,
+                        check=True,
+                        text=True,
+                        capture_output=True,
+                        timeout=budget,
+                    ).stdout.split()
                 finally:
                     os.killpg(echo.pid, signal.SIGTERM)
                     echo.wait(timeout=10)

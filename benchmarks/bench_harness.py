@@ -26,6 +26,7 @@ checkout compiles the SLAM's and the metrics' kernels (~40 s of CPU in the evalu
 measured), which is not what a benchmark costs. --warmup (default 1) runs that many short
 discarded runs per checkout and algorithm first.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -76,8 +77,7 @@ def _one_run(tree: Path, algorithm: str, seq: dict[str, Any], out: Path) -> dict
         "sys.exit(rc and print(log.getvalue(), file=sys.stderr) or rc)\n"
     )
     env = dict(os.environ, PYTHONPATH=str(tree))
-    subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                   stdout=subprocess.DEVNULL)
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, stdout=subprocess.DEVNULL)
     runs = json.loads((out / "results.json").read_text())["runs"]
     (run,) = runs
     if run["status"] != "ok":
@@ -122,8 +122,9 @@ def _median_of(figs: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def _measure(trees: dict[str, Path], algorithm: str, seq: dict[str, Any],
-             args: argparse.Namespace, tmp: Path) -> dict[str, dict[str, Any]]:
+def _measure(
+    trees: dict[str, Path], algorithm: str, seq: dict[str, Any], args: argparse.Namespace, tmp: Path
+) -> dict[str, dict[str, Any]]:
     """Each checkout's figures (median over --repeat), the runs of the checkouts interleaved
     in rounds, the order rotated each round: the machine's speed drifts (bench_common.py)."""
     for label, tree in trees.items():
@@ -137,7 +138,8 @@ def _measure(trees: dict[str, Path], algorithm: str, seq: dict[str, Any],
     if "before" in figs:  # round k's runs of both checkouts ran next to each other
         medians["after"]["round_ratios"] = [
             a["harness_ms_per_scan"] / b["harness_ms_per_scan"]
-            for a, b in zip(figs["after"], figs["before"], strict=True)]
+            for a, b in zip(figs["after"], figs["before"], strict=True)
+        ]
     return medians
 
 
@@ -154,8 +156,10 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
         ratio = f"{a / b:.2f}" if a is not None and b else "-"
         print(f"  {name:34s}{_fmt(b, digits):>26s}{_fmt(a, digits):>12s}{ratio:>14s}")
 
-    quoted = {**QUOTED_BEFORE_MS, RECORDER_ROW: QUOTED_BEFORE_MS["recorder"]
-              + QUOTED_BEFORE_MS["evaluator"]}
+    quoted = {
+        **QUOTED_BEFORE_MS,
+        RECORDER_ROW: QUOTED_BEFORE_MS["recorder"] + QUOTED_BEFORE_MS["evaluator"],
+    }
     in_player = RECORDER_ROW not in after["ms_per_scan"]
     for p in (*PROCESSES, RECORDER_ROW):
         b = quoted[p] if before is None else before["ms_per_scan"].get(p)
@@ -163,25 +167,31 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
         row(f"{name} CPU ms/scan", b, after["ms_per_scan"].get(p))
     b_total = sum(QUOTED_BEFORE_MS.values()) if before is None else before["harness_ms_per_scan"]
     row("harness CPU ms/scan", b_total, after["harness_ms_per_scan"])
-    row("  of which during playback", before and before["playback_ms_per_scan"],
-        after["playback_ms_per_scan"])
+    row(
+        "  of which during playback",
+        before and before["playback_ms_per_scan"],
+        after["playback_ms_per_scan"],
+    )
     row("SLAM CPU ms/scan", before and before["slam_ms_per_scan"], after["slam_ms_per_scan"])
     frac_b = before and before["harness_ms_per_scan"] / before["slam_ms_per_scan"]
     row("harness / SLAM CPU", frac_b, after["harness_ms_per_scan"] / after["slam_ms_per_scan"])
-    row("latency median ms", before and before["latency_median_ms"],
-        after["latency_median_ms"])
+    row("latency median ms", before and before["latency_median_ms"], after["latency_median_ms"])
     row("latency p95 ms", before and before["latency_p95_ms"], after["latency_p95_ms"])
     row("run wall s", before and before["wall_s"], after["wall_s"], 1)
     row("ATE RMSE m", before and before["ate_rmse"], after["ate_rmse"], 4)
     ratios = after.get("round_ratios") or []
     if len(ratios) > 1:  # the spread says how far one figure can be trusted on this machine
-        print(f"  harness after/before by round: {', '.join(f'{r:.2f}' for r in ratios)}"
-              f" (min {min(ratios):.2f}, median {statistics.median(ratios):.2f},"
-              f" max {max(ratios):.2f})")
+        print(
+            f"  harness after/before by round: {', '.join(f'{r:.2f}' for r in ratios)}"
+            f" (min {min(ratios):.2f}, median {statistics.median(ratios):.2f},"
+            f" max {max(ratios):.2f})"
+        )
     if before is not None:
         scaled = TARGET_MS_PER_SCAN / sum(QUOTED_BEFORE_MS.values())
-        print(f"  the 0.5 ms/scan target as a ratio to the before code: <= {scaled:.2f}"
-              f" (0.5 of the {sum(QUOTED_BEFORE_MS.values()):.2f} ms/scan issue 12 quotes)")
+        print(
+            f"  the 0.5 ms/scan target as a ratio to the before code: <= {scaled:.2f}"
+            f" (0.5 of the {sum(QUOTED_BEFORE_MS.values()):.2f} ms/scan issue 12 quotes)"
+        )
 
 
 def _print_scaled(after: dict[str, Any], before: dict[str, Any]) -> None:
@@ -193,9 +203,11 @@ def _print_scaled(after: dict[str, Any], before: dict[str, Any]) -> None:
     ratio = after["harness_ms_per_scan"] / before["harness_ms_per_scan"]
     rounds = after.get("round_ratios") or [ratio]
     mid = statistics.median(rounds)
-    print(f"  target as a ratio to the before code (<= {limit:.2f}): ratio of the medians"
-          f" {ratio:.2f}, median round {mid:.2f}:"
-          f" {'met' if max(ratio, mid) <= limit else 'NOT met'}")
+    print(
+        f"  target as a ratio to the before code (<= {limit:.2f}): ratio of the medians"
+        f" {ratio:.2f}, median round {mid:.2f}:"
+        f" {'met' if max(ratio, mid) <= limit else 'NOT met'}"
+    )
 
 
 def main() -> int:
@@ -203,11 +215,16 @@ def main() -> int:
     parser.add_argument("--algorithms", default="tiny_slam,odom_slam")
     parser.add_argument("--length", type=float, default=100.0, help="synthetic path, m")
     parser.add_argument("--before", type=Path, help="another slam_bench checkout to compare")
-    parser.add_argument("--repeat", type=int, default=1,
-                        help="runs per figure (median), in interleaved rounds")
+    parser.add_argument(
+        "--repeat", type=int, default=1, help="runs per figure (median), in interleaved rounds"
+    )
     parser.add_argument("--output", type=Path, help="keep the results here (default: temp)")
-    parser.add_argument("--warmup", type=int, default=1,
-                        help="short discarded runs per checkout and algorithm (numba caches)")
+    parser.add_argument(
+        "--warmup",
+        type=int,
+        default=1,
+        help="short discarded runs per checkout and algorithm (numba caches)",
+    )
     args = parser.parse_args()
     os.environ.setdefault("SLAM_BENCH_DOMAIN_BASE", "21")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -227,10 +244,12 @@ def main() -> int:
             if algorithm == "tiny_slam":
                 ms = after["harness_ms_per_scan"]
                 frac = ms / after["slam_ms_per_scan"]
-                print(f"  targets: harness <= {TARGET_MS_PER_SCAN} ms/scan: "
-                      f"{'met' if ms <= TARGET_MS_PER_SCAN else 'NOT met'}"
-                      f"; <= {TARGET_FRACTION_OF_TINY} x tiny_slam: "
-                      f"{'met' if frac <= TARGET_FRACTION_OF_TINY else 'NOT met'}")
+                print(
+                    f"  targets: harness <= {TARGET_MS_PER_SCAN} ms/scan: "
+                    f"{'met' if ms <= TARGET_MS_PER_SCAN else 'NOT met'}"
+                    f"; <= {TARGET_FRACTION_OF_TINY} x tiny_slam: "
+                    f"{'met' if frac <= TARGET_FRACTION_OF_TINY else 'NOT met'}"
+                )
                 if before is not None:  # the same target at today's speed of this machine
                     _print_scaled(after, before)
     print("load:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())

@@ -18,6 +18,7 @@ then the per-metric times of ours in this process. cartographer-tuner (requireme
 installed into .venv-bench by benchmarks/setup-bench-env.sh) computes its own versions of the
 three metrics (its own parameters), so its values differ; the figures compare the work.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -147,8 +148,10 @@ def kernel_build() -> str:
         return f"JIT map kernels ({KERNELS_ENV}=jit)"
     if aot_current():
         return "AOT map kernels (current)"
-    return ("JIT map kernels: the AOT build is absent or stale (python -m"
-            " slam_bench.metrics.maps.build_kernels --if-stale), cold figures include numba")
+    return (
+        "JIT map kernels: the AOT build is absent or stale (python -m"
+        " slam_bench.metrics.maps.build_kernels --if-stale), cold figures include numba"
+    )
 
 
 def cold_process(code_dir: Path, map_yaml: Path, out: Path, repeat: int = 3) -> dict:
@@ -158,10 +161,22 @@ def cold_process(code_dir: Path, map_yaml: Path, out: Path, repeat: int = 3) -> 
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         proc = subprocess.run(
-            [sys.executable, "-m", "slam_bench", "evaluate", "--map", str(map_yaml),
-             "--out", str(out)], cwd=code_dir, env={"PYTHONPATH": str(code_dir),
-                                                    "PATH": "/usr/bin:/bin"},
-            capture_output=True, text=True, check=False)
+            [
+                sys.executable,
+                "-m",
+                "slam_bench",
+                "evaluate",
+                "--map",
+                str(map_yaml),
+                "--out",
+                str(out),
+            ],
+            cwd=code_dir,
+            env={"PYTHONPATH": str(code_dir), "PATH": "/usr/bin:/bin"},
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         wall = time.perf_counter() - t0
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if proc.returncode != 0:
@@ -172,8 +187,14 @@ def cold_process(code_dir: Path, map_yaml: Path, out: Path, repeat: int = 3) -> 
     return best
 
 
-def compare(title: str, ours: dict, before: dict | None, quoted: dict,
-            peer: dict | None = None, peer_name: str = "") -> None:
+def compare(
+    title: str,
+    ours: dict,
+    before: dict | None,
+    quoted: dict,
+    peer: dict | None = None,
+    peer_name: str = "",
+) -> None:
     print(title)
     print(row("ours", ours))
     if before is not None:
@@ -190,8 +211,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--before", type=Path, help="another checkout (e.g. main) to time as well")
     ap.add_argument("--large", type=int, metavar="N", help="also an N x N map (e.g. 20000)")
-    ap.add_argument("--rounds", type=int, default=2,
-                    help="interleaved rounds of the warm and large processes (best of)")
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=2,
+        help="interleaved rounds of the warm and large processes (best of)",
+    )
     args = ap.parse_args()
     before_dir = args.before.resolve() if args.before is not None else None
     if before_dir is not None:
@@ -200,32 +225,46 @@ def main() -> None:
     print(f"ours: {kernel_build()}")
     t0 = time.perf_counter()
     grid = office_map(args.size)
-    print(f"map {args.size}x{args.size} built in {time.perf_counter() - t0:.2f} s;"
-          f" {int((grid.data >= 0).sum())} known cells,"
-          f" {len(set(np.unique(grid.data).tolist()))} distinct values")
+    print(
+        f"map {args.size}x{args.size} built in {time.perf_counter() - t0:.2f} s;"
+        f" {int((grid.data >= 0).sum())} known cells,"
+        f" {len(set(np.unique(grid.data).tolist()))} distinct values"
+    )
     with tempfile.TemporaryDirectory(prefix="bench_map_") as tmp:
         map_yaml = Path(tmp) / "map.yaml"
         write_map(grid, map_yaml, mode="scale")
-        head = (f"MAP = {str(map_yaml)!r}\nPGM = {str(map_yaml.with_suffix('.pgm'))!r}\n"
-                f"REPEAT = {args.repeat}\n")
+        head = (
+            f"MAP = {str(map_yaml)!r}\nPGM = {str(map_yaml.with_suffix('.pgm'))!r}\n"
+            f"REPEAT = {args.repeat}\n"
+        )
         carto_py = peer_python("cartographer_tuner")
         parties = {"ours": lambda: run_snippet(sys.executable, head + OURS, code_dir=ROOT)}
         if before_dir:
-            parties["before"] = lambda: run_snippet(sys.executable, head + OURS,
-                                                    code_dir=before_dir)
+            parties["before"] = lambda: run_snippet(
+                sys.executable, head + OURS, code_dir=before_dir
+            )
         if carto_py:
             parties["carto"] = lambda: run_snippet(carto_py, head + CARTO)
         best = interleaved(parties, args.rounds)
-        carto = best.get("carto", {"error": "cartographer-tuner not installed"
-                                            " (benchmarks/setup-bench-env.sh)"})
-        compare(f"warm: load_map + 3 metrics, best of {args.repeat} in a process, best of"
-                f" {args.rounds} interleaved processes (target <= 250 ms wall)",
-                best["ours"], best.get("before"), QUOTED["warm"], carto,
-                "cartographer-tuner 0.1.2")
+        carto = best.get(
+            "carto", {"error": "cartographer-tuner not installed (benchmarks/setup-bench-env.sh)"}
+        )
+        compare(
+            f"warm: load_map + 3 metrics, best of {args.repeat} in a process, best of"
+            f" {args.rounds} interleaved processes (target <= 250 ms wall)",
+            best["ours"],
+            best.get("before"),
+            QUOTED["warm"],
+            carto,
+            "cartographer-tuner 0.1.2",
+        )
         out = Path(tmp) / "out"
-        compare("cold: a `slam-bench evaluate --map` process, best of 3 (target <= 600 ms)",
-                cold_process(ROOT, map_yaml, out), cold_process(before_dir, map_yaml, out)
-                if before_dir else None, QUOTED["cold"])
+        compare(
+            "cold: a `slam-bench evaluate --map` process, best of 3 (target <= 600 ms)",
+            cold_process(ROOT, map_yaml, out),
+            cold_process(before_dir, map_yaml, out) if before_dir else None,
+            QUOTED["cold"],
+        )
         del grid
         if args.large:
             large(args.large, Path(tmp), before_dir, args.rounds)
@@ -235,11 +274,13 @@ def main() -> None:
 def large(size: int, tmp: Path, before_dir: Path | None, rounds: int) -> None:
     """Build the big map in a child (it needs several GB while it is drawn), then time."""
     map_yaml = tmp / f"large{size}.yaml"
-    build = (f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
-             "from benchmarks.bench_map_metrics import office_map\n"
-             "from slam_bench.metrics.maps import write_map\n"
-             f"write_map(office_map({size}), {str(map_yaml)!r}, mode='scale')\n"
-             "print('{}')\n")
+    build = (
+        f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
+        "from benchmarks.bench_map_metrics import office_map\n"
+        "from slam_bench.metrics.maps import write_map\n"
+        f"write_map(office_map({size}), {str(map_yaml)!r}, mode='scale')\n"
+        "print('{}')\n"
+    )
     made = run_snippet(sys.executable, build)
     if "error" in made:
         print(f"large map not built: {made['error']}")
@@ -249,9 +290,13 @@ def large(size: int, tmp: Path, before_dir: Path | None, rounds: int) -> None:
     if before_dir:
         parties["before"] = lambda: run_snippet(sys.executable, head + LARGE, code_dir=before_dir)
     best = interleaved(parties, rounds)
-    compare(f"large: load_map + 3 metrics on {size}x{size}, fresh process, best of {rounds}"
-            " interleaved (target <= 6 s, <= 1.5 GB peak RSS)",
-            best["ours"], best.get("before"), QUOTED["large"])
+    compare(
+        f"large: load_map + 3 metrics on {size}x{size}, fresh process, best of {rounds}"
+        " interleaved (target <= 6 s, <= 1.5 GB peak RSS)",
+        best["ours"],
+        best.get("before"),
+        QUOTED["large"],
+    )
 
 
 def per_metric(size: int, repeat: int) -> None:
@@ -259,16 +304,20 @@ def per_metric(size: int, repeat: int) -> None:
     count_corners(grid)  # warm the cached references
     total = total_cpu = 0.0
     print("ours, per metric, in this process:")
-    for name, fn in (("occupied_proportion", lambda: occupied_proportion(grid)),
-                     ("corners", lambda: count_corners(grid)),
-                     ("enclosed_areas", lambda: count_enclosed_areas(grid))):
+    for name, fn in (
+        ("occupied_proportion", lambda: occupied_proportion(grid)),
+        ("corners", lambda: count_corners(grid)),
+        ("enclosed_areas", lambda: count_enclosed_areas(grid)),
+    ):
         dt, cpu, value = best_of(fn, repeat)
         total += dt
         total_cpu += cpu
         print(f"  {name:20s} {dt * 1000:8.1f} ms wall {cpu * 1000:8.1f} ms cpu   value {value}")
     n_bin = len(binarisations(grid, EnclosedParams()))
-    print(f"  {'sum':20s} {total * 1000:8.1f} ms wall {total_cpu * 1000:8.1f} ms cpu"
-          f"   ({n_bin} distinct binarisations in the 256-level unknown sweep)")
+    print(
+        f"  {'sum':20s} {total * 1000:8.1f} ms wall {total_cpu * 1000:8.1f} ms cpu"
+        f"   ({n_bin} distinct binarisations in the 256-level unknown sweep)"
+    )
 
 
 if __name__ == "__main__":

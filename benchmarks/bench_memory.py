@@ -28,6 +28,7 @@ at 6b8630d, quiet machine: both maps 4,397 x 3,468; recorder, which evaluates to
 figures beside today's.
 ROS_DOMAIN_IDs: SLAM_BENCH_DOMAIN_BASE (default 40) for the short run, the next for the long.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,19 +58,25 @@ def figures(run_dir: Path) -> dict[str, Any]:
     meta = yaml.safe_load((run_dir / layout.FINAL_MAP_YAML).read_text())
     with open(run_dir / meta["image"], "rb") as fh:  # P5 header: the size without the pixels
         width, height = (int(v) for v in fh.read(64).split()[1:3])
-    return {"peak_rss": res.get("harness_peak_rss_by_process") or {},
-            "scans": int(res["scans_processed"]),
-            "sequence_s": float(res["sequence_duration_s"] or 0.0),
-            "map_cells": width * height, "map_size": f"{width} x {height}"}
+    return {
+        "peak_rss": res.get("harness_peak_rss_by_process") or {},
+        "scans": int(res["scans_processed"]),
+        "sequence_s": float(res["sequence_duration_s"] or 0.0),
+        "map_cells": width * height,
+        "map_size": f"{width} x {height}",
+    }
 
 
-def compare(short: dict[str, Any], long: dict[str, Any],
-            before: dict[str, Any] | None) -> dict[str, Any]:
+def compare(
+    short: dict[str, Any], long: dict[str, Any], before: dict[str, Any] | None
+) -> dict[str, Any]:
     """Print the two lengths side by side (and another build's, if given); the figures."""
-    print(f"short: {short['scans']} scans, {short['sequence_s']:.0f} s of sequence, final map "
-          f"{short['map_size']}; long: {long['scans']} scans, {long['sequence_s']:.0f} s, "
-          f"final map {long['map_size']} ({long['map_cells'] / short['map_cells'] - 1:+.1%} "
-          f"cells)")
+    print(
+        f"short: {short['scans']} scans, {short['sequence_s']:.0f} s of sequence, final map "
+        f"{short['map_size']}; long: {long['scans']} scans, {long['sequence_s']:.0f} s, "
+        f"final map {long['map_size']} ({long['map_cells'] / short['map_cells'] - 1:+.1%} "
+        f"cells)"
+    )
     names = sorted(set(short["peak_rss"]) | set(long["peak_rss"]), key=lambda n: (n == PLAYER, n))
     # the player holds no map, unless the recorder runs in its process (lockstep: the only
     # harness process then), when it is what this measures
@@ -86,19 +93,23 @@ def compare(short: dict[str, Any], long: dict[str, Any],
         growth_by[name] = growth
         if name in judged:
             worst = max(worst, abs(growth))
-        line = (f"{name:9s} peak RSS short {a / 1e6:7.1f} MB, long {b / 1e6:7.1f} MB "
-                f"({growth * 100:+.1f} %); per M map cells {a / short['map_cells']:.1f} / "
-                f"{b / long['map_cells']:.1f} MB")
+        line = (
+            f"{name:9s} peak RSS short {a / 1e6:7.1f} MB, long {b / 1e6:7.1f} MB "
+            f"({growth * 100:+.1f} %); per M map cells {a / short['map_cells']:.1f} / "
+            f"{b / long['map_cells']:.1f} MB"
+        )
         old = (before or {}).get("long", {}).get("peak_rss", {}).get(name)
         old_short = (before or {}).get("short", {}).get("peak_rss", {}).get(name)
         if old and old_short:
             line += f"; before: short {old_short / 1e6:.1f} MB, long {old / 1e6:.1f} MB"
         print(line)
     verdict = "met" if worst <= TOLERANCE else "NOT met"
-    which = ("the player, the recorder in it" if judged == [PLAYER]
-             else "harness processes but the player")
-    line = (f"{which}: worst change {worst * 100:.1f} % (target <= "
-            f"{TOLERANCE * 100:g} %): {verdict}")
+    which = (
+        "the player, the recorder in it"
+        if judged == [PLAYER]
+        else "harness processes but the player"
+    )
+    line = f"{which}: worst change {worst * 100:.1f} % (target <= {TOLERANCE * 100:g} %): {verdict}"
     if before and before.get("worst") is not None:
         line += f"; before: {before['worst'] * 100:.1f} % ({before.get('label', '?')})"
     print(line)
@@ -108,18 +119,25 @@ def compare(short: dict[str, Any], long: dict[str, Any],
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path, help="keep the runs here (default: a temp dir)")
-    parser.add_argument("--long-output", type=Path,
-                        help="results folder of the whole-length run (bench_storage.py's may "
-                             "be reused: same run)")
+    parser.add_argument(
+        "--long-output",
+        type=Path,
+        help="results folder of the whole-length run (bench_storage.py's may be reused: same run)",
+    )
     parser.add_argument("--sequence-dir", type=Path, help="the generated large floor (cached)")
-    parser.add_argument("--short-s", type=float, default=1000.0,
-                        help="seconds of the sequence the short run plays")
+    parser.add_argument(
+        "--short-s", type=float, default=1000.0, help="seconds of the sequence the short run plays"
+    )
     parser.add_argument("--save", type=Path, help="write the figures here (JSON)")
-    parser.add_argument("--before", type=Path,
-                        help="figures another build saved (--save): printed beside today's")
+    parser.add_argument(
+        "--before", type=Path, help="figures another build saved (--save): printed beside today's"
+    )
     parser.add_argument("--label", default=None, help="what --save calls this build")
-    parser.add_argument("--exact-odometry", action="store_true",
-                        help="odometry without error, so the map does not grow with drift")
+    parser.add_argument(
+        "--exact-odometry",
+        action="store_true",
+        help="odometry without error, so the map does not grow with drift",
+    )
     args = parser.parse_args()
     before = json.loads(args.before.read_text()) if args.before else None
     with tempfile.TemporaryDirectory(prefix="bench_memory.") as tmp:
@@ -127,11 +145,13 @@ def main() -> int:
         seq_dir = args.sequence_dir or root / "large-floor"
         base = int(os.environ.get("SLAM_BENCH_DOMAIN_BASE", "40"))
         os.environ["SLAM_BENCH_DOMAIN_BASE"] = str(base)
-        short = large_floor_run.run(root / "short", seq_dir, duration=args.short_s,
-                                    exact_odometry=args.exact_odometry)
+        short = large_floor_run.run(
+            root / "short", seq_dir, duration=args.short_s, exact_odometry=args.exact_odometry
+        )
         os.environ["SLAM_BENCH_DOMAIN_BASE"] = str(base + 1)
-        long = large_floor_run.run(args.long_output or root / "long", seq_dir,
-                                   exact_odometry=args.exact_odometry)
+        long = large_floor_run.run(
+            args.long_output or root / "long", seq_dir, exact_odometry=args.exact_odometry
+        )
         uptime = subprocess.run(["uptime"], capture_output=True, text=True, check=False)
         print(f"uptime: {uptime.stdout.strip()}")
         result = compare(figures(short), figures(long), before)

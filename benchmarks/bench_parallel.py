@@ -7,6 +7,7 @@ per-run start-up overhead: from the run's start to the player's first scan (run.
 timings.playback_started_s), i.e. what every run pays before the SLAM sees data.
 ROS_DOMAIN_IDs: SLAM_BENCH_DOMAIN_BASE (default 70) and the next one.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,9 +29,13 @@ from slam_bench.results import layout  # noqa: E402
 
 
 def run_matrix(root: Path, jobs: int, args: argparse.Namespace) -> tuple[float, list[dict]]:
-    doc = {"iterations": args.runs, "jobs": jobs, "rate": 0,
-           "sequences": [{"name": "synth", "synthetic": {"length": args.length, "seed": 11}}],
-           "algorithms": [{"name": args.algorithm, "builtin": args.algorithm}]}
+    doc = {
+        "iterations": args.runs,
+        "jobs": jobs,
+        "rate": 0,
+        "sequences": [{"name": "synth", "synthetic": {"length": args.length, "seed": 11}}],
+        "algorithms": [{"name": args.algorithm, "builtin": args.algorithm}],
+    }
     cfg = parse_config(doc, base_dir=root, label="bench_parallel")
     out = root / f"jobs-{jobs}"
     # The synthetic sequence is generated before the clock starts (it is shared by both).
@@ -63,8 +68,10 @@ def main() -> int:
         from slam_bench.datasets.synthetic import SyntheticOptions, generate
 
         for jobs in (1, 2):  # warm the generator's cache for both output folders
-            generate(root / f"jobs-{jobs}" / layout.SEQUENCES_DIR / "synth",
-                     SyntheticOptions.from_dict({"length": args.length, "seed": 11}))
+            generate(
+                root / f"jobs-{jobs}" / layout.SEQUENCES_DIR / "synth",
+                SyntheticOptions.from_dict({"length": args.length, "seed": 11}),
+            )
         wall1, runs1 = run_matrix(root, 1, args)
         wall2, runs2 = run_matrix(root, 2, args)
     speedup = wall1 / wall2
@@ -72,15 +79,19 @@ def main() -> int:
     startup = [s for s in startup if isinstance(s, (int, float))]
     per_run1 = [r["wall_time_s"] for r in runs1]
     per_run2 = [r["wall_time_s"] for r in runs2]
-    print(f"{args.runs} runs of {args.algorithm} on a {args.length:g} m synthetic sequence,"
-          f" {os.cpu_count()} CPUs")
+    print(
+        f"{args.runs} runs of {args.algorithm} on a {args.length:g} m synthetic sequence,"
+        f" {os.cpu_count()} CPUs"
+    )
     print(f"  --jobs 1: {wall1:6.1f} s wall (per run {statistics.mean(per_run1):.1f} s)")
     print(f"  --jobs 2: {wall2:6.1f} s wall (per run {statistics.mean(per_run2):.1f} s)")
     print(f"  speed-up {speedup:.2f}x, parallel efficiency {speedup / 2:.0%}")
     if startup:
-        print(f"  start-up overhead (run start -> first scan): median"
-              f" {statistics.median(startup):.2f} s, max {max(startup):.2f} s"
-              f" over {len(startup)} runs")
+        print(
+            f"  start-up overhead (run start -> first scan): median"
+            f" {statistics.median(startup):.2f} s, max {max(startup):.2f} s"
+            f" over {len(startup)} runs"
+        )
     return 0
 
 

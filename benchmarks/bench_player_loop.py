@@ -12,6 +12,7 @@ player does) and one at a time, in interleaved rounds, and their ratio.
 benchmarks/bench_dds_floor.py measures the DDS part; bench_harness.py the whole.
 ROS_DOMAIN_ID: SLAM_BENCH_DOMAIN_BASE (default 21); nothing is sent.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,8 +41,17 @@ def _replay(sequence: str, mode: str) -> float:
 
     with tempfile.TemporaryDirectory(prefix="bench_player_loop.") as tmp:
         args = P.build_parser().parse_args(
-            ["--sequence", sequence, "--poses-out", str(Path(tmp) / "poses.tum"),
-             "--settle", "0", "--soft-wait", "0"])
+            [
+                "--sequence",
+                sequence,
+                "--poses-out",
+                str(Path(tmp) / "poses.tum"),
+                "--settle",
+                "0",
+                "--soft-wait",
+                "0",
+            ]
+        )
         seq = P._open(args)
         stop = lifecycle.init_ros([])
         node = P.PlayerNode(args)
@@ -79,26 +89,38 @@ def main() -> int:
     if args.one is not None:
         print(f"{_replay(args.sequence, args.one):.5f}")
         return 0
-    env = dict(os.environ, ROS_DOMAIN_ID=os.environ.get("SLAM_BENCH_DOMAIN_BASE", "21"),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=os.environ.get("SLAM_BENCH_DOMAIN_BASE", "21"),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    )
     with tempfile.TemporaryDirectory(prefix="bench_player_loop.") as tmp:
         sequence = args.sequence
         if sequence is None:
             from slam_bench.datasets.synthetic import SyntheticOptions, generate
 
-            gen = generate(Path(tmp) / "sequence",
-                           SyntheticOptions.from_dict({"length": args.length, "seed": 1}))
+            gen = generate(
+                Path(tmp) / "sequence",
+                SyntheticOptions.from_dict({"length": args.length, "seed": 1}),
+            )
             sequence = str(gen.bag)
         figures: dict[str, list[float]] = {m: [] for m in MODES}
         for _k, mode in rotated_rounds(list(MODES), args.rounds):
-            out = subprocess.run([sys.executable, __file__, "--sequence", sequence, "--one", mode],
-                                 env=env, check=True, text=True, capture_output=True).stdout
+            out = subprocess.run(
+                [sys.executable, __file__, "--sequence", sequence, "--one", mode],
+                env=env,
+                check=True,
+                text=True,
+                capture_output=True,
+            ).stdout
             figures[mode].append(float(out.split()[-1]))
     print(f"player's Python per scan, DDS left out ({args.rounds} rounds, median):")
     med = {m: statistics.median(v) for m, v in figures.items()}
     for mode in MODES:
-        print(f"  {mode:14s} {med[mode]:.4f} ms/scan   rounds: "
-              + ", ".join(f"{v:.4f}" for v in figures[mode]))
+        print(
+            f"  {mode:14s} {med[mode]:.4f} ms/scan   rounds: "
+            + ", ".join(f"{v:.4f}" for v in figures[mode])
+        )
     print(f"  read ahead / one at a time: {med[MODES[0]] / med[MODES[1]]:.2f}")
     return 0
 

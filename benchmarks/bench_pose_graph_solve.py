@@ -7,6 +7,7 @@ a chain, 29 submaps, 6,000 submap-node constraints at random), and that both giv
 
 Prints one JSON line: cpu_s of each, their ratio, the largest difference of the solutions.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,11 +37,16 @@ def normal_equations(nodes: int, submaps: int, loops: int, seed: int = 0):
     node = rng.integers(0, nodes, loops)
     i, j = np.r_[chain, sub], np.r_[chain + 1, node]
     k = len(i)
-    res = optimizer.Residuals(i=i, j=j, z=rng.normal(0.0, 0.01, (k, 3)),
-                              w_t=np.full(k, 1e4), w_r=np.full(k, 1e5),
-                              robust=np.arange(k) >= nodes - 1)
+    res = optimizer.Residuals(
+        i=i,
+        j=j,
+        z=rng.normal(0.0, 0.01, (k, 3)),
+        w_t=np.full(k, 1e4),
+        w_r=np.full(k, 1e5),
+        robust=np.arange(k) >= nodes - 1,
+    )
     free = np.ones(3 * len(x), dtype=bool)
-    free[3 * nodes:3 * nodes + 3] = False
+    free[3 * nodes : 3 * nodes + 3] = False
     jac = optimizer._jacobian(x, res, np.ones(k), len(x))[:, free]
     jtj = (jac.T @ jac).tocsc()
     a = (jtj + sp.diags(1e-4 * np.maximum(jtj.diagonal(), 1e-9), format="csc")).tocsc()
@@ -61,10 +67,17 @@ def main() -> None:
     c2 = time.process_time()
     if fast is None:
         raise SystemExit("solve_arrowhead declined the system")
-    print(json.dumps({"unknowns": a.shape[0], "superlu_cpu_s": round(c1 - c0, 4),
-                      "arrowhead_cpu_s": round(c2 - c1, 4),
-                      "ratio": round((c1 - c0) / max(c2 - c1, 1e-9), 1),
-                      "max_abs_difference": float(np.abs(fast - slow).max())}))
+    print(
+        json.dumps(
+            {
+                "unknowns": a.shape[0],
+                "superlu_cpu_s": round(c1 - c0, 4),
+                "arrowhead_cpu_s": round(c2 - c1, 4),
+                "ratio": round((c1 - c0) / max(c2 - c1, 1e-9), 1),
+                "max_abs_difference": float(np.abs(fast - slow).max()),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

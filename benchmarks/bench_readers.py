@@ -8,6 +8,7 @@ scans(), odometry() (from tf, preset mit_stata) and events() over it; then intel
 (CARMEN) and ccny-demo (the record-walk fallback) from ../shared/datasets when present.
 Peak RSS after the big-bag passes shows that streaming holds no whole sequence in memory.
 """
+
 from __future__ import annotations
 
 import argparse

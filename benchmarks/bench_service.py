@@ -10,6 +10,7 @@ p50 / p95 / max latency, events received, the server's CPU seconds, and the mach
 
     .venv/bin/python benchmarks/bench_service.py [--clients 20 --duration 60 --domain-base 86]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,8 +48,9 @@ class Tally:
         self.errors.append(what)
 
 
-async def poller(client: httpx.AsyncClient, job_ids: list[int], stop: float, tally: Tally,
-                 k: int) -> None:
+async def poller(
+    client: httpx.AsyncClient, job_ids: list[int], stop: float, tally: Tally, k: int
+) -> None:
     urls = ["/api/jobs", f"/api/jobs/{job_ids[k % len(job_ids)]}", "/api/sequences"]
     for i in range(MAX_REQUESTS_PER_CLIENT):
         if time.monotonic() >= stop:
@@ -66,8 +68,9 @@ async def poller(client: httpx.AsyncClient, job_ids: list[int], stop: float, tal
         await asyncio.sleep(0.05)
 
 
-async def streamer(client: httpx.AsyncClient, job_ids: list[int], stop: float, tally: Tally,
-                   k: int) -> None:
+async def streamer(
+    client: httpx.AsyncClient, job_ids: list[int], stop: float, tally: Tally, k: int
+) -> None:
     for i in range(MAX_REQUESTS_PER_CLIENT):
         if time.monotonic() >= stop:
             return
@@ -98,8 +101,10 @@ async def load(url: str, job_ids: list[int], clients: int, duration: float) -> T
     stop = time.monotonic() + duration
     limits = httpx.Limits(max_connections=clients + 5)
     async with httpx.AsyncClient(base_url=url, limits=limits, timeout=30.0) as client:
-        tasks = [(poller if k % 2 == 0 else streamer)(client, job_ids, stop, tally, k)
-                 for k in range(clients)]
+        tasks = [
+            (poller if k % 2 == 0 else streamer)(client, job_ids, stop, tally, k)
+            for k in range(clients)
+        ]
         await asyncio.gather(*tasks)
     return tally
 
@@ -120,9 +125,13 @@ def main() -> int:
     auth = {"Authorization": f"Bearer {token}"}
     server = ServiceProcess(data).start()
     try:
-        job = {"iterations": 1, "jobs": 1, "rate": 0,
-               "sequences": [{"name": "office", "path": "library/office"}],
-               "algorithms": ["odom_slam"]}
+        job = {
+            "iterations": 1,
+            "jobs": 1,
+            "rate": 0,
+            "sequences": [{"name": "office", "path": "library/office"}],
+            "algorithms": ["odom_slam"],
+        }
         job_ids = [server.post_json("/api/jobs", job, auth)["id"] for _ in range(args.jobs)]
         states_before = [server.get(f"/api/jobs/{j}")["job"]["state"] for j in job_ids]
         proc = psutil.Process(server.proc.pid)  # type: ignore[union-attr]
@@ -142,15 +151,20 @@ def main() -> int:
             shutil.rmtree(base, ignore_errors=True)
     lat = sorted(tally.latencies)
     p95 = lat[max(0, int(round(0.95 * len(lat))) - 1)] if lat else float("nan")
-    print(f"clients {args.clients} ({(args.clients + 1) // 2} polling, {args.clients // 2}"
-          f" streaming), {wall:.1f} s of load, jobs {states_before} -> {states_after}")
-    print(f"requests served {len(lat)}  errors {len(tally.errors)}  events received"
-          f" {tally.events}")
+    print(
+        f"clients {args.clients} ({(args.clients + 1) // 2} polling, {args.clients // 2}"
+        f" streaming), {wall:.1f} s of load, jobs {states_before} -> {states_after}"
+    )
+    print(f"requests served {len(lat)}  errors {len(tally.errors)}  events received {tally.events}")
     if lat:
-        print(f"latency p50 {statistics.median(lat) * 1000:.1f} ms  p95 {p95 * 1000:.1f} ms"
-              f"  max {lat[-1] * 1000:.1f} ms  (streams: time to first snapshot)")
-    print(f"server CPU {cpu:.1f} s over {wall:.1f} s; load average before"
-          f" {load0[0]:.1f}, after {os.getloadavg()[0]:.1f} (2 cores)")
+        print(
+            f"latency p50 {statistics.median(lat) * 1000:.1f} ms  p95 {p95 * 1000:.1f} ms"
+            f"  max {lat[-1] * 1000:.1f} ms  (streams: time to first snapshot)"
+        )
+    print(
+        f"server CPU {cpu:.1f} s over {wall:.1f} s; load average before"
+        f" {load0[0]:.1f}, after {os.getloadavg()[0]:.1f} (2 cores)"
+    )
     for e in tally.errors[:10]:
         print(f"  error: {e}")
     return 0 if not tally.errors else 1

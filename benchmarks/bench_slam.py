@@ -38,6 +38,7 @@ final optimisation's time and the wall-clock real-time factor of the whole run (
 work included). Its ATE / relation errors are of the poses as published, scan by scan; the
 final_* figures are of every scan re-expressed after the final optimisation (offline).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -61,27 +62,39 @@ from slam_bench.slam.odom_pairing import pair_in_log_order  # noqa: E402
 def make_core(name: str, laser_pose: Pose2D, overrides: dict):
     if name == "tiny":
         from slam_bench.slam.tiny_slam import TinySlam
+
         return TinySlam(laser_pose=laser_pose, **overrides)
     if name == "hector":
         from slam_bench.slam.hector_slam import HectorSlam
+
         return HectorSlam(laser_pose=laser_pose, **overrides)
     if name == "gmapping":
         from slam_bench.slam.gmapping_slam import GmappingSlam
+
         return GmappingSlam(laser_pose=laser_pose, **overrides)
     if name == "viny":
         from slam_bench.slam.viny_slam import VinySlam
+
         return VinySlam(laser_pose=laser_pose, **overrides)
     if name == "cartographer":
         from slam_bench.slam.cartographer import CartographerSlam
+
         return CartographerSlam(laser_pose=laser_pose, **overrides)
     if name == "odom":
         from slam_bench.slam.odom_slam import OdomSlam
+
         return OdomSlam(laser_pose=laser_pose, **overrides)
     raise SystemExit(f"unknown algorithm {name!r}")
 
 
-def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
-        keep_every: int = 1, pace: float = 0.0) -> dict:
+def run(
+    seq: Sequence,
+    name: str,
+    limit: int | None,
+    overrides: dict,
+    keep_every: int = 1,
+    pace: float = 0.0,
+) -> dict:
     """Feed one core the sequence as the node gets it (core/wire.py: the float32 fields of a
     LaserScan message, yaw through a quaternion) with the node's odometry pairing
     (slam/odom_pairing.py), streaming: one scan in memory at a time."""
@@ -135,10 +148,13 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
     if update_times:
         u = np.array(update_times) * 1e3
         uc = np.array(update_cpu) * 1e3
-        extra = {"updates": len(u), "update_median_ms": float(np.median(u)),
-                 "update_p95_ms": float(np.percentile(u, 95)),
-                 "update_cpu_median_ms": float(np.median(uc)),
-                 "update_cpu_p95_ms": float(np.percentile(uc, 95))}
+        extra = {
+            "updates": len(u),
+            "update_median_ms": float(np.median(u)),
+            "update_p95_ms": float(np.percentile(u, 95)),
+            "update_cpu_median_ms": float(np.median(uc)),
+            "update_cpu_p95_ms": float(np.percentile(uc, 95)),
+        }
     if graph is not None:
         extra.update(graph_figures(core, graph, np.array(during_opt[1:]), t, duration, w0))
         # every scan after the final optimisation, as the node publishes it at the end
@@ -164,8 +180,9 @@ def run(seq: Sequence, name: str, limit: int | None, overrides: dict,
     }
 
 
-def graph_figures(core, graph, during_opt: np.ndarray, t_ms: np.ndarray, duration: float,
-                  w0: float) -> dict:
+def graph_figures(
+    core, graph, during_opt: np.ndarray, t_ms: np.ndarray, duration: float, w0: float
+) -> dict:
     """A graph SLAM's extra figures: per-scan p95 while an optimisation ran, loop-closure
     search times, each optimisation's time against the graph size, and the wall time of the
     whole run including the queued work and the final optimisation (core.finish())."""
@@ -180,16 +197,19 @@ def graph_figures(core, graph, during_opt: np.ndarray, t_ms: np.ndarray, duratio
     opts = graph.stats.optimizations
     out = {
         "scans_during_optimization": int(during_opt.sum()),
-        "p95_ms_during_optimization": (float(np.percentile(t_ms[during_opt], 95))
-                                       if during_opt.any() else None),
+        "p95_ms_during_optimization": (
+            float(np.percentile(t_ms[during_opt], 95)) if during_opt.any() else None
+        ),
         "nodes": len(graph.nodes),
         "submaps": len(graph.submaps),
         "loop_closure_searches": len(search),
         "loop_closures_accepted": graph.builder.stats.accepted,
         "search_median_ms": float(np.median(search)) if len(search) else None,
         "search_p95_ms": float(np.percentile(search, 95)) if len(search) else None,
-        "optimizations": [[o.nodes, o.submaps, o.constraints, o.iterations,
-                           round(o.seconds * 1e3, 1)] for o in opts[:-1]],
+        "optimizations": [
+            [o.nodes, o.submaps, o.constraints, o.iterations, round(o.seconds * 1e3, 1)]
+            for o in opts[:-1]
+        ],
         "final_optimization_s": final_s,
         "deferred_node_searches": graph.stats.deferred_node_searches,
         "backlog_after_last_scan_s": backlog_s,
@@ -216,9 +236,11 @@ def accuracy(result: dict, seq: Sequence, relations) -> dict:
     traj: Trajectory = result["trajectory"]
     if seq.reference is not None:
         from slam_bench.metrics.trajectory.ate import ate
+
         out["ate_rmse_m"] = ate(traj, seq.reference, alignment="se2").rmse
     if relations:
         from slam_bench.metrics.trajectory.relations import relation_errors
+
         relations = on_scan_stamps(relations, traj.stamps)
         r = relation_errors(traj.sorted_by_time(), relations)
         out["relations_used"] = r.n_used
@@ -234,8 +256,11 @@ def write_trajectories(res: dict, folder: Path, name: str) -> None:
     write_tum(folder / f"{name}.tum", res["trajectory"])
     if "final_trajectory" in res:
         write_tum(folder / f"{name}_final.tum", res["final_trajectory"])
-        (folder / f"{name}_local_to_global.txt").write_text("".join(
-            f"{t:.6f} {x:.6f} {y:.6f} {yaw:.6f}\n" for t, x, y, yaw in res["local_to_global"]))
+        (folder / f"{name}_local_to_global.txt").write_text(
+            "".join(
+                f"{t:.6f} {x:.6f} {y:.6f} {yaw:.6f}\n" for t, x, y, yaw in res["local_to_global"]
+            )
+        )
 
 
 def final_map(core, stem: Path) -> dict:
@@ -253,8 +278,12 @@ def final_map(core, stem: Path) -> dict:
     tri = stem.with_name(stem.name + "_trinary.yaml")
     write_map(grid, tri, mode="trinary", image_format="png")
     t = compute_map_metrics(load_map(tri))
-    return {"map": str(stem.with_suffix(".png")), "map_size_px": [grid.width, grid.height],
-            **{k: m[k] for k in keys}, **{f"trinary_{k}": t[k] for k in keys}}
+    return {
+        "map": str(stem.with_suffix(".png")),
+        "map_size_px": [grid.width, grid.height],
+        **{k: m[k] for k in keys},
+        **{f"trinary_{k}": t[k] for k in keys},
+    }
 
 
 def open_sequence(arg: str, synth_dir: str, synth_options: dict | None = None) -> Sequence:
@@ -262,9 +291,11 @@ def open_sequence(arg: str, synth_dir: str, synth_options: dict | None = None) -
     generated once into synth_dir, cached by the generator), `synthetic-large-motion` = its
     LARGE_MOTION variant (plus any options given), else any path the readers accept."""
     from slam_bench.datasets.open import open_sequence as opener
+
     if arg in ("synthetic", "synthetic-large-motion"):
         from slam_bench.datasets.synthetic import SyntheticOptions, generate
         from slam_bench.datasets.synthetic.options import LARGE_MOTION
+
         given = dict(LARGE_MOTION) if arg == "synthetic-large-motion" else {}
         given.update(synth_options or {})
         out = generate(synth_dir, SyntheticOptions.from_dict(given))
@@ -289,15 +320,23 @@ def main() -> None:
     ap.add_argument("--sequence", default="synthetic")
     ap.add_argument("--algorithms", default="odom,tiny,hector,gmapping,viny,cartographer")
     ap.add_argument("--relations", default=None)
-    ap.add_argument("--synth-dir", default=None,
-                    help="folder of the generated synthetic sequence (default: one per set of "
-                         "options in the temporary folder)")
-    ap.add_argument("--synthetic-options", default=None,
-                    help="generator options of the synthetic sequence as JSON (see "
-                         "`slam-bench synth --help`)")
-    ap.add_argument("--synth", action="append", default=[],
-                    help="synthetic option KEY=VALUE, e.g. length=400 (added to "
-                         "--synthetic-options)")
+    ap.add_argument(
+        "--synth-dir",
+        default=None,
+        help="folder of the generated synthetic sequence (default: one per set of "
+        "options in the temporary folder)",
+    )
+    ap.add_argument(
+        "--synthetic-options",
+        default=None,
+        help="generator options of the synthetic sequence as JSON (see `slam-bench synth --help`)",
+    )
+    ap.add_argument(
+        "--synth",
+        action="append",
+        default=[],
+        help="synthetic option KEY=VALUE, e.g. length=400 (added to --synthetic-options)",
+    )
     ap.add_argument("--limit", type=int, default=None, help="first N scans only")
     ap.add_argument(
         "--set",
@@ -306,22 +345,40 @@ def main() -> None:
         help="core parameter override ALGO.KEY=VALUE (JSON value)",
     )
     ap.add_argument("--json", default=None, help="write the table as JSON here")
-    ap.add_argument("--trajectories", default=None, metavar="DIR",
-                    help="write each core's trajectories (TUM) here")
-    ap.add_argument("--maps", default=None, metavar="DIR",
-                    help="write each core's final map here and add its map metrics")
-    ap.add_argument("--keep-every", type=int, default=1,
-                    help="replay every K-th scan only, with its odometry (large motion)")
+    ap.add_argument(
+        "--trajectories",
+        default=None,
+        metavar="DIR",
+        help="write each core's trajectories (TUM) here",
+    )
+    ap.add_argument(
+        "--maps",
+        default=None,
+        metavar="DIR",
+        help="write each core's final map here and add its map metrics",
+    )
+    ap.add_argument(
+        "--keep-every",
+        type=int,
+        default=1,
+        help="replay every K-th scan only, with its odometry (large motion)",
+    )
     ap.add_argument("--seed", type=int, default=None, help="seed of the stochastic cores")
-    ap.add_argument("--pace", type=float, default=0.0,
-                    help="feed scans at most this many times faster than real time (0 = as "
-                         "fast as the core goes): a graph SLAM's background work then keeps "
-                         "up as it would behind a player at that rate")
+    ap.add_argument(
+        "--pace",
+        type=float,
+        default=0.0,
+        help="feed scans at most this many times faster than real time (0 = as "
+        "fast as the core goes): a graph SLAM's background work then keeps "
+        "up as it would behind a player at that rate",
+    )
     args = ap.parse_args()
     synth_options = json.loads(args.synthetic_options) if args.synthetic_options else None
     if args.synth:
-        synth_options = {**(synth_options or {}),
-                         **{k: json.loads(v) for k, v in (o.split("=", 1) for o in args.synth)}}
+        synth_options = {
+            **(synth_options or {}),
+            **{k: json.loads(v) for k, v in (o.split("=", 1) for o in args.synth)},
+        }
     synth_dir = args.synth_dir or default_synth_dir(args.sequence, synth_options)
     seq = open_sequence(args.sequence, synth_dir, synth_options)
     relations = None
@@ -331,16 +388,20 @@ def main() -> None:
         relations = read_relations(args.relations)
     rows = []
     for name in args.algorithms.split(","):
-        overrides = {} if args.seed is None or name not in ("tiny", "gmapping") else {
-            "seed": args.seed}
+        overrides = (
+            {} if args.seed is None or name not in ("tiny", "gmapping") else {"seed": args.seed}
+        )
         for s in args.set:
             key, value = s.split("=", 1)
             algo, k = key.split(".", 1)
             if algo == name:
                 overrides[k] = json.loads(value)
         res = run(seq, name, args.limit, overrides, max(1, args.keep_every), args.pace)
-        row = {k: v for k, v in res.items()
-               if k not in ("trajectory", "core", "final_trajectory", "local_to_global")}
+        row = {
+            k: v
+            for k, v in res.items()
+            if k not in ("trajectory", "core", "final_trajectory", "local_to_global")
+        }
         row.update(accuracy(res, seq, relations))
         if "final_trajectory" in res:
             final = accuracy({"trajectory": res["final_trajectory"]}, seq, relations)

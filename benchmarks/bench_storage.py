@@ -12,6 +12,7 @@ for every update the recorder received (logs/recorder.maps.tsv lists each, thinn
 the PGM of its size (header + one byte per cell) and its YAML. Target: the run's files at most
 5 % of that. ROS_DOMAIN_ID: SLAM_BENCH_DOMAIN_BASE (default 39).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,17 +53,26 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path, help="keep the run here (default: a temp dir)")
     parser.add_argument("--sequence-dir", type=Path, help="the generated large floor (cached)")
-    parser.add_argument("--budget-mb", type=float, default=None,
-                        help="storage.map_budget_mb (default: the config default, 200)")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="play only the first S seconds of the sequence (default: all)")
+    parser.add_argument(
+        "--budget-mb",
+        type=float,
+        default=None,
+        help="storage.map_budget_mb (default: the config default, 200)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="play only the first S seconds of the sequence (default: all)",
+    )
     args = parser.parse_args()
     os.environ.setdefault("SLAM_BENCH_DOMAIN_BASE", "39")
     with tempfile.TemporaryDirectory(prefix="bench_storage.") as tmp:
         out = args.output or Path(tmp) / "results"
         seq_dir = args.sequence_dir or Path(tmp) / "large-floor"
-        run_dir = large_floor_run.run(out, seq_dir, duration=args.duration,
-                                      budget_mb=args.budget_mb)
+        run_dir = large_floor_run.run(
+            out, seq_dir, duration=args.duration, budget_mb=args.budget_mb
+        )
         report(run_dir)
     return 0
 
@@ -76,18 +86,24 @@ def report(run_dir: Path) -> None:
     before = run_total - maps_now + maps_pgm
     final = run_dir / layout.FINAL_MAP_PGM
     print(f"run folder: {run_dir}")
-    print(f"map updates received {storage['received']} ({updates} in the maps log), kept "
-          f"{storage['kept']} on a stride of {storage['stride']}, budget "
-          f"{storage['budget_bytes'] / 1e6:g} MB")
-    print(f"final map {final.stat().st_size / 1e6:.1f} MB (PGM), recorder map writing "
-          f"{rj['recorder']['map_write_s']:.1f} s")
+    print(
+        f"map updates received {storage['received']} ({updates} in the maps log), kept "
+        f"{storage['kept']} on a stride of {storage['stride']}, budget "
+        f"{storage['budget_bytes'] / 1e6:g} MB"
+    )
+    print(
+        f"final map {final.stat().st_size / 1e6:.1f} MB (PGM), recorder map writing "
+        f"{rj['recorder']['map_write_s']:.1f} s"
+    )
     print(f"maps/ now:            {maps_now / 1e6:10.1f} MB (PNG, thinned to the budget)")
     print(f"maps/ PGM per update: {maps_pgm / 1e6:10.1f} MB")
     print(f"run, all files, now:            {run_total / 1e6:10.1f} MB")
     print(f"run, all files, PGM per update: {before / 1e6:10.1f} MB")
     ratio = run_total / before
-    print(f"ratio {ratio * 100:.2f} % (target <= {TARGET * 100:g} %): "
-          f"{'met' if ratio <= TARGET else 'NOT met'}")
+    print(
+        f"ratio {ratio * 100:.2f} % (target <= {TARGET * 100:g} %): "
+        f"{'met' if ratio <= TARGET else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ per reader, the cases run, the failures, the time and the slowest case, then the
 frequent failure kinds with one reproducing input each (saved under --keep when given).
 Exit code 1 if any reader failed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,8 +37,13 @@ def fuzz(case: Case, cases: int, rng_seed: int) -> tuple[int, Counter, dict[str,
     slowest = [0.0]
 
     @seed(rng_seed)
-    @settings(max_examples=cases, deadline=None, database=None, phases=[Phase.generate],
-              suppress_health_check=list(HealthCheck))
+    @settings(
+        max_examples=cases,
+        deadline=None,
+        database=None,
+        phases=[Phase.generate],
+        suppress_health_check=list(HealthCheck),
+    )
     @given(case.strategy())
     def one(data: bytes) -> None:
         ran[0] += 1
@@ -79,8 +85,11 @@ def main() -> int:
             failures = sum(kinds.values())
             total_fail += failures
             rows.append((name, ran, failures, took, slowest))
-            print(f"{name:14s} {ran:6d} cases  {failures:5d} failures  {took:7.1f} s"
-                  f"  slowest case {slowest * 1000:.0f} ms", flush=True)
+            print(
+                f"{name:14s} {ran:6d} cases  {failures:5d} failures  {took:7.1f} s"
+                f"  slowest case {slowest * 1000:.0f} ms",
+                flush=True,
+            )
             for i, (kind, count) in enumerate(kinds.most_common(args.show)):
                 print(f"    {count:5d} x {kind}")
                 if args.keep is not None:

@@ -12,6 +12,7 @@ at import time on both sides instead of only in an end-to-end run. What lives he
   metrics.json section of a SLAM's final trajectory);
 - the pose/map/frame command-line options that the player, recorder and evaluator share.
 """
+
 from __future__ import annotations
 
 import argparse

@@ -1,5 +1,6 @@
 """A CARMEN log whose stamps go back in log order (like intel-raw-part), for the tests of
 log-order replay: ODOM + FLASER pairs simulated in the room of room_scans.py."""
+
 from __future__ import annotations
 
 import math

@@ -5,6 +5,7 @@ writes replies and events on fd 4. Enough of the protocol for the report and ser
 a page, collect console errors and failed loads, evaluate JavaScript (and wait for it to hold),
 choose a file in a file input, take screenshots.
 """
+
 from __future__ import annotations
 
 import base64
@@ -20,9 +21,17 @@ from pathlib import Path
 from typing import Any
 
 CHROMIUM_FLAGS = (
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--disable-dev-shm-usage", "--hide-scrollbars", "--remote-debugging-pipe",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-dev-shm-usage",
+    "--hide-scrollbars",
+    "--remote-debugging-pipe",
 )
 
 
@@ -57,10 +66,18 @@ class HeadlessChromium:
             os.dup2(w, 4)
 
         self._proc = subprocess.Popen(
-            [exe, *CHROMIUM_FLAGS, f"--user-data-dir={self._profile}",
-             f"--window-size={width},{height}", "about:blank"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-            preexec_fn=wire_fds, close_fds=False,
+            [
+                exe,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={self._profile}",
+                f"--window-size={width},{height}",
+                "about:blank",
+            ],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            preexec_fn=wire_fds,
+            close_fds=False,
         )
         os.close(to_child_r)
         os.close(from_child_w)
@@ -96,8 +113,11 @@ class HeadlessChromium:
             if ready:
                 chunk = os.read(self._from_child, 1 << 16)
                 if not chunk:
-                    err = self._proc.stderr.read().decode(errors="replace") \
-                        if self._proc.stderr else ""
+                    err = (
+                        self._proc.stderr.read().decode(errors="replace")
+                        if self._proc.stderr
+                        else ""
+                    )
                     raise BrowserError(f"chromium closed the pipe: {err[-800:]}")
                 self._buf += chunk
         raw, self._buf = self._buf.split(b"\0", 1)
@@ -115,8 +135,9 @@ class HeadlessChromium:
             self.console.append({"level": "error", "text": text})
         elif method == "Log.entryAdded":
             e = params.get("entry", {})
-            self.console.append({"level": e.get("level"),
-                                 "text": f"{e.get('text')} {e.get('url', '')}"})
+            self.console.append(
+                {"level": e.get("level"), "text": f"{e.get('text')} {e.get('url', '')}"}
+            )
         self._events.append(msg)
 
     def _wait_event(self, method: str) -> dict:
@@ -135,14 +156,18 @@ class HeadlessChromium:
     def open(self, url: str) -> None:
         """Load `url` in a fresh tab and wait for its load event (all images fetched)."""
         target = self._send("Target.createTarget", {"url": "about:blank"}, session=False)
-        attached = self._send("Target.attachToTarget",
-                              {"targetId": target["targetId"], "flatten": True}, session=False)
+        attached = self._send(
+            "Target.attachToTarget",
+            {"targetId": target["targetId"], "flatten": True},
+            session=False,
+        )
         self._session = attached["sessionId"]
         for domain in ("Page", "Runtime", "Log"):
             self._send(f"{domain}.enable")
-        self._send("Emulation.setDeviceMetricsOverride",
-                   {"width": self.width, "height": self.height, "deviceScaleFactor": 1,
-                    "mobile": False})
+        self._send(
+            "Emulation.setDeviceMetricsOverride",
+            {"width": self.width, "height": self.height, "deviceScaleFactor": 1, "mobile": False},
+        )
         self._events.clear()
         nav = self._send("Page.navigate", {"url": url})
         if nav.get("errorText"):
@@ -150,8 +175,10 @@ class HeadlessChromium:
         self._wait_event("Page.loadEventFired")
 
     def evaluate(self, expression: str) -> Any:
-        res = self._send("Runtime.evaluate", {"expression": expression, "returnByValue": True,
-                                              "awaitPromise": True})
+        res = self._send(
+            "Runtime.evaluate",
+            {"expression": expression, "returnByValue": True, "awaitPromise": True},
+        )
         if "exceptionDetails" in res:
             raise BrowserError(f"JavaScript error: {res['exceptionDetails'].get('text')}")
         return res.get("result", {}).get("value")
@@ -188,8 +215,13 @@ class HeadlessChromium:
         params: dict[str, Any] = {"format": "png"}
         if full_page:
             size = self._send("Page.getLayoutMetrics")["cssContentSize"]
-            params["clip"] = {"x": 0, "y": 0, "width": self.width,
-                              "height": float(size["height"]), "scale": 1}
+            params["clip"] = {
+                "x": 0,
+                "y": 0,
+                "width": self.width,
+                "height": float(size["height"]),
+                "scale": 1,
+            }
             params["captureBeyondViewport"] = True
         data = self._send("Page.captureScreenshot", params)["data"]
         path = Path(path)

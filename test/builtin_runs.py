@@ -1,5 +1,6 @@
 """What the end-to-end tests of the built-in SLAM nodes share: a short synthetic benchmark
 prepared once, and the ATE of raw odometry that a SLAM run is compared with."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,18 +15,34 @@ from slam_bench.orchestration.config import BenchmarkConfig, parse_config
 from slam_bench.orchestration.prepare import PreparedSequence, prepare_sequence
 
 SYNTH = {"seed": 2, "length": 25}  # ~35 s at 40 Hz with one room, enough for drift to show
-LIMITS = {"startup_timeout_s": 60, "stall_timeout_sim_s": 20, "wall_timeout_s": 240,
-          "final_map_grace_s": 10}  # generous: 2 shared cores under load
+LIMITS = {
+    "startup_timeout_s": 60,
+    "stall_timeout_sim_s": 20,
+    "wall_timeout_s": 240,
+    "final_map_grace_s": 10,
+}  # generous: 2 shared cores under load
 
 
-def prepare_benchmark(out: Path, algorithms: list[str], *, synthetic: dict[str, Any] = SYNTH,
-                      iterations: int = 1, limits: dict[str, float] = LIMITS,
-                      name: str = "synth"
-                      ) -> tuple[BenchmarkConfig, dict[str, PreparedSequence], Path]:
+def prepare_benchmark(
+    out: Path,
+    algorithms: list[str],
+    *,
+    synthetic: dict[str, Any] = SYNTH,
+    iterations: int = 1,
+    limits: dict[str, float] = LIMITS,
+    name: str = "synth",
+) -> tuple[BenchmarkConfig, dict[str, PreparedSequence], Path]:
     """(config, prepared sequences, output folder) of one synthetic sequence, jobs 1."""
-    cfg = parse_config({"iterations": iterations, "jobs": 1, "limits": limits,
-                        "sequences": [{"name": name, "synthetic": dict(synthetic)}],
-                        "algorithms": algorithms}, out)
+    cfg = parse_config(
+        {
+            "iterations": iterations,
+            "jobs": 1,
+            "limits": limits,
+            "sequences": [{"name": name, "synthetic": dict(synthetic)}],
+            "algorithms": algorithms,
+        },
+        out,
+    )
     prep = {s.name: prepare_sequence(s, out) for s in cfg.sequences}
     assert prep[name].error is None, prep[name].error
     return cfg, prep, out

@@ -1,6 +1,7 @@
 """Small results folders with chosen numbers, for the unit tests of slam_bench.compare: just
 results.json and the run folders (run.json, metrics.json, resources.json), written to the
 layout; maps and real runs are in report_fixture.py and test_compare_e2e.py."""
+
 from __future__ import annotations
 
 import json
@@ -25,19 +26,43 @@ def write_folder(root: Path, cells: dict[tuple[str, str], list[dict[str, Any] | 
             (d / layout.METRICS_JSON).write_text(json.dumps(metrics))
             (d / layout.RESOURCES_JSON).write_text(json.dumps(resources))
             (d / layout.RUN_JSON).write_text(json.dumps({"status": status}))
-            runs.append({"sequence": seq, "algorithm": alg, "iteration": it, "status": status,
-                         "reason": None if ok else "the SLAM exited with code 1 during the run",
-                         "dir": str(d.relative_to(root)), "metrics": metrics,
-                         "resources": resources, "wall_time_s": 1.0})
+            runs.append(
+                {
+                    "sequence": seq,
+                    "algorithm": alg,
+                    "iteration": it,
+                    "status": status,
+                    "reason": None if ok else "the SLAM exited with code 1 during the run",
+                    "dir": str(d.relative_to(root)),
+                    "metrics": metrics,
+                    "resources": resources,
+                    "wall_time_s": 1.0,
+                }
+            )
     sequences = {seq: {"sources": [], "has_reference": True} for seq, _ in cells}
-    (root / layout.RESULTS_JSON).write_text(json.dumps(
-        {"schema": 1, "created": "2026-12-15T19:00:00+00:00", "config": {}, "config_hash": "x",
-         "sequences": sequences, "runs": runs}))
+    (root / layout.RESULTS_JSON).write_text(
+        json.dumps(
+            {
+                "schema": 1,
+                "created": "2026-12-15T19:00:00+00:00",
+                "config": {},
+                "config_hash": "x",
+                "sequences": sequences,
+                "runs": runs,
+            }
+        )
+    )
     return root
 
 
 def ok(ate: float, cpu: float = 1.0, **more: Any) -> dict[str, Any]:
     """An ok run with an ATE RMSE and a CPU time (and any more metrics.json keys)."""
-    return {"metrics": {"ate_rmse": ate, "corners": 10, **more},
-            "resources": {"cpu_seconds": cpu, "per_scan_latency_ms": {"median": 2.0, "n": 5},
-                          "cpu_percent": [[0.0, 50.0]], "rate": 0.0}}
+    return {
+        "metrics": {"ate_rmse": ate, "corners": 10, **more},
+        "resources": {
+            "cpu_seconds": cpu,
+            "per_scan_latency_ms": {"median": 2.0, "n": 5},
+            "cpu_percent": [[0.0, 50.0]],
+            "rate": 0.0,
+        },
+    }

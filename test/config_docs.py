@@ -1,5 +1,6 @@
 """A small benchmark config as a dict, written to YAML: shared by the tests of config loading
 and of matrix expansion."""
+
 from __future__ import annotations
 
 import sys
@@ -25,7 +26,11 @@ def base_doc(tmp_path: Path) -> dict:
         "sequences": [{"name": "rec", "path": "seq.bag", "topics": {"scan": "/base_scan"}}],
         "algorithms": [
             {"name": "odom", "builtin": "odom_slam"},
-            {"name": "faulty", "command": [sys.executable, str(FAULTY), "ok"],
-             "parameters": {"resolution": 0.05}, "pose": {"type": "PoseStamped"}},
+            {
+                "name": "faulty",
+                "command": [sys.executable, str(FAULTY), "ok"],
+                "parameters": {"resolution": 0.05},
+                "pose": {"type": "PoseStamped"},
+            },
         ],
     }

@@ -5,6 +5,7 @@ must start no process and need no ROS. `_unit_tests_stay_in_process` holds them 
 unmarked test that spawns a child or imports rclpy fails at once with the reason, instead of
 slowing the fast loop or failing only on a machine without ROS.
 """
+
 from __future__ import annotations
 
 import _posixsubprocess
@@ -28,15 +29,23 @@ MARK_HINT = "mark the test @pytest.mark.e2e (or the file: pytestmark = pytest.ma
 # _posixsubprocess.fork_exec or in os.posix_spawn; multiprocessing's spawn and forkserver call
 # _posixsubprocess.fork_exec; fork, os.spawn*, pty and multiprocessing's fork go through os.fork
 # or os.forkpty; os.system runs a shell.
-_SPAWNERS = ((subprocess, "_fork_exec"), (_posixsubprocess, "fork_exec"), (os, "fork"),
-             (os, "forkpty"), (os, "posix_spawn"), (os, "posix_spawnp"), (os, "system"))
+_SPAWNERS = (
+    (subprocess, "_fork_exec"),
+    (_posixsubprocess, "fork_exec"),
+    (os, "fork"),
+    (os, "forkpty"),
+    (os, "posix_spawn"),
+    (os, "posix_spawnp"),
+    (os, "system"),
+)
 
 
 def _is_ros(name: str) -> bool:
     """rclpy, the rcl/rmw/rosidl layers and the message packages (geometry_msgs, ...)."""
     top = name.partition(".")[0]
-    return (top.startswith(("rclpy", "rcl_", "rmw", "rosidl", "rpyutils"))
-            or top.endswith(("_msgs", "_interfaces")))
+    return top.startswith(("rclpy", "rcl_", "rmw", "rosidl", "rpyutils")) or top.endswith(
+        ("_msgs", "_interfaces")
+    )
 
 
 class _NoRos(importlib.abc.MetaPathFinder):
@@ -47,8 +56,9 @@ class _NoRos(importlib.abc.MetaPathFinder):
 
 
 @pytest.fixture(autouse=True)
-def _unit_tests_stay_in_process(request: pytest.FixtureRequest,
-                                monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+def _unit_tests_stay_in_process(
+    request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch
+) -> Iterator[None]:
     if request.node.get_closest_marker("e2e") is not None:
         yield
         return

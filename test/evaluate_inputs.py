@@ -1,6 +1,7 @@
 """The evaluator's inputs on disk, for the tests of evaluate_files and of `slam-bench evaluate`:
 a map_server map of two rooms, a reference (a square loop), an estimate shifted by (0.3, 0.4)
 and relations."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,7 +13,8 @@ def write_map(folder: Path, image: np.ndarray, name: str = "map") -> Path:
     """A map_server PGM + YAML pair (P5, top row = highest y)."""
     h, w = image.shape
     (folder / f"{name}.pgm").write_bytes(
-        b"P5\n%d %d\n255\n" % (w, h) + image.astype(np.uint8).tobytes())
+        b"P5\n%d %d\n255\n" % (w, h) + image.astype(np.uint8).tobytes()
+    )
     (folder / f"{name}.yaml").write_text(
         f"image: {name}.pgm\nmode: trinary\nresolution: 0.05\norigin: [-1.5, -1.5, 0.0]\n"
         "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
@@ -56,8 +58,10 @@ def write_inputs(tmp_path: Path) -> dict[str, Path]:
         c, sn = np.cos(yaw[i]), np.sin(yaw[i])
         d = xy[j] - xy[i]
         rel = (c * d[0] + sn * d[1], -sn * d[0] + c * d[1], yaw[j] - yaw[i])
-        rel_lines.append(f"{stamps[i]:.6f} {stamps[j]:.6f} {float(rel[0])!r} {float(rel[1])!r}"
-                         f" 0 0 0 {float(rel[2])!r}")
+        rel_lines.append(
+            f"{stamps[i]:.6f} {stamps[j]:.6f} {float(rel[0])!r} {float(rel[1])!r}"
+            f" 0 0 0 {float(rel[2])!r}"
+        )
     rel_lines.append(f"{stamps[0]:.6f} 5000.0 0 0 0 0 0 0")  # an endpoint after the estimate
     rels = tmp_path / "relations.txt"
     rels.write_text("\n".join(rel_lines) + "\n")

@@ -10,6 +10,7 @@ token replaced by a hostile number ("nan", "1e999", "-1", huge integers) or a li
 dropped. The property (`outcome`): the reader either succeeds or raises slam_bench's own
 SlamBenchError with one line that names the file; anything else is a failure.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,10 +27,41 @@ from hypothesis import strategies as st
 
 from slam_bench.errors import SlamBenchError
 
-HOSTILE_TOKENS = ("nan", "-nan", "inf", "-inf", "1e999", "-1", "0", "-0", "1e-320", "", "x",
-                  "99999999999999999999", "4294967296", "2147483648", "1.5", "0x10", "#", "\x00")
-BOUNDARY_INTS = (0, 1, 0x7F, 0x80, 0xFF, 0x7FFF, 0xFFFF, 0x7FFFFFFF, 0x80000000, 0xFFFFFFFF,
-                 0xFFFFFFF0, 65536, 1 << 24)
+HOSTILE_TOKENS = (
+    "nan",
+    "-nan",
+    "inf",
+    "-inf",
+    "1e999",
+    "-1",
+    "0",
+    "-0",
+    "1e-320",
+    "",
+    "x",
+    "99999999999999999999",
+    "4294967296",
+    "2147483648",
+    "1.5",
+    "0x10",
+    "#",
+    "\x00",
+)
+BOUNDARY_INTS = (
+    0,
+    1,
+    0x7F,
+    0x80,
+    0xFF,
+    0x7FFF,
+    0xFFFF,
+    0x7FFFFFFF,
+    0x80000000,
+    0xFFFFFFFF,
+    0xFFFFFFF0,
+    65536,
+    1 << 24,
+)
 
 
 @dataclass
@@ -58,17 +90,17 @@ def _apply(seed: bytes, ops: list[tuple]) -> bytes:
             data[at:at] = op[2]
         elif kind == "delete" and n:
             at = op[1] % n
-            del data[at:at + op[2]]
+            del data[at : at + op[2]]
         elif kind == "truncate":
-            del data[op[1] % (n + 1):]
+            del data[op[1] % (n + 1) :]
         elif kind == "dup" and n:
             at = op[1] % n
-            chunk = data[at:at + op[2]]
+            chunk = data[at : at + op[2]]
             to = op[3] % (n + 1)
             data[to:to] = chunk
         elif kind == "int" and n >= 4:
             at = op[1] % (n - 3)
-            data[at:at + 4] = struct.pack("<I", op[2])
+            data[at : at + 4] = struct.pack("<I", op[2])
         elif kind == "token":
             data = bytearray(_replace_token(bytes(data), op[1], op[2]))
         elif kind == "line":
@@ -108,8 +140,10 @@ def mutations(seed: bytes, text: bool) -> st.SearchStrategy[bytes]:
     ]
     if text:
         index = st.integers(0, 10_000)
-        ops += [st.tuples(st.just("token"), index, st.sampled_from(HOSTILE_TOKENS)),
-                st.tuples(st.just("line"), index, st.sampled_from(("repeat", "drop", "swap")))] * 2
+        ops += [
+            st.tuples(st.just("token"), index, st.sampled_from(HOSTILE_TOKENS)),
+            st.tuples(st.just("line"), index, st.sampled_from(("repeat", "drop", "swap"))),
+        ] * 2
     else:
         ops.append(st.tuples(st.just("int"), pos, st.sampled_from(BOUNDARY_INTS)))
     return st.lists(st.one_of(ops), min_size=1, max_size=4).map(lambda o: _apply(seed, o))
@@ -172,8 +206,10 @@ def _seed_png(folder: Path) -> Path:
 def _seed_map_yaml(folder: Path) -> Path:
     _seed_pgm(folder)
     path = folder / "map.yaml"
-    path.write_text("image: map.pgm\nmode: trinary\nresolution: 0.05\norigin: [-1.0, -2.0, 0.0]\n"
-                    "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nstamp: 12.5\n")
+    path.write_text(
+        "image: map.pgm\nmode: trinary\nresolution: 0.05\norigin: [-1.0, -2.0, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nstamp: 12.5\n"
+    )
     return path
 
 
@@ -188,8 +224,10 @@ def _seed_tum(folder: Path) -> Path:
     lines = ["# t x y z qx qy qz qw"]
     for i in range(12):
         a = 0.1 * i
-        lines.append(f"{1.0 + 0.1 * i:.6f} {math.cos(a):.6f} {math.sin(a):.6f} 0 0 0 "
-                     f"{math.sin(a / 2):.6f} {math.cos(a / 2):.6f}")
+        lines.append(
+            f"{1.0 + 0.1 * i:.6f} {math.cos(a):.6f} {math.sin(a):.6f} 0 0 0 "
+            f"{math.sin(a / 2):.6f} {math.cos(a / 2):.6f}"
+        )
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -202,8 +240,9 @@ def _read_tum(path: Path) -> Any:
 
 def _seed_relations(folder: Path) -> Path:
     path = folder / "log.relations"
-    path.write_text("".join(f"{1.0 + i:.6f} {2.0 + i:.6f} 0.5 -0.1 0 0 0 {0.01 * i:.4f}\n"
-                            for i in range(8)))
+    path.write_text(
+        "".join(f"{1.0 + i:.6f} {2.0 + i:.6f} 0.5 -0.1 0 0 0 {0.01 * i:.4f}\n" for i in range(8))
+    )
     return path
 
 
@@ -214,18 +253,25 @@ def _read_relations(path: Path) -> Any:
 
 
 def _seed_carmen(folder: Path) -> Path:
-    lines = ["# CARMEN fuzz seed", "PARAM robot_front_laser_max 50.0 nohost 0",
-             "PARAM laser_front_laser_resolution 1.0 nohost 0"]
+    lines = [
+        "# CARMEN fuzz seed",
+        "PARAM robot_front_laser_max 50.0 nohost 0",
+        "PARAM laser_front_laser_resolution 1.0 nohost 0",
+    ]
     for i in range(6):
         t = 100.0 + 0.2 * i
         x = 0.1 * i
         lines.append(f"ODOM {x:.3f} 0.000 0.000 0.1 0.0 0.0 {t:.3f} nohost {t:.3f}")
         ranges = " ".join(f"{1.0 + 0.1 * k:.2f}" for k in range(9))
-        lines.append(f"FLASER 9 {ranges} {x + 0.1:.3f} 0.000 0.000 {x:.3f} 0.000 0.000 "
-                     f"{t + 0.05:.3f} nohost {t + 0.05:.3f}")
+        lines.append(
+            f"FLASER 9 {ranges} {x + 0.1:.3f} 0.000 0.000 {x:.3f} 0.000 0.000 "
+            f"{t + 0.05:.3f} nohost {t + 0.05:.3f}"
+        )
     rl = " ".join(f"{2.0 + 0.1 * k:.2f}" for k in range(5))
-    lines.append(f"ROBOTLASER1 0 -1.5708 3.1416 0.7854 30.0 0.01 0 5 {rl} 0 0.6 0 0 0.5 0 0 "
-                 "0.1 0.0 0.5 0.5 0.0 102.0 nohost 102.0")
+    lines.append(
+        f"ROBOTLASER1 0 -1.5708 3.1416 0.7854 30.0 0.01 0 5 {rl} 0 0.6 0 0 0.5 0 0 "
+        "0.1 0.0 0.5 0.5 0.0 102.0 nohost 102.0"
+    )
     lines.append("NEFF 12.0")
     path = folder / "log.clf"
     path.write_text("\n".join(lines) + "\n")
@@ -271,8 +317,12 @@ def _ros2_bag(folder: Path, storage: str) -> Path:
     events = _seed_events()
     scans = [e for e in events if hasattr(e, "ranges")]
     odom = [e for e in events if not hasattr(e, "ranges")]
-    seq = Sequence(SequenceMeta("seed", "synthetic"), lambda: iter(scans), lambda: iter(odom),
-                   events=lambda: iter(events))
+    seq = Sequence(
+        SequenceMeta("seed", "synthetic"),
+        lambda: iter(scans),
+        lambda: iter(odom),
+        events=lambda: iter(events),
+    )
     out = folder / f"bag_{storage}"
     convert_to_bag(seq, out, storage=storage)
     return out
@@ -318,7 +368,8 @@ def _seed_config(folder: Path) -> Path:
         "    duration: 10\n    topics: {scan: /scan}\n"
         "algorithms:\n  - odom_slam\n  - name: tiny\n    builtin: tiny_slam\n"
         "    parameters: {resolution: 0.05}\n    pose: {topic: /slam/pose, type: PoseStamped}\n"
-        "    env: {A: 1}\n")
+        "    env: {A: 1}\n"
+    )
     return path
 
 
@@ -328,20 +379,23 @@ def _read_config(path: Path) -> Any:
     return load_config(path)
 
 
-TARGETS: dict[str, Target] = {t.name: t for t in (
-    Target("pgm", False, _seed_pgm, _read_map),
-    Target("pgm_ascii", True, _seed_pgm_ascii, _read_map),
-    Target("png", False, _seed_png, _read_map),
-    Target("map_yaml", True, _seed_map_yaml, _read_map),
-    Target("tum", True, _seed_tum, _read_tum),
-    Target("relations", True, _seed_relations, _read_relations),
-    Target("carmen", True, _seed_carmen, _consume_sequence),
-    Target("ros1_bag", False, _seed_ros1, _consume_sequence),
-    Target("ros2_mcap", False, _seed_ros2_mcap, _consume_sequence),
-    Target("ros2_sqlite3", False, _seed_ros2_db3, _consume_sequence),
-    Target("ros2_metadata", True, _seed_ros2_metadata, _consume_bag_dir),
-    Target("config", True, _seed_config, _read_config),
-)}
+TARGETS: dict[str, Target] = {
+    t.name: t
+    for t in (
+        Target("pgm", False, _seed_pgm, _read_map),
+        Target("pgm_ascii", True, _seed_pgm_ascii, _read_map),
+        Target("png", False, _seed_png, _read_map),
+        Target("map_yaml", True, _seed_map_yaml, _read_map),
+        Target("tum", True, _seed_tum, _read_tum),
+        Target("relations", True, _seed_relations, _read_relations),
+        Target("carmen", True, _seed_carmen, _consume_sequence),
+        Target("ros1_bag", False, _seed_ros1, _consume_sequence),
+        Target("ros2_mcap", False, _seed_ros2_mcap, _consume_sequence),
+        Target("ros2_sqlite3", False, _seed_ros2_db3, _consume_sequence),
+        Target("ros2_metadata", True, _seed_ros2_metadata, _consume_bag_dir),
+        Target("config", True, _seed_config, _read_config),
+    )
+}
 
 
 class Case:

@@ -1,5 +1,6 @@
 """Check a JUnit XML document as CI systems read it: valid against test/fixtures/junit.xsd
 (xmlschema), and every count attribute equal to what its elements hold."""
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -22,8 +23,9 @@ def check_junit(text: str) -> ET.Element:
     for suite in root.findall("testsuite"):
         cases = suite.findall("testcase")
         counts = {"tests": len(cases)}
-        counts.update({k: sum(c.find(tag) is not None for c in cases)
-                       for k, tag in OUTCOMES.items()})
+        counts.update(
+            {k: sum(c.find(tag) is not None for c in cases) for k, tag in OUTCOMES.items()}
+        )
         for key, n in counts.items():
             assert int(suite.get(key, "-1")) == n, (suite.get("name"), key, n)
             totals[key] += n

@@ -1,5 +1,6 @@
 """A ring corridor (a loop) with pillars, scans simulated exactly from it, a tour once around
 and wheel odometry that drifts: for the loop-closing test of the particle filter."""
+
 from __future__ import annotations
 
 import math
@@ -16,15 +17,27 @@ def _box(x0: float, y0: float, x1: float, y1: float) -> list[tuple[float, float,
 # outer walls 16 m x 12 m, inner block 12 m x 8 m: a corridor 2 m wide all around, with
 # pillars and niches so that no stretch of it looks the same along its length
 WALLS = np.array(
-    _box(-8.0, -6.0, 8.0, 6.0) + _box(-6.0, -4.0, 6.0, 4.0)
-    + _box(-3.3, -5.6, -2.9, -5.2) + _box(2.5, -4.4, 3.1, -4.0) + _box(7.4, -1.5, 8.0, -0.9)
-    + _box(6.0, 2.0, 6.4, 2.8) + _box(1.0, 5.5, 1.6, 6.0) + _box(-4.2, 4.0, -3.6, 4.3)
-    + _box(-7.6, 0.5, -7.2, 0.9) + _box(-6.0, -2.6, -5.7, -1.6),
-    dtype=np.float64)
+    _box(-8.0, -6.0, 8.0, 6.0)
+    + _box(-6.0, -4.0, 6.0, 4.0)
+    + _box(-3.3, -5.6, -2.9, -5.2)
+    + _box(2.5, -4.4, 3.1, -4.0)
+    + _box(7.4, -1.5, 8.0, -0.9)
+    + _box(6.0, 2.0, 6.4, 2.8)
+    + _box(1.0, 5.5, 1.6, 6.0)
+    + _box(-4.2, 4.0, -3.6, 4.3)
+    + _box(-7.6, 0.5, -7.2, 0.9)
+    + _box(-6.0, -2.6, -5.7, -1.6),
+    dtype=np.float64,
+)
 
 
-def simulate(pose: np.ndarray, n_beams: int = 720, fov: float = math.radians(270.0),
-             range_max: float = 30.0, stamp: float = 0.0) -> LaserScan:
+def simulate(
+    pose: np.ndarray,
+    n_beams: int = 720,
+    fov: float = math.radians(270.0),
+    range_max: float = 30.0,
+    stamp: float = 0.0,
+) -> LaserScan:
     """Ranges from the laser pose (x, y, yaw) to the nearest wall along each beam."""
     x, y, yaw = (float(v) for v in pose)
     angles = -fov / 2 + fov / (n_beams - 1) * np.arange(n_beams)
@@ -38,9 +51,14 @@ def simulate(pose: np.ndarray, n_beams: int = 720, fov: float = math.radians(270
         u = (w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]) / den
     ok = (np.abs(den) > 1e-12) & (t > 0) & (u >= 0) & (u <= 1)
     r = np.where(ok, t, np.inf).min(axis=1)
-    return LaserScan(stamp=stamp, ranges=r.astype(np.float32), angle_min=float(-fov / 2),
-                     angle_increment=float(fov / (n_beams - 1)), range_min=0.05,
-                     range_max=range_max)
+    return LaserScan(
+        stamp=stamp,
+        ranges=r.astype(np.float32),
+        angle_min=float(-fov / 2),
+        angle_increment=float(fov / (n_beams - 1)),
+        range_min=0.05,
+        range_max=range_max,
+    )
 
 
 def tour(step: float = 0.1, turn_step: float = 0.1) -> np.ndarray:
@@ -67,8 +85,9 @@ def tour(step: float = 0.1, turn_step: float = 0.1) -> np.ndarray:
     return out
 
 
-def odometry(truth: np.ndarray, scale: float = 0.03, yaw_per_m: float = 0.004,
-             yaw_scale: float = 0.02) -> list[Pose2D]:
+def odometry(
+    truth: np.ndarray, scale: float = 0.03, yaw_per_m: float = 0.004, yaw_scale: float = 0.02
+) -> list[Pose2D]:
     """Wheel odometry of the tour: distances read `scale` too long, turns `yaw_scale` too
     wide, and the heading creeps by yaw_per_m per metre driven. Starts at the true pose."""
     out = [Pose2D(*truth[0])]

@@ -1,6 +1,7 @@
 """What the MRPT adapter's tests share: where the adapter is, and the skip that applies only on a
 machine without MRPT's Debian packages (there the bridge cannot be built; everything else of
 slam_bench still runs). With MRPT installed, an unbuilt bridge is a failure, not a skip."""
+
 from __future__ import annotations
 
 import glob
@@ -18,7 +19,8 @@ MRPT_CMAKE = "/usr/lib/*/cmake/mrpt-slam/mrpt-slam-config.cmake"
 needs_mrpt = pytest.mark.skipif(
     not glob.glob(MRPT_CMAKE),
     reason="MRPT 2.5 is not installed (Debian libmrpt-slam-dev, libmrpt-graphslam-dev, "
-           "mrpt-common): the MRPT adapter cannot be built here; scripts/setup-env.sh installs it")
+    "mrpt-common): the MRPT adapter cannot be built here; scripts/setup-env.sh installs it",
+)
 
 
 def import_adapter() -> tuple[ModuleType, ModuleType]:
@@ -29,6 +31,8 @@ def import_adapter() -> tuple[ModuleType, ModuleType]:
     try:
         bridge = importlib.import_module("mrpt_bridge")
     except ImportError as e:
-        pytest.fail(f"MRPT is installed but the bridge is not built ({e}): run "
-                    f"scripts/setup-env.sh or {ADAPTER}/build.sh")
+        pytest.fail(
+            f"MRPT is installed but the bridge is not built ({e}): run "
+            f"scripts/setup-env.sh or {ADAPTER}/build.sh"
+        )
     return bridge, importlib.import_module("mrpt_slam_node")

@@ -1,5 +1,6 @@
 """What the orchestrator tests share: the faulty SLAM fixture, config files written from dicts,
 and each test file's own ROS_DOMAIN_ID range (so files never share a domain)."""
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,4 +1,5 @@
 """Yaw of a geometry_msgs Quaternion, independent of the code under test."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Scans simulated exactly from a known polygonal room, for the scan-matcher tests."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -6,18 +7,35 @@ import numpy as np
 from slam_bench.core.types import LaserScan
 
 # walls of a 10 m x 8 m room with a pillar and an alcove, as segments (x1, y1, x2, y2)
-ROOM = np.array([
-    (-4.0, -3.0, 6.0, -3.0), (6.0, -3.0, 6.0, 5.0), (6.0, 5.0, 1.0, 5.0),
-    (1.0, 5.0, 1.0, 3.5), (1.0, 3.5, -1.0, 3.5), (-1.0, 3.5, -1.0, 5.0),
-    (-1.0, 5.0, -4.0, 5.0), (-4.0, 5.0, -4.0, -3.0),
-    (2.0, 0.5, 2.6, 0.5), (2.6, 0.5, 2.6, 1.3), (2.6, 1.3, 2.0, 1.3), (2.0, 1.3, 2.0, 0.5),
-    (-2.5, -1.0, -1.5, -2.0),
-], dtype=np.float64)
+ROOM = np.array(
+    [
+        (-4.0, -3.0, 6.0, -3.0),
+        (6.0, -3.0, 6.0, 5.0),
+        (6.0, 5.0, 1.0, 5.0),
+        (1.0, 5.0, 1.0, 3.5),
+        (1.0, 3.5, -1.0, 3.5),
+        (-1.0, 3.5, -1.0, 5.0),
+        (-1.0, 5.0, -4.0, 5.0),
+        (-4.0, 5.0, -4.0, -3.0),
+        (2.0, 0.5, 2.6, 0.5),
+        (2.6, 0.5, 2.6, 1.3),
+        (2.6, 1.3, 2.0, 1.3),
+        (2.0, 1.3, 2.0, 0.5),
+        (-2.5, -1.0, -1.5, -2.0),
+    ],
+    dtype=np.float64,
+)
 
 
-def simulate(pose: tuple[float, float, float], n_beams: int = 720,
-             fov: float = np.radians(270.0), range_max: float = 30.0,
-             noise: float = 0.0, seed: int = 0, stamp: float = 0.0) -> LaserScan:
+def simulate(
+    pose: tuple[float, float, float],
+    n_beams: int = 720,
+    fov: float = np.radians(270.0),
+    range_max: float = 30.0,
+    noise: float = 0.0,
+    seed: int = 0,
+    stamp: float = 0.0,
+) -> LaserScan:
     """Ranges from `pose` (x, y, yaw of the laser) to the nearest wall along each beam."""
     x, y, yaw = pose
     angles = -fov / 2 + fov / (n_beams - 1) * np.arange(n_beams)
@@ -33,6 +51,11 @@ def simulate(pose: tuple[float, float, float], n_beams: int = 720,
     r = np.where(ok, t, np.inf).min(axis=1)
     if noise > 0:
         r = r + np.random.default_rng(seed).normal(0.0, noise, r.shape)
-    return LaserScan(stamp=stamp, ranges=r.astype(np.float32), angle_min=float(-fov / 2),
-                     angle_increment=float(fov / (n_beams - 1)), range_min=0.05,
-                     range_max=range_max)
+    return LaserScan(
+        stamp=stamp,
+        ranges=r.astype(np.float32),
+        angle_min=float(-fov / 2),
+        angle_increment=float(fov / (n_beams - 1)),
+        range_min=0.05,
+        range_max=range_max,
+    )

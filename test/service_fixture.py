@@ -1,6 +1,7 @@
 """Shared by the service's tests: a service folder with a tiny library, users and tokens, an
 in-process client (Starlette's TestClient: no server process, no job processes), logging in
 through the real login form."""
+
 from __future__ import annotations
 
 import math
@@ -21,15 +22,19 @@ CSRF_RE = re.compile(r'<meta name="csrf-token" content="([^"]+)">')
 
 def carmen_log(path: Path, scans: int = 20, step: float = 0.1) -> Path:
     """A straight drive, ODOM + FLASER per step, as text: a CARMEN log slam_bench reads."""
-    lines = ["# CARMEN log written by test/service_fixture.py",
-             "PARAM robot_front_laser_max 50.0 nohost 0"]
+    lines = [
+        "# CARMEN log written by test/service_fixture.py",
+        "PARAM robot_front_laser_max 50.0 nohost 0",
+    ]
     for i in range(scans):
         t = 100.0 + 0.2 * i
         x = step * i
         lines.append(f"ODOM {x:.3f} 0.000 0.000 0.1 0.0 0.0 {t:.3f} nohost {t:.3f}")
         ranges = " ".join(f"{2.0 + math.sin(k + i) * 0.1:.3f}" for k in range(9))
-        lines.append(f"FLASER 9 {ranges} {x:.3f} 0.000 0.000 {x:.3f} 0.000 0.000 "
-                     f"{t + 0.05:.3f} nohost {t + 0.05:.3f}")
+        lines.append(
+            f"FLASER 9 {ranges} {x:.3f} 0.000 0.000 {x:.3f} 0.000 0.000 "
+            f"{t + 0.05:.3f} nohost {t + 0.05:.3f}"
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -73,14 +78,23 @@ def csrf_of(client: TestClient, url: str = "/login") -> str:
 def log_in(client: TestClient, user: str = "alice") -> str:
     """Logs in through the form; returns the new session's CSRF token."""
     token = csrf_of(client)
-    res = client.post("/login", data={"user": user, "password": PASSWORD, "csrf_token": token},
-                      follow_redirects=False)
+    res = client.post(
+        "/login",
+        data={"user": user, "password": PASSWORD, "csrf_token": token},
+        follow_redirects=False,
+    )
     assert res.status_code == 303, res.text
     return csrf_of(client, "/")
 
 
-def upload(client: TestClient, name: str, log: bytes, headers: dict[str, str] | None = None,
-           filename: str = "log.bin", **extra: bytes) -> Any:
+def upload(
+    client: TestClient,
+    name: str,
+    log: bytes,
+    headers: dict[str, str] | None = None,
+    filename: str = "log.bin",
+    **extra: bytes,
+) -> Any:
     files: dict[str, Any] = {"log": (filename, log)}
     files.update({k: (f"{k}.txt", v) for k, v in extra.items()})
     return client.post("/api/uploads", data={"name": name}, files=files, headers=headers or {})

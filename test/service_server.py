@@ -1,5 +1,6 @@
 """A real `slam-bench serve` process on loopback, for the service's e2e test and its load
 benchmark: a free port, its own folder, started in its own process group and ended by it."""
+
 from __future__ import annotations
 
 import json
@@ -27,8 +28,11 @@ def service_folder(base: Path, domain_base: int, max_jobs: int = 1) -> Path:
     (data / "library").mkdir(parents=True)
     (data / "service.yaml").write_text(f"domain_base: {domain_base}\nmax_jobs: {max_jobs}\n")
     seq = generate(base / "synth", SyntheticOptions(length=4.0, rate=10.0, beams=270))
-    shutil.copytree(seq.bag.parent, data / "library" / "office",
-                    ignore=shutil.ignore_patterns("floorplan.*", "*.json"))
+    shutil.copytree(
+        seq.bag.parent,
+        data / "library" / "office",
+        ignore=shutil.ignore_patterns("floorplan.*", "*.json"),
+    )
     return data
 
 
@@ -39,20 +43,35 @@ def free_port() -> int:
 
 
 def service_env() -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": str(REPO), "PYTHONUNBUFFERED": "1",
-            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    return {
+        **os.environ,
+        "PYTHONPATH": str(REPO),
+        "PYTHONUNBUFFERED": "1",
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    }
 
 
 def add_user(data: Path, user: str, password: str) -> None:
-    subprocess.run([sys.executable, "-m", "slam_bench", "serve", "--data", str(data),
-                    "--add-user", user], input=password + "\n", text=True, check=True,
-                   env=service_env(), capture_output=True, timeout=120)
+    subprocess.run(
+        [sys.executable, "-m", "slam_bench", "serve", "--data", str(data), "--add-user", user],
+        input=password + "\n",
+        text=True,
+        check=True,
+        env=service_env(),
+        capture_output=True,
+        timeout=120,
+    )
 
 
 def add_token(data: Path, user: str) -> str:
-    out = subprocess.run([sys.executable, "-m", "slam_bench", "serve", "--data", str(data),
-                          "--add-token", user], text=True, check=True, env=service_env(),
-                         capture_output=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "slam_bench", "serve", "--data", str(data), "--add-token", user],
+        text=True,
+        check=True,
+        env=service_env(),
+        capture_output=True,
+        timeout=120,
+    )
     return out.stdout.strip()
 
 
@@ -67,9 +86,21 @@ class ServiceProcess:
         self.starts += 1
         log = open(self.data / f"server-{self.starts}.log", "wb")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "slam_bench", "serve", "--data", str(self.data),
-             "--port", str(self.port)], stdout=log, stderr=subprocess.STDOUT,
-            env=service_env(), start_new_session=True)
+            [
+                sys.executable,
+                "-m",
+                "slam_bench",
+                "serve",
+                "--data",
+                str(self.data),
+                "--port",
+                str(self.port),
+            ],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env=service_env(),
+            start_new_session=True,
+        )
         log.close()
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -92,9 +123,12 @@ class ServiceProcess:
             return json.loads(res.read())
 
     def post_json(self, path: str, body: Any, headers: dict[str, str]) -> Any:
-        req = urllib.request.Request(self.url + path, data=json.dumps(body).encode(),
-                                     headers={**headers, "Content-Type": "application/json"},
-                                     method="POST")
+        req = urllib.request.Request(
+            self.url + path,
+            data=json.dumps(body).encode(),
+            headers={**headers, "Content-Type": "application/json"},
+            method="POST",
+        )
         with urllib.request.urlopen(req, timeout=60) as res:
             return json.loads(res.read())
 

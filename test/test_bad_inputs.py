@@ -1,6 +1,7 @@
 """Issue 10, items 8-11 and 13: every bad input is one line and exit 2 (never a traceback, never
 a hang), numbers that cannot be finite are refused, results files are strict JSON that honours
 the umask, and a TUM file that contradicts itself is an error rather than a silent 70 m ATE."""
+
 from __future__ import annotations
 
 import json
@@ -37,9 +38,14 @@ def cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, list[
 
 def cli_subprocess(argv: list[str], timeout: float = 60) -> tuple[int, list[str]]:
     """The same in a subprocess: for inputs that used to hang (a FIFO), bounded by timeout."""
-    proc = subprocess.run([sys.executable, "-m", "slam_bench", *argv], capture_output=True,
-                          text=True, timeout=timeout, cwd=REPO,
-                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "slam_bench", *argv],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     return proc.returncode, proc.stderr.strip().splitlines()
 
 
@@ -73,8 +79,9 @@ def base_config(tmp_path: Path, **top: object) -> Path:
 
 
 @pytest.mark.parametrize("case", ["a file", "under a file", "read-only"])
-def test_unusable_evaluate_out_is_one_line(tmp_path: Path, case: str,
-                                           capsys: pytest.CaptureFixture[str]) -> None:
+def test_unusable_evaluate_out_is_one_line(
+    tmp_path: Path, case: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     map_yaml = write_map(tmp_path / "in")
     blocker = tmp_path / "blocker"
     blocker.write_text("x")
@@ -94,13 +101,23 @@ def test_unusable_evaluate_out_is_one_line(tmp_path: Path, case: str,
     assert blocker.read_text() == "x"
 
 
-@pytest.mark.parametrize("address", ["tcp://127.0.0.1:notaport", "http://127.0.0.1:8786",
-                                     "tcp://:8786", "127.0.0.1:99999", "tcp://h:8786\n"])
-def test_malformed_scheduler_is_one_line(tmp_path: Path, address: str,
-                                         capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "address",
+    [
+        "tcp://127.0.0.1:notaport",
+        "http://127.0.0.1:8786",
+        "tcp://:8786",
+        "127.0.0.1:99999",
+        "tcp://h:8786\n",
+    ],
+)
+def test_malformed_scheduler_is_one_line(
+    tmp_path: Path, address: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     cfg = base_config(tmp_path)
-    code, err = cli(["orchestrate", str(cfg), "--output", str(tmp_path / "out"),
-                     "--scheduler", address], capsys)
+    code, err = cli(
+        ["orchestrate", str(cfg), "--output", str(tmp_path / "out"), "--scheduler", address], capsys
+    )
     assert code == 2 and len(err) == 1, err
     assert "--scheduler" in err[0] and "not a Dask scheduler address" in err[0]
     with pytest.raises(ConfigError, match="scheduler .* is not a Dask scheduler address"):
@@ -109,20 +126,28 @@ def test_malformed_scheduler_is_one_line(tmp_path: Path, address: str,
 
 
 def test_good_scheduler_addresses_pass(tmp_path: Path) -> None:
-    for address in ("tcp://10.0.0.5:8786", "10.0.0.5:8786", "tls://sched.lab-1:8786",
-                    "tcp://[::1]:8786"):
+    for address in (
+        "tcp://10.0.0.5:8786",
+        "10.0.0.5:8786",
+        "tls://sched.lab-1:8786",
+        "tcp://[::1]:8786",
+    ):
         assert load_config(base_config(tmp_path, scheduler=address)).scheduler == address
 
 
 BOMB = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
-    f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join(['*' + chr(97 + i)] * 10)}]\n" for i in range(8))
+    f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join(['*' + chr(97 + i)] * 10)}]\n" for i in range(8)
+)
 
 
-def test_yaml_alias_bomb_config_is_one_line_and_quick(tmp_path: Path,
-                                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_yaml_alias_bomb_config_is_one_line_and_quick(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     cfg = tmp_path / "bomb.yaml"
-    cfg.write_text(BOMB + "sequences: [{name: s, synthetic: {length: 6}}]\n"
-                   "algorithms: [odom_slam]\nmetrics: {corners: {x: *i}}\n")
+    cfg.write_text(
+        BOMB + "sequences: [{name: s, synthetic: {length: 6}}]\n"
+        "algorithms: [odom_slam]\nmetrics: {corners: {x: *i}}\n"
+    )
     code, err = cli(["orchestrate", str(cfg), "--output", str(tmp_path / "out")], capsys)
     assert code == 2 and len(err) == 1, err
     assert str(cfg) in err[0] and "expands to more than" in err[0]
@@ -140,8 +165,9 @@ def test_yaml_alias_bomb_and_recursion_in_a_map_yaml(tmp_path: Path) -> None:
         load_map(map_yaml)
 
 
-@pytest.mark.parametrize("role", ["config", "map", "trajectory", "sequence", "reference",
-                                  "bag storage"])
+@pytest.mark.parametrize(
+    "role", ["config", "map", "trajectory", "sequence", "reference", "bag storage"]
+)
 @pytest.mark.e2e
 def test_a_fifo_as_input_is_one_line_not_a_hang(tmp_path: Path, role: str) -> None:
     fifo = tmp_path / "pipe"
@@ -153,8 +179,17 @@ def test_a_fifo_as_input_is_one_line_not_a_hang(tmp_path: Path, role: str) -> No
     elif role == "map":
         argv = ["evaluate", "--map", str(fifo), "--out", str(tmp_path / "out")]
     elif role == "trajectory":
-        argv = ["evaluate", "--map", str(map_yaml), "--trajectory", str(fifo), "--reference",
-                str(ref), "--out", str(tmp_path / "out")]
+        argv = [
+            "evaluate",
+            "--map",
+            str(map_yaml),
+            "--trajectory",
+            str(fifo),
+            "--reference",
+            str(ref),
+            "--out",
+            str(tmp_path / "out"),
+        ]
     elif role == "sequence":
         argv = ["convert", str(fifo), str(tmp_path / "out")]
     elif role == "bag storage":  # a real ROS 2 bag folder whose storage file is the FIFO
@@ -167,9 +202,16 @@ def test_a_fifo_as_input_is_one_line_not_a_hang(tmp_path: Path, role: str) -> No
         argv = ["convert", str(bag), str(tmp_path / "out")]
     else:
         cfg = tmp_path / "bench.yaml"
-        cfg.write_text(yaml.safe_dump({
-            "sequences": [{"name": "s", "synthetic": {"length": 6}, "reference": str(fifo)}],
-            "algorithms": ["odom_slam"]}))
+        cfg.write_text(
+            yaml.safe_dump(
+                {
+                    "sequences": [
+                        {"name": "s", "synthetic": {"length": 6}, "reference": str(fifo)}
+                    ],
+                    "algorithms": ["odom_slam"],
+                }
+            )
+        )
         argv = ["orchestrate", str(cfg), "--output", str(tmp_path / "out")]
     code, err = cli_subprocess(argv, timeout=60)
     assert code == 2 and len(err) == 1, err
@@ -179,17 +221,26 @@ def test_a_fifo_as_input_is_one_line_not_a_hang(tmp_path: Path, role: str) -> No
 # --- item 9: non-finite numbers, strict JSON -----------------------------------------------
 
 
-@pytest.mark.parametrize("key, value", [
-    ("rate", ".nan"), ("rate", ".inf"), ("limits", "{wall_timeout_s: .inf}"),
-    ("limits", "{stall_timeout_sim_s: .nan}"), ("metrics", "{ate: {max_gap_s: .inf}}"),
-    ("metrics", "{rpe: {max_gap_s: .nan}}"), ("metrics", "{relations: {max_gap_s: .nan}}"),
-    ("metrics", "{corners: {gaussian_sigma: .nan}}"),
-    ("metrics", "{enclosed_areas: {min_area: .inf}}"),
-])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("rate", ".nan"),
+        ("rate", ".inf"),
+        ("limits", "{wall_timeout_s: .inf}"),
+        ("limits", "{stall_timeout_sim_s: .nan}"),
+        ("metrics", "{ate: {max_gap_s: .inf}}"),
+        ("metrics", "{rpe: {max_gap_s: .nan}}"),
+        ("metrics", "{relations: {max_gap_s: .nan}}"),
+        ("metrics", "{corners: {gaussian_sigma: .nan}}"),
+        ("metrics", "{enclosed_areas: {min_area: .inf}}"),
+    ],
+)
 def test_non_finite_config_numbers_are_refused(tmp_path: Path, key: str, value: str) -> None:
     cfg = tmp_path / "bench.yaml"
-    cfg.write_text("sequences: [{name: s, synthetic: {length: 6}}]\nalgorithms: [odom_slam]\n"
-                   f"{key}: {value}\n")
+    cfg.write_text(
+        "sequences: [{name: s, synthetic: {length: 6}}]\nalgorithms: [odom_slam]\n"
+        f"{key}: {value}\n"
+    )
     with pytest.raises(ConfigError) as info:
         load_config(cfg)
     message = str(info.value)
@@ -198,20 +249,37 @@ def test_non_finite_config_numbers_are_refused(tmp_path: Path, key: str, value: 
 
 def test_non_finite_sequence_window_is_refused(tmp_path: Path) -> None:
     cfg = tmp_path / "bench.yaml"
-    cfg.write_text("sequences: [{name: s, synthetic: {length: 6}, duration: .inf}]\n"
-                   "algorithms: [odom_slam]\n")
+    cfg.write_text(
+        "sequences: [{name: s, synthetic: {length: 6}, duration: .inf}]\nalgorithms: [odom_slam]\n"
+    )
     with pytest.raises(ConfigError, match=r"duration must be a finite number"):
         load_config(cfg)
 
 
-@pytest.mark.parametrize("flags", [["--max-gap", "nan"], ["--max-gap", "inf"],
-                                   ["--rpe-delta", "nan"], ["--rpe-delta=-inf"]])
-def test_non_finite_cli_numbers_are_refused(tmp_path: Path, flags: list[str],
-                                            capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "flags",
+    [["--max-gap", "nan"], ["--max-gap", "inf"], ["--rpe-delta", "nan"], ["--rpe-delta=-inf"]],
+)
+def test_non_finite_cli_numbers_are_refused(
+    tmp_path: Path, flags: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
     map_yaml = write_map(tmp_path / "in")
     ref = write_tum_lines(tmp_path / "ref.tum", square_rows())
-    code, err = cli(["evaluate", "--map", str(map_yaml), "--trajectory", str(ref), "--reference",
-                     str(ref), "--out", str(tmp_path / "out"), *flags], capsys)
+    code, err = cli(
+        [
+            "evaluate",
+            "--map",
+            str(map_yaml),
+            "--trajectory",
+            str(ref),
+            "--reference",
+            str(ref),
+            "--out",
+            str(tmp_path / "out"),
+            *flags,
+        ],
+        capsys,
+    )
     assert code == 2 and len(err) == 1 and flags[0].split("=")[0] in err[0], err
     assert not (tmp_path / "out").exists()
 
@@ -231,11 +299,23 @@ def _strict(text: str) -> Any:
 
 def test_results_json_is_strict_and_says_which_values_were_not_finite(tmp_path: Path) -> None:
     path = tmp_path / "r.json"
-    atomic.write_json(path, {"a": float("nan"), "runs": [{"rtf": float("inf")}, {"rtf": 1.5}],
-                             "arr": np.array([1.0, -np.inf]), "n": np.float32("nan")})
+    atomic.write_json(
+        path,
+        {
+            "a": float("nan"),
+            "runs": [{"rtf": float("inf")}, {"rtf": 1.5}],
+            "arr": np.array([1.0, -np.inf]),
+            "n": np.float32("nan"),
+        },
+    )
     doc = _strict(path.read_text())
-    assert doc == {"a": None, "runs": [{"rtf": None}, {"rtf": 1.5}], "arr": [1.0, None],
-                   "n": None, "null_because_not_finite": ["a", "arr[1]", "n", "runs[0].rtf"]}
+    assert doc == {
+        "a": None,
+        "runs": [{"rtf": None}, {"rtf": 1.5}],
+        "arr": [1.0, None],
+        "n": None,
+        "null_because_not_finite": ["a", "arr[1]", "n", "runs[0].rtf"],
+    }
 
 
 def test_metrics_json_notes_a_non_finite_metric(tmp_path: Path, monkeypatch) -> None:
@@ -260,31 +340,40 @@ def test_metrics_json_notes_a_non_finite_metric(tmp_path: Path, monkeypatch) -> 
 
 
 def test_unreadable_sequences_are_input_errors_before_any_run(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch
+) -> None:
     monkeypatch.setenv("SLAM_BENCH_DOMAIN_BASE", "81")  # this file's id, should a run start
     text = tmp_path / "notes.txt"
     text.write_text("just some text\n")
     empty = tmp_path / "empty"
     empty.mkdir()
     odom_only = tmp_path / "odom_only.bag"
-    write_stata_bag(odom_only, [OdomSample(1.0 + 0.1 * i, 0.1 * i, 0, 0) for i in range(5)],
-                    with_tf=False)
+    write_stata_bag(
+        odom_only, [OdomSample(1.0 + 0.1 * i, 0.1 * i, 0, 0) for i in range(5)], with_tf=False
+    )
     cfg = tmp_path / "bench.yaml"
-    cfg.write_text(yaml.safe_dump({
-        "sequences": [
-            {"name": "text", "path": str(text)},
-            {"name": "empty", "path": str(empty)},
-            {"name": "noscan", "path": str(odom_only)},
-            {"name": "wrongtopic", "path": str(odom_only), "topics": {"scan": "/nope"}},
-            {"name": "fine", "synthetic": {"length": 6}},
-        ],
-        "algorithms": ["odom_slam"]}, sort_keys=False))
+    cfg.write_text(
+        yaml.safe_dump(
+            {
+                "sequences": [
+                    {"name": "text", "path": str(text)},
+                    {"name": "empty", "path": str(empty)},
+                    {"name": "noscan", "path": str(odom_only)},
+                    {"name": "wrongtopic", "path": str(odom_only), "topics": {"scan": "/nope"}},
+                    {"name": "fine", "synthetic": {"length": 6}},
+                ],
+                "algorithms": ["odom_slam"],
+            },
+            sort_keys=False,
+        )
+    )
     out = tmp_path / "out"
     code, err = cli(["orchestrate", str(cfg), "--output", str(out)], capsys)
     assert code == 2, err
     assert len(err) == 4, err
-    for line, (name, path) in zip(err, [("text", text), ("empty", empty),
-                                        ("noscan", odom_only), ("wrongtopic", odom_only)]):
+    for line, (name, path) in zip(
+        err, [("text", text), ("empty", empty), ("noscan", odom_only), ("wrongtopic", odom_only)]
+    ):
         assert line.startswith(f"slam-bench orchestrate: error: sequence '{name}': {path}"), line
     assert "'/nope'" in err[3]
     assert not (out / layout.RESULTS_JSON).exists()
@@ -303,8 +392,7 @@ def test_tum_with_conflicting_duplicate_stamps_is_an_error(tmp_path: Path) -> No
         read_tum(est)
     assert str(info.value).startswith(f"{est}:31: stamp 2.000000000 is already on line 11")
     with pytest.raises(InputError, match="already on line 11"):
-        evaluate_files(write_map(tmp_path / "in"), tmp_path / "out", trajectory=est,
-                       reference=ref)
+        evaluate_files(write_map(tmp_path / "in"), tmp_path / "out", trajectory=est, reference=ref)
 
 
 def test_tum_with_a_repeated_identical_line_reads_once(tmp_path: Path) -> None:

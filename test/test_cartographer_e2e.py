@@ -2,6 +2,7 @@
 processes) on a short synthetic sequence: the run finishes ok, its ATE beats dead reckoning,
 the final map (the submaps assembled at their optimised poses) is written, and its final
 trajectory (docs/slam-contract.md §4.3) is recorded and scored beside the per-scan one."""
+
 from __future__ import annotations
 
 import json
@@ -19,8 +20,12 @@ from slam_bench.results import layout
 pytestmark = pytest.mark.e2e
 
 DOMAIN = 72  # this file's ROS_DOMAIN_ID (72..75 are cartographer's)
-LIMITS = {"startup_timeout_s": 90, "stall_timeout_sim_s": 30, "wall_timeout_s": 300,
-          "final_map_grace_s": 20}  # generous: 2 shared cores, numba compiles on a fresh tree
+LIMITS = {
+    "startup_timeout_s": 90,
+    "stall_timeout_sim_s": 30,
+    "wall_timeout_s": 300,
+    "final_map_grace_s": 20,
+}  # generous: 2 shared cores, numba compiles on a fresh tree
 
 
 def test_cartographer_node_through_the_harness(tmp_path: Path) -> None:

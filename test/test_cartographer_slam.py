@@ -1,6 +1,7 @@
 """cartographer_slam core: branch-and-bound equals exhaustive search, a known loop closes,
 the sparse pose adjustment recovers a perturbed ground-truth graph (Huber keeps a wrong loop
 closure from spoiling it), and local SLAM follows a path in a known room."""
+
 from __future__ import annotations
 
 import math
@@ -84,7 +85,7 @@ def test_precomputed_grids_bound_every_block(submap: Submap) -> None:
         h = int(rng.integers(1, 4))
         r = int(rng.integers(-pad, submap.prob.shape[0]))
         c = int(rng.integers(-pad, submap.prob.shape[1]))
-        block = g0[r + pad:r + pad + 2 ** h, c + pad:c + pad + 2 ** h]
+        block = g0[r + pad : r + pad + 2**h, c + pad : c + pad + 2**h]
         assert stack.grids[h][r + pad, c + pad] == block.max()
 
 
@@ -136,8 +137,14 @@ def _residuals(subs, nodes, extra=()):
     for s, k, z in extra:
         ii.append(s), jj.append(ns + k), zz.append(z)
         wt.append(1.1e4), wr.append(1e5), rob.append(True)
-    return Residuals(np.array(ii), np.array(jj), np.array(zz), np.array(wt), np.array(wr),
-                     np.array(rob, dtype=bool))
+    return Residuals(
+        np.array(ii),
+        np.array(jj),
+        np.array(zz),
+        np.array(wt),
+        np.array(wr),
+        np.array(rob, dtype=bool),
+    )
 
 
 def test_optimizer_recovers_perturbed_ground_truth() -> None:
@@ -170,17 +177,20 @@ def test_arrowhead_solve_equals_the_sparse_solver() -> None:
     a = (upper + upper.T + sp.identity(nc + nb) * 40.0).tocsc()
     g = rng.normal(size=nc + nb)
     assert np.allclose(solve_arrowhead(a, g, nc), spsolve(a, g), atol=1e-12)
-    assert solve_arrowhead(a + sp.csc_matrix(([1.0, 1.0], ([0, 30], [30, 0])),
-                                             shape=a.shape), g, nc) is None  # off the band
+    assert (
+        solve_arrowhead(a + sp.csc_matrix(([1.0, 1.0], ([0, 30], [30, 0])), shape=a.shape), g, nc)
+        is None
+    )  # off the band
     assert solve_arrowhead(-a, g, nc) is None  # not positive definite
 
     subs, nodes = _square_graph(rng)
     res = _residuals(subs, nodes, [(0, 39, relative(subs[0], nodes[39]))])
     # nodes first, submaps last, the first submap fixed: as the pose graph calls it
-    order = np.r_[len(subs):len(subs) + len(nodes), 0:len(subs)]
+    order = np.r_[len(subs) : len(subs) + len(nodes), 0 : len(subs)]
     where = np.argsort(order)
-    res2 = type(res)(i=where[res.i], j=where[res.j], z=res.z, w_t=res.w_t, w_r=res.w_r,
-                     robust=res.robust)
+    res2 = type(res)(
+        i=where[res.i], j=where[res.j], z=res.z, w_t=res.w_t, w_r=res.w_r, robust=res.robust
+    )
     start = np.vstack([nodes, subs]) + rng.normal(0.0, 0.1, (len(order), 3))
     plain, _ = optimize(start, res2, 10.0, 50, fixed=len(nodes))
     fast, _ = optimize(start, res2, 10.0, 50, fixed=len(nodes), chain=len(nodes))
@@ -201,7 +211,7 @@ def test_huber_loss_limits_a_wrong_loop_closure() -> None:
     xs, _ = optimize(truth, squared, huber_scale=10.0, max_iterations=50)
     err = np.abs(x[:, :2] - truth[:, :2])
     err_squared = np.abs(xs[:, :2] - truth[:, :2])
-    assert err[len(subs):].max() < 1e-3
+    assert err[len(subs) :].max() < 1e-3
     assert err.max() < 0.2 * err_squared.max(), (err.max(), err_squared.max())
 
 
@@ -211,8 +221,10 @@ def test_local_slam_follows_a_path_in_the_room() -> None:
     for i, t in enumerate(truth):
         # odometry 2 % short and 10 % short in rotation (5 deg of 48): the correlative search
         # finds each step's turn, the least-squares fit the rest
-        p = core.process(simulate(t, noise=0.01, seed=i, stamp=0.05 * i),
-                         Pose2D(0.98 * t[0], 0.98 * t[1], 0.9 * t[2]))
+        p = core.process(
+            simulate(t, noise=0.01, seed=i, stamp=0.05 * i),
+            Pose2D(0.98 * t[0], 0.98 * t[1], 0.9 * t[2]),
+        )
     # cartographer's weights (translation 10 against occupied space 1) keep the translation
     # near the odometry's prediction; the rotation is the correlative search's
     assert math.hypot(p.x - truth[-1][0], p.y - truth[-1][1]) < 0.05
@@ -273,6 +285,7 @@ def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
 
 def test_unknown_parameter_is_an_error() -> None:
     from slam_bench.errors import ConfigError
+
     with pytest.raises(ConfigError, match="num_range_datas"):
         CartographerSlam(num_range_datas=3)
 
@@ -282,6 +295,7 @@ def test_config_file_states_the_core_defaults() -> None:
     from pathlib import Path
 
     import yaml
+
     path = Path(__file__).resolve().parents[1] / "config" / "cartographer_slam.yaml"
     values = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
     for key, default in DEFAULTS.items():

@@ -1,6 +1,7 @@
 """nodes/cdr.py against rclpy's own serializer: the CDR the player writes without building
 messages (scans, odometry, /tf, /clock) and the poses and transforms the recorder reads from raw
 CDR. Needs ROS (rclpy and the message packages), starts nothing."""
+
 from __future__ import annotations
 
 import math
@@ -28,10 +29,25 @@ def test_scan_cdr_is_what_rclpy_serializes(frame: str) -> None:
     from slam_bench.nodes.ros_conversions import scan_to_msg
 
     ranges = np.array([1.0, np.inf, 2.5, np.nan, 0.0], dtype=np.float32)
-    scan = LaserScan(stamp=1304000000.025, ranges=ranges, angle_min=-2.35, angle_increment=0.0045,
-                     range_min=0.023, range_max=30.0, frame_id=frame)
-    raw = cdr.laser_scan(wire.header_ns(scan.stamp), frame, scan.angle_min, scan.angle_max,
-                         scan.angle_increment, scan.range_min, scan.range_max, scan.ranges)
+    scan = LaserScan(
+        stamp=1304000000.025,
+        ranges=ranges,
+        angle_min=-2.35,
+        angle_increment=0.0045,
+        range_min=0.023,
+        range_max=30.0,
+        frame_id=frame,
+    )
+    raw = cdr.laser_scan(
+        wire.header_ns(scan.stamp),
+        frame,
+        scan.angle_min,
+        scan.angle_max,
+        scan.angle_increment,
+        scan.range_min,
+        scan.range_max,
+        scan.ranges,
+    )
     ref = serialize_message(scan_to_msg(scan))
     assert len(raw) == len(ref)  # byte for byte but the alignment padding (rclpy leaves it unset)
     got, want = deserialize_message(raw, LaserScanMsg), deserialize_message(ref, LaserScanMsg)
@@ -78,9 +94,11 @@ def test_cdr_pose_messages_match_rclpy(frame: str) -> None:
     from slam_bench.nodes.ros_conversions import set_pose, stamp_to_msg
 
     stamp = stamp_to_msg(1304000123.456789012)
-    for cls, pose_of in ((PoseStamped, lambda m: m.pose),
-                         (PoseWithCovarianceStamped, lambda m: m.pose.pose),
-                         (Odometry, lambda m: m.pose.pose)):
+    for cls, pose_of in (
+        (PoseStamped, lambda m: m.pose),
+        (PoseWithCovarianceStamped, lambda m: m.pose.pose),
+        (Odometry, lambda m: m.pose.pose),
+    ):
         msg = cls()
         msg.header.stamp, msg.header.frame_id = stamp, frame
         if cls is Odometry:

@@ -1,4 +1,5 @@
 """The environment a run's processes get, and the config keys around it (no processes)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,12 +16,19 @@ from slam_bench.orchestration.child_env import (
 )
 from slam_bench.orchestration.config import load_config
 
-USER_ENV = {"PATH": "/usr/bin", "HOME": "/root", "ROS_STATIC_PEERS": "192.0.2.7",
-            "ROS_DISCOVERY_SERVER": "192.0.2.8:11811", "ROS_DOMAIN_ID": "0",
-            "FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/wide.xml",
-            "FASTDDS_BUILTIN_TRANSPORTS": "LARGE_DATA", "CYCLONEDDS_URI": "file:///etc/cyclone.xml",
-            "ZENOH_ROUTER_CONFIG_URI": "/etc/z.json5",
-            "RMW_FASTRTPS_USE_QOS_FROM_XML": "1", "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+USER_ENV = {
+    "PATH": "/usr/bin",
+    "HOME": "/root",
+    "ROS_STATIC_PEERS": "192.0.2.7",
+    "ROS_DISCOVERY_SERVER": "192.0.2.8:11811",
+    "ROS_DOMAIN_ID": "0",
+    "FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/wide.xml",
+    "FASTDDS_BUILTIN_TRANSPORTS": "LARGE_DATA",
+    "CYCLONEDDS_URI": "file:///etc/cyclone.xml",
+    "ZENOH_ROUTER_CONFIG_URI": "/etc/z.json5",
+    "RMW_FASTRTPS_USE_QOS_FROM_XML": "1",
+    "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
+}
 
 
 def test_loopback_mode_scrubs_discovery_and_loads_the_loopback_profile(tmp_path: Path) -> None:
@@ -29,7 +37,8 @@ def test_loopback_mode_scrubs_discovery_and_loads_the_loopback_profile(tmp_path:
     assert env["ROS_DOMAIN_ID"] == "42"
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
     assert sorted(k for k in env if widens_discovery(k)) == sorted(
-        ["ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", PROFILE_ENV])
+        ["ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", PROFILE_ENV]
+    )
     profile = Path(env[PROFILE_ENV])
     assert profile.parent == tmp_path
     text = profile.read_text()
@@ -40,14 +49,16 @@ def test_loopback_mode_scrubs_discovery_and_loads_the_loopback_profile(tmp_path:
 
 
 def test_an_algorithm_env_cannot_put_discovery_back(tmp_path: Path) -> None:
-    env = child_env(USER_ENV, domain_id=1, extra={"ROS_STATIC_PEERS": "192.0.2.9"},
-                    profile_dir=tmp_path)
+    env = child_env(
+        USER_ENV, domain_id=1, extra={"ROS_STATIC_PEERS": "192.0.2.9"}, profile_dir=tmp_path
+    )
     assert "ROS_STATIC_PEERS" not in env
 
 
 def test_another_rmw_keeps_localhost_discovery(tmp_path: Path) -> None:
-    env = child_env({**USER_ENV, "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}, domain_id=3,
-                    profile_dir=tmp_path)
+    env = child_env(
+        {**USER_ENV, "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}, domain_id=3, profile_dir=tmp_path
+    )
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and PROFILE_ENV not in env
     assert "CYCLONEDDS_URI" not in env
 
@@ -63,15 +74,21 @@ def test_inherit_mode_passes_the_environment_through(tmp_path: Path) -> None:
 
 def _config(tmp_path: Path, **top: object) -> dict:
     (tmp_path / "seq.log").write_text("FLASER 0\n")
-    return {**top, "sequences": [{"name": "s", "path": "seq.log"}],
-            "algorithms": [{"name": "a", "builtin": "odom_slam",
-                            "env": {"ROS_STATIC_PEERS": "192.0.2.9"}}]}
+    return {
+        **top,
+        "sequences": [{"name": "s", "path": "seq.log"}],
+        "algorithms": [
+            {"name": "a", "builtin": "odom_slam", "env": {"ROS_STATIC_PEERS": "192.0.2.9"}}
+        ],
+    }
 
 
-def test_config_rejects_discovery_variables_in_env_unless_network_inherit(
-        tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match=r"algorithms\[0\] \(a\)\.env\.ROS_STATIC_PEERS: DDS"
-                                          r" discovery settings .*'network: inherit'"):
+def test_config_rejects_discovery_variables_in_env_unless_network_inherit(tmp_path: Path) -> None:
+    with pytest.raises(
+        ConfigError,
+        match=r"algorithms\[0\] \(a\)\.env\.ROS_STATIC_PEERS: DDS"
+        r" discovery settings .*'network: inherit'",
+    ):
         load_config(write_config(tmp_path, _config(tmp_path)))
     cfg = load_config(write_config(tmp_path, _config(tmp_path, network="inherit")))
     assert cfg.network == "inherit" and cfg.algorithms[0].env == {"ROS_STATIC_PEERS": "192.0.2.9"}

@@ -1,6 +1,7 @@
 """The package builds with colcon (ament_python) and its executables land where `ros2 run`
 looks for them: <install>/slam_bench/lib/slam_bench/<exe>. Built from a copy, so the source
 tree is never touched; run from the sourced install, so nothing comes from the source tree."""
+
 from __future__ import annotations
 
 import os
@@ -14,8 +15,15 @@ import pytest
 pytestmark = pytest.mark.e2e
 
 REPO = Path(__file__).resolve().parents[1]
-PACKAGE_FILES = ("package.xml", "setup.py", "setup.cfg", "requirements.txt", "resource", "config",
-                 "slam_bench")
+PACKAGE_FILES = (
+    "package.xml",
+    "setup.py",
+    "setup.cfg",
+    "requirements.txt",
+    "resource",
+    "config",
+    "slam_bench",
+)
 
 
 def _colcon() -> list[str]:
@@ -39,9 +47,20 @@ def install(tmp_path_factory: pytest.TempPathFactory) -> Path:
         elif path.exists():
             shutil.copy2(path, src / name)
     proc = subprocess.run(
-        [*_colcon(), "build", "--base-paths", str(ws / "src"), "--build-base", str(ws / "build"),
-         "--install-base", str(ws / "install")],
-        cwd=ws, capture_output=True, text=True, timeout=600,
+        [
+            *_colcon(),
+            "build",
+            "--base-paths",
+            str(ws / "src"),
+            "--build-base",
+            str(ws / "build"),
+            "--install-base",
+            str(ws / "install"),
+        ],
+        cwd=ws,
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     return ws / "install"
@@ -53,8 +72,14 @@ def _run_installed(install: Path, exe: str, *args: str) -> subprocess.CompletedP
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     script = f'. "{install / "setup.sh"}" && exec "{path}" "$@"'
-    return subprocess.run(["bash", "-c", script, exe, *args], cwd=install.parent, env=env,
-                          capture_output=True, text=True, timeout=60)
+    return subprocess.run(
+        ["bash", "-c", script, exe, *args],
+        cwd=install.parent,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
 
 
 def test_ament_index_and_package_xml_installed(install: Path) -> None:

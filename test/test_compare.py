@@ -1,6 +1,7 @@
 """slam_bench.compare in process: the significance test chosen, the thresholds file's checks,
 the gate's verdicts, the three outputs and `slam-bench compare`'s exit codes. Results folders
 are written with chosen numbers (compare_folders.py); real runs: test_compare_e2e.py."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -33,17 +34,24 @@ def _thresholds(tmp_path: Path, text: str) -> Path:
 def _compare(tmp_path: Path, base: dict, cand: dict, thresholds: str):
     b = write_folder(tmp_path / "base", base)
     c = write_folder(tmp_path / "cand", cand)
-    return compare_results(load_results(b), load_results(c),
-                           load_thresholds(_thresholds(tmp_path, thresholds)))
+    return compare_results(
+        load_results(b), load_results(c), load_thresholds(_thresholds(tmp_path, thresholds))
+    )
 
 
 def _verdict(comparison, cell: tuple[str, str], key: str):
-    [row] = [r for c in comparison.cells if (c.sequence, c.algorithm) == cell
-             for r in c.rows if r.key == key]
+    [row] = [
+        r
+        for c in comparison.cells
+        if (c.sequence, c.algorithm) == cell
+        for r in c.rows
+        if r.key == key
+    ]
     return row.verdict
 
 
 # --- significance --------------------------------------------------------------------------
+
 
 def test_fewer_than_two_runs_are_not_tested() -> None:
     s = significance([1.0], [2.0, 3.0])
@@ -73,17 +81,39 @@ def test_five_runs_a_side_use_welch() -> None:
 
 # --- keys ----------------------------------------------------------------------------------
 
+
 def test_every_numeric_leaf_is_a_metric_but_the_inputs_are_not() -> None:
     run = RunRecord(
-        "s", "a", 1, layout.STATUS_OK, None, Path("s/a/run-1"),
-        metrics={"ate_rmse": 0.1, "ate": {"rmse": 0.1, "transform": {"x": 1.0}},
-                 "parameters": {"ate": {"max_gap_s": 0.5}}, "notes": ["n"],
-                 "final_trajectory": {"ate": {"rmse": 0.2}}, "flag": True},
-        resources={"cpu_seconds": 3.0, "cpu_percent": [[0, 1]], "rate": 0.0,
-                   "per_scan_latency_ms": {"median": 1.5}}, wall_time_s=1.0)
+        "s",
+        "a",
+        1,
+        layout.STATUS_OK,
+        None,
+        Path("s/a/run-1"),
+        metrics={
+            "ate_rmse": 0.1,
+            "ate": {"rmse": 0.1, "transform": {"x": 1.0}},
+            "parameters": {"ate": {"max_gap_s": 0.5}},
+            "notes": ["n"],
+            "final_trajectory": {"ate": {"rmse": 0.2}},
+            "flag": True,
+        },
+        resources={
+            "cpu_seconds": 3.0,
+            "cpu_percent": [[0, 1]],
+            "rate": 0.0,
+            "per_scan_latency_ms": {"median": 1.5},
+        },
+        wall_time_s=1.0,
+    )
     values = run_values(run)
-    assert values == {"ate_rmse": 0.1, "ate.rmse": 0.1, "final_trajectory.ate.rmse": 0.2,
-                      "cpu_seconds": 3.0, "per_scan_latency_ms.median": 1.5}
+    assert values == {
+        "ate_rmse": 0.1,
+        "ate.rmse": 0.1,
+        "final_trajectory.ate.rmse": 0.2,
+        "cpu_seconds": 3.0,
+        "per_scan_latency_ms.median": 1.5,
+    }
     assert info("final_trajectory.ate.rmse").direction == LOWER  # an error of a trajectory metric
     assert info("ate.n_matched").direction is None
     assert info("real_time_factor").direction == HIGHER
@@ -91,27 +121,46 @@ def test_every_numeric_leaf_is_a_metric_but_the_inputs_are_not() -> None:
 
 # --- the thresholds file -------------------------------------------------------------------
 
-@pytest.mark.parametrize("text, key, problem", [
-    ("thresholds:\n  - metric: ate_rmse\n    relativ: 0.1\n", "thresholds[0]", "'relative'"),
-    ("thresholds:\n  - relative: 0.1\n", "thresholds[0]", "missing 'metric'"),
-    ("thresholds:\n  - metric: ate_rmse\n", "thresholds[0]", "needs a limit"),
-    ("thresholds:\n  - metric: ate_rmse\n    absolute: -1\n", "thresholds[0].absolute", ">= 0"),
-    ("thresholds:\n  - metric: ate_rmse\n    relative: .inf\n", "thresholds[0].relative",
-     "finite"),
-    ("thresholds:\n  - metric: ate_rmse\n    absolute: 1\n    direction: down\n",
-     "thresholds[0].direction", "lower, higher"),
-    ("thresholds:\n  - metric: ate_rmse\n    absolute: 1\n    significant: yes please\n",
-     "thresholds[0].significant", "true or false"),
-    ("thresholds:\n  - {metric: ate_rmse, absolute: 1}\n  - {metric: ate_rmse, relative: 1}\n",
-     "thresholds[1]", "same metric"),
-    ("alpha: 2\n", "alpha", "between 0 and 1"),
-    ("thresholds: {metric: ate_rmse}\n", "thresholds", "list"),
-    ("- metric: ate_rmse\n", "thresholds.yaml", "mapping"),
-    ("thresholds: [\n", "thresholds.yaml", "invalid YAML"),
-    ("treshold: []\n", "top level", "'thresholds'"),
-])
-def test_a_bad_thresholds_file_is_one_line_naming_file_and_key(tmp_path: Path, text: str,
-                                                               key: str, problem: str) -> None:
+
+@pytest.mark.parametrize(
+    "text, key, problem",
+    [
+        ("thresholds:\n  - metric: ate_rmse\n    relativ: 0.1\n", "thresholds[0]", "'relative'"),
+        ("thresholds:\n  - relative: 0.1\n", "thresholds[0]", "missing 'metric'"),
+        ("thresholds:\n  - metric: ate_rmse\n", "thresholds[0]", "needs a limit"),
+        ("thresholds:\n  - metric: ate_rmse\n    absolute: -1\n", "thresholds[0].absolute", ">= 0"),
+        (
+            "thresholds:\n  - metric: ate_rmse\n    relative: .inf\n",
+            "thresholds[0].relative",
+            "finite",
+        ),
+        (
+            "thresholds:\n  - metric: ate_rmse\n    absolute: 1\n    direction: down\n",
+            "thresholds[0].direction",
+            "lower, higher",
+        ),
+        (
+            "thresholds:\n  - metric: ate_rmse\n    absolute: 1\n    significant: yes please\n",
+            "thresholds[0].significant",
+            "true or false",
+        ),
+        (
+            "thresholds:\n"
+            "  - {metric: ate_rmse, absolute: 1}\n"
+            "  - {metric: ate_rmse, relative: 1}\n",
+            "thresholds[1]",
+            "same metric",
+        ),
+        ("alpha: 2\n", "alpha", "between 0 and 1"),
+        ("thresholds: {metric: ate_rmse}\n", "thresholds", "list"),
+        ("- metric: ate_rmse\n", "thresholds.yaml", "mapping"),
+        ("thresholds: [\n", "thresholds.yaml", "invalid YAML"),
+        ("treshold: []\n", "top level", "'thresholds'"),
+    ],
+)
+def test_a_bad_thresholds_file_is_one_line_naming_file_and_key(
+    tmp_path: Path, text: str, key: str, problem: str
+) -> None:
     with pytest.raises(ConfigError) as err:
         load_thresholds(_thresholds(tmp_path, text))
     message = str(err.value)
@@ -125,9 +174,10 @@ def test_a_missing_thresholds_file_is_a_config_error(tmp_path: Path) -> None:
 
 
 def test_names_neither_folder_has_are_typos(tmp_path: Path) -> None:
-    for text, hint in (("{metric: ate_rmes, relative: 0.1}", "did you mean 'ate_rmse'"),
-                       ("{metric: ate_rmse, relative: 0.1, algorithm: tiny_slm}",
-                        "did you mean 'tiny_slam'")):
+    for text, hint in (
+        ("{metric: ate_rmes, relative: 0.1}", "did you mean 'ate_rmse'"),
+        ("{metric: ate_rmse, relative: 0.1, algorithm: tiny_slm}", "did you mean 'tiny_slam'"),
+    ):
         with pytest.raises(ConfigError) as err:
             _compare(tmp_path, {CELL: [ok(0.1)]}, {CELL: [ok(0.1)]}, f"thresholds: [{text}]")
         assert "neither results folder" in str(err.value) and hint in str(err.value)
@@ -135,17 +185,32 @@ def test_names_neither_folder_has_are_typos(tmp_path: Path) -> None:
 
 def test_a_metric_without_a_better_side_needs_a_direction(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as err:
-        _compare(tmp_path, {CELL: [ok(0.1)]}, {CELL: [ok(0.1)]},
-                 "thresholds: [{metric: per_scan_latency_ms.n, absolute: 1}]")
-    assert "thresholds[0].direction: 'per_scan_latency_ms.n' has no known better side" in \
-        str(err.value)
+        _compare(
+            tmp_path,
+            {CELL: [ok(0.1)]},
+            {CELL: [ok(0.1)]},
+            "thresholds: [{metric: per_scan_latency_ms.n, absolute: 1}]",
+        )
+    assert "thresholds[0].direction: 'per_scan_latency_ms.n' has no known better side" in str(
+        err.value
+    )
 
 
 def test_the_most_specific_entry_applies() -> None:
-    t = parse_thresholds({"thresholds": [
-        {"metric": "cpu_seconds", "relative": 0.1},
-        {"metric": "cpu_seconds", "relative": 0.5, "algorithm": "tiny_slam"},
-        {"metric": "cpu_seconds", "relative": 0.9, "sequence": "s", "algorithm": "tiny_slam"}]})
+    t = parse_thresholds(
+        {
+            "thresholds": [
+                {"metric": "cpu_seconds", "relative": 0.1},
+                {"metric": "cpu_seconds", "relative": 0.5, "algorithm": "tiny_slam"},
+                {
+                    "metric": "cpu_seconds",
+                    "relative": 0.9,
+                    "sequence": "s",
+                    "algorithm": "tiny_slam",
+                },
+            ]
+        }
+    )
     assert t.for_check("s", "tiny_slam", "cpu_seconds").relative == 0.9
     assert t.for_check("other", "tiny_slam", "cpu_seconds").relative == 0.5
     assert t.for_check("s", "hector_slam", "cpu_seconds").relative == 0.1
@@ -154,27 +219,44 @@ def test_the_most_specific_entry_applies() -> None:
 
 # --- verdicts ------------------------------------------------------------------------------
 
+
 def test_relative_and_absolute_limits(tmp_path: Path) -> None:
     base = {CELL: [ok(0.100), ok(0.102)]}
     cand = {CELL: [ok(0.112), ok(0.114)]}  # 12 % worse, by 0.012
-    for limits, status in (("relative: 0.1", FAILED), ("relative: 0.2", PASSED),
-                           ("absolute: 0.01", FAILED), ("absolute: 0.02", PASSED),
-                           ("relative: 0.1, absolute: 0.02", PASSED),  # the larger allowance
-                           ("relative: 0.1, absolute: 0.005", FAILED)):
-        c = _compare(tmp_path / limits.replace(" ", ""), base, cand,
-                     f"thresholds: [{{metric: ate_rmse, {limits}}}]")
+    for limits, status in (
+        ("relative: 0.1", FAILED),
+        ("relative: 0.2", PASSED),
+        ("absolute: 0.01", FAILED),
+        ("absolute: 0.02", PASSED),
+        ("relative: 0.1, absolute: 0.02", PASSED),  # the larger allowance
+        ("relative: 0.1, absolute: 0.005", FAILED),
+    ):
+        c = _compare(
+            tmp_path / limits.replace(" ", ""),
+            base,
+            cand,
+            f"thresholds: [{{metric: ate_rmse, {limits}}}]",
+        )
         assert _verdict(c, CELL, "ate_rmse").status == status, limits
         assert c.exit_code == (1 if status == FAILED else 0)
 
 
 def test_better_is_never_a_failure_and_higher_is_better_where_said(tmp_path: Path) -> None:
-    c = _compare(tmp_path, {CELL: [ok(0.2), ok(0.2)]}, {CELL: [ok(0.1), ok(0.1)]},
-                 "thresholds: [{metric: ate_rmse, absolute: 0},"
-                 " {metric: corners, absolute: 0, direction: higher}]")
+    c = _compare(
+        tmp_path,
+        {CELL: [ok(0.2), ok(0.2)]},
+        {CELL: [ok(0.1), ok(0.1)]},
+        "thresholds: [{metric: ate_rmse, absolute: 0},"
+        " {metric: corners, absolute: 0, direction: higher}]",
+    )
     assert _verdict(c, CELL, "ate_rmse").status == PASSED
     assert _verdict(c, CELL, "corners").status == PASSED  # equal is not worse
-    c = _compare(tmp_path / "2", {CELL: [ok(0.2), ok(0.2)]}, {CELL: [ok(0.3), ok(0.3)]},
-                 "thresholds: [{metric: ate_rmse, absolute: 0, direction: higher}]")
+    c = _compare(
+        tmp_path / "2",
+        {CELL: [ok(0.2), ok(0.2)]},
+        {CELL: [ok(0.3), ok(0.3)]},
+        "thresholds: [{metric: ate_rmse, absolute: 0, direction: higher}]",
+    )
     assert _verdict(c, CELL, "ate_rmse").status == PASSED
 
 
@@ -183,8 +265,12 @@ def test_significant_true_spares_a_difference_within_the_noise(tmp_path: Path) -
     cand = {CELL: [ok(0.1, cpu=1.5), ok(0.1, cpu=2.5)]}
     c = _compare(tmp_path, base, cand, "thresholds: [{metric: cpu_seconds, relative: 0.1}]")
     assert _verdict(c, CELL, "cpu_seconds").status == FAILED
-    c = _compare(tmp_path / "2", base, cand,
-                 "thresholds: [{metric: cpu_seconds, relative: 0.1, significant: true}]")
+    c = _compare(
+        tmp_path / "2",
+        base,
+        cand,
+        "thresholds: [{metric: cpu_seconds, relative: 0.1, significant: true}]",
+    )
     v = _verdict(c, CELL, "cpu_seconds")
     assert v.status == PASSED and "not significant" in v.message
 
@@ -192,8 +278,12 @@ def test_significant_true_spares_a_difference_within_the_noise(tmp_path: Path) -
 def test_missing_values_and_cells(tmp_path: Path) -> None:
     base = {CELL: [ok(0.1), ok(0.1)], ODOM: [ok(0.3), ok(0.3)]}
     cand = {CELL: [None, None], ("other", "tiny_slam"): [ok(0.1)]}
-    c = _compare(tmp_path, base, cand, "thresholds: [{metric: ate_rmse, relative: 0.1},"
-                                       " {metric: ok_fraction, absolute: 0}]")
+    c = _compare(
+        tmp_path,
+        base,
+        cand,
+        "thresholds: [{metric: ate_rmse, relative: 0.1}, {metric: ok_fraction, absolute: 0}]",
+    )
     assert _verdict(c, CELL, "ate_rmse").status == FAILED  # every candidate run failed
     assert "no value" in _verdict(c, CELL, "ate_rmse").message
     assert _verdict(c, CELL, "ok_fraction").status == FAILED
@@ -214,19 +304,25 @@ def test_changed_metric_parameters_are_said(tmp_path: Path) -> None:
 
 def test_a_metric_only_one_run_set_has_is_compared_when_both_have_it(tmp_path: Path) -> None:
     extra = {"final_trajectory": {"ate": {"rmse": 0.05}}}
-    c = _compare(tmp_path, {CELL: [ok(0.1, **extra), ok(0.1, **extra)]},
-                 {CELL: [ok(0.1, final_trajectory={"ate": {"rmse": 0.09}})] * 2},
-                 "thresholds: [{metric: final_trajectory.ate.rmse, relative: 0.2}]")
+    c = _compare(
+        tmp_path,
+        {CELL: [ok(0.1, **extra), ok(0.1, **extra)]},
+        {CELL: [ok(0.1, final_trajectory={"ate": {"rmse": 0.09}})] * 2},
+        "thresholds: [{metric: final_trajectory.ate.rmse, relative: 0.2}]",
+    )
     assert _verdict(c, CELL, "final_trajectory.ate.rmse").status == FAILED
 
 
 # --- outputs and the command ---------------------------------------------------------------
 
+
 def test_outputs_say_the_same_and_junit_is_valid(tmp_path: Path) -> None:
     base = write_folder(tmp_path / "base", {CELL: [ok(0.1), ok(0.1)], ODOM: [ok(0.3)] * 2})
     cand = write_folder(tmp_path / "cand", {CELL: [ok(0.2), ok(0.2)], ODOM: [ok(0.3)] * 2})
-    thresholds = _thresholds(tmp_path, "thresholds: [{metric: ate_rmse, relative: 0.1},"
-                                       " {metric: cpu_seconds, relative: 0.5}]")
+    thresholds = _thresholds(
+        tmp_path,
+        "thresholds: [{metric: ate_rmse, relative: 0.1}, {metric: cpu_seconds, relative: 0.5}]",
+    )
     comparison, out = compare_folders(base, cand, thresholds)
     assert out == cand / layout.COMPARE_DIR and comparison.exit_code == 1
     root = check_junit((out / JUNIT).read_text())
@@ -245,8 +341,9 @@ def test_outputs_say_the_same_and_junit_is_valid(tmp_path: Path) -> None:
     assert 'data-verdict="failed"' in html and "ATE RMSE" in html
 
 
-def test_a_long_comparison_folds_the_other_metrics_away(tmp_path: Path,
-                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_long_comparison_folds_the_other_metrics_away(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from slam_bench.compare import markdown
 
     base = write_folder(tmp_path / "base", {CELL: [ok(0.1)]})
@@ -319,21 +416,30 @@ def test_junit_names_and_messages_are_escaped(tmp_path: Path) -> None:
 
 
 def test_orchestrate_gate_flags_are_checked_before_anything_runs(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     config = Path(__file__).resolve().parents[1] / "examples" / "ci" / "benchmark.yaml"
     (tmp_path / "typo").mkdir()
     base = write_folder(tmp_path / "base", {CELL: [ok(0.1)]})
     thr = str(_thresholds(tmp_path, "thresholds: [{metric: ate_rmse, relative: 0.1}]"))
     out = tmp_path / "out"
     for args, problem in (
-            (["--thresholds", thr], "--thresholds needs --baseline DIR"),
-            (["--baseline", str(out)], "is the --output folder"),
-            (["--baseline", str(tmp_path / "none")], "results file not found"),
-            (["--baseline", str(base), "--thresholds", str(tmp_path / "no.yaml")],
-             "does not exist"),
-            (["--baseline", str(base), "--thresholds", str(_thresholds(
-                tmp_path / "typo", "thresholds: [{metric: ate_rmse, relatve: 0.1}]"))],
-             "did you mean 'relative'")):
+        (["--thresholds", thr], "--thresholds needs --baseline DIR"),
+        (["--baseline", str(out)], "is the --output folder"),
+        (["--baseline", str(tmp_path / "none")], "results file not found"),
+        (["--baseline", str(base), "--thresholds", str(tmp_path / "no.yaml")], "does not exist"),
+        (
+            [
+                "--baseline",
+                str(base),
+                "--thresholds",
+                str(
+                    _thresholds(tmp_path / "typo", "thresholds: [{metric: ate_rmse, relatve: 0.1}]")
+                ),
+            ],
+            "did you mean 'relative'",
+        ),
+    ):
         assert main(["orchestrate", str(config), "--output", str(out), *args]) == 2, args
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and problem in err[0], (args, err)

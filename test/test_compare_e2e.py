@@ -8,6 +8,7 @@ rate 0), shared by every test of the file:
 - worse: `orchestrate --baseline` with tiny_slam's matcher switched off (max_iterations 0, no
   motion sweep: its pose is odometry's), so its ATE is ~50 % worse: the gate must fail it.
 """
+
 from __future__ import annotations
 
 import os
@@ -61,9 +62,14 @@ def _run_step(step_id: str, **overrides: str | Path) -> subprocess.CompletedProc
     """The step's `run:` script under bash -eo pipefail (GitHub's default shell), from the
     repository root as on a runner."""
     script = _steps()[step_id]["run"]
-    return subprocess.run(["bash", "--noprofile", "--norc", "-eo", "pipefail", "-c", script],
-                          cwd=REPO, env=_env(**overrides), capture_output=True, text=True,
-                          timeout=600)
+    return subprocess.run(
+        ["bash", "--noprofile", "--norc", "-eo", "pipefail", "-c", script],
+        cwd=REPO,
+        env=_env(**overrides),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -81,12 +87,32 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     worse_cfg = work / "worse.yaml"
     worse_cfg.write_text(yaml.safe_dump(doc))
     worse = subprocess.run(
-        [str(VENV_BIN / "slam-bench"), "orchestrate", str(worse_cfg), "--output",
-         str(work / "worse"), "--baseline", str(work / "base"), "--thresholds",
-         str(CI / "thresholds.yaml"), "--no-report"],
-        cwd=REPO, env=_env(), capture_output=True, text=True, timeout=600)
-    return {"work": work, "base": base, "same": same, "worse": worse, "summary": summary,
-            "summary_step": summary_step}
+        [
+            str(VENV_BIN / "slam-bench"),
+            "orchestrate",
+            str(worse_cfg),
+            "--output",
+            str(work / "worse"),
+            "--baseline",
+            str(work / "base"),
+            "--thresholds",
+            str(CI / "thresholds.yaml"),
+            "--no-report",
+        ],
+        cwd=REPO,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    return {
+        "work": work,
+        "base": base,
+        "same": same,
+        "worse": worse,
+        "summary": summary,
+        "summary_step": summary_step,
+    }
 
 
 def _cases(junit: Path) -> dict[tuple[str, str], str]:
@@ -107,8 +133,9 @@ def test_a_worse_slam_parameter_fails_the_gate(runs: dict[str, Any]) -> None:
     assert cases[("slam_bench.compare.synth.tiny_slam", "ate_rmse")] == "failure"
     assert cases[("slam_bench.compare.synth.odom_slam", "ate_rmse")] == "passed"
     # one test case per sequence x algorithm x gated metric of the thresholds file
-    gated = {t["metric"] for t in yaml.safe_load((CI / "thresholds.yaml").read_text())[
-        "thresholds"]}
+    gated = {
+        t["metric"] for t in yaml.safe_load((CI / "thresholds.yaml").read_text())["thresholds"]
+    }
     for alg in ("odom_slam", "tiny_slam"):
         assert {n for c, n in cases if c.endswith(f".{alg}")} == gated
     md = (work / "worse" / layout.COMPARE_DIR / MARKDOWN).read_text()
@@ -146,21 +173,35 @@ def test_every_workflow_step_is_run_here_or_accounted_for(runs: dict[str, Any]) 
     assert "benchmark only" in runs["base"].stdout
 
 
-def test_compare_command_on_the_real_runs(runs: dict[str, Any], tmp_path: Path,
-                                          capsys: pytest.CaptureFixture[str]) -> None:
+def test_compare_command_on_the_real_runs(
+    runs: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """In process (cli.main): the runs are real, the command need not start a process."""
     work = runs["work"]
     base = str(work / "base")
     thresholds = str(CI / "thresholds.yaml")
-    assert main(["compare", base, str(work / "worse"), "--thresholds", thresholds,
-                 "--output", str(tmp_path / "w")]) == 1
+    assert (
+        main(
+            [
+                "compare",
+                base,
+                str(work / "worse"),
+                "--thresholds",
+                thresholds,
+                "--output",
+                str(tmp_path / "w"),
+            ]
+        )
+        == 1
+    )
     assert main(["compare", base, str(work / "same"), "--output", str(tmp_path / "s")]) == 0
     assert "nothing gated" in capsys.readouterr().out  # no thresholds file
     bad = tmp_path / "bad.yaml"
     bad.write_text("thresholds:\n  - metric: ate_rmse\n    relative: -1\n")
     assert main(["compare", base, str(work / "same"), "--thresholds", str(bad)]) == 2
     assert capsys.readouterr().err.strip() == (
-        f"slam-bench compare: error: {bad}: thresholds[0].relative must be >= 0, got -1")
+        f"slam-bench compare: error: {bad}: thresholds[0].relative must be >= 0, got -1"
+    )
 
 
 @pytest.mark.skipif(chromium_path() is None, reason="chromium is not installed")

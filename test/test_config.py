@@ -1,6 +1,7 @@
 """Config loading: the shipped configs, defaults, and one-line errors for typos, wrong types
 and bad entries. The logic built on a loaded config has its own files (test_matrix.py,
 test_run_index.py, test_domains.py, test_resources.py, test_prepare.py)."""
+
 from __future__ import annotations
 
 import sys
@@ -29,8 +30,14 @@ def test_shipped_configs_parse() -> None:
     cfg = load_config(REPO / "config" / "default.yaml")
     assert cfg.iterations == 3 and cfg.jobs == 2 and cfg.executor == "local"
     runs = {a.name: cfg.iterations_of(a) for a in cfg.algorithms}
-    assert runs == {"odom_slam": 1, "tiny_slam": 3, "hector_slam": 1, "gmapping_slam": 3,
-                    "viny_slam": 3, "cartographer_slam": 1}
+    assert runs == {
+        "odom_slam": 1,
+        "tiny_slam": 3,
+        "hector_slam": 1,
+        "gmapping_slam": 3,
+        "viny_slam": 3,
+        "cartographer_slam": 1,
+    }
     assert cfg.sequences[0].synthetic == {"length": 100, "seed": 1}
     assert cfg.algorithms[1].command[1:] == ["-m", "slam_bench.nodes.tiny_slam_node"]
     long_tour = load_config(REPO / "config" / "long-tour.yaml")
@@ -61,30 +68,37 @@ def test_typo_names_key_section_and_suggestion(tmp_path: Path) -> None:
     doc = base_doc(tmp_path)
     doc["iteratons"] = 3
     msg = config_error(tmp_path, doc)
-    assert msg == (f"{tmp_path / 'bench.yaml'}: unknown key 'iteratons' in top level"
-                   " (did you mean 'iterations'?)")
+    assert msg == (
+        f"{tmp_path / 'bench.yaml'}: unknown key 'iteratons' in top level"
+        " (did you mean 'iterations'?)"
+    )
     doc = base_doc(tmp_path)
     doc["limits"] = {"wall_timout_s": 5}
-    assert "unknown key 'wall_timout_s' in limits (did you mean 'wall_timeout_s'?)" in \
-        config_error(tmp_path, doc)
+    assert "unknown key 'wall_timout_s' in limits (did you mean 'wall_timeout_s'?)" in config_error(
+        tmp_path, doc
+    )
     doc = base_doc(tmp_path)
     doc["algorithms"][1]["remapings"] = {}
     assert "in algorithms[1] (faulty) (did you mean 'remappings'?)" in config_error(tmp_path, doc)
     doc = base_doc(tmp_path)
     doc["metrics"] = {"ate": {"alignement": "se2"}}
-    assert "unknown key 'alignement' in metrics.ate (did you mean 'alignment'?)" in \
-        config_error(tmp_path, doc)
+    assert "unknown key 'alignement' in metrics.ate (did you mean 'alignment'?)" in config_error(
+        tmp_path, doc
+    )
 
 
-@pytest.mark.parametrize("key,value,needle", [
-    ("iterations", 0, "iterations must be a positive integer"),
-    ("jobs", "two", "jobs must be a positive integer"),
-    ("rate", -1, "rate must be >= 0"),
-    ("executor", "slurm", "executor must be one of local, dask"),
-    ("dask_results", "rsync", "dask_results must be one of auto, shared, copy"),
-    ("domain_base", 101, "exceeds the highest safe ROS_DOMAIN_ID"),
-    ("sequences", [], "'sequences' must be a non-empty list"),
-])
+@pytest.mark.parametrize(
+    "key,value,needle",
+    [
+        ("iterations", 0, "iterations must be a positive integer"),
+        ("jobs", "two", "jobs must be a positive integer"),
+        ("rate", -1, "rate must be >= 0"),
+        ("executor", "slurm", "executor must be one of local, dask"),
+        ("dask_results", "rsync", "dask_results must be one of auto, shared, copy"),
+        ("domain_base", 101, "exceeds the highest safe ROS_DOMAIN_ID"),
+        ("sequences", [], "'sequences' must be a non-empty list"),
+    ],
+)
 def test_wrong_types(tmp_path: Path, key: str, value: object, needle: str) -> None:
     doc = base_doc(tmp_path)
     doc[key] = value
@@ -127,8 +141,9 @@ def test_yaml_syntax_error_is_one_line(tmp_path: Path) -> None:
         load_config(tmp_path / "absent.yaml")
 
 
-def test_domain_base_from_env_and_overrides(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-                                            ) -> None:
+def test_domain_base_from_env_and_overrides(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setenv(DOMAIN_BASE_ENV, "60")
     cfg = load_config(write(tmp_path, base_doc(tmp_path)))
     assert cfg.domain_base == 60
@@ -142,9 +157,11 @@ def test_a_scheduler_in_the_file_selects_the_dask_executor(tmp_path) -> None:
     from slam_bench.orchestration.config import load_config
 
     cfg_path = tmp_path / "bench.yaml"
-    cfg_path.write_text("scheduler: tcp://127.0.0.1:8786\n"
-                        "sequences: [{name: s, synthetic: {length: 5}}]\n"
-                        "algorithms: [odom_slam]\n")
+    cfg_path.write_text(
+        "scheduler: tcp://127.0.0.1:8786\n"
+        "sequences: [{name: s, synthetic: {length: 5}}]\n"
+        "algorithms: [odom_slam]\n"
+    )
     cfg = load_config(cfg_path)
     assert cfg.executor == "dask" and cfg.scheduler == "tcp://127.0.0.1:8786"
 
@@ -154,9 +171,11 @@ def test_iterations_per_algorithm_and_the_command_line_override(tmp_path: Path) 
     from slam_bench.orchestration.config import load_config
 
     path = tmp_path / "b.yaml"
-    path.write_text("iterations: 3\nsequences:\n  - name: s\n    path: s.bag\n"
-                    "algorithms:\n  - name: odom_slam\n    builtin: odom_slam\n    iterations: 1\n"
-                    "  - tiny_slam\n")
+    path.write_text(
+        "iterations: 3\nsequences:\n  - name: s\n    path: s.bag\n"
+        "algorithms:\n  - name: odom_slam\n    builtin: odom_slam\n    iterations: 1\n"
+        "  - tiny_slam\n"
+    )
     (tmp_path / "s.bag").write_bytes(b"")
     cfg = load_config(path)
     assert [cfg.iterations_of(a) for a in cfg.algorithms] == [1, 3] and cfg.run_count() == 4
@@ -173,11 +192,15 @@ def test_storage_map_budget(tmp_path: Path) -> None:
     doc = {**base_doc(tmp_path), "storage": {"map_budget_mb": 0.5}}
     cfg = load_config(write(tmp_path, doc))
     assert cfg.map_budget_bytes == 500_000 and cfg.to_dict()["storage"] == {"map_budget_mb": 0.5}
-    assert load_config(write(tmp_path, {**doc, "storage": {"map_budget_mb": 0}})
-                       ).map_budget_bytes == 0
+    assert (
+        load_config(write(tmp_path, {**doc, "storage": {"map_budget_mb": 0}})).map_budget_bytes == 0
+    )
     assert "storage.map_budget_mb" in config_error(
-        tmp_path, {**doc, "storage": {"map_budget_mb": -1}})
+        tmp_path, {**doc, "storage": {"map_budget_mb": -1}}
+    )
     assert "storage.map_budget_mb" in config_error(
-        tmp_path, {**doc, "storage": {"map_budget_mb": "lots"}})
+        tmp_path, {**doc, "storage": {"map_budget_mb": "lots"}}
+    )
     assert "did you mean 'map_budget_mb'" in config_error(
-        tmp_path, {**doc, "storage": {"map_budget": 10}})
+        tmp_path, {**doc, "storage": {"map_budget": 10}}
+    )

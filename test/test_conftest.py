@@ -1,6 +1,7 @@
 """The unit group's guard (conftest.py): an unmarked test that starts a process, by any of the
 routes Python has, or imports ROS, fails with the hint to mark it e2e. If a Python upgrade opens
 a route the guard does not cover, this file says so; no process starts either way."""
+
 from __future__ import annotations
 
 import importlib
@@ -32,14 +33,19 @@ def test_multiprocessing_is_refused(method: str) -> None:
 
 
 def test_os_level_spawns_are_refused() -> None:
-    for start in (os.fork, lambda: os.system("true"), lambda: os.spawnlp(os.P_WAIT, "true", "true"),
-                  lambda: os.posix_spawnp("true", ["true"], dict(os.environ))):
+    for start in (
+        os.fork,
+        lambda: os.system("true"),
+        lambda: os.spawnlp(os.P_WAIT, "true", "true"),
+        lambda: os.posix_spawnp("true", ["true"], dict(os.environ)),
+    ):
         with pytest.raises(RuntimeError, match=HINT):
             start()
 
 
-@pytest.mark.parametrize("name", ["rclpy", "rclpy.serialization", "geometry_msgs.msg",
-                                  "builtin_interfaces.msg"])
+@pytest.mark.parametrize(
+    "name", ["rclpy", "rclpy.serialization", "geometry_msgs.msg", "builtin_interfaces.msg"]
+)
 def test_ros_imports_are_refused(name: str) -> None:
     with pytest.raises(ImportError, match=HINT):
         importlib.import_module(name)

@@ -4,6 +4,7 @@ scripts/setup-env.sh on a Debian 12 base that a build argument replaces, its def
 the Makefile's benchmark command writing into the /results volume, ROS stays on loopback, the
 README shows that command, and .dockerignore keeps the host's venv and results out of the image
 but nothing the build needs."""
+
 from __future__ import annotations
 
 import fnmatch
@@ -56,8 +57,11 @@ def test_the_project_is_installed_by_setup_env_after_copying_the_repository() ->
     steps = _instructions()
     workdir = Path(_one("WORKDIR"))
     copy = steps.index(("COPY", f". {workdir}"))
-    setups = [i for i, (word, args) in enumerate(steps)
-              if word == "RUN" and args.startswith("./scripts/setup-env.sh")]
+    setups = [
+        i
+        for i, (word, args) in enumerate(steps)
+        if word == "RUN" and args.startswith("./scripts/setup-env.sh")
+    ]
     assert len(setups) == 1 and setups[0] > copy
     assert (REPO / "scripts" / "setup-env.sh").stat().st_mode & 0o111
 
@@ -104,12 +108,23 @@ def _ignored(path: str, patterns: list[str]) -> bool:
 def test_dockerignore_keeps_venv_and_results_out_but_not_what_the_build_needs() -> None:
     lines = (REPO / ".dockerignore").read_text().splitlines()
     patterns = [ln.strip() for ln in lines if ln.strip() and not ln.startswith("#")]
-    assert not any(p.startswith("!") for p in patterns)   # _ignored knows no exceptions
-    for host_only in (".venv/bin/python", "results/results.json", ".git",
-                      "slam_bench/__pycache__/x.pyc"):
+    assert not any(p.startswith("!") for p in patterns)  # _ignored knows no exceptions
+    for host_only in (
+        ".venv/bin/python",
+        "results/results.json",
+        ".git",
+        "slam_bench/__pycache__/x.pyc",
+    ):
         assert _ignored(host_only, patterns), host_only
-    needed = ["scripts/setup-env.sh", "scripts/build-tf2-msgs.sh", "setup.py", "setup.cfg",
-              "package.xml", "config/default.yaml", "ros_interfaces/tf2_msgs/package.xml"]
+    needed = [
+        "scripts/setup-env.sh",
+        "scripts/build-tf2-msgs.sh",
+        "setup.py",
+        "setup.cfg",
+        "package.xml",
+        "config/default.yaml",
+        "ros_interfaces/tf2_msgs/package.xml",
+    ]
     needed += [p.name for p in REPO.glob("requirements*.txt")]
     needed += [str(p.relative_to(REPO)) for p in (REPO / "slam_bench").rglob("*.py")]
     assert not [p for p in needed if _ignored(p, patterns)]

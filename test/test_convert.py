@@ -1,4 +1,5 @@
 """Converter: every scan and pose survives IN -> MCAP -> open_sequence, in the same order."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """The ROS_DOMAIN_ID pool: concurrent runs never share a domain."""
+
 from __future__ import annotations
 
 import threading

@@ -1,5 +1,6 @@
 """evaluate_files in process: what the evaluator node and `slam-bench evaluate` both call (the
 command line end to end: test_evaluate_cli.py)."""
+
 from __future__ import annotations
 
 import json
@@ -53,12 +54,18 @@ def test_parameters_are_validated_and_recorded(inputs, tmp_path):
     with pytest.raises(ConfigError, match="alignment"):
         evaluate_files(inputs["map"], tmp_path, params={"ate": {"alignment": "sim3"}})
     m = evaluate_files(
-        inputs["map"], tmp_path / "o", trajectory=inputs["est"], reference=inputs["ref"],
+        inputs["map"],
+        tmp_path / "o",
+        trajectory=inputs["est"],
+        reference=inputs["ref"],
         params={"rpe": {"delta": 5, "delta_unit": "frames"}},
     )
     assert m["rpe"]["delta_unit"] == "frames" and m["rpe"]["n_pairs"] == 75
-    assert m["parameters"]["rpe"] == {**evaluate_mod.DEFAULT_PARAMS["rpe"], "delta": 5,
-                                      "delta_unit": "frames"}
+    assert m["parameters"]["rpe"] == {
+        **evaluate_mod.DEFAULT_PARAMS["rpe"],
+        "delta": 5,
+        "delta_unit": "frames",
+    }
 
 
 def test_final_trajectory_is_scored_apart_with_the_same_metrics(inputs, tmp_path):
@@ -70,11 +77,21 @@ def test_final_trajectory_is_scored_apart_with_the_same_metrics(inputs, tmp_path
 
     ref = read_tum(inputs["ref"])
     # the per-scan estimate is the reference with a zig-zag, the final one the reference
-    zigzag = _write_tum(tmp_path / "zigzag.tum", ref.stamps,
-                        ref.xy + 0.05 * (-1.0) ** np.arange(len(ref))[:, None], ref.yaw)
+    zigzag = _write_tum(
+        tmp_path / "zigzag.tum",
+        ref.stamps,
+        ref.xy + 0.05 * (-1.0) ** np.arange(len(ref))[:, None],
+        ref.yaw,
+    )
     out = tmp_path / "out"
-    m = evaluate_files(inputs["map"], out, trajectory=zigzag, reference=inputs["ref"],
-                       relations=inputs["rels"], final_trajectory=inputs["ref"])
+    m = evaluate_files(
+        inputs["map"],
+        out,
+        trajectory=zigzag,
+        reference=inputs["ref"],
+        relations=inputs["rels"],
+        final_trajectory=inputs["ref"],
+    )
     final = m["final_trajectory"]
     assert set(final) == {"ate_rmse", "ate", "rpe", "relations"}
     assert m["ate_rmse"] == pytest.approx(0.05 * np.sqrt(2), rel=1e-3)
@@ -85,8 +102,9 @@ def test_final_trajectory_is_scored_apart_with_the_same_metrics(inputs, tmp_path
     assert any(n.startswith("final trajectory: relations:") for n in m["notes"])
     assert (out / layout.RMSE_TXT).read_text() == f"{m['ate_rmse']!r}\n"  # per-scan only
     assert json.loads((out / layout.METRICS_JSON).read_text()) == json.loads(json.dumps(m))
-    without = evaluate_files(inputs["map"], tmp_path / "o2", trajectory=zigzag,
-                             reference=inputs["ref"])
+    without = evaluate_files(
+        inputs["map"], tmp_path / "o2", trajectory=zigzag, reference=inputs["ref"]
+    )
     assert without["final_trajectory"] is None
     with pytest.raises(ConfigError, match="per-scan trajectory"):
         evaluate_files(inputs["map"], tmp_path / "o3", final_trajectory=inputs["ref"])

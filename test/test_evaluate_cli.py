@@ -1,5 +1,6 @@
 """`slam-bench evaluate` end to end, as a subprocess (evaluate_files in process is
 test_evaluate.py)."""
+
 from __future__ import annotations
 
 import json
@@ -28,7 +29,10 @@ def inputs(tmp_path: Path) -> dict[str, Path]:
 def _cli(*args: str | Path) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "slam_bench", "evaluate", *map(str, args)],
-        cwd=REPO, capture_output=True, text=True, timeout=120,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
 
 
@@ -38,8 +42,20 @@ def _number(path: Path) -> float:
 
 def test_cli_writes_every_metric(inputs, tmp_path):
     out = tmp_path / "out"
-    proc = _cli("--map", inputs["map"], "--trajectory", inputs["est"], "--reference", inputs["ref"],
-                "--relations", inputs["rels"], "--alignment", "none", "--out", out)
+    proc = _cli(
+        "--map",
+        inputs["map"],
+        "--trajectory",
+        inputs["est"],
+        "--reference",
+        inputs["ref"],
+        "--relations",
+        inputs["rels"],
+        "--alignment",
+        "none",
+        "--out",
+        out,
+    )
     assert proc.returncode == 0, proc.stderr
     m = json.loads((out / layout.METRICS_JSON).read_text())
     assert m["ate_rmse"] == pytest.approx(0.5) and _number(out / layout.RMSE_TXT) == m["ate_rmse"]
@@ -57,8 +73,19 @@ def test_cli_writes_every_metric(inputs, tmp_path):
     assert any("1 of 4 relations" in n for n in m["notes"])
     # se2 alignment takes the shift out
     out2 = tmp_path / "out2"
-    assert _cli("--map", inputs["map"], "--trajectory", inputs["est"], "--reference", inputs["ref"],
-                "--out", out2).returncode == 0
+    assert (
+        _cli(
+            "--map",
+            inputs["map"],
+            "--trajectory",
+            inputs["est"],
+            "--reference",
+            inputs["ref"],
+            "--out",
+            out2,
+        ).returncode
+        == 0
+    )
     assert _number(out2 / layout.RMSE_TXT) < 1e-9
 
 
@@ -76,12 +103,26 @@ def test_cli_map_only_writes_no_rmse(inputs, tmp_path):
 @pytest.mark.parametrize("which", ["map", "est", "ref", "rels"])
 def test_cli_missing_file_is_exit_2_naming_it(inputs, tmp_path, which):
     missing = tmp_path / f"nowhere-{which}.txt"
-    args = {"map": inputs["map"], "est": inputs["est"], "ref": inputs["ref"],
-            "rels": inputs["rels"]}
+    args = {
+        "map": inputs["map"],
+        "est": inputs["est"],
+        "ref": inputs["ref"],
+        "rels": inputs["rels"],
+    }
     args[which] = missing
     out = tmp_path / "out"
-    proc = _cli("--map", args["map"], "--trajectory", args["est"], "--reference", args["ref"],
-                "--relations", args["rels"], "--out", out)
+    proc = _cli(
+        "--map",
+        args["map"],
+        "--trajectory",
+        args["est"],
+        "--reference",
+        args["ref"],
+        "--relations",
+        args["rels"],
+        "--out",
+        out,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(missing) in lines[0], proc.stderr
@@ -91,8 +132,16 @@ def test_cli_missing_file_is_exit_2_naming_it(inputs, tmp_path, which):
 def test_cli_corrupt_files_are_exit_2_naming_them(inputs, tmp_path):
     bad_tum = tmp_path / "bad.tum"
     bad_tum.write_text("1000.0 0 0 0 0 0 0 1\n1000.1 0 zero 0 0 0 0 1\n")
-    proc = _cli("--map", inputs["map"], "--trajectory", bad_tum, "--reference", inputs["ref"],
-                "--out", tmp_path / "o1")
+    proc = _cli(
+        "--map",
+        inputs["map"],
+        "--trajectory",
+        bad_tum,
+        "--reference",
+        inputs["ref"],
+        "--out",
+        tmp_path / "o1",
+    )
     assert proc.returncode == 2 and f"{bad_tum}:2" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     bad_pgm = tmp_path / "bad.pgm"
@@ -110,8 +159,18 @@ def test_cli_reference_without_trajectory_is_exit_2(inputs, tmp_path):
 def test_cli_all_unknown_map_still_writes_the_trajectory_metrics(inputs, tmp_path):
     unknown = _write_map(tmp_path, np.full((40, 40), 205, np.uint8), name="unknown")
     out = tmp_path / "out"
-    proc = _cli("--map", unknown, "--trajectory", inputs["est"], "--reference", inputs["ref"],
-                "--alignment", "none", "--out", out)
+    proc = _cli(
+        "--map",
+        unknown,
+        "--trajectory",
+        inputs["est"],
+        "--reference",
+        inputs["ref"],
+        "--alignment",
+        "none",
+        "--out",
+        out,
+    )
     assert proc.returncode == 0, proc.stderr
     m = json.loads((out / layout.METRICS_JSON).read_text())
     assert _number(out / layout.RMSE_TXT) == pytest.approx(0.5)
@@ -127,9 +186,20 @@ def test_cli_scores_a_final_trajectory_apart(inputs, tmp_path):
     """--final-trajectory: the run's trajectory_final.tum gets its own metrics.json section,
     the per-scan figures stay the headline (here the final one is the reference itself)."""
     out = tmp_path / "out"
-    proc = _cli("--trajectory", inputs["est"], "--final-trajectory", inputs["ref"],
-                "--reference", inputs["ref"], "--relations", inputs["rels"],
-                "--alignment", "none", "--out", out)
+    proc = _cli(
+        "--trajectory",
+        inputs["est"],
+        "--final-trajectory",
+        inputs["ref"],
+        "--reference",
+        inputs["ref"],
+        "--relations",
+        inputs["rels"],
+        "--alignment",
+        "none",
+        "--out",
+        out,
+    )
     assert proc.returncode == 0, proc.stderr
     m = json.loads((out / layout.METRICS_JSON).read_text())
     assert m["ate_rmse"] == pytest.approx(0.5)
@@ -137,7 +207,16 @@ def test_cli_scores_a_final_trajectory_apart(inputs, tmp_path):
     assert final["ate_rmse"] == pytest.approx(0.0, abs=1e-9)
     assert final["relations"]["n_used"] == 3
     assert "final trajectory: ate_rmse: 0" in proc.stdout
-    several = _cli("--trajectory", inputs["est"], inputs["ref"], "--final-trajectory",
-                   inputs["ref"], "--reference", inputs["ref"], "--out", tmp_path / "o2")
+    several = _cli(
+        "--trajectory",
+        inputs["est"],
+        inputs["ref"],
+        "--final-trajectory",
+        inputs["ref"],
+        "--reference",
+        inputs["ref"],
+        "--out",
+        tmp_path / "o2",
+    )
     assert several.returncode == 2 and "--final-trajectory" in several.stderr
     assert len(several.stderr.strip().splitlines()) == 1

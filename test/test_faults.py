@@ -1,6 +1,7 @@
 """Faults in the matrix, with real processes: a SLAM that crashes, hangs or never publishes a
 map, and the orchestrator itself killed mid-benchmark then resumed. Each fault
 must end only its own run, be recorded with its reason, and leave no process behind."""
+
 from __future__ import annotations
 
 import io
@@ -29,8 +30,12 @@ pytestmark = pytest.mark.e2e
 REPO = Path(__file__).resolve().parents[1]
 DOMAIN_BASE = 56  # this file's ROS_DOMAIN_IDs: 56..57
 # Generous for the runs that must be ok on a loaded 2-core machine; the faulty ones still end.
-LIMITS = {"startup_timeout_s": 60, "stall_timeout_sim_s": 12, "wall_timeout_s": 180,
-          "final_map_grace_s": 2}
+LIMITS = {
+    "startup_timeout_s": 60,
+    "stall_timeout_sim_s": 12,
+    "wall_timeout_s": 180,
+    "final_map_grace_s": 2,
+}
 SYNTH = {"name": "synth", "synthetic": {"length": 6, "seed": 5}}
 
 
@@ -101,17 +106,26 @@ class ShmWatcher(threading.Thread):
         self.done.set()
         self.join()
         used = shm_files_in_use()
-        return sorted(p for p in self.seen if Path(p).exists() and p not in used
-                      and not re.search(r"fastrtps_port7\d\d\d($|_)", p))
+        return sorted(
+            p
+            for p in self.seen
+            if Path(p).exists() and p not in used and not re.search(r"fastrtps_port7\d\d\d($|_)", p)
+        )
 
 
 def test_faults_end_only_their_own_runs(tmp_path: Path) -> None:
     # A corrupt bag is an input error before any run now (test_bad_inputs.py), not a fault.
     doc = {
-        "iterations": 1, "jobs": 2, "limits": LIMITS,
+        "iterations": 1,
+        "jobs": 2,
+        "limits": LIMITS,
         "sequences": [SYNTH],
-        "algorithms": [{"name": "odom", "builtin": "odom_slam"}, faulty("crash", "--after", "15"),
-                       faulty("hang", "--after", "15"), faulty("nomap")],
+        "algorithms": [
+            {"name": "odom", "builtin": "odom_slam"},
+            faulty("crash", "--after", "15"),
+            faulty("hang", "--after", "15"),
+            faulty("nomap"),
+        ],
     }
     out = tmp_path / "out"
     text = io.StringIO()
@@ -120,8 +134,10 @@ def test_faults_end_only_their_own_runs(tmp_path: Path) -> None:
     code = orchestrate(load_config(write_config(tmp_path, doc)), out, out=text, report=False)
     log = text.getvalue()
     assert code == 0, log
-    runs = {(r["sequence"], r["algorithm"]): r
-            for r in json.loads((out / layout.RESULTS_JSON).read_text())["runs"]}
+    runs = {
+        (r["sequence"], r["algorithm"]): r
+        for r in json.loads((out / layout.RESULTS_JSON).read_text())["runs"]
+    }
     assert len(runs) == 4, log
 
     assert runs["synth", "odom"]["status"] == "ok", log
@@ -199,21 +215,36 @@ def _finished(out: Path) -> list[dict]:
 
 def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
     # rate 1: each run plays for ~6 s, so the second is surely still playing at the SIGTERM
-    doc = {"iterations": 3, "jobs": 1, "rate": 1, "limits": LIMITS, "sequences": [SYNTH],
-           "algorithms": [{"name": "odom", "builtin": "odom_slam"}]}
+    doc = {
+        "iterations": 3,
+        "jobs": 1,
+        "rate": 1,
+        "limits": LIMITS,
+        "sequences": [SYNTH],
+        "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
+    }
     cfg = write_config(tmp_path, doc)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    cmd = [sys.executable, "-m", "slam_bench", "orchestrate", str(cfg), "--output", str(out),
-           "--no-report"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "slam_bench",
+        "orchestrate",
+        str(cfg),
+        "--output",
+        str(out),
+        "--no-report",
+    ]
     log_path = tmp_path / "first.log"
     with open(log_path, "w") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=REPO)
     watcher = ShmWatcher(proc.pid)
     watcher.start()
     try:
-        _wait_for(lambda: any(r["status"] == "ok" for r in _finished(out)), 120,
-                  "the first run to finish")
+        _wait_for(
+            lambda: any(r["status"] == "ok" for r in _finished(out)), 120, "the first run to finish"
+        )
         _wait_for(lambda: log_path.read_text().count("[start]") >= 2, 30, "the second run")
         stats = out / "synth" / "odom" / "run-2" / layout.LOGS_DIR / protocol.PLAYER_STATS
         _wait_for(lambda: _playing(stats), 60, "the second run to play")
@@ -239,29 +270,53 @@ def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
     run1_json = out / "synth" / "odom" / "run-1" / layout.RUN_JSON
     mtime = run1_json.stat().st_mtime_ns
 
-    second = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, env=env,
-                            cwd=REPO, timeout=240)
+    second = subprocess.run(
+        [*cmd, "--resume"], capture_output=True, text=True, env=env, cwd=REPO, timeout=240
+    )
     assert second.returncode == 0, second.stdout + second.stderr
     assert "synth/odom/run-1" in second.stdout and "reused (--resume)" in second.stdout
     assert second.stdout.count("[start]") == 2  # runs 2 and 3 only
     final = _finished(out)
     assert [(r["iteration"], r["status"], r["reused"]) for r in final] == [
-        (1, "ok", True), (2, "ok", False), (3, "ok", False)]
+        (1, "ok", True),
+        (2, "ok", False),
+        (3, "ok", False),
+    ]
     assert run1_json.stat().st_mtime_ns == mtime  # the reused run was not touched
 
 
 def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> None:
     """SIGKILL leaves the orchestrator no chance to tear down; the parent-death signal every
     run process is started with (processes.py) must end them anyway."""
-    doc = {"iterations": 1, "jobs": 1, "rate": 1, "limits": LIMITS, "sequences": [SYNTH],
-           "algorithms": [{"name": "odom", "builtin": "odom_slam"}]}
+    doc = {
+        "iterations": 1,
+        "jobs": 1,
+        "rate": 1,
+        "limits": LIMITS,
+        "sequences": [SYNTH],
+        "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
+    }
     cfg = write_config(tmp_path, doc)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     started = time.time()
-    proc = subprocess.Popen([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
-                             "--output", str(out), "--no-report"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=env, cwd=REPO, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "slam_bench",
+            "orchestrate",
+            str(cfg),
+            "--output",
+            str(out),
+            "--no-report",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        cwd=REPO,
+        start_new_session=True,
+    )
     tree: list[psutil.Process] = []
     try:
         stats = out / "synth" / "odom" / "run-1" / layout.LOGS_DIR / protocol.PLAYER_STATS
@@ -270,8 +325,11 @@ def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> N
         assert len(tree) >= 3  # player, recorder (+ evaluator), SLAM
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
-        _wait_for(lambda: not any(alive(p.pid) for p in tree), 20,
-                  "the run's processes to die with the orchestrator")
+        _wait_for(
+            lambda: not any(alive(p.pid) for p in tree),
+            20,
+            "the run's processes to die with the orchestrator",
+        )
     finally:
         _kill_everything_under(proc.pid)
         for p in tree:
@@ -290,28 +348,45 @@ def test_disk_full_mid_benchmark_keeps_earlier_results(tmp_path: Path) -> None:
 
     if shutil.which("unshare") is None:
         pytest.skip("unshare is not available")
-    probe = subprocess.run(["unshare", "-m", "sh", "-c", f"mount -t tmpfs -o size=1m tmpfs"
-                            f" {tmp_path}"], capture_output=True)
+    probe = subprocess.run(
+        ["unshare", "-m", "sh", "-c", f"mount -t tmpfs -o size=1m tmpfs {tmp_path}"],
+        capture_output=True,
+    )
     if probe.returncode != 0:
         pytest.skip("no permission to mount a tmpfs in a private mount namespace")
-    doc = {"iterations": 3, "jobs": 1, "limits": LIMITS, "sequences": [SYNTH],
-           "algorithms": [{"name": "odom", "builtin": "odom_slam"}]}
+    doc = {
+        "iterations": 3,
+        "jobs": 1,
+        "limits": LIMITS,
+        "sequences": [SYNTH],
+        "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
+    }
     cfg = write_config(tmp_path / "cfg", doc)
     out, keep = tmp_path / "full", tmp_path / "keep"
     out.mkdir()
     keep.mkdir()
-    script = ('mount -t tmpfs -o size=400m tmpfs "$0" || exit 99; '
-              '"$1" -m slam_bench orchestrate "$2" --output "$0" --no-report; rc=$?; '
-              'cp "$0/results.json" "$3/" 2>/dev/null; exit $rc')
+    script = (
+        'mount -t tmpfs -o size=400m tmpfs "$0" || exit 99; '
+        '"$1" -m slam_bench orchestrate "$2" --output "$0" --no-report; rc=$?; '
+        'cp "$0/results.json" "$3/" 2>/dev/null; exit $rc'
+    )
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen(["unshare", "-m", "sh", "-c", script, str(out), sys.executable,
-                             str(cfg), str(keep)], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        ["unshare", "-m", "sh", "-c", script, str(out), sys.executable, str(cfg), str(keep)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+        cwd=REPO,
+        start_new_session=True,
+    )
     inside = Path(f"/proc/{proc.pid}/root") / out.relative_to("/")
     try:
-        _wait_for(lambda: any(r["status"] == "ok" for r in _finished(inside)), 120,
-                  "the first run to finish")
+        _wait_for(
+            lambda: any(r["status"] == "ok" for r in _finished(inside)),
+            120,
+            "the first run to finish",
+        )
         with open(inside / "filler", "wb") as fh:
             try:
                 while True:

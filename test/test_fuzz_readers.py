@@ -2,6 +2,7 @@
 either read or refused with slam_bench's own one-line error naming the file, never another
 exception. A few hundred cases per reader, derandomised so that CI is repeatable;
 benchmarks/fuzz_readers.py runs 10,000 random ones per reader and counts failures."""
+
 from __future__ import annotations
 
 import os
@@ -23,8 +24,13 @@ def cases(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Case]:
 def test_reader_survives_mutations(cases: dict[str, Case], name: str) -> None:
     case = cases[name]
 
-    @settings(max_examples=CASES, deadline=None, database=None, derandomize=True,
-              suppress_health_check=list(HealthCheck))
+    @settings(
+        max_examples=CASES,
+        deadline=None,
+        database=None,
+        derandomize=True,
+        suppress_health_check=list(HealthCheck),
+    )
     @given(case.strategy())
     def reads_or_refuses_in_one_line(data: bytes) -> None:
         failure = case.run(data)
@@ -39,18 +45,25 @@ FOUND = [
     ("config", b"iterations: 2\n", b"iterations: 2\x00\n"),
     ("pgm_ascii", b"\n255\n", b"\n255\n99999999999999999999 "),  # OverflowError in numpy
     # a damaged message definition the typestore cannot parse (TypesysError in the walker)
-    ("ros1_bag", b"geometry_msgs/TransformStamped[] transforms",
-     b"geometry_msgs/Tran\x00\x00\x00\x01mStamped[] transforms"),
+    (
+        "ros1_bag",
+        b"geometry_msgs/TransformStamped[] transforms",
+        b"geometry_msgs/Tran\x00\x00\x00\x01mStamped[] transforms",
+    ),
     # a definition whose Odometry has no 'pose' (AttributeError while converting)
-    ("ros1_bag", b"geometry_msgs/PoseWithCovariance pose\n",
-     b"geometry_msgs/PoseWithCovariance pnse\n"),
+    (
+        "ros1_bag",
+        b"geometry_msgs/PoseWithCovariance pose\n",
+        b"geometry_msgs/PoseWithCovariance pnse\n",
+    ),
     ("ros2_metadata", b"name: /tf\n", b"name: 0\n"),  # a topic name that is not text
 ]
 
 
 @pytest.mark.parametrize("name, old, new", FOUND)
-def test_what_the_fuzzer_found_is_one_line(cases: dict[str, Case], name: str, old: bytes,
-                                           new: bytes) -> None:
+def test_what_the_fuzzer_found_is_one_line(
+    cases: dict[str, Case], name: str, old: bytes, new: bytes
+) -> None:
     case = cases[name]
     assert old in case.seed, f"{name}: the seed no longer holds {old!r}"
     assert case.run(case.seed.replace(old, new)) is None  # every copy (bags hold two)

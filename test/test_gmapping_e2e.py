@@ -1,6 +1,7 @@
 """gmapping_slam end to end through the harness (player, recorder, evaluator, real ROS
 processes) on a short synthetic sequence: the run must finish ok, beat dead reckoning, write
 its map, and report its peak memory; two iterations get different seeds."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -19,8 +20,9 @@ DOMAINS = (64, 65)  # this file's ROS_DOMAIN_IDs, one per iteration
 
 @pytest.fixture(scope="module")
 def prepared(tmp_path_factory: pytest.TempPathFactory):
-    return prepare_benchmark(tmp_path_factory.mktemp("e2e-gmapping"), ["gmapping_slam"],
-                             iterations=2)
+    return prepare_benchmark(
+        tmp_path_factory.mktemp("e2e-gmapping"), ["gmapping_slam"], iterations=2
+    )
 
 
 def test_gmapping_node_through_the_harness(prepared) -> None:

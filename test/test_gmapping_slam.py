@@ -1,5 +1,6 @@
 """gmapping_slam's core on scans simulated from known maps: loop closing with the default
 particle count, selective resampling by N_eff, copy-on-write map tiles, determinism."""
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,7 @@ from slam_bench.slam.shared_tiles import SharedTileMaps
 def _run_loop(core: GmappingSlam) -> tuple[list[Pose2D], np.ndarray, list[Pose2D]]:
     truth = tour()
     odom = odometry(truth)
-    est = [core.process(simulate(p, stamp=0.1 * k), o)
-           for k, (p, o) in enumerate(zip(truth, odom))]
+    est = [core.process(simulate(p, stamp=0.1 * k), o) for k, (p, o) in enumerate(zip(truth, odom))]
     return est, truth, odom
 
 
@@ -51,10 +51,12 @@ def test_large_motion_between_scans_beats_odometry_threefold() -> None:
     idx = np.arange(0, len(truth), 10)
     core = GmappingSlam(seed=1)
     est = [core.process(simulate(truth[i], stamp=float(i)), odom[i]) for i in idx]
-    slam = np.sqrt(np.mean([(e.x - truth[i][0]) ** 2 + (e.y - truth[i][1]) ** 2
-                            for e, i in zip(est, idx)]))
-    dead = np.sqrt(np.mean([(odom[i].x - truth[i][0]) ** 2 + (odom[i].y - truth[i][1]) ** 2
-                            for i in idx]))
+    slam = np.sqrt(
+        np.mean([(e.x - truth[i][0]) ** 2 + (e.y - truth[i][1]) ** 2 for e, i in zip(est, idx)])
+    )
+    dead = np.sqrt(
+        np.mean([(odom[i].x - truth[i][0]) ** 2 + (odom[i].y - truth[i][1]) ** 2 for i in idx])
+    )
     assert core.updates >= 0.9 * len(idx)  # nearly every scan moved enough for an update
     assert slam < dead / 3, (slam, dead)
 
@@ -73,8 +75,12 @@ def test_published_map_has_the_corridor(loop_run) -> None:
     grid = core.occupancy_grid()
 
     def at(x: float, y: float) -> int:
-        return int(grid.data[int((y - grid.origin_y) / grid.resolution),
-                             int((x - grid.origin_x) / grid.resolution)])
+        return int(
+            grid.data[
+                int((y - grid.origin_y) / grid.resolution),
+                int((x - grid.origin_x) / grid.resolution),
+            ]
+        )
 
     assert at(0.0, -5.0) == 0  # corridor: free
     assert at(0.0, -6.01) == 100  # outer wall
@@ -141,9 +147,15 @@ def test_deterministic_for_a_seed_and_seeds_differ() -> None:
 
     def run(seed: int) -> np.ndarray:
         core = GmappingSlam(seed=seed, particles=8)
-        return np.array([[p.x, p.y, p.yaw] for p in (
-            core.process(simulate(t, stamp=0.1 * k), o)
-            for k, (t, o) in enumerate(zip(truth, odom)))])
+        return np.array(
+            [
+                [p.x, p.y, p.yaw]
+                for p in (
+                    core.process(simulate(t, stamp=0.1 * k), o)
+                    for k, (t, o) in enumerate(zip(truth, odom))
+                )
+            ]
+        )
 
     a, b, c = run(5), run(5), run(6)
     assert np.array_equal(a, b)
@@ -153,8 +165,11 @@ def test_deterministic_for_a_seed_and_seeds_differ() -> None:
 def test_laser_pose_is_applied() -> None:
     lp = (0.3, 0.1, 0.2)
     core = GmappingSlam(laser_pose=list(lp), particles=4)
-    laser = (0.5 + math.cos(0.1) * lp[0] - math.sin(0.1) * lp[1],
-             0.2 + math.sin(0.1) * lp[0] + math.cos(0.1) * lp[1], 0.1 + lp[2])
+    laser = (
+        0.5 + math.cos(0.1) * lp[0] - math.sin(0.1) * lp[1],
+        0.2 + math.sin(0.1) * lp[0] + math.cos(0.1) * lp[1],
+        0.1 + lp[2],
+    )
     core.process(room_scan(laser), Pose2D(0.5, 0.2, 0.1))
     grid = core.occupancy_grid()
     # the room's wall at y = -3 is where it is in the world, not shifted by the laser offset

@@ -1,5 +1,6 @@
 """hectorSLAM core: Gauss-Newton over the map pyramid recovers a known offset with and
 without odometry, map updates follow the distance / angle thresholds."""
+
 from __future__ import annotations
 
 import math

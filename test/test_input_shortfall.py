@@ -1,6 +1,7 @@
 """The supervisor's check that a built-in SLAM received every scan and odometry message the
 player sent (run.input_shortfall): a shortfall fails the run with a line that says what was
 lost; no counts (an external SLAM) or full counts pass."""
+
 from __future__ import annotations
 
 import json
@@ -16,8 +17,9 @@ PLAYER = {"scans_published": 918, "odom_published": 1149}
 
 
 def _state(scans: int, odom: int) -> dict:
-    return {"slam_input": {"scans_received": scans, "odom_received": odom,
-                           "reliability": "best_effort"}}
+    return {
+        "slam_input": {"scans_received": scans, "odom_received": odom, "reliability": "best_effort"}
+    }
 
 
 def test_every_message_received_passes() -> None:
@@ -31,8 +33,9 @@ def test_an_external_slam_reports_no_counts() -> None:
 
 def test_lost_odometry_is_said() -> None:
     why = input_shortfall(PLAYER, _state(918, 1147))
-    assert why == ("the SLAM received 1147 of the 1149 odometry messages the player sent "
-                   "(best_effort input)")
+    assert why == (
+        "the SLAM received 1147 of the 1149 odometry messages the player sent (best_effort input)"
+    )
 
 
 def test_lost_scans_and_odometry_are_both_said() -> None:
@@ -49,9 +52,13 @@ def test_unreadable_counts_do_not_fail_the_run() -> None:
 
 def _finished_run(tmp_path: Path, slam_input: dict | None) -> _Supervisor:
     """A run folder as a finished run leaves it (files only, no process), judged."""
-    spec = RunSpec(sequence=SequenceSpec(name="s", path=str(tmp_path / "s.bag")),
-                   algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
-                   iteration=1, output_dir=str(tmp_path / "run"), domain_id=1)
+    spec = RunSpec(
+        sequence=SequenceSpec(name="s", path=str(tmp_path / "s.bag")),
+        algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
+        iteration=1,
+        output_dir=str(tmp_path / "run"),
+        domain_id=1,
+    )
     run = tmp_path / "run"
     (run / layout.LOGS_DIR).mkdir(parents=True)
     (run / layout.TRAJECTORY).write_text("1.0 0 0 0 0 0 0 1\n")
@@ -67,8 +74,9 @@ def _finished_run(tmp_path: Path, slam_input: dict | None) -> _Supervisor:
 def test_a_shortfall_fails_the_run(tmp_path: Path) -> None:
     sup = _finished_run(tmp_path, _state(918, 1148)["slam_input"])
     assert sup.outcome.status == layout.STATUS_FAILED
-    assert sup.outcome.reason == ("the SLAM received 1148 of the 1149 odometry messages the "
-                                  "player sent (best_effort input)")
+    assert sup.outcome.reason == (
+        "the SLAM received 1148 of the 1149 odometry messages the player sent (best_effort input)"
+    )
 
 
 def test_complete_input_leaves_the_run_ok(tmp_path: Path) -> None:

@@ -1,6 +1,7 @@
 """Large motion between scans (an old ~1 Hz log): the synthetic LARGE_MOTION variant has the
 asked motion statistics, is deterministic per seed and leaves the default untouched; every
 built-in core, run offline on it as the SLAM node feeds it, ends no worse than odometry."""
+
 from __future__ import annotations
 
 import hashlib
@@ -34,8 +35,9 @@ def _read_tum(path: Path) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def variant(tmp_path_factory: pytest.TempPathFactory):
-    return generate(tmp_path_factory.mktemp("large_motion"),
-                    SyntheticOptions.from_dict(dict(LARGE_MOTION)))
+    return generate(
+        tmp_path_factory.mktemp("large_motion"), SyntheticOptions.from_dict(dict(LARGE_MOTION))
+    )
 
 
 def test_variant_has_the_motion_of_a_1hz_log(variant) -> None:
@@ -66,8 +68,9 @@ def test_new_options_leave_the_default_cache_key_alone() -> None:
     assert "weave_amplitude" in SyntheticOptions(weave_amplitude=0.1).to_dict()
 
 
-@pytest.mark.parametrize("key, value", [("weave_amplitude", 0.5), ("weave_wavelength", 0.5),
-                                        ("acceleration", 0.0)])
+@pytest.mark.parametrize(
+    "key, value", [("weave_amplitude", 0.5), ("weave_wavelength", 0.5), ("acceleration", 0.0)]
+)
 def test_bad_motion_option_is_config_error(key: str, value: float) -> None:
     with pytest.raises(ConfigError, match=f"synthetic.{key}"):
         SyntheticOptions.from_dict({key: value})

@@ -1,6 +1,7 @@
 """Every built-in SLAM end to end through the harness (player, recorder, evaluator, real ROS
 processes) on the large-motion synthetic variant (an old ~1 Hz log): each run finishes ok and
 ends no worse than dead reckoning on the same sequence."""
+
 from __future__ import annotations
 
 import pytest
@@ -18,9 +19,12 @@ DOMAINS = {"odom_slam": 76, "tiny_slam": 77, "hector_slam": 78}  # this file's R
 
 @pytest.fixture(scope="module")
 def prepared(tmp_path_factory: pytest.TempPathFactory):
-    return prepare_benchmark(tmp_path_factory.mktemp("e2e_large_motion"), list(DOMAINS),
-                             synthetic=LARGE_MOTION, name="large-motion")
-
+    return prepare_benchmark(
+        tmp_path_factory.mktemp("e2e_large_motion"),
+        list(DOMAINS),
+        synthetic=LARGE_MOTION,
+        name="large-motion",
+    )
 
 
 @pytest.mark.parametrize("algorithm", list(DOMAINS))

@@ -3,6 +3,7 @@
 Every module is parsed with `ast` (nothing is imported), so function-level imports count as
 much as top-level ones: a lazy import is still a dependency.
 """
+
 from __future__ import annotations
 
 import ast
@@ -30,18 +31,38 @@ ALLOWED: dict[str, set[str]] = {
     "nodes": {"core", "datasets", "metrics", "slam", "results"} | FOUNDATION,
     "orchestration": {"core", "datasets", "metrics", "report", "results"} | FOUNDATION,
     "service": {"core", "datasets", "report", "results", "orchestration"} | FOUNDATION,
-    "cli": {"core", "datasets", "metrics", "report", "results", "orchestration", "slam",
-            "compare", "service"} | FOUNDATION,
+    "cli": {
+        "core",
+        "datasets",
+        "metrics",
+        "report",
+        "results",
+        "orchestration",
+        "slam",
+        "compare",
+        "service",
+    }
+    | FOUNDATION,
     "__main__": {"cli"},
 }
 # The exceptions, each for a reason: `slam-bench monitor` runs the monitor node, and the monitor
 # node reads the registry of running benchmarks that the orchestrator writes (a ROS-free file
 # format both sides must agree on).
-ALLOWED_MODULES = {("cli/monitor_cmd.py", "nodes.monitor"),
-                   ("nodes/monitor.py", "orchestration.live_registry")}
+ALLOWED_MODULES = {
+    ("cli/monitor_cmd.py", "nodes.monitor"),
+    ("nodes/monitor.py", "orchestration.live_registry"),
+}
 # ROS client library and message packages: only nodes/ may import them.
-ROS_PACKAGES = {"rclpy", "std_msgs", "nav_msgs", "sensor_msgs", "geometry_msgs", "rosgraph_msgs",
-                "tf2_msgs", "builtin_interfaces"}
+ROS_PACKAGES = {
+    "rclpy",
+    "std_msgs",
+    "nav_msgs",
+    "sensor_msgs",
+    "geometry_msgs",
+    "rosgraph_msgs",
+    "tf2_msgs",
+    "builtin_interfaces",
+}
 
 
 def _modules() -> list[Path]:
@@ -105,8 +126,11 @@ def test_the_checker_sees_function_level_and_relative_imports(tmp_path: Path) ->
     """A lazy import inside a function is found (it is a dependency all the same)."""
     imports = _imports(PACKAGE / "cli" / "monitor_cmd.py")
     assert any(name == "slam_bench.nodes.monitor" for _, name in imports)
-    nested = [n for n in ast.walk(ast.parse((PACKAGE / "cli" / "monitor_cmd.py").read_text()))
-              if isinstance(n, ast.FunctionDef)]
+    nested = [
+        n
+        for n in ast.walk(ast.parse((PACKAGE / "cli" / "monitor_cmd.py").read_text()))
+        if isinstance(n, ast.FunctionDef)
+    ]
     assert nested, "monitor_cmd.run imports the node lazily; the checker must walk functions"
 
 
@@ -118,8 +142,13 @@ def test_the_layer_rules_are_the_ones_documented() -> None:
             continue
         entry = re.search(rf"^- {part}/(.*?)(?=^- |\Z)", doc, re.M | re.S)
         assert entry, f"{part}/ is not described in slam_bench/__init__.py"
-        named = set(re.findall(r"\b(core|datasets|metrics|report|results|slam|orchestration|"
-                               r"nodes|errors|protocol)\b", entry.group(1).split(":")[-1]))
+        named = set(
+            re.findall(
+                r"\b(core|datasets|metrics|report|results|slam|orchestration|"
+                r"nodes|errors|protocol)\b",
+                entry.group(1).split(":")[-1],
+            )
+        )
         if part == "cli":
             continue  # "everything above" + the monitor exception, checked by the walk
         assert named == allowed, f"{part}/: docstring says {sorted(named)}, rule {sorted(allowed)}"

@@ -4,6 +4,7 @@ processes in lockstep: every scan must be processed with the odometry the log pa
 SLAM node in. Two hector_slam runs give the same trajectory.tum, equal to the core run offline
 in log order; odom_slam's trajectory is exactly the paired odometry. The pairing alone, without
 processes, is test_odom_pairing.py."""
+
 from __future__ import annotations
 
 import itertools
@@ -30,8 +31,9 @@ from slam_bench.slam.odom_pairing import pair_in_log_order
 pytestmark = pytest.mark.e2e
 
 DOMAINS = {("hector_slam", 1): 46, ("hector_slam", 2): 47, ("odom_slam", 1): 48}  # this file's
-LIMITS = Limits(startup_timeout_s=60, stall_timeout_sim_s=20, wall_timeout_s=240,
-                final_map_grace_s=5)
+LIMITS = Limits(
+    startup_timeout_s=60, stall_timeout_sim_s=20, wall_timeout_s=240, final_map_grace_s=5
+)
 # A map after every scan: the node then works on after publishing a scan's pose, so the next
 # scan and the odometry sent before it often reach it together (the case that went wrong).
 # odom_wait_s: a scan is processed without its paired odometry only after the odometry stream
@@ -54,10 +56,15 @@ def runs(clf: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
     for (algorithm, k), domain in DOMAINS.items():
         spec = RunSpec(
             sequence=SequenceSpec(name="backwards", path=str(clf)),
-            algorithm=AlgorithmSpec(name=algorithm, command=builtin_command(algorithm),
-                                    parameters=PARAMETERS),
-            iteration=k, output_dir=str(out / algorithm / f"run-{k}"), domain_id=domain,
-            rate=0.0, limits=LIMITS)
+            algorithm=AlgorithmSpec(
+                name=algorithm, command=builtin_command(algorithm), parameters=PARAMETERS
+            ),
+            iteration=k,
+            output_dir=str(out / algorithm / f"run-{k}"),
+            domain_id=domain,
+            rate=0.0,
+            limits=LIMITS,
+        )
         results[(algorithm, k)] = execute_run(spec)
     return results
 

@@ -1,6 +1,7 @@
 """Two benchmarks on one machine: machine-wide ROS_DOMAIN_ID leases (two orchestrates with the
 same domain_base cross-talked, both "ok" with ATE ~94 m) and one orchestrator per output folder
 (a second one on the same --output deleted the first one's running folder)."""
+
 from __future__ import annotations
 
 import json
@@ -21,8 +22,12 @@ from slam_bench.results import layout
 
 REPO = Path(__file__).resolve().parents[1]
 DOMAIN_BASE = 90  # this file's ROS_DOMAIN_IDs: 90..94 (two benchmarks of two jobs, then 94)
-LIMITS = {"startup_timeout_s": 90, "stall_timeout_sim_s": 20, "wall_timeout_s": 300,
-          "final_map_grace_s": 3}
+LIMITS = {
+    "startup_timeout_s": 90,
+    "stall_timeout_sim_s": 20,
+    "wall_timeout_s": 300,
+    "final_map_grace_s": 3,
+}
 SYNTH = {"name": "synth", "synthetic": {"length": 6, "seed": 5}}
 ODOM = [{"name": "odom", "builtin": "odom_slam"}]
 
@@ -33,8 +38,16 @@ def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def _cmd(cfg: Path, out: Path) -> list[str]:
-    return [sys.executable, "-m", "slam_bench", "orchestrate", str(cfg), "--output", str(out),
-            "--no-report"]
+    return [
+        sys.executable,
+        "-m",
+        "slam_bench",
+        "orchestrate",
+        str(cfg),
+        "--output",
+        str(out),
+        "--no-report",
+    ]
 
 
 def _env() -> dict[str, str]:
@@ -53,8 +66,9 @@ def _playing(stats: Path) -> bool:
 
 
 def _domain_ids(out: Path) -> set[int]:
-    return {json.loads((out / r["dir"] / layout.RUN_JSON).read_text())["domain_id"]
-            for r in _runs(out)}
+    return {
+        json.loads((out / r["dir"] / layout.RUN_JSON).read_text())["domain_id"] for r in _runs(out)
+    }
 
 
 def test_leases_skip_ids_held_elsewhere_and_start_at_the_base() -> None:
@@ -78,10 +92,19 @@ def test_leases_skip_ids_held_elsewhere_and_start_at_the_base() -> None:
 @pytest.mark.e2e
 def test_a_lease_held_by_another_process_is_skipped() -> None:
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from slam_bench.orchestration.domain_lease"
-         " import DomainLease; DomainLease(int(sys.argv[1]), 1, owner='other').acquire();"
-         " print('held', flush=True); time.sleep(60)", str(DOMAIN_BASE)],
-        stdout=subprocess.PIPE, text=True, env=_env(), cwd=REPO)
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from slam_bench.orchestration.domain_lease"
+            " import DomainLease; DomainLease(int(sys.argv[1]), 1, owner='other').acquire();"
+            " print('held', flush=True); time.sleep(60)",
+            str(DOMAIN_BASE),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=_env(),
+        cwd=REPO,
+    )
     try:
         assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
         with DomainLease(DOMAIN_BASE, 1) as ids:
@@ -115,19 +138,38 @@ def test_the_output_lock_names_its_holder(tmp_path: Path) -> None:
 
 @pytest.mark.e2e
 def test_two_benchmarks_with_the_same_config_at_once_match_one_alone(tmp_path: Path) -> None:
-    alone_cfg = write_config(tmp_path / "alone", {
-        "iterations": 1, "jobs": 1, "limits": LIMITS, "sequences": [SYNTH], "algorithms": ODOM})
-    alone = subprocess.run(_cmd(alone_cfg, tmp_path / "out-alone"), capture_output=True,
-                           text=True, env=_env(), cwd=REPO, timeout=400)
+    alone_cfg = write_config(
+        tmp_path / "alone",
+        {"iterations": 1, "jobs": 1, "limits": LIMITS, "sequences": [SYNTH], "algorithms": ODOM},
+    )
+    alone = subprocess.run(
+        _cmd(alone_cfg, tmp_path / "out-alone"),
+        capture_output=True,
+        text=True,
+        env=_env(),
+        cwd=REPO,
+        timeout=400,
+    )
     assert alone.returncode == 0, alone.stdout + alone.stderr
     (reference,) = _runs(tmp_path / "out-alone")
     assert reference["status"] == "ok", reference
 
-    cfg = write_config(tmp_path / "pair", {
-        "iterations": 2, "jobs": 2, "limits": LIMITS, "sequences": [SYNTH], "algorithms": ODOM})
+    cfg = write_config(
+        tmp_path / "pair",
+        {"iterations": 2, "jobs": 2, "limits": LIMITS, "sequences": [SYNTH], "algorithms": ODOM},
+    )
     outs = [tmp_path / "out-a", tmp_path / "out-b"]
-    procs = [subprocess.Popen(_cmd(cfg, out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, env=_env(), cwd=REPO) for out in outs]
+    procs = [
+        subprocess.Popen(
+            _cmd(cfg, out),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=_env(),
+            cwd=REPO,
+        )
+        for out in outs
+    ]
     try:
         logs = [p.communicate(timeout=600)[0] for p in procs]
     finally:
@@ -145,17 +187,33 @@ def test_two_benchmarks_with_the_same_config_at_once_match_one_alone(tmp_path: P
         assert [r["status"] for r in runs] == ["ok", "ok"], log
         for r in runs:  # the same metrics as alone: nothing heard from the other benchmark
             assert r["metrics"]["ate_rmse"] == pytest.approx(
-                reference["metrics"]["ate_rmse"], abs=1e-3), log
+                reference["metrics"]["ate_rmse"], abs=1e-3
+            ), log
             assert r["resources"]["scans_processed"] == reference["resources"]["scans_processed"]
 
 
 @pytest.mark.e2e
 def test_a_second_orchestrate_on_the_same_folder_fails_at_once(tmp_path: Path) -> None:
-    cfg = write_config(tmp_path, {"iterations": 1, "jobs": 1, "rate": 1, "limits": LIMITS,
-                                  "sequences": [SYNTH], "algorithms": ODOM})
+    cfg = write_config(
+        tmp_path,
+        {
+            "iterations": 1,
+            "jobs": 1,
+            "rate": 1,
+            "limits": LIMITS,
+            "sequences": [SYNTH],
+            "algorithms": ODOM,
+        },
+    )
     out = tmp_path / "out"
-    first = subprocess.Popen(_cmd(cfg, out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                             text=True, env=_env(), cwd=REPO)
+    first = subprocess.Popen(
+        _cmd(cfg, out),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=_env(),
+        cwd=REPO,
+    )
     try:
         stats = out / "synth" / "odom" / "run-1" / layout.LOGS_DIR / protocol.PLAYER_STATS
         deadline = time.monotonic() + 120
@@ -163,8 +221,9 @@ def test_a_second_orchestrate_on_the_same_folder_fails_at_once(tmp_path: Path) -
             assert time.monotonic() < deadline and first.poll() is None, "first never played"
             time.sleep(0.05)
         started = time.monotonic()
-        second = subprocess.run(_cmd(cfg, out), capture_output=True, text=True, env=_env(),
-                                cwd=REPO, timeout=60)
+        second = subprocess.run(
+            _cmd(cfg, out), capture_output=True, text=True, env=_env(), cwd=REPO, timeout=60
+        )
         took = time.monotonic() - started
         assert second.returncode == 2, second.stdout + second.stderr
         lines = second.stderr.strip().splitlines()

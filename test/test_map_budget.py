@@ -1,4 +1,5 @@
 """The byte budget of a run's intermediate maps: even thinning online, first and last kept."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -24,8 +25,15 @@ def test_no_budget_keeps_every_map(tmp_path: Path) -> None:
     for i in range(20):
         assert _add(budget, tmp_path, i, 100) == []
     assert _on_disk(tmp_path) == list(range(20))
-    assert budget.summary() == {"budget_bytes": None, "received": 20, "kept": 20, "stride": 1,
-                                "bytes": 2000, "thinned": False, "over_budget": False}
+    assert budget.summary() == {
+        "budget_bytes": None,
+        "received": 20,
+        "kept": 20,
+        "stride": 1,
+        "bytes": 2000,
+        "thinned": False,
+        "over_budget": False,
+    }
 
 
 def test_thinning_keeps_an_even_stride_the_first_and_the_last(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 of a short run thins maps/ evenly (first and last kept), and says so in run.json and in the
 run's report page; the GIF and the final map are still there. Real ROS processes (odom_slam),
 domain 38."""
+
 from __future__ import annotations
 
 import html
@@ -23,17 +24,24 @@ DOMAIN_BASE = 38  # this file's ROS_DOMAIN_ID
 BUDGET_MB = 0.05  # ~8 of the 3-9 kB maps (55 in all) of this 12 m run: thinning must happen
 
 
-def test_small_budget_thins_maps_and_says_so(tmp_path: Path,
-                                             monkeypatch: pytest.MonkeyPatch) -> None:
+def test_small_budget_thins_maps_and_says_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     pin_domains(monkeypatch, DOMAIN_BASE)
     doc = {
-        "iterations": 1, "jobs": 1,
-        "limits": {"startup_timeout_s": 30, "stall_timeout_sim_s": 10, "wall_timeout_s": 120,
-                   "final_map_grace_s": 3},
+        "iterations": 1,
+        "jobs": 1,
+        "limits": {
+            "startup_timeout_s": 30,
+            "stall_timeout_sim_s": 10,
+            "wall_timeout_s": 120,
+            "final_map_grace_s": 3,
+        },
         "storage": {"map_budget_mb": BUDGET_MB},
         "sequences": [{"name": "short", "synthetic": {"length": 12, "seed": 2}}],
-        "algorithms": [{"name": "odom", "builtin": "odom_slam",
-                        "parameters": {"map_publish_period_s": 0.5}}],
+        "algorithms": [
+            {"name": "odom", "builtin": "odom_slam", "parameters": {"map_publish_period_s": 0.5}}
+        ],
     }
     out = tmp_path / "out"
     text = io.StringIO()
@@ -57,6 +65,8 @@ def test_small_budget_thins_maps_and_says_so(tmp_path: Path,
     assert (run_dir / layout.FINAL_MAP_PGM).is_file() and (run_dir / layout.MAP_GIF).is_file()
 
     page = (out / layout.REPORT_DIR / "runs" / "short" / "odom" / "run-1.html").read_text()
-    note = (f"{storage['kept']} of {storage['received']} map updates kept in maps/, thinned "
-            f"evenly to one update in {storage['stride']}")
+    note = (
+        f"{storage['kept']} of {storage['received']} map updates kept in maps/, thinned "
+        f"evenly to one update in {storage['stride']}"
+    )
     assert note in html.unescape(page)

@@ -1,5 +1,6 @@
 """map_evolution.gif built as the run goes: frames made once per chosen update, thinned on an
 even stride to at most max_frames (the final map last), on one canvas of what all knew."""
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,4 +1,5 @@
 """Map files: map_server YAML + PGM and PNG round trips, bare grey PGMs, corrupt input."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,8 +16,14 @@ from slam_bench.metrics.maps.pgm import read_pgm
 
 
 def _grid(values: np.ndarray) -> OccupancyGrid:
-    return OccupancyGrid(data=values.astype(np.int8), resolution=0.05, origin_x=-3.5,
-                         origin_y=1.25, origin_yaw=0.1, stamp=12.5)
+    return OccupancyGrid(
+        data=values.astype(np.int8),
+        resolution=0.05,
+        origin_x=-3.5,
+        origin_y=1.25,
+        origin_yaw=0.1,
+        stamp=12.5,
+    )
 
 
 def test_scale_round_trip_keeps_every_value_and_unknown(tmp_path: Path) -> None:
@@ -29,7 +36,12 @@ def test_scale_round_trip_keeps_every_value_and_unknown(tmp_path: Path) -> None:
     np.testing.assert_array_equal(back.data, grid.data)
     assert back.data.dtype == np.int8
     assert (back.resolution, back.origin_x, back.origin_y, back.origin_yaw, back.stamp) == (
-        0.05, -3.5, 1.25, 0.1, 12.5)
+        0.05,
+        -3.5,
+        1.25,
+        0.1,
+        12.5,
+    )
     meta = yaml.safe_load((tmp_path / "m.yaml").read_text())
     assert meta["image"] == "m.pgm" and meta["mode"] == "scale" and meta["update"] == 3
     assert meta["negate"] == 0 and meta["occupied_thresh"] == 0.65
@@ -47,16 +59,16 @@ def test_png_round_trip_is_lossless_and_map_server_shaped(tmp_path: Path, mode: 
     values.flat[:102] = np.arange(-1, 101)
     grid = _grid(values)
     pgm = write_map(grid, tmp_path / "p.yaml", mode=mode)
-    png = write_map(grid, tmp_path / "n.yaml", mode=mode, extra={"index": 7},
-                    image_format="png")
+    png = write_map(grid, tmp_path / "n.yaml", mode=mode, extra={"index": 7}, image_format="png")
     assert [f.name for f in png] == ["n.png", "n.yaml"]
     assert [f.name for f in pgm] == ["p.pgm", "p.yaml"]
     pgm_pixels, _ = read_pgm(tmp_path / "p.pgm")
     png_pixels = cv2.imread(str(tmp_path / "n.png"), cv2.IMREAD_UNCHANGED)
     assert png_pixels.dtype == np.uint8 and png_pixels.ndim == 2  # 8-bit grey
     np.testing.assert_array_equal(png_pixels, pgm_pixels)
-    np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").data,
-                                  load_map(tmp_path / "p.yaml").data)
+    np.testing.assert_array_equal(
+        load_map(tmp_path / "n.yaml").data, load_map(tmp_path / "p.yaml").data
+    )
     if mode == "scale":
         np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").data, grid.data)
     meta = yaml.safe_load((tmp_path / "n.yaml").read_text())
@@ -178,8 +190,15 @@ def test_flipped_lut_is_the_lookup_of_the_flipped_rows_for_any_slice() -> None:
     rng = np.random.default_rng(3)
     data = rng.integers(-128, 128, size=(61, 47)).astype(np.int8)
     lut = rng.integers(0, 256, size=256).astype(np.uint8)
-    for part in (data, data[5:40, 3:30], data[::2, 1:], data[7:8], data[:, 9:10], data[:0],
-                 data[:, :0]):
+    for part in (
+        data,
+        data[5:40, 3:30],
+        data[::2, 1:],
+        data[7:8],
+        data[:, 9:10],
+        data[:0],
+        data[:, :0],
+    ):
         got = flipped_lut(part, lut)
         assert got.dtype == np.uint8 and got.shape == part.shape
         np.testing.assert_array_equal(got, lut[part[::-1].view(np.uint8)])
@@ -199,8 +218,8 @@ def test_png_of_a_map_has_no_row_filter_and_reads_back(tmp_path: Path) -> None:
     raw = (tmp_path / "m.png").read_bytes()
     chunks, at = [], 8
     while at < len(raw):  # PNG chunks: length, type, data, CRC
-        length = int.from_bytes(raw[at:at + 4], "big")
-        chunks.append((raw[at + 4:at + 8], raw[at + 8:at + 8 + length]))
+        length = int.from_bytes(raw[at : at + 4], "big")
+        chunks.append((raw[at + 4 : at + 8], raw[at + 8 : at + 8 + length]))
         at += 12 + length
     pixels = zlib.decompress(b"".join(d for t, d in chunks if t == b"IDAT"))
     rows = [pixels[r * 71] for r in range(40)]  # each row: its filter byte, then 70 pixels

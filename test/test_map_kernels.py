@@ -1,5 +1,6 @@
 """The map kernels' two builds (metrics/maps/kernels.py): the AOT module that setup-env.sh
 builds is installed and current, computes what the JIT computes, and is set aside when stale."""
+
 from __future__ import annotations
 
 import shutil
@@ -27,9 +28,11 @@ from slam_bench.metrics.maps.params import EnclosedParams
 @pytest.fixture(scope="module")
 def aot():
     module = aot_kernels()
-    assert module is not None, ("the AOT map kernels are not installed or stale: run"
-                                " scripts/setup-env.sh (python -m"
-                                " slam_bench.metrics.maps.build_kernels says why not)")
+    assert module is not None, (
+        "the AOT map kernels are not installed or stale: run"
+        " scripts/setup-env.sh (python -m"
+        " slam_bench.metrics.maps.build_kernels says why not)"
+    )
     return module
 
 
@@ -70,8 +73,9 @@ def test_harris_response_agrees(monkeypatch, ksize: int, block: int) -> None:
     assert np.array_equal(got, want)
     kd, ks = _sobel_taps(ksize)
     whole = np.zeros_like(s)
-    jit_kernels().harris_chunks(s, kd, ks, block, 1.0 / (float(1 << (ksize - 1)) * block),
-                                0.04, whole, 0, 12, 12)
+    jit_kernels().harris_chunks(
+        s, kd, ks, block, 1.0 / (float(1 << (ksize - 1)) * block), 0.04, whole, 0, 12, 12
+    )
     assert np.array_equal(got, whole)
 
 
@@ -111,7 +115,6 @@ def test_a_stale_aot_build_is_set_aside(aot, tmp_path: Path, monkeypatch) -> Non
         assert kernels() is jit_kernels()
     finally:
         aot_kernels.cache_clear()
-
 
 
 def test_aot_kernels_release_the_gil(aot) -> None:

@@ -1,4 +1,5 @@
 """The paper's three map metrics on maps whose right answer is known by construction."""
+
 from __future__ import annotations
 
 import cv2
@@ -30,8 +31,9 @@ def grid(data: np.ndarray) -> OccupancyGrid:
     return OccupancyGrid(data=np.asarray(data, dtype=np.int8), resolution=0.05)
 
 
-def polygon_room(h: int, w: int, corners_xy: np.ndarray, angle_deg: float = 0.0,
-                 wall: int = 3) -> np.ndarray:
+def polygon_room(
+    h: int, w: int, corners_xy: np.ndarray, angle_deg: float = 0.0, wall: int = 3
+) -> np.ndarray:
     """A free polygon (rotated about its centre), walls `wall` thick, unknown outside."""
     c = np.asarray(corners_xy, float).mean(axis=0)
     a = np.deg2rad(angle_deg)
@@ -53,10 +55,10 @@ def rect(x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
 def row_of_rooms(k: int, size: int = 24, wall: int = 2) -> np.ndarray:
     """k closed rooms side by side (shared walls), unknown all around."""
     data = np.full((size + 2 * wall + 10, k * (size + wall) + wall + 10), UNK, np.int8)
-    data[5:5 + size + 2 * wall, 5:5 + k * (size + wall) + wall] = OCC
+    data[5 : 5 + size + 2 * wall, 5 : 5 + k * (size + wall) + wall] = OCC
     for i in range(k):
         x = 5 + wall + i * (size + wall)
-        data[5 + wall:5 + wall + size, x:x + size] = FREE
+        data[5 + wall : 5 + wall + size, x : x + size] = FREE
     return data
 
 
@@ -64,8 +66,9 @@ def overlay(data: np.ndarray, angle_deg: float) -> np.ndarray:
     """The map fused with a copy rotated by angle_deg: what a failed loop closure leaves."""
     h, w = data.shape
     m = cv2.getRotationMatrix2D((w / 2, h / 2), angle_deg, 1.0)
-    rot = cv2.warpAffine(data.view(np.uint8), m, (w, h), flags=cv2.INTER_NEAREST,
-                         borderValue=255).view(np.int8)
+    rot = cv2.warpAffine(
+        data.view(np.uint8), m, (w, h), flags=cv2.INTER_NEAREST, borderValue=255
+    ).view(np.int8)
     out = np.full_like(data, UNK)
     out[(data == FREE) | (rot == FREE)] = FREE
     out[(data == OCC) | (rot == OCC)] = OCC
@@ -84,6 +87,7 @@ def office() -> np.ndarray:
 
 
 # ---- occupied proportion -------------------------------------------------------------
+
 
 def test_occupied_proportion_exact_values() -> None:
     d = np.zeros((10, 20), np.int8)
@@ -108,8 +112,11 @@ def test_blurred_walls_raise_the_occupied_proportion() -> None:
 
 
 def test_degenerate_maps_give_a_note_not_a_crash() -> None:
-    for data, expected in ((np.full((30, 30), UNK), 0.0), (np.zeros((30, 30)), 0.0),
-                           (np.full((30, 30), OCC), 1.0)):
+    for data, expected in (
+        (np.full((30, 30), UNK), 0.0),
+        (np.zeros((30, 30)), 0.0),
+        (np.full((30, 30), OCC), 1.0),
+    ):
         notes: list[str] = []
         assert occupied_proportion(grid(data), notes=notes) == expected
         assert len(notes) == 1 and "same value" in notes[0]
@@ -117,9 +124,11 @@ def test_degenerate_maps_give_a_note_not_a_crash() -> None:
 
 # ---- corners -------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("angle", [0, 3, 10, 20, 30, 45])
-@pytest.mark.parametrize("box", [rect(80, 30, 220, 170), rect(30, 30, 90, 60),
-                                 rect(100, 60, 200, 140)])
+@pytest.mark.parametrize(
+    "box", [rect(80, 30, 220, 170), rect(30, 30, 90, 60), rect(100, 60, 200, 140)]
+)
 def test_a_rectangular_room_has_4_corners(angle: float, box: np.ndarray) -> None:
     assert count_corners(grid(polygon_room(200, 300, box, angle))) == 4
 
@@ -136,7 +145,7 @@ def test_small_specks_do_not_add_corners() -> None:
     for size in (1, 2, 3):
         noisy = room.copy()
         for y, x in rng.integers((60, 60), (235, 335), size=(20, 2)):
-            noisy[y:y + size, x:x + size] = OCC
+            noisy[y : y + size, x : x + size] = OCC
         assert count_corners(grid(noisy)) == 4, size
 
 
@@ -152,6 +161,7 @@ def test_office_corners_exact() -> None:
 
 
 # ---- enclosed areas ------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("k", [1, 2, 3, 5, 8])
 def test_k_closed_rooms_give_k_enclosed_areas(k: int) -> None:
@@ -201,7 +211,10 @@ def test_all_unknown_and_all_free_maps() -> None:
     assert "every cell is free" in notes[0]
     result = compute_map_metrics(grid(np.full((50, 50), UNK)))
     assert (result["occupied_proportion"], result["corners"], result["enclosed_areas"]) == (
-        0.0, 0, 0)
+        0.0,
+        0,
+        0,
+    )
     assert len(result["notes"]) == 3
 
 
@@ -239,6 +252,7 @@ def test_sweep_equals_findcontours_at_every_unknown_level() -> None:
 
 # ---- the paper's failure: a room mapped twice with a small rotation -----------------
 
+
 @pytest.mark.parametrize("angle", [3, 4, 5])
 def test_doubled_rotated_map_scores_worse_on_all_three(angle: float) -> None:
     clean = compute_map_metrics(grid(office()))
@@ -250,14 +264,19 @@ def test_doubled_rotated_map_scores_worse_on_all_three(angle: float) -> None:
 
 # ---- parameters ----------------------------------------------------------------------
 
+
 def test_parameters_are_reported_and_validated() -> None:
-    result = compute_map_metrics(grid(office()), {"corners": {"gaussian_sigma": 1.5},
-                                                 "enclosed_areas": {"unknown_steps": 16}})
+    result = compute_map_metrics(
+        grid(office()),
+        {"corners": {"gaussian_sigma": 1.5}, "enclosed_areas": {"unknown_steps": 16}},
+    )
     assert result["parameters"]["corners"]["gaussian_sigma"] == 1.5
     assert result["parameters"]["corners"]["harris_k"] == 0.04
     assert result["parameters"]["enclosed_areas"] == {"unknown_steps": 16, "min_area": 3}
-    assert result["parameters"]["occupied_proportion"] == {"unknown_as": 0.0,
-                                                          "include_unknown": True}
+    assert result["parameters"]["occupied_proportion"] == {
+        "unknown_as": 0.0,
+        "include_unknown": True,
+    }
     assert result["notes"] == []
     with pytest.raises(ConfigError, match="sharpness"):
         compute_map_metrics(grid(office()), {"sharpness": {}})

@@ -1,6 +1,7 @@
 """The faster map metrics give what straightforward references give: the corners pipeline with
 cv2.cornerHarris and a materialised cleaned image (as before the speed-up), the Harris response
 itself, the loader's look-up tables, and compute_map_metrics' shared histogram and threads."""
+
 from __future__ import annotations
 
 import math
@@ -21,6 +22,7 @@ from slam_bench.metrics.maps.params import CornerParams, EnclosedParams
 
 def _reference_corners(grid: OccupancyGrid, p: CornerParams) -> int:
     """The corners metric written plainly with OpenCV (docs/metrics.md §2.2)."""
+
     def log(f: np.ndarray) -> np.ndarray:
         blurred = cv2.GaussianBlur(f, (0, 0), p.gaussian_sigma)
         return np.abs(cv2.Laplacian(blurred, cv2.CV_32F, ksize=p.laplacian_ksize))
@@ -38,7 +40,7 @@ def _reference_corners(grid: OccupancyGrid, p: CornerParams) -> int:
     m = corners._margin(p)
     side = 40 + int(12 * p.gaussian_sigma)
     square = np.zeros((side + 2 * m + 8, side + 2 * m + 8), dtype=np.float32)
-    square[m + 4:m + 4 + side, m + 4:m + 4 + side] = corners.AMPLITUDE
+    square[m + 4 : m + 4 + side, m + 4 : m + 4 + side] = corners.AMPLITUDE
     s = log(square)
     edge = float(s[m + 4 + side // 2].max())
     peak = float(harris(clean(s, p.structure_threshold * edge)).max())
@@ -46,7 +48,7 @@ def _reference_corners(grid: OccupancyGrid, p: CornerParams) -> int:
     x, y, w, h = cv2.boundingRect(f)
     if w == 0:
         return 0
-    f = cv2.copyMakeBorder(f[y:y + h, x:x + w], m, m, m, m, cv2.BORDER_CONSTANT, value=0)
+    f = cv2.copyMakeBorder(f[y : y + h, x : x + w], m, m, m, m, cv2.BORDER_CONSTANT, value=0)
     r = harris(clean(log(f.astype(np.float32)), p.structure_threshold * edge))
     like = np.where(r > p.harris_threshold * peak, np.uint8(255), np.uint8(0))
     if p.merge_distance > 0:
@@ -84,11 +86,19 @@ def test_corners_equal_the_plain_opencv_pipeline(seed: int) -> None:
     assert corners.count_corners(grid, p) == _reference_corners(grid, p)
 
 
-@pytest.mark.parametrize("params", [
-    {"harris_ksize": 1}, {"harris_ksize": 5}, {"harris_ksize": 7}, {"harris_block_size": 2},
-    {"harris_block_size": 5}, {"gaussian_sigma": 2.0, "laplacian_ksize": 5},
-    {"min_component_area": 0, "merge_distance": 0}, {"harris_k": 0.1, "harris_threshold": 0.3},
-])
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"harris_ksize": 1},
+        {"harris_ksize": 5},
+        {"harris_ksize": 7},
+        {"harris_block_size": 2},
+        {"harris_block_size": 5},
+        {"gaussian_sigma": 2.0, "laplacian_ksize": 5},
+        {"min_component_area": 0, "merge_distance": 0},
+        {"harris_k": 0.1, "harris_threshold": 0.3},
+    ],
+)
 def test_corners_equal_the_plain_pipeline_for_other_parameters(params: dict) -> None:
     grid = _random_map(np.random.default_rng(len(str(params))), 220)
     p = CornerParams(**params)
@@ -101,8 +111,11 @@ def test_corners_by_strips_equal_the_whole_image(seed: int) -> None:
     strip height: strips thinner than their context, blobs and groups across boundaries."""
     rng = np.random.default_rng(50 + seed)
     grid = _random_map(rng, int(rng.integers(150, 320)))
-    params = [CornerParams(), CornerParams(min_component_area=0, merge_distance=0),
-              CornerParams(gaussian_sigma=2.0, laplacian_ksize=5, harris_block_size=5)]
+    params = [
+        CornerParams(),
+        CornerParams(min_component_area=0, merge_distance=0),
+        CornerParams(gaussian_sigma=2.0, laplacian_ksize=5, harris_block_size=5),
+    ]
     p = params[seed % len(params)]
     whole = corners.count_corners(grid, p)
     for rows in (5, 40, int(rng.integers(41, 200))):
@@ -138,9 +151,11 @@ def test_harris_response_is_opencvs_to_float32_precision(ksize: int, block: int)
 def test_the_shared_histogram_and_threads_change_nothing() -> None:
     grid = _random_map(np.random.default_rng(42), 260)
     notes: list[str] = []
-    expected = {"occupied_proportion": occupied_proportion(grid, None, notes),
-                "corners": corners.count_corners(grid, None, notes),
-                "enclosed_areas": count_enclosed_areas(grid, None, notes)}
+    expected = {
+        "occupied_proportion": occupied_proportion(grid, None, notes),
+        "corners": corners.count_corners(grid, None, notes),
+        "enclosed_areas": count_enclosed_areas(grid, None, notes),
+    }
     got = compute_map_metrics(grid)
     assert {k: got[k] for k in expected} == expected
     assert got["notes"] == notes

@@ -1,4 +1,5 @@
 """metrics/maps/parallel.py: the parts cover the range once, in order; the caller runs the first."""
+
 from __future__ import annotations
 
 import threading
@@ -8,8 +9,9 @@ import pytest
 from slam_bench.metrics.maps import parallel
 
 
-@pytest.mark.parametrize("n, max_parts, cpus", [(0, 4, 2), (1, 4, 2), (7, 4, 2), (100, 4, 8),
-                                                (100, 1, 8), (3, 8, 8)])
+@pytest.mark.parametrize(
+    "n, max_parts, cpus", [(0, 4, 2), (1, 4, 2), (7, 4, 2), (100, 4, 8), (100, 1, 8), (3, 8, 8)]
+)
 def test_parts_cover_the_range_in_order(n: int, max_parts: int, cpus: int, monkeypatch) -> None:
     monkeypatch.setattr(parallel.os, "cpu_count", lambda: cpus)
     caller = threading.get_ident()

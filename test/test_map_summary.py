@@ -1,6 +1,7 @@
 """metrics/maps/summary.py: one pass gives what OpenCV's separate passes gave (cv2.calcHist's
 histogram, cv2.boundingRect of the known and of the free cells), in one thread or several,
 with either build of the kernel."""
+
 from __future__ import annotations
 
 import cv2
@@ -56,9 +57,14 @@ def test_summary_is_opencvs_histogram_and_boxes(seed: int, threads: bool, monkey
 def test_edge_cases(jit: bool, monkeypatch) -> None:
     if jit:
         monkeypatch.setenv(KERNELS_ENV, "jit")
-    for data in (np.full((5, 7), -1, np.int8), np.zeros((3, 4), np.int8),
-                 np.full((1, 1), 100, np.int8), np.full((2, 9), 99, np.int8),
-                 np.zeros((0, 0), np.int8), np.zeros((0, 5), np.int8)):
+    for data in (
+        np.full((5, 7), -1, np.int8),
+        np.zeros((3, 4), np.int8),
+        np.full((1, 1), 100, np.int8),
+        np.full((2, 9), 99, np.int8),
+        np.zeros((0, 0), np.int8),
+        np.zeros((0, 5), np.int8),
+    ):
         _check(data)
     big = np.full((300, 300), -1, np.int8)
     big[299, 0] = 0

@@ -1,4 +1,5 @@
 """LogOddsMapper: free along rays, occupied at hits, growth keeps content, unknown stays -1."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,8 +9,14 @@ from slam_bench.slam.mapper import LogOddsMapper
 
 
 def _scan(ranges, angle_min=0.0, inc=0.01, rmax=30.0) -> LaserScan:
-    return LaserScan(stamp=0.0, ranges=np.asarray(ranges, dtype=np.float32),
-                     angle_min=angle_min, angle_increment=inc, range_min=0.1, range_max=rmax)
+    return LaserScan(
+        stamp=0.0,
+        ranges=np.asarray(ranges, dtype=np.float32),
+        angle_min=angle_min,
+        angle_increment=inc,
+        range_min=0.1,
+        range_max=rmax,
+    )
 
 
 def _value_at(m: LogOddsMapper, x: float, y: float) -> int:

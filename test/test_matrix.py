@@ -1,5 +1,6 @@
 """Matrix expansion: one entry per (sequence, algorithm, iteration), the config hash that
 --resume compares, and the failed result of a run that cannot start."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -17,12 +18,19 @@ pytestmark = pytest.mark.usefixtures("no_domain_base_env")
 
 def test_matrix_expansion_and_hash(tmp_path: Path) -> None:
     cfg = load_config(write(tmp_path, base_doc(tmp_path)))
-    seq = SequenceSpec(name="rec", path=str(tmp_path / "seq.bag"),
-                       input_sha256={str(tmp_path / "seq.bag"): "a" * 64})
+    seq = SequenceSpec(
+        name="rec",
+        path=str(tmp_path / "seq.bag"),
+        input_sha256={str(tmp_path / "seq.bag"): "a" * 64},
+    )
     prepared = {"rec": PreparedSequence(name="rec", spec=seq)}
     entries = expand(cfg, prepared, tmp_path / "out")
-    assert [e.key for e in entries] == [("rec", "odom", 1), ("rec", "odom", 2),
-                                        ("rec", "faulty", 1), ("rec", "faulty", 2)]
+    assert [e.key for e in entries] == [
+        ("rec", "odom", 1),
+        ("rec", "odom", 2),
+        ("rec", "faulty", 1),
+        ("rec", "faulty", 2),
+    ]
     first = entries[0].spec
     assert first.output_dir == str(tmp_path / "out" / "rec" / "odom" / "run-1")
     assert first.domain_id == UNASSIGNED_DOMAIN and first.seed == 1
@@ -32,8 +40,10 @@ def test_matrix_expansion_and_hash(tmp_path: Path) -> None:
     seq2 = SequenceSpec(name="rec", path=seq.path, input_sha256={seq.path: "b" * 64})
     other = expand(cfg, {"rec": PreparedSequence(name="rec", spec=seq2)}, tmp_path / "out")
     assert other[0].spec.config_hash != first.config_hash
-    assert expand(cfg.with_overrides(jobs=1), prepared, tmp_path)[0].spec.config_hash == \
-        first.config_hash
+    assert (
+        expand(cfg.with_overrides(jobs=1), prepared, tmp_path)[0].spec.config_hash
+        == first.config_hash
+    )
     doc = base_doc(tmp_path)
     doc["algorithms"][0]["parameters"] = {"resolution": 0.1}
     cfg3 = load_config(write(tmp_path, doc, "b.yaml"))

@@ -1,5 +1,6 @@
 """`slam-bench monitor` joins a real run (its own process, same ROS domain) and shows the
 evaluator's live metrics and the player's state as they change (domain 28)."""
+
 from __future__ import annotations
 
 import os
@@ -26,19 +27,38 @@ def monitored_run(tmp_path_factory: pytest.TempPathFactory):
     synth = generate(tmp_path_factory.mktemp("synth"), SyntheticOptions(length=12.0, seed=3))
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     monitor = subprocess.Popen(
-        [sys.executable, "-m", "slam_bench", "monitor", "--domain-id", str(DOMAIN),
-         "--timeout", "240"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-        start_new_session=True)
+        [
+            sys.executable,
+            "-m",
+            "slam_bench",
+            "monitor",
+            "--domain-id",
+            str(DOMAIN),
+            "--timeout",
+            "240",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,
+    )
     try:
         out = tmp_path_factory.mktemp("results") / "synthetic" / "odom_slam" / "run-1"
         spec = RunSpec(
-            sequence=SequenceSpec(name="synthetic", path=str(synth.bag),
-                                  reader_options={"preset": "mit_stata"},
-                                  reference=str(synth.ground_truth_tum)),
+            sequence=SequenceSpec(
+                name="synthetic",
+                path=str(synth.bag),
+                reader_options={"preset": "mit_stata"},
+                reference=str(synth.ground_truth_tum),
+            ),
             algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
-            iteration=1, output_dir=str(out), domain_id=DOMAIN, rate=1.0,
-            limits=Limits(startup_timeout_s=60, wall_timeout_s=180, final_map_grace_s=5))
+            iteration=1,
+            output_dir=str(out),
+            domain_id=DOMAIN,
+            rate=1.0,
+            limits=Limits(startup_timeout_s=60, wall_timeout_s=180, final_map_grace_s=5),
+        )
         result = execute_run(spec)
     finally:
         os.killpg(monitor.pid, signal.SIGINT)
@@ -59,24 +79,33 @@ def test_monitor_shows_live_metrics_that_change(monitored_run) -> None:
     _, stdout, stderr = monitored_run
     # Each update is one line (not a tty): "player <state> ... | scans N  maps M  ATE ...";
     # updates that arrive before the evaluator's first status read "player ... | metrics -".
-    metric_lines = [part for line in stdout.splitlines() if " | " in line
-                    and (part := line.split(" | ", 1)[1]) != "metrics -"]
+    metric_lines = [
+        part
+        for line in stdout.splitlines()
+        if " | " in line and (part := line.split(" | ", 1)[1]) != "metrics -"
+    ]
     assert metric_lines, f"no metric lines; stdout={stdout!r} stderr={stderr!r}"
     scans = [int(re.match(r"scans\s+(\d+)", line).group(1)) for line in metric_lines]
     assert len(set(scans)) >= 2, f"the scan count never changed: {scans}"
     assert max(scans) > 100
-    ates = [float(m.group(1)) for line in metric_lines
-            if (m := re.search(r"ATE ([0-9.]+) m", line))]
+    ates = [
+        float(m.group(1)) for line in metric_lines if (m := re.search(r"ATE ([0-9.]+) m", line))
+    ]
     assert ates and all(0.0 <= a < 5.0 for a in ates), metric_lines[-3:]
-    occupied = [float(m.group(1)) for line in metric_lines
-                if (m := re.search(r"occupied ([0-9.]+)", line))]
+    occupied = [
+        float(m.group(1)) for line in metric_lines if (m := re.search(r"occupied ([0-9.]+)", line))
+    ]
     assert occupied and 0.0 < occupied[-1] < 1.0
 
 
 def test_monitor_sees_the_player_finish(monitored_run) -> None:
     _, stdout, _ = monitored_run
-    player_states = [line.split()[1] for line in stdout.splitlines()
-                     if line.startswith("player ") and " | " in line]
-    assert "playing" in player_states or any(s.startswith("play") for s in player_states), \
+    player_states = [
+        line.split()[1]
+        for line in stdout.splitlines()
+        if line.startswith("player ") and " | " in line
+    ]
+    assert "playing" in player_states or any(s.startswith("play") for s in player_states), (
         player_states[:5]
+    )
     assert player_states[-1] == "finished", player_states[-5:]

@@ -1,6 +1,7 @@
 """The node's odometry pairing alone (no processes): OdomBuffer as a lockstep replay feeds it,
 on a log whose stamps go back in time (like intel-raw-part), and pair_in_log_order, the offline
 pairing the benchmarks use, which must give each scan the same odometry."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -75,8 +76,10 @@ def test_offline_pairing_is_the_buffer_fed_in_log_order() -> None:
     events, seq_events = [], []
     for k, t in enumerate(_stamps()):
         events += [("odom", t, Pose2D(0.1 * k, 0.0, 0.0)), ("scan", t, None)]
-        seq_events += [OdomSample(t, 0.1 * k, 0.0, 0.0),
-                       LaserScan(t, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0)]
+        seq_events += [
+            OdomSample(t, 0.1 * k, 0.0, 0.0),
+            LaserScan(t, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0),
+        ]
     stamps = _stamps()
     tail = max(stamps) + 1.0  # no odometry after it will come: the latest by stamp is held
     seq_events.append(LaserScan(tail, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0))

@@ -1,5 +1,6 @@
 """The orchestrator end to end with real ROS processes: concurrent isolated runs, results.json,
 the run index, and user errors caught before anything runs."""
+
 from __future__ import annotations
 
 import io
@@ -21,8 +22,12 @@ from slam_bench.results import layout
 REPO = Path(__file__).resolve().parents[1]
 DOMAIN_BASE = 50  # this file's ROS_DOMAIN_IDs: 50..51
 
-SHORT_LIMITS = {"startup_timeout_s": 30, "stall_timeout_sim_s": 10, "wall_timeout_s": 120,
-                "final_map_grace_s": 3}
+SHORT_LIMITS = {
+    "startup_timeout_s": 30,
+    "stall_timeout_sim_s": 10,
+    "wall_timeout_s": 120,
+    "final_map_grace_s": 3,
+}
 
 
 @pytest.fixture(autouse=True)
@@ -49,10 +54,13 @@ def test_two_concurrent_runs_do_not_hear_each_other(tmp_path: Path) -> None:
     """Two sequences of different lengths, same topic names, run side by side: each run's
     trajectory has exactly its own sequence's scans, with its own stamps."""
     doc = {
-        "iterations": 1, "jobs": 2, "limits": SHORT_LIMITS,
-        "sequences": [{"name": "short", "synthetic": {"length": 6, "seed": 3}},
-                      {"name": "long", "synthetic": {"length": 10, "seed": 4,
-                                                     "start_stamp": 1400000000.0}}],
+        "iterations": 1,
+        "jobs": 2,
+        "limits": SHORT_LIMITS,
+        "sequences": [
+            {"name": "short", "synthetic": {"length": 6, "seed": 3}},
+            {"name": "long", "synthetic": {"length": 10, "seed": 4, "start_stamp": 1400000000.0}},
+        ],
         "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
     }
     out = tmp_path / "out"
@@ -63,15 +71,19 @@ def test_two_concurrent_runs_do_not_hear_each_other(tmp_path: Path) -> None:
     assert [r["status"] for r in results["runs"]] == ["ok", "ok"], text.getvalue()
 
     index = sqlite3.connect(out / layout.RUN_INDEX_DB)
-    rows = index.execute("SELECT sequence, domain_id, started_at, finished_at FROM runs"
-                         " ORDER BY sequence").fetchall()
+    rows = index.execute(
+        "SELECT sequence, domain_id, started_at, finished_at FROM runs ORDER BY sequence"
+    ).fetchall()
     assert {r[1] for r in rows} == {DOMAIN_BASE, DOMAIN_BASE + 1}  # distinct domains
     (_, _, s1, f1), (_, _, s2, f2) = rows
     assert max(s1, s2) < min(f1, f2)  # they really overlapped in time
 
     for name, t0 in (("short", 1304000000.0), ("long", 1400000000.0)):
-        bag = next(out / s["path"] for s in results["sequences"][name]["sources"]
-                   if s["path"].endswith(".bag"))
+        bag = next(
+            out / s["path"]
+            for s in results["sequences"][name]["sources"]
+            if s["path"].endswith(".bag")
+        )
         traj = tum_rows(out / name / "odom" / "run-1" / layout.TRAJECTORY)
         assert len(traj) == count_scans(bag)
         stamps = [r[0] for r in traj]
@@ -93,13 +105,20 @@ def test_two_concurrent_runs_do_not_hear_each_other(tmp_path: Path) -> None:
 
 @pytest.mark.e2e
 def test_missing_executable_fails_before_anything_runs(tmp_path: Path) -> None:
-    doc = {"sequences": [{"name": "s", "synthetic": {"length": 6}}],
-           "algorithms": [{"name": "ghost", "command": ["ghost_slam_that_is_not_installed"]}]}
+    doc = {
+        "sequences": [{"name": "s", "synthetic": {"length": 6}}],
+        "algorithms": [{"name": "ghost", "command": ["ghost_slam_that_is_not_installed"]}],
+    }
     cfg = write_config(tmp_path, doc)
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
-                           "--output", str(out)], capture_output=True, text=True, cwd=REPO,
-                          timeout=60, env={**os.environ, "PYTHONPATH": str(REPO)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "slam_bench", "orchestrate", str(cfg), "--output", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
@@ -110,20 +129,32 @@ def test_missing_executable_fails_before_anything_runs(tmp_path: Path) -> None:
 
 @pytest.mark.e2e
 def test_cli_typo_is_one_line(tmp_path: Path) -> None:
-    doc = {"iteratons": 2, "sequences": [{"name": "s", "synthetic": {"length": 6}}],
-           "algorithms": ["odom_slam"]}
+    doc = {
+        "iteratons": 2,
+        "sequences": [{"name": "s", "synthetic": {"length": 6}}],
+        "algorithms": ["odom_slam"],
+    }
     cfg = write_config(tmp_path, doc)
-    proc = subprocess.run([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg)],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=60,
-                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "slam_bench", "orchestrate", str(cfg)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     assert proc.returncode == 2
-    assert proc.stderr.strip() == (f"slam-bench orchestrate: error: {cfg}: unknown key"
-                                   " 'iteratons' in top level (did you mean 'iterations'?)")
+    assert proc.stderr.strip() == (
+        f"slam-bench orchestrate: error: {cfg}: unknown key"
+        " 'iteratons' in top level (did you mean 'iterations'?)"
+    )
 
 
 def test_unwritable_output_is_a_clear_error(tmp_path: Path) -> None:
-    doc = {"sequences": [{"name": "s", "synthetic": {"length": 6}}],
-           "algorithms": [{"name": "odom", "builtin": "odom_slam"}]}
+    doc = {
+        "sequences": [{"name": "s", "synthetic": {"length": 6}}],
+        "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
+    }
     blocker = tmp_path / "a-file"
     blocker.write_text("x")
     with pytest.raises(ConfigError, match="folder is not writable"):

@@ -1,5 +1,6 @@
 """The player decodes events a batch at a time (player.read_ahead): same events, same order,
 never more than a batch ahead of what has been played."""
+
 from __future__ import annotations
 
 from collections.abc import Iterator

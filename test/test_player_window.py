@@ -1,6 +1,7 @@
 """The player's playback window and rate, on a real player process (domain 85) replaying a
 CARMEN log whose stamps go back: --start-offset and --duration cut the log in log order, the
 odometry just before the window goes out first, and --rate is never exceeded."""
+
 from __future__ import annotations
 
 import json
@@ -31,13 +32,34 @@ def played(tmp_path_factory: pytest.TempPathFactory):
     # --soft-wait 3: the /odom subscription must be matched before the pre-window odometry goes
     # out (there is no pose publisher here, so the player waits all of it).
     got = play_and_listen(
-        ["--sequence", str(log), "--rate", str(RATE), "--start-offset", str(START_OFFSET_S),
-         "--duration", str(DURATION_S), "--soft-wait", "3", "--startup-timeout", "60",
-         "--stall-timeout-sim", "1000", "--stats-out", str(stats_path)], DOMAIN,
-        {"scan": ("/scan", LaserScanMsg, qos.sensor_qos()),
-         "odom": ("/odom", Odometry, qos.sensor_qos())})
-    stamps_ns = {key: [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in msgs]
-                 for key, msgs in got.items()}
+        [
+            "--sequence",
+            str(log),
+            "--rate",
+            str(RATE),
+            "--start-offset",
+            str(START_OFFSET_S),
+            "--duration",
+            str(DURATION_S),
+            "--soft-wait",
+            "3",
+            "--startup-timeout",
+            "60",
+            "--stall-timeout-sim",
+            "1000",
+            "--stats-out",
+            str(stats_path),
+        ],
+        DOMAIN,
+        {
+            "scan": ("/scan", LaserScanMsg, qos.sensor_qos()),
+            "odom": ("/odom", Odometry, qos.sensor_qos()),
+        },
+    )
+    stamps_ns = {
+        key: [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in msgs]
+        for key, msgs in got.items()
+    }
     return list(open_sequence(log).events()), stamps_ns, json.loads(stats_path.read_text())
 
 
@@ -72,7 +94,8 @@ def test_odometry_before_the_window_goes_first(played) -> None:
     inside, before = _window(events)
     assert before is not None
     want = [wire.stamp_to_ns(before.stamp)] + [
-        wire.stamp_to_ns(e.stamp) for e in inside if isinstance(e, OdomSample)]
+        wire.stamp_to_ns(e.stamp) for e in inside if isinstance(e, OdomSample)
+    ]
     assert got["odom"] == want
 
 

@@ -2,6 +2,7 @@
 subscribed to a PoseStamped output (what a user running it by hand gets; a benchmark run reads
 the player's stream instead), and the standalone evaluator on that output and on a TUM stream
 (--poses-from). This file's ROS_DOMAIN_ID is 44."""
+
 from __future__ import annotations
 
 import json
@@ -27,11 +28,20 @@ N_POSES = 40
 
 
 def _node(module: str, *args: str) -> subprocess.Popen:
-    env = {**os.environ, "ROS_DOMAIN_ID": str(DOMAIN), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "PYTHONPATH": str(REPO)}
-    return subprocess.Popen([sys.executable, "-m", f"slam_bench.nodes.{module}", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    env = {
+        **os.environ,
+        "ROS_DOMAIN_ID": str(DOMAIN),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "PYTHONPATH": str(REPO),
+    }
+    return subprocess.Popen(
+        [sys.executable, "-m", f"slam_bench.nodes.{module}", *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def _stop(proc: subprocess.Popen) -> tuple[int, str]:
@@ -68,10 +78,17 @@ class _Probe:
         self.scans: list[int] = []
         for role in ("recorder", "evaluator"):
             self.node.create_subscription(
-                String, protocol.ready_topic(role),
-                lambda _m, role=role: self.ready.add(role), qos.latched_qos())
-        self.node.create_subscription(Int64, "/slam_bench/scans_processed",
-                                      lambda m: self.scans.append(m.data), qos.latched_qos())
+                String,
+                protocol.ready_topic(role),
+                lambda _m, role=role: self.ready.add(role),
+                qos.latched_qos(),
+            )
+        self.node.create_subscription(
+            Int64,
+            "/slam_bench/scans_processed",
+            lambda m: self.scans.append(m.data),
+            qos.latched_qos(),
+        )
         self.pub = self.node.create_publisher(PoseStamped, "/pose", 100)
         self.msg_type = PoseStamped
         self.executor = SingleThreadedExecutor(context=self.ctx)
@@ -126,8 +143,16 @@ def test_recorder_and_evaluator_take_the_pose_output_and_a_stream(tmp_path: Path
         assert probe.spin_until(lambda: N_POSES in probe.scans), probe.scans
         results = {name: _stop(proc) for name, proc in procs.items()}
         # the evaluator again, now following a TUM stream that grows while it runs
-        procs["tail"] = _node("evaluator", "--output-dir", str(tail_dir), "--no-final",
-                              "--poses-from", str(stream), "--period", "0.2")
+        procs["tail"] = _node(
+            "evaluator",
+            "--output-dir",
+            str(tail_dir),
+            "--no-final",
+            "--poses-from",
+            str(stream),
+            "--period",
+            "0.2",
+        )
         probe.scans.clear()
         with stream.open("a", encoding="utf-8") as fh:
             for k in range(N_POSES):
@@ -146,8 +171,7 @@ def test_recorder_and_evaluator_take_the_pose_output_and_a_stream(tmp_path: Path
     # the recorder: every pose in trajectory.tum and in the partial stream, and counted
     est = np.loadtxt(rec_dir / layout.TRAJECTORY, ndmin=2)
     assert np.allclose(est[:, :3], _expected(), atol=1e-9)
-    partial = np.loadtxt(rec_dir / layout.LOGS_DIR / protocol.RECORDER_PARTIAL_TRAJECTORY,
-                         ndmin=2)
+    partial = np.loadtxt(rec_dir / layout.LOGS_DIR / protocol.RECORDER_PARTIAL_TRAJECTORY, ndmin=2)
     assert np.allclose(partial, est, atol=1e-9)
     state = json.loads((rec_dir / layout.LOGS_DIR / protocol.RECORDER_STATE).read_text())
     assert (state["poses"], state["trajectory_poses"], state["done"]) == (N_POSES, N_POSES, True)
@@ -168,18 +192,30 @@ def test_recorder_on_a_stream_is_ready_once_the_slams_map_is_matched(tmp_path: P
     stream.write_text("")
     rec_dir = tmp_path / "rec"
     probe = _Probe()
-    rec = _node("recorder", "--output-dir", str(rec_dir), "--pose-type", "PoseStamped",
-                "--pose-topic", "/pose", "--poses-from", str(stream))
+    rec = _node(
+        "recorder",
+        "--output-dir",
+        str(rec_dir),
+        "--pose-type",
+        "PoseStamped",
+        "--pose-topic",
+        "/pose",
+        "--poses-from",
+        str(stream),
+    )
     written: list[int] = []
     try:
-        probe.node.create_subscription(Int64, protocol.MAPS_WRITTEN_TOPIC,
-                                       lambda m: written.append(m.data), qos.latched_qos())
-        assert not probe.spin_until(lambda: "recorder" in probe.ready, timeout_s=3.0), \
+        probe.node.create_subscription(
+            Int64, protocol.MAPS_WRITTEN_TOPIC, lambda m: written.append(m.data), qos.latched_qos()
+        )
+        assert not probe.spin_until(lambda: "recorder" in probe.ready, timeout_s=3.0), (
             "ready before any SLAM is up"
+        )
         # the SLAM: /map publisher first, then its /scan subscriber, as the built-ins do
         map_pub = probe.node.create_publisher(OccupancyGrid, protocol.Topics.MAP, qos.map_qos())
-        probe.node.create_subscription(LaserScan, protocol.Topics.SCAN, lambda _m: None,
-                                       qos.sensor_qos())
+        probe.node.create_subscription(
+            LaserScan, protocol.Topics.SCAN, lambda _m: None, qos.sensor_qos()
+        )
         assert probe.spin_until(lambda: "recorder" in probe.ready, timeout_s=30.0)
         for sec in (1, 2):
             msg = OccupancyGrid()

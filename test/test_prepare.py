@@ -1,5 +1,6 @@
 """Preparing a sequence: a recorded dataset folder with its reference and relations, and a
 corrupt bag that becomes a reason rather than an exception."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -31,7 +32,6 @@ def test_prepare_corrupt_bag_is_a_reason_not_an_exception(tmp_path: Path) -> Non
     assert "broken.bag" in prep.error
 
 
-
 def test_prepare_counts_the_scans_for_the_live_progress(tmp_path: Path) -> None:
     from slam_bench.orchestration.config import SequenceConfig
     from slam_bench.orchestration.prepare import prepare_sequence
@@ -39,8 +39,12 @@ def test_prepare_counts_the_scans_for_the_live_progress(tmp_path: Path) -> None:
     stamps = [100.0 + 0.5 * k for k in range(81)]  # 40 s of FLASER scans at 2 Hz
     ranges = " ".join(["2.0"] * 181)
     log = tmp_path / "walk.clf"
-    log.write_text("".join(f"FLASER 181 {ranges} {0.01 * k} 0 0 {0.01 * k} 0 0 {t:.6f} h {t:.6f}\n"
-                           for k, t in enumerate(stamps)))
+    log.write_text(
+        "".join(
+            f"FLASER 181 {ranges} {0.01 * k} 0 0 {0.01 * k} 0 0 {t:.6f} h {t:.6f}\n"
+            for k, t in enumerate(stamps)
+        )
+    )
     prep = prepare_sequence(SequenceConfig(name="walk", path=log), tmp_path)
     assert prep.error is None and prep.scan_stamps == stamps
     assert prep.window_totals(0.0, None) == (81, 40.0)

@@ -1,5 +1,6 @@
 """ManagedProcess, the way every run process is started: a missing executable is a one-line
 RunError, and a child dies with its parent even when the parent is killed outright."""
+
 from __future__ import annotations
 
 import os
@@ -28,10 +29,17 @@ def test_missing_executable_is_a_clear_error(tmp_path: Path) -> None:
 
 @pytest.mark.e2e
 def test_exit_code_and_cpu_time_are_the_commands_own(tmp_path: Path) -> None:
-    p = ManagedProcess("busy", [sys.executable, "-c",
-                                "import time\nt=time.process_time()\n"
-                                "while time.process_time()-t<0.3: pass\nraise SystemExit(7)"],
-                       dict(os.environ), tmp_path).start()
+    p = ManagedProcess(
+        "busy",
+        [
+            sys.executable,
+            "-c",
+            "import time\nt=time.process_time()\n"
+            "while time.process_time()-t<0.3: pass\nraise SystemExit(7)",
+        ],
+        dict(os.environ),
+        tmp_path,
+    ).start()
     while p.poll() is None:
         time.sleep(0.02)
     assert p.returncode == 7 and p.cpu_seconds >= 0.3
@@ -47,8 +55,9 @@ def test_a_peak_in_the_last_instant_is_the_childs_own(tmp_path: Path) -> None:
 
     mine = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     big = mine + 150 * 2**20
-    p = ManagedProcess("big", [sys.executable, "-c", f"b = b'x' * {big}"], dict(os.environ),
-                       tmp_path).start()
+    p = ManagedProcess(
+        "big", [sys.executable, "-c", f"b = b'x' * {big}"], dict(os.environ), tmp_path
+    ).start()
     small = ManagedProcess("small", ["true"], dict(os.environ), tmp_path).start()
     for proc in (p, small):
         while proc.poll() is None:
@@ -69,8 +78,13 @@ def test_child_dies_when_its_parent_is_killed_outright(tmp_path: Path) -> None:
         print(p.start().pid, flush=True)
         time.sleep(60)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": str(REPO)}, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", parent],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        start_new_session=True,
+    )
     child = int(proc.stdout.readline())
     try:
         # setpriv sets the signal, then execs the command: wait for the exec, or a parent killed

@@ -1,6 +1,7 @@
 """orchestration/progress.py: the live progress's figures from a player's stats file, the plain
 line's documented shape, the ETA's format, the matrix ETA; and (e2e) the plain fallback printing
 such lines during a real short orchestrate run whose output is not a terminal."""
+
 from __future__ import annotations
 
 import io
@@ -27,7 +28,8 @@ DOMAIN_BASE = 23  # this file's ROS_DOMAIN_ID (e2e test): 23
 PLAIN = re.compile(
     r"^\[progress\] (?P<run>\S+): (?P<played>\d+|-)/(?P<total>\d+|-) scans, "
     r"sim (?P<sim>[\d.]+|-)/(?P<sim_total>[\d.]+|-) s, RTF (?P<rtf>[\d.]+|-), "
-    r"ETA (?P<eta>(\d+:)?\d+:\d\d|-) \| runs (?P<done>\d+)/(?P<all>\d+) done$")
+    r"ETA (?P<eta>(\d+:)?\d+:\d\d|-) \| runs (?P<done>\d+)/(?P<all>\d+) done$"
+)
 
 
 def _stats(run_dir: Path, **doc: object) -> None:
@@ -36,14 +38,21 @@ def _stats(run_dir: Path, **doc: object) -> None:
 
 
 def test_progress_of_a_playing_run(tmp_path: Path) -> None:
-    _stats(tmp_path, state="playing", scans_published=100, sequence_time_s=2.5,
-           playback_wall_s=4.0, real_time_factor=0.625)
+    _stats(
+        tmp_path,
+        state="playing",
+        scans_published=100,
+        sequence_time_s=2.5,
+        playback_wall_s=4.0,
+        real_time_factor=0.625,
+    )
     p = read_run_progress("s/a/run-1", tmp_path, scans_total=400, sim_total_s=10.0)
     assert (p.state, p.scans, p.scans_total, p.sim_s, p.rtf) == ("playing", 100, 400, 2.5, 0.625)
     assert p.eta_s == pytest.approx(12.0)  # 300 scans left at 25 scans per wall second
     line = format_plain(p, done=2, total=9)
-    assert line == ("[progress] s/a/run-1: 100/400 scans, sim 2.5/10.0 s, RTF 0.62, ETA 0:12"
-                    " | runs 2/9 done")
+    assert line == (
+        "[progress] s/a/run-1: 100/400 scans, sim 2.5/10.0 s, RTF 0.62, ETA 0:12 | runs 2/9 done"
+    )
     assert PLAIN.match(line)
 
 
@@ -65,14 +74,21 @@ def test_half_written_or_odd_stats_read_as_starting(tmp_path: Path) -> None:
 
 
 def test_eta_from_sequence_time_without_a_scan_total(tmp_path: Path) -> None:
-    _stats(tmp_path, state="playing", scans_published=50, sequence_time_s=30.0,
-           playback_wall_s=10.0, real_time_factor=3.0)
+    _stats(
+        tmp_path,
+        state="playing",
+        scans_published=50,
+        sequence_time_s=30.0,
+        playback_wall_s=10.0,
+        real_time_factor=3.0,
+    )
     assert read_run_progress("r", tmp_path, None, 120.0).eta_s == pytest.approx(30.0)
 
 
-@pytest.mark.parametrize("seconds, text", [(None, "-"), (0, "0:00"), (59.6, "1:00"),
-                                           (125, "2:05"), (3600, "1:00:00"),
-                                           (7322, "2:02:02")])
+@pytest.mark.parametrize(
+    "seconds, text",
+    [(None, "-"), (0, "0:00"), (59.6, "1:00"), (125, "2:05"), (3600, "1:00:00"), (7322, "2:02:02")],
+)
 def test_format_eta(seconds: float | None, text: str) -> None:
     assert format_eta(seconds) == text
 
@@ -92,8 +108,14 @@ def test_matrix_eta_and_counts(tmp_path: Path) -> None:
 
 def test_plain_mode_prints_lines_not_escape_codes(tmp_path: Path) -> None:
     out = io.StringIO()
-    _stats(tmp_path / "a", state="playing", scans_published=3, sequence_time_s=0.1,
-           playback_wall_s=0.2, real_time_factor=0.5)
+    _stats(
+        tmp_path / "a",
+        state="playing",
+        scans_published=3,
+        sequence_time_s=0.1,
+        playback_wall_s=0.2,
+        real_time_factor=0.5,
+    )
     with LiveProgress(out, total_runs=1, tty=False, period_s=0.05) as live:
         live.run_started("s/a/run-1", tmp_path / "a", 6, 0.2)
         live.log("[start] s/a/run-1")
@@ -109,8 +131,14 @@ def test_plain_mode_prints_lines_not_escape_codes(tmp_path: Path) -> None:
 
 
 def test_terminal_mode_draws_a_table(tmp_path: Path) -> None:
-    _stats(tmp_path / "a", state="playing", scans_published=3, sequence_time_s=0.1,
-           playback_wall_s=0.2, real_time_factor=0.5)
+    _stats(
+        tmp_path / "a",
+        state="playing",
+        scans_published=3,
+        sequence_time_s=0.1,
+        playback_wall_s=0.2,
+        real_time_factor=0.5,
+    )
     live = LiveProgress(io.StringIO(), total_runs=2, tty=True, period_s=60)
     live.run_started("s/a/run-1", tmp_path / "a", 6, 0.2)
     from rich.console import Console
@@ -123,22 +151,28 @@ def test_terminal_mode_draws_a_table(tmp_path: Path) -> None:
 
 
 @pytest.mark.e2e
-def test_plain_progress_during_a_real_orchestrate(tmp_path: Path,
-                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+def test_plain_progress_during_a_real_orchestrate(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from slam_bench.orchestration.config import parse_config
     from slam_bench.orchestration.orchestrate import orchestrate
 
     pin_domains(monkeypatch, DOMAIN_BASE)
     # rate 8: ~27 s of sequence play in ~3.4 s however fast the machine, so the player writes
     # its progress (every second) a few times before the end
-    cfg = parse_config({"iterations": 1, "jobs": 1, "rate": 8,
-                        "limits": {"startup_timeout_s": 60, "wall_timeout_s": 240},
-                        "sequences": [{"name": "synth",
-                                       "synthetic": {"seed": 3, "length": 12}}],
-                        "algorithms": ["odom_slam"]}, tmp_path)
+    cfg = parse_config(
+        {
+            "iterations": 1,
+            "jobs": 1,
+            "rate": 8,
+            "limits": {"startup_timeout_s": 60, "wall_timeout_s": 240},
+            "sequences": [{"name": "synth", "synthetic": {"seed": 3, "length": 12}}],
+            "algorithms": ["odom_slam"],
+        },
+        tmp_path,
+    )
     out = io.StringIO()  # not a terminal: the plain fallback
-    code = orchestrate(cfg, tmp_path / "results", out=out, report=False,
-                       progress_period_s=0.3)
+    code = orchestrate(cfg, tmp_path / "results", out=out, report=False, progress_period_s=0.3)
     log = out.getvalue()
     assert code == 0, log
     lines = [ln for ln in log.splitlines() if ln.startswith("[progress]")]
@@ -147,11 +181,15 @@ def test_plain_progress_during_a_real_orchestrate(tmp_path: Path,
         m = PLAIN.match(ln)
         assert m, ln
         assert m["run"] == "synth/odom_slam/run-1" and m["all"] == "1" and m["done"] == "0"
-    played = [(int(m["played"]), int(m["total"])) for m in map(PLAIN.match, lines)
-              if m and m["played"] != "-" and m["total"] != "-"]
+    played = [
+        (int(m["played"]), int(m["total"]))
+        for m in map(PLAIN.match, lines)
+        if m and m["played"] != "-" and m["total"] != "-"
+    ]
     assert played and max(p for p, _ in played) > 0
-    scans = json.loads((tmp_path / "results" / "results.json").read_text())["runs"][0][
-        "resources"]["scans_published"]
+    scans = json.loads((tmp_path / "results" / "results.json").read_text())["runs"][0]["resources"][
+        "scans_published"
+    ]
     assert {t for _, t in played} == {scans}  # the total is the scans the run played
     assert all(p <= t for p, t in played)
     assert "\x1b" not in log
@@ -209,8 +247,14 @@ def test_plain_fallback_on_a_terminal_writes_no_escape_codes(tmp_path: Path) -> 
     from slam_bench.orchestration.orchestrate import ProgressOptions
 
     out = _Terminal()
-    _stats(tmp_path / "a", state="playing", scans_published=3, sequence_time_s=0.1,
-           playback_wall_s=0.2, real_time_factor=0.5)
+    _stats(
+        tmp_path / "a",
+        state="playing",
+        scans_published=3,
+        sequence_time_s=0.1,
+        playback_wall_s=0.2,
+        real_time_factor=0.5,
+    )
     live = ProgressOptions("plain", 0.05).display(out, 1)
     assert live is not None
     with live:

@@ -1,5 +1,6 @@
 """Sequence readers: every real dataset reads with the figures of its README, bags by content,
 the damaged ccny bag through the record walk, and bad input fails as one InputError line."""
+
 from __future__ import annotations
 
 import gzip
@@ -317,8 +318,10 @@ def test_radish_folder_is_ambiguous(datasets_dir: Path) -> None:
 
 # ---------------------------------------------------------------- CARMEN details
 def test_carmen_robotlaser1_flaser_without_odom_and_gzip(tmp_path: Path) -> None:
-    rl = ("ROBOTLASER1 0 -1.5 3.0 0.5 8.0 0.01 0 7 1 2 3 8 9 4 5 0 1.2 3.4 0 1.0 3.4 0 0 0 0 0 0 "
-          "10.5 host 10.5")
+    rl = (
+        "ROBOTLASER1 0 -1.5 3.0 0.5 8.0 0.01 0 7 1 2 3 8 9 4 5 0 1.2 3.4 0 1.0 3.4 0 0 0 0 0 0 "
+        "10.5 host 10.5"
+    )
     fl = "FLASER 4 1 2 81.83 3 1 2 0.5 1 2 0.5 11.0 host 11.0"
     text = f"# comment\nPARAM robot_use_laser on nohost 0\n{rl}\nNEFF 3\n{fl}\n"
     plain = tmp_path / "mini.log"

@@ -1,6 +1,7 @@
 """The HTML report on a realistic results folder (test/report_fixture.py): the tables hold the
 means, stds and intervals of results.json, failed runs are listed and counted, missing or
 corrupt files are shown (or are one-line InputErrors), and the report is self-contained."""
+
 from __future__ import annotations
 
 import json
@@ -133,13 +134,19 @@ def test_relation_tables_and_degrees(built):
     root, index = built
     tables = parse(index).tables
     doc = json.loads((root / layout.RESULTS_JSON).read_text())
-    rot = [math.degrees(r["metrics"]["relations"]["rotation_mean"]) for r in doc["runs"]
-           if r["sequence"] == fx.SEQ_REF and r["algorithm"] == "tiny_slam"]
+    rot = [
+        math.degrees(r["metrics"]["relations"]["rotation_mean"])
+        for r in doc["runs"]
+        if r["sequence"] == fx.SEQ_REF and r["algorithm"] == "tiny_slam"
+    ]
     cell = tables["relations-rotation-table"][1][1 + fx.ALGORITHMS.index("tiny_slam")]
     assert float(cell[1]["data-mean"]) == pytest.approx(np.mean(rot))
     assert "relations-translation-table" in tables
-    rpe = [r["metrics"]["rpe"]["translation"]["rmse"] for r in doc["runs"]
-           if r["sequence"] == fx.SEQ_REF and r["algorithm"] == "odom_slam"]
+    rpe = [
+        r["metrics"]["rpe"]["translation"]["rmse"]
+        for r in doc["runs"]
+        if r["sequence"] == fx.SEQ_REF and r["algorithm"] == "odom_slam"
+    ]
     cell = tables["rpe-translation-table"][1][1 + fx.ALGORITHMS.index("odom_slam")]
     assert float(cell[1]["data-mean"]) == pytest.approx(np.mean(rpe))
     assert [row[0][0] for row in tables["rpe-translation-table"][1:]] == [fx.SEQ_REF]
@@ -150,32 +157,36 @@ def test_final_trajectory_tables_beside_the_per_scan_ones(built):
     root, index = built
     tables = parse(index).tables
     doc = json.loads((root / layout.RESULTS_JSON).read_text())
-    final = [r["metrics"]["final_trajectory"] for r in doc["runs"]
-             if r["sequence"] == fx.SEQ_REF and r["algorithm"] == fx.FINAL_ALGORITHM]
+    final = [
+        r["metrics"]["final_trajectory"]
+        for r in doc["runs"]
+        if r["sequence"] == fx.SEQ_REF and r["algorithm"] == fx.FINAL_ALGORITHM
+    ]
     for table, get in (
         ("final-rmse-table", lambda f: f["ate_rmse"]),
         ("final-relations-translation-table", lambda f: f["relations"]["translation_mean"]),
-        ("final-relations-rotation-table",
-         lambda f: math.degrees(f["relations"]["rotation_mean"])),
+        ("final-relations-rotation-table", lambda f: math.degrees(f["relations"]["rotation_mean"])),
         ("final-rpe-translation-table", lambda f: f["rpe"]["translation"]["rmse"]),
     ):
         rows = tables[table]
         assert [t for t, _ in rows[0]] == ["sequence", fx.FINAL_ALGORITHM], table
         assert float(rows[1][1][1]["data-mean"]) == pytest.approx(
-            np.mean([get(f) for f in final])), table
+            np.mean([get(f) for f in final])
+        ), table
     per_scan = tables["rmse-table"][1][1 + fx.ALGORITHMS.index(fx.FINAL_ALGORITHM)]
     assert float(per_scan[1]["data-mean"]) == pytest.approx(
-        2 * float(tables["final-rmse-table"][1][1][1]["data-mean"]))
+        2 * float(tables["final-rmse-table"][1][1][1]["data-mean"])
+    )
     page = root / layout.REPORT_DIR / "runs" / fx.SEQ_REF / fx.FINAL_ALGORITHM / "run-1.html"
     run_rows = {t[0][0]: t[1][0] for t in parse(page).tables["run-metrics"] if len(t) == 2}
-    assert float(run_rows["final trajectory: ATE RMSE [m]"]) == pytest.approx(final[0][
-        "ate_rmse"], rel=1e-5)
+    assert float(run_rows["final trajectory: ATE RMSE [m]"]) == pytest.approx(
+        final[0]["ate_rmse"], rel=1e-5
+    )
     other = root / layout.REPORT_DIR / "runs" / fx.SEQ_REF / "tiny_slam" / "run-1.html"
     assert not any(t[0][0].startswith("final") for t in parse(other).tables["run-metrics"])
 
 
-def test_trajectory_figures_draw_the_final_trajectory_where_a_run_wrote_one(tmp_path,
-                                                                           monkeypatch):
+def test_trajectory_figures_draw_the_final_trajectory_where_a_run_wrote_one(tmp_path, monkeypatch):
     """A run's trajectory_final.tum is drawn dash-dotted beside its per-scan track (run page
     and sequence figure); runs without one get no extra line."""
     from slam_bench.report import trajectories
@@ -183,12 +194,17 @@ def test_trajectory_figures_draw_the_final_trajectory_where_a_run_wrote_one(tmp_
     root = fx.write_results(tmp_path / "results")
     results = load_results(root)
     drawn: dict[str, list] = {}
-    monkeypatch.setattr(trajectories, "trajectory_plot",
-                        lambda lines, _bg, _title, path, note=None: drawn.update(
-                            {path.name: lines}))
+    monkeypatch.setattr(
+        trajectories,
+        "trajectory_plot",
+        lambda lines, _bg, _title, path, note=None: drawn.update({path.name: lines}),
+    )
     reference, _ = trajectories.read_reference(results.sequences[fx.SEQ_REF])
-    run = next(r for r in results.runs if r.sequence == fx.SEQ_REF
-               and r.algorithm == fx.FINAL_ALGORITHM and r.ok)
+    run = next(
+        r
+        for r in results.runs
+        if r.sequence == fx.SEQ_REF and r.algorithm == fx.FINAL_ALGORITHM and r.ok
+    )
     written, how = trajectories.run_plot(results, run, tmp_path / "final_run.png")
     assert written and "final trajectory" in how
     per_scan, final = drawn["final_run.png"][1:]
@@ -198,8 +214,9 @@ def test_trajectory_figures_draw_the_final_trajectory_where_a_run_wrote_one(tmp_
         return float(np.mean(np.linalg.norm(xy - reference.xy, axis=1)))
 
     assert err(final.xy) < err(per_scan.xy)  # the fixture's final track is half as far off
-    other = next(r for r in results.runs if r.sequence == fx.SEQ_REF
-                 and r.algorithm == "tiny_slam" and r.ok)
+    other = next(
+        r for r in results.runs if r.sequence == fx.SEQ_REF and r.algorithm == "tiny_slam" and r.ok
+    )
     trajectories.run_plot(results, other, tmp_path / "other_run.png")
     assert len(drawn["other_run.png"]) == 2  # reference and the per-scan track
     trajectories.sequence_plot(results, fx.SEQ_REF, tmp_path / "sequence.png")
@@ -235,8 +252,9 @@ def test_failed_run_is_listed_and_counted_not_averaged(built):
     vals, total = _values(root, seq, alg, "corners")
     assert (s.n, s.n_total, s.mean) == (2, 3, pytest.approx(np.mean(vals)))
     res_rows = parse(index).tables["resources-table"]
-    hector_noref = [r for r in res_rows if any(t == seq for t, _ in r) and
-                    any(t == "2/3" for t, _ in r)]
+    hector_noref = [
+        r for r in res_rows if any(t == seq for t, _ in r) and any(t == "2/3" for t, _ in r)
+    ]
     assert hector_noref, "the resource table must say 2/3 runs ok for the failed cell"
     page = root / "report" / "runs" / seq / alg / f"run-{it}.html"
     text = page.read_text()
@@ -364,15 +382,25 @@ def test_map_storage_note_says_how_maps_were_kept(tmp_path):
 
     def note(storage):
         run_json = None if storage is None else {"recorder": {"map_storage": storage}}
-        return map_storage_note(RunRecord("s", "a", 1, layout.STATUS_OK, None, tmp_path, {},
-                                          {}, 1.0, run_json=run_json))
+        return map_storage_note(
+            RunRecord("s", "a", 1, layout.STATUS_OK, None, tmp_path, {}, {}, 1.0, run_json=run_json)
+        )
 
-    full = {"budget_bytes": 200_000_000, "received": 3, "kept": 3, "stride": 1,
-            "bytes": 10, "thinned": False, "over_budget": False}
+    full = {
+        "budget_bytes": 200_000_000,
+        "received": 3,
+        "kept": 3,
+        "stride": 1,
+        "bytes": 10,
+        "thinned": False,
+        "over_budget": False,
+    }
     assert note(full) == "3 of 3 map updates kept in maps/."
     thinned = {**full, "received": 10, "stride": 4, "thinned": True, "budget_bytes": 1_500_000}
-    assert note(thinned) == ("3 of 10 map updates kept in maps/, thinned evenly to one update "
-                             "in 4 (and the last) to stay within the run's map budget of 1.5 MB.")
+    assert note(thinned) == (
+        "3 of 10 map updates kept in maps/, thinned evenly to one update "
+        "in 4 (and the last) to stay within the run's map budget of 1.5 MB."
+    )
     over = {**thinned, "kept": 2, "stride": 8, "over_budget": True}
     assert note(over).endswith("MB; the first and the last alone exceed the budget.")
     assert note(None) == "3 map updates recorded in maps/."  # no map_storage: count the files

@@ -6,6 +6,7 @@ test/report_fixture.py (3 algorithms, a failed run, a sequence without reference
 no console error, every image loaded, the RMSE table shows the numbers of results.json; both
 save screenshots inside the results folder (a stable path under the temp dir) and print them.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,8 +27,11 @@ from slam_bench.report.build import build_report
 from slam_bench.results import layout
 
 REPO = Path(__file__).resolve().parents[1]
-OUT = Path(os.environ.get("SLAM_BENCH_BROWSER_OUT",
-                          Path(tempfile.gettempdir()) / "slam_bench-report-browser"))
+OUT = Path(
+    os.environ.get(
+        "SLAM_BENCH_BROWSER_OUT", Path(tempfile.gettempdir()) / "slam_bench-report-browser"
+    )
+)
 TINY_CONFIG = """\
 # written by test/test_report_browser.py: the smallest real benchmark
 iterations: 2
@@ -42,7 +46,8 @@ algorithms:
     builtin: odom_slam
 """
 CELL_RE = re.compile(
-    r"^(?P<mean>[-\d.e+]+|—)(?: ± (?P<std>[-\d.e+]+))? \(n (?P<n>\d+)/(?P<tot>\d+)\)")
+    r"^(?P<mean>[-\d.e+]+|—)(?: ± (?P<std>[-\d.e+]+))? \(n (?P<n>\d+)/(?P<tot>\d+)\)"
+)
 
 IMAGES_JS = """JSON.stringify(Array.from(document.images).map(
   i => ({src: i.getAttribute('src'), complete: i.complete, w: i.naturalWidth})))"""
@@ -57,9 +62,12 @@ RMSE_JS = """JSON.stringify((() => {
       best: td.classList.contains('best')}))}));
 })())"""
 
-pytestmark = [pytest.mark.e2e,
-              pytest.mark.skipif(chromium_path() is None,
-                                 reason="chromium is not installed (scripts/setup-env.sh)")]
+pytestmark = [
+    pytest.mark.e2e,
+    pytest.mark.skipif(
+        chromium_path() is None, reason="chromium is not installed (scripts/setup-env.sh)"
+    ),
+]
 
 
 @pytest.fixture(scope="module")
@@ -73,10 +81,15 @@ def real_results() -> Path:
     results = base / "results"
     proc = subprocess.run(
         [sys.executable, "-m", "slam_bench", "orchestrate", str(config), "--output", str(results)],
-        cwd=REPO, capture_output=True, text=True, timeout=900,
-        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
-    assert proc.returncode == 0, \
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
+    )
+    assert proc.returncode == 0, (
         f"orchestrate failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    )
     assert (results / layout.REPORT_DIR / "index.html").is_file(), proc.stdout[-3000:]
     return results
 

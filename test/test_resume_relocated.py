@@ -1,6 +1,7 @@
 """--resume in a copied or moved results folder: runs.sqlite and results.json held absolute
 paths, so a copy resumed from the original's run folders (mixing metrics and maps of different
 runs) and a moved folder reran everything. Paths are relative to the results folder now."""
+
 from __future__ import annotations
 
 import json
@@ -20,8 +21,12 @@ pytestmark = pytest.mark.e2e
 
 REPO = Path(__file__).resolve().parents[1]
 DOMAIN_BASE = 95  # this file's ROS_DOMAIN_IDs: 95..96
-LIMITS = {"startup_timeout_s": 90, "stall_timeout_sim_s": 20, "wall_timeout_s": 300,
-          "final_map_grace_s": 3}
+LIMITS = {
+    "startup_timeout_s": 90,
+    "stall_timeout_sim_s": 20,
+    "wall_timeout_s": 300,
+    "final_map_grace_s": 3,
+}
 
 
 @pytest.fixture(autouse=True)
@@ -30,10 +35,24 @@ def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def _orchestrate(cfg: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
-    done = subprocess.run([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
-                           "--output", str(out), "--no-report", *extra], capture_output=True,
-                          text=True, env={**os.environ, "PYTHONPATH": str(REPO)}, cwd=REPO,
-                          timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "slam_bench",
+            "orchestrate",
+            str(cfg),
+            "--output",
+            str(out),
+            "--no-report",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        cwd=REPO,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     return done
 
@@ -54,10 +73,16 @@ def _check_self_contained(out: Path, elsewhere: Path) -> None:
 
 
 def test_resume_in_a_copy_and_in_a_moved_folder(tmp_path: Path) -> None:
-    cfg = write_config(tmp_path, {"iterations": 2, "jobs": 2, "limits": LIMITS,
-                                  "sequences": [{"name": "synth",
-                                                 "synthetic": {"length": 6, "seed": 5}}],
-                                  "algorithms": [{"name": "odom", "builtin": "odom_slam"}]})
+    cfg = write_config(
+        tmp_path,
+        {
+            "iterations": 2,
+            "jobs": 2,
+            "limits": LIMITS,
+            "sequences": [{"name": "synth", "synthetic": {"length": 6, "seed": 5}}],
+            "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
+        },
+    )
     original = tmp_path / "original"
     _orchestrate(cfg, original)
     assert _stored_dirs(original) == ["synth/odom/run-1", "synth/odom/run-2"]
@@ -71,7 +96,9 @@ def test_resume_in_a_copy_and_in_a_moved_folder(tmp_path: Path) -> None:
     assert resumed.stdout.count("[start]") == 1 and "[start] synth/odom/run-2" in resumed.stdout
     runs = json.loads((copy / layout.RESULTS_JSON).read_text())["runs"]
     assert [(r["iteration"], r["status"], r["reused"]) for r in runs] == [
-        (1, "ok", True), (2, "ok", False)]
+        (1, "ok", True),
+        (2, "ok", False),
+    ]
     assert (copy / "synth" / "odom" / "run-2" / layout.RUN_JSON).is_file()
     _check_self_contained(copy, original)
 

@@ -1,4 +1,5 @@
 """The run index (runs.sqlite): which earlier runs --resume may reuse, and a corrupt index."""
+
 from __future__ import annotations
 
 import time
@@ -17,8 +18,17 @@ def test_run_index_resume_rules(tmp_path: Path) -> None:
     run_dir.mkdir(parents=True)
     (run_dir / layout.RUN_JSON).write_text("{}")
     inputs = {"/x/seq.bag": "c" * 64}
-    ok = RunResult("s", "a", 1, layout.STATUS_OK, None, str(run_dir),
-                   metrics={"ate_rmse": 0.12}, resources={"cpu_seconds": 1.5}, wall_time_s=3.0)
+    ok = RunResult(
+        "s",
+        "a",
+        1,
+        layout.STATUS_OK,
+        None,
+        str(run_dir),
+        metrics={"ate_rmse": 0.12},
+        resources={"cpu_seconds": 1.5},
+        wall_time_s=3.0,
+    )
     index.record(ok, "h1", inputs, started_at=time.time(), domain_id=52)
     got = index.reusable("s", "a", 1, "h1")
     assert got is not None and got.metrics == {"ate_rmse": 0.12} and got.wall_time_s == 3.0

@@ -3,6 +3,7 @@ processes and their sockets bind 127.0.0.1 only (ROS_STATIC_PEERS sent DDS packe
 external interface); a daemon the SLAM starts outside its process group ends with the run;
 Fast DDS segments of processes killed outright are removed by the next orchestrate, those of
 live processes never."""
+
 from __future__ import annotations
 
 import io
@@ -32,14 +33,24 @@ pytestmark = pytest.mark.e2e
 REPO = Path(__file__).resolve().parents[1]
 DAEMONISING = REPO / "test" / "fixtures" / "daemonising_slam.py"
 DOMAIN_BASE = 97  # this file's ROS_DOMAIN_IDs: 97 (the benchmark), 98 and 99 (shm test)
-LIMITS = {"startup_timeout_s": 90, "stall_timeout_sim_s": 20, "wall_timeout_s": 300,
-          "final_map_grace_s": 3}
+LIMITS = {
+    "startup_timeout_s": 90,
+    "stall_timeout_sim_s": 20,
+    "wall_timeout_s": 300,
+    "final_map_grace_s": 3,
+}
 # What a user's shell may carry from other ROS work. All loopback or nonexistent: even if
 # they leaked (as before), no packet may leave this machine.
-WIDENING = {"ROS_STATIC_PEERS": "127.0.0.2", "ROS_DISCOVERY_SERVER": "127.0.0.3:11811",
-            "ROS_SUPER_CLIENT": "TRUE", "FASTRTPS_DEFAULT_PROFILES_FILE": "/nonexistent.xml",
-            "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "CYCLONEDDS_URI": "file:///nonexistent.xml",
-            "NDDS_DISCOVERY_PEERS": "127.0.0.4", "ROS_LOCALHOST_ONLY": "0"}
+WIDENING = {
+    "ROS_STATIC_PEERS": "127.0.0.2",
+    "ROS_DISCOVERY_SERVER": "127.0.0.3:11811",
+    "ROS_SUPER_CLIENT": "TRUE",
+    "FASTRTPS_DEFAULT_PROFILES_FILE": "/nonexistent.xml",
+    "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
+    "CYCLONEDDS_URI": "file:///nonexistent.xml",
+    "NDDS_DISCOVERY_PEERS": "127.0.0.4",
+    "ROS_LOCALHOST_ONLY": "0",
+}
 
 
 def _alive(pid: int) -> bool:
@@ -86,17 +97,41 @@ class TreeWatcher(threading.Thread):
 def daemon_benchmark(tmp_path_factory: pytest.TempPathFactory) -> dict:
     """One benchmark, run with discovery-widening variables set, whose SLAM starts a daemon."""
     tmp = tmp_path_factory.mktemp("isolation")
-    cfg = write_config(tmp, {
-        "iterations": 1, "jobs": 1, "limits": LIMITS,
-        "sequences": [{"name": "synth", "synthetic": {"length": 6, "seed": 5}}],
-        "algorithms": [{"name": "daemon", "command": [sys.executable, str(DAEMONISING)]}]})
+    cfg = write_config(
+        tmp,
+        {
+            "iterations": 1,
+            "jobs": 1,
+            "limits": LIMITS,
+            "sequences": [{"name": "synth", "synthetic": {"length": 6, "seed": 5}}],
+            "algorithms": [{"name": "daemon", "command": [sys.executable, str(DAEMONISING)]}],
+        },
+    )
     out = tmp / "out"
-    env = {**os.environ, **WIDENING, "PYTHONPATH": str(REPO),
-           "SLAM_BENCH_DOMAIN_BASE": str(DOMAIN_BASE),
-           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    proc = subprocess.Popen([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
-                             "--output", str(out), "--no-report"], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO)
+    env = {
+        **os.environ,
+        **WIDENING,
+        "PYTHONPATH": str(REPO),
+        "SLAM_BENCH_DOMAIN_BASE": str(DOMAIN_BASE),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    }
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "slam_bench",
+            "orchestrate",
+            str(cfg),
+            "--output",
+            str(out),
+            "--no-report",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+        cwd=REPO,
+    )
     watcher = TreeWatcher(proc.pid)
     watcher.start()
     pid_file = out / "synth" / "daemon" / "run-1" / "daemon.pid"
@@ -120,9 +155,15 @@ def daemon_benchmark(tmp_path_factory: pytest.TempPathFactory) -> dict:
     if left_running:
         assert daemon_pid is not None
         os.kill(daemon_pid, signal.SIGKILL)  # do not leave it to the machine
-    return {"code": proc.returncode, "log": log, "out": out, "watcher": watcher,
-            "daemon_pid": daemon_pid, "alive_during_run": alive_during_run,
-            "left_running": left_running}
+    return {
+        "code": proc.returncode,
+        "log": log,
+        "out": out,
+        "watcher": watcher,
+        "daemon_pid": daemon_pid,
+        "alive_during_run": alive_during_run,
+        "left_running": left_running,
+    }
 
 
 def test_children_get_no_discovery_widening_variables(daemon_benchmark: dict) -> None:
@@ -141,7 +182,8 @@ def test_children_get_no_discovery_widening_variables(daemon_benchmark: dict) ->
         assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
         assert env[PROFILE_ENV] == str(profile)
         assert sorted(k for k in env if widens_discovery(k)) == sorted(
-            ["ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", PROFILE_ENV])
+            ["ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", PROFILE_ENV]
+        )
     assert "127.0.0.1" in profile.read_text()
 
 
@@ -162,26 +204,46 @@ def test_a_daemon_started_by_the_slam_ends_with_the_run(daemon_benchmark: dict) 
     assert b["code"] == 0, b["log"]
     assert b["daemon_pid"] is not None and b["alive_during_run"], b["log"]
     assert not b["left_running"], "the SLAM's daemon outlived the run"
-    run_json = json.loads((b["out"] / "synth" / "daemon" / "run-1" / layout.RUN_JSON)
-                          .read_text())
+    run_json = json.loads((b["out"] / "synth" / "daemon" / "run-1" / layout.RUN_JSON).read_text())
     assert run_json["escaped_processes_killed"] >= 1
     assert run_json["status"] == "ok"
 
 
 def test_a_daemon_left_by_an_orchestrator_killed_outright_ends_at_the_next_start(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """SIGKILL leaves the orchestrator no teardown: its run processes die of their parent-death
     signal, the escaped daemon does not, until the next orchestrate ends it."""
     pin_domains(monkeypatch, DOMAIN_BASE)
-    cfg = write_config(tmp_path / "first", {
-        "iterations": 1, "jobs": 1, "rate": 1, "limits": LIMITS,
-        "sequences": [{"name": "synth", "synthetic": {"length": 6, "seed": 5}}],
-        "algorithms": [{"name": "daemon", "command": [sys.executable, str(DAEMONISING)]}]})
+    cfg = write_config(
+        tmp_path / "first",
+        {
+            "iterations": 1,
+            "jobs": 1,
+            "rate": 1,
+            "limits": LIMITS,
+            "sequences": [{"name": "synth", "synthetic": {"length": 6, "seed": 5}}],
+            "algorithms": [{"name": "daemon", "command": [sys.executable, str(DAEMONISING)]}],
+        },
+    )
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "slam_bench", "orchestrate", str(cfg),
-                             "--output", str(out), "--no-report"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": str(REPO)},
-                            cwd=REPO, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "slam_bench",
+            "orchestrate",
+            str(cfg),
+            "--output",
+            str(out),
+            "--no-report",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        cwd=REPO,
+        start_new_session=True,
+    )
     pid_file = out / "synth" / "daemon" / "run-1" / "daemon.pid"
     daemon_pid = None
     try:
@@ -204,8 +266,14 @@ def test_a_daemon_left_by_an_orchestrator_killed_outright_ends_at_the_next_start
         # process starts, after the start-up clean-up this test is about
         broken = tmp_path / "broken.bag"
         broken.write_bytes(b"#ROSBAG V2.0\n" + os.urandom(2048))
-        cfg2 = write_config(tmp_path / "second", {"iterations": 1, "sequences": [
-            {"name": "broken", "path": str(broken)}], "algorithms": ["odom_slam"]})
+        cfg2 = write_config(
+            tmp_path / "second",
+            {
+                "iterations": 1,
+                "sequences": [{"name": "broken", "path": str(broken)}],
+                "algorithms": ["odom_slam"],
+            },
+        )
         text = io.StringIO()
         with pytest.raises(InputError, match="broken"):
             orchestrate(load_config(cfg2), tmp_path / "out2", out=text, report=False)
@@ -224,16 +292,19 @@ def test_a_daemon_left_by_an_orchestrator_killed_outright_ends_at_the_next_start
 
 # ---------------------------------------------------------------------------------------------
 
-NODE = ("import rclpy, sys; rclpy.init(); node = rclpy.create_node('shm_probe');"
-        " print('ready', flush=True); rclpy.spin(node)")
+NODE = (
+    "import rclpy, sys; rclpy.init(); node = rclpy.create_node('shm_probe');"
+    " print('ready', flush=True); rclpy.spin(node)"
+)
 
 
 def _ros_node(domain: int) -> subprocess.Popen:
     """A real rclpy process with Fast DDS's default transports (shared memory included)."""
     env = {k: v for k, v in os.environ.items() if not widens_discovery(k)}
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return subprocess.Popen([sys.executable, "-c", NODE], stdout=subprocess.PIPE, text=True,
-                            env=env)
+    return subprocess.Popen(
+        [sys.executable, "-c", NODE], stdout=subprocess.PIPE, text=True, env=env
+    )
 
 
 def _shm_files(pid: int) -> set[str]:
@@ -266,7 +337,8 @@ def _wait_segments(proc: subprocess.Popen) -> set[str]:
 
 
 def test_the_next_start_removes_segments_of_dead_owners_only(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     pin_domains(monkeypatch, DOMAIN_BASE)
     monkeypatch.setattr(fastdds_shm, "MIN_AGE_S", 0.3)  # instead of waiting 10 s
     live = _ros_node(DOMAIN_BASE + 2)
@@ -294,8 +366,14 @@ def test_the_next_start_removes_segments_of_dead_owners_only(
         # finds after the start-up clean-up
         broken = tmp_path / "broken.bag"
         broken.write_bytes(b"#ROSBAG V2.0\n" + os.urandom(2048))
-        cfg = write_config(tmp_path, {"iterations": 1, "sequences": [
-            {"name": "broken", "path": str(broken)}], "algorithms": ["odom_slam"]})
+        cfg = write_config(
+            tmp_path,
+            {
+                "iterations": 1,
+                "sequences": [{"name": "broken", "path": str(broken)}],
+                "algorithms": ["odom_slam"],
+            },
+        )
         text = io.StringIO()
         with pytest.raises(InputError, match="broken"):
             orchestrate(load_config(cfg), tmp_path / "out", out=text, report=False)
@@ -359,8 +437,13 @@ print(json.dumps({"me": os.getpid(), "daemon": pid, "ppid": ppid, "found": found
 
 
 def test_an_escaped_daemon_is_reparented_to_the_supervisor_then_ended_and_reaped() -> None:
-    done = subprocess.run([sys.executable, "-c", SUBREAPER_PROBE], capture_output=True,
-                          text=True, env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-c", SUBREAPER_PROBE],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     got = json.loads(done.stdout)
     assert got["ppid"] == got["me"]  # the orphan came to the subreaper, not to init

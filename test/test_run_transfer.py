@@ -1,6 +1,7 @@
 """Run folders sent back by Dask workers without the output folder: packing, unpacking into
 place (replacing an earlier attempt, never leaving half a folder), refusing archives that
 would write outside the run folder, and the share marker that tells a worker where it is."""
+
 from __future__ import annotations
 
 import io
@@ -32,7 +33,10 @@ def test_round_trip_replaces_an_earlier_attempt(tmp_path: Path) -> None:
     (target / "stale.txt").write_text("from the failed attempt")
     unpack_run(archive, target)
     assert sorted(p.relative_to(target).as_posix() for p in target.rglob("*")) == [
-        "maps", "maps/map_0001.pgm", "run.json"]
+        "maps",
+        "maps/map_0001.pgm",
+        "run.json",
+    ]
     assert (target / "maps" / "map_0001.pgm").read_bytes() == b"P5\n2 1\n255\n\x00\xff"
     assert [p.name for p in target.parent.iterdir()] == ["run-1"]  # no temp folders left
 

@@ -1,5 +1,6 @@
 """`slam-bench serve` flags: users and tokens are managed without starting the server; bad
 flags are one line and exit code 2."""
+
 from __future__ import annotations
 
 import io
@@ -11,8 +12,9 @@ from slam_bench.cli.main import main
 from slam_bench.service.auth import Credentials
 
 
-def test_add_user_and_token_then_exit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                      capsys: pytest.CaptureFixture) -> None:
+def test_add_user_and_token_then_exit(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
     monkeypatch.setattr("sys.stdin", io.StringIO("a fine password\n"))
     assert main(["serve", "--data", str(tmp_path / "d"), "--add-user", "dana"]) == 0
     assert main(["serve", "--data", str(tmp_path / "d"), "--add-token", "dana"]) == 0
@@ -23,13 +25,20 @@ def test_add_user_and_token_then_exit(tmp_path: Path, monkeypatch: pytest.Monkey
     assert creds.token_user(token) == "dana" and creds.token_user(token + "x") is None
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--port", "0"], "--port 0: must be 1..65535"),
-    (["--add-user", "../evil"], "user name '../evil' refused"),
-])
-def test_bad_flags_are_one_line(tmp_path: Path, args: list[str], message: str,
-                                monkeypatch: pytest.MonkeyPatch,
-                                capsys: pytest.CaptureFixture) -> None:
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--port", "0"], "--port 0: must be 1..65535"),
+        (["--add-user", "../evil"], "user name '../evil' refused"),
+    ],
+)
+def test_bad_flags_are_one_line(
+    tmp_path: Path,
+    args: list[str],
+    message: str,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture,
+) -> None:
     monkeypatch.setattr("sys.stdin", io.StringIO("a fine password\n"))
     assert main(["serve", "--data", str(tmp_path), *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -2,6 +2,7 @@
 queue thread is off, so a submitted job stays queued). Each rule of issue 14 item 4 has its
 test here: callers for every change, reads open or closed, CSRF, upload limit, free disk,
 content sniffing, path traversal, what a job may read, one-line JSON errors."""
+
 from __future__ import annotations
 
 import json
@@ -37,14 +38,20 @@ def _one_line_error(res: object) -> str:
     return body["error"]
 
 
-JOB = {"iterations": 2, "sequences": [{"name": "straight", "path": "library/straight.log"}],
-       "algorithms": ["odom_slam", "tiny_slam"]}
+JOB = {
+    "iterations": 2,
+    "sequences": [{"name": "straight", "path": "library/straight.log"}],
+    "algorithms": ["odom_slam", "tiny_slam"],
+}
 
 
 def test_every_change_needs_a_caller(data: Path) -> None:
     with client_for(data) as c:
-        for res in (c.post("/api/jobs", json=JOB), c.post("/api/jobs/1/cancel"),
-                    upload(c, "x", carmen_log(data / "x.log").read_bytes())):
+        for res in (
+            c.post("/api/jobs", json=JOB),
+            c.post("/api/jobs/1/cancel"),
+            upload(c, "x", carmen_log(data / "x.log").read_bytes()),
+        ):
             assert res.status_code == 401
             assert "log in or send an API token" in _one_line_error(res)
         bad = c.post("/api/jobs", json=JOB, headers={"Authorization": "Bearer not-a-token"})
@@ -61,11 +68,11 @@ def test_passwords_are_stored_as_argon2_hashes_and_checked(data: Path) -> None:
     assert (os.stat(data / "auth.json").st_mode & 0o077) == 0
     with client_for(data) as c:
         token = csrf_of(c)
-        res = c.post("/login", data={"user": "alice", "password": "wrong password",
-                                     "csrf_token": token})
+        res = c.post(
+            "/login", data={"user": "alice", "password": "wrong password", "csrf_token": token}
+        )
         assert res.status_code == 401 and "wrong user name or password" in res.text
-        res = c.post("/login", data={"user": "nobody", "password": PASSWORD,
-                                     "csrf_token": token})
+        res = c.post("/login", data={"user": "nobody", "password": PASSWORD, "csrf_token": token})
         assert res.status_code == 401
         assert c.get("/api/me").json()["user"] is None
 
@@ -125,14 +132,18 @@ def test_upload_is_sniffed_by_content_not_by_name(data: Path) -> None:
     headers = token_for(data, "alice")
     log = carmen_log(data / "src" / "a.log").read_bytes()
     with client_for(data) as c:
-        fake = upload(c, "fake", b"GIF89a not a laser log at all\n" * 10, headers,
-                      filename="recording.bag")
+        fake = upload(
+            c, "fake", b"GIF89a not a laser log at all\n" * 10, headers, filename="recording.bag"
+        )
         assert fake.status_code == 422
         assert "not a ROS 1 bag" in _one_line_error(fake)
         ok = upload(c, "drive", log, headers, filename="holiday.jpg")
         assert ok.status_code == 201, ok.text
         assert (ok.json()["ref"], ok.json()["format"], ok.json()["scans"]) == (
-            "uploads/drive", "carmen", 20)
+            "uploads/drive",
+            "carmen",
+            20,
+        )
         again = upload(c, "drive", log, headers)
         assert again.status_code == 422 and "already" in _one_line_error(again)
         bad_ref = upload(c, "withref", log, headers, reference=b"1.0 2.0 nonsense\n")
@@ -141,7 +152,8 @@ def test_upload_is_sniffed_by_content_not_by_name(data: Path) -> None:
         assert "uploads/drive" in listed
         bob = token_for(data, "bob")
         assert "uploads/drive" not in [
-            s["ref"] for s in c.get("/api/sequences", headers=bob).json()["sequences"]]
+            s["ref"] for s in c.get("/api/sequences", headers=bob).json()["sequences"]
+        ]
     assert not list((data / "uploads" / ".incoming").iterdir())  # staging cleaned every time
 
 
@@ -156,8 +168,11 @@ def test_upload_size_limit_and_free_disk(data: Path) -> None:
         def chunks() -> object:
             yield b"x" * 1000
 
-        res = c.post("/api/uploads", content=chunks(), headers={
-            **headers, "Content-Type": "multipart/form-data; boundary=b"})
+        res = c.post(
+            "/api/uploads",
+            content=chunks(),
+            headers={**headers, "Content-Type": "multipart/form-data; boundary=b"},
+        )
         assert res.status_code == 411
     with client_for(data, min_free_mb=1e9) as c:
         res = upload(c, "small", carmen_log(data / "src" / "s.log").read_bytes(), headers)
@@ -165,9 +180,20 @@ def test_upload_size_limit_and_free_disk(data: Path) -> None:
     assert not (data / "uploads" / "alice" / "big").exists()
 
 
-@pytest.mark.parametrize("path", ["/etc/passwd", "library/../auth.json", "../data/auth.json",
-                                  "library/../../etc", "uploads/../../auth.json", "jobs/1",
-                                  "library/linked", "uploads/bobs", "library/holds-link"])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/etc/passwd",
+        "library/../auth.json",
+        "../data/auth.json",
+        "library/../../etc",
+        "uploads/../../auth.json",
+        "jobs/1",
+        "library/linked",
+        "uploads/bobs",
+        "library/holds-link",
+    ],
+)
 def test_a_job_reads_only_the_library_and_its_own_uploads(data: Path, path: str) -> None:
     (data / "library" / "linked").symlink_to(data / "library" / "straight.log")
     carmen_log(data / "uploads" / "bob" / "bobs" / "log.log")
@@ -179,24 +205,35 @@ def test_a_job_reads_only_the_library_and_its_own_uploads(data: Path, path: str)
         assert res.status_code == 422, res.text
         message = _one_line_error(res)
         assert message.startswith("job: sequences[0].path"), message
-        ref = {"sequences": [{"name": "s", "path": "library/straight.log", "reference": path}],
-               "algorithms": ["odom_slam"]}
+        ref = {
+            "sequences": [{"name": "s", "path": "library/straight.log", "reference": path}],
+            "algorithms": ["odom_slam"],
+        }
         res = c.post("/api/jobs", json=ref, headers=token_for(data, "alice"))
         assert res.status_code == 422 and "reference" in _one_line_error(res)
 
 
-@pytest.mark.parametrize("change, refused", [
-    ({"algorithms": [{"name": "x", "command": ["/bin/sh", "-c", "id"]}]}, "algorithms[0].command"),
-    ({"algorithms": [{"name": "t", "builtin": "tiny_slam", "env": {"LD_PRELOAD": "/x.so"}}]},
-     "algorithms[0].env"),
-    ({"executor": "dask"}, "'executor' is set by the service"),
-    ({"scheduler": "tcp://10.0.0.1:8786"}, "'scheduler' is set by the service"),
-    ({"network": "inherit"}, "'network' is set by the service"),
-    ({"domain_base": 0}, "'domain_base' is set by the service"),
-    ({"jobs": 64}, "jobs 64 is more than this service allows"),
-])
-def test_a_job_cannot_choose_programs_or_where_runs_execute(data: Path, change: dict,
-                                                            refused: str) -> None:
+@pytest.mark.parametrize(
+    "change, refused",
+    [
+        (
+            {"algorithms": [{"name": "x", "command": ["/bin/sh", "-c", "id"]}]},
+            "algorithms[0].command",
+        ),
+        (
+            {"algorithms": [{"name": "t", "builtin": "tiny_slam", "env": {"LD_PRELOAD": "/x.so"}}]},
+            "algorithms[0].env",
+        ),
+        ({"executor": "dask"}, "'executor' is set by the service"),
+        ({"scheduler": "tcp://10.0.0.1:8786"}, "'scheduler' is set by the service"),
+        ({"network": "inherit"}, "'network' is set by the service"),
+        ({"domain_base": 0}, "'domain_base' is set by the service"),
+        ({"jobs": 64}, "jobs 64 is more than this service allows"),
+    ],
+)
+def test_a_job_cannot_choose_programs_or_where_runs_execute(
+    data: Path, change: dict, refused: str
+) -> None:
     with client_for(data) as c:
         res = c.post("/api/jobs", json={**JOB, **change}, headers=token_for(data, "alice"))
         assert res.status_code == 422 and refused in _one_line_error(res)
@@ -210,12 +247,20 @@ def test_a_job_is_validated_exactly_as_a_config_file(data: Path) -> None:
     with client_for(data) as c:
         res = c.post("/api/jobs", json=typo, headers=token_for(data, "alice"))
         assert res.status_code == 422
-        assert _one_line_error(res) == str(direct.value) == (
-            "job: unknown key 'iteratons' in top level (did you mean 'iterations'?)")
-        yaml_job = "iterations: 1\nsequences:\n  - {name: s, path: library/straight.log}\n" \
-                   "algorithms: [odom_slam]\n"
-        res = c.post("/api/jobs", content=yaml_job, headers={
-            **token_for(data, "alice"), "Content-Type": "application/yaml"})
+        assert (
+            _one_line_error(res)
+            == str(direct.value)
+            == ("job: unknown key 'iteratons' in top level (did you mean 'iterations'?)")
+        )
+        yaml_job = (
+            "iterations: 1\nsequences:\n  - {name: s, path: library/straight.log}\n"
+            "algorithms: [odom_slam]\n"
+        )
+        res = c.post(
+            "/api/jobs",
+            content=yaml_job,
+            headers={**token_for(data, "alice"), "Content-Type": "application/yaml"},
+        )
         assert res.status_code == 201, res.text
         written = (data / "jobs" / str(res.json()["id"]) / "config.yaml").read_text()
         assert str(data / "library" / "straight.log") in written and "domain_base: 10" in written
@@ -242,8 +287,12 @@ def test_results_files_refuse_traversal_and_symlinks(data: Path) -> None:
         (results / "report" / "index.html").write_text("<p>report</p>")
         (results / "report" / "leak.html").symlink_to(data / "auth.json")
         assert c.get(f"/jobs/{job['id']}/results/report/index.html").text == "<p>report</p>"
-        for path in ("report/leak.html", "report/..%2f..%2fconfig.yaml", ".orchestrate.lock",
-                     "%2Fetc%2Fpasswd"):
+        for path in (
+            "report/leak.html",
+            "report/..%2f..%2fconfig.yaml",
+            ".orchestrate.lock",
+            "%2Fetc%2Fpasswd",
+        ):
             res = c.get(f"/jobs/{job['id']}/results/{path}")
             assert res.status_code in (400, 404), (path, res.status_code)
             assert "argon2" not in res.text
@@ -252,8 +301,12 @@ def test_results_files_refuse_traversal_and_symlinks(data: Path) -> None:
 
 def test_errors_are_one_line_json_never_a_traceback(data: Path) -> None:
     with client_for(data) as c:
-        for res in (c.get("/api/nothing-here"), c.get("/api/jobs/not-a-number"),
-                    c.get("/api/jobs/999"), c.delete("/api/jobs")):
+        for res in (
+            c.get("/api/nothing-here"),
+            c.get("/api/jobs/not-a-number"),
+            c.get("/api/jobs/999"),
+            c.delete("/api/jobs"),
+        ):
             assert res.status_code in (404, 405, 422)
             _one_line_error(res)
 
@@ -271,20 +324,34 @@ def test_errors_are_one_line_json_never_a_traceback(data: Path) -> None:
 def test_openapi_documents_the_api(data: Path) -> None:
     with client_for(data) as c:
         paths = c.get("/openapi.json").json()["paths"]
-    for path in ("/api/sequences", "/api/algorithms", "/api/uploads", "/api/jobs",
-                 "/api/jobs/{job_id}", "/api/jobs/{job_id}/events", "/api/jobs/{job_id}/cancel",
-                 "/api/jobs/{job_id}/results.tar.gz"):
+    for path in (
+        "/api/sequences",
+        "/api/algorithms",
+        "/api/uploads",
+        "/api/jobs",
+        "/api/jobs/{job_id}",
+        "/api/jobs/{job_id}/events",
+        "/api/jobs/{job_id}/cancel",
+        "/api/jobs/{job_id}/results.tar.gz",
+    ):
         assert path in paths, path
 
 
 def test_configured_commands_are_picked_by_name(data: Path) -> None:
-    configured = [{"name": "lab_slam", "command": ["sh", "-c", "exit 0"],
-                   "parameters": {"resolution": 0.05, "beams": 100}}]
+    configured = [
+        {
+            "name": "lab_slam",
+            "command": ["sh", "-c", "exit 0"],
+            "parameters": {"resolution": 0.05, "beams": 100},
+        }
+    ]
     with client_for(data, algorithms=configured) as c:
         algs = c.get("/api/algorithms").json()["algorithms"]
         assert {"name": "lab_slam", "kind": "command"} in algs
-        job = {**JOB, "algorithms": ["odom_slam", {"name": "lab_slam",
-                                                   "parameters": {"beams": 50}}]}
+        job = {
+            **JOB,
+            "algorithms": ["odom_slam", {"name": "lab_slam", "parameters": {"beams": 50}}],
+        }
         res = c.post("/api/jobs", json=job, headers=token_for(data, "alice"))
         assert res.status_code == 201, res.text
         written = (data / "jobs" / str(res.json()["id"]) / "config.yaml").read_text()
@@ -319,21 +386,21 @@ def test_download_streams_the_results_folder(data: Path) -> None:
         (results / "report" / "index.html").write_text("<p>r</p>")
         res = c.get(f"/api/jobs/{job['id']}/results.tar.gz")
         assert res.status_code == 200 and res.headers["content-type"] == "application/gzip"
-        assert f'job-{job["id"]}-results.tar.gz' in res.headers["content-disposition"]
+        assert f"job-{job['id']}-results.tar.gz" in res.headers["content-disposition"]
     with tarfile.open(fileobj=io.BytesIO(res.content), mode="r:gz") as tar:
-        assert sorted(tar.getnames()) == [f"job-{job['id']}-results/report/index.html",
-                                          f"job-{job['id']}-results/results.json"]
+        assert sorted(tar.getnames()) == [
+            f"job-{job['id']}-results/report/index.html",
+            f"job-{job['id']}-results/results.json",
+        ]
 
 
 def test_failed_logins_are_throttled_per_client_and_user(data: Path) -> None:
     with client_for(data) as c:
         token = csrf_of(c)
         for _ in range(5):
-            res = c.post("/login", data={"user": "alice", "password": "guess",
-                                         "csrf_token": token})
+            res = c.post("/login", data={"user": "alice", "password": "guess", "csrf_token": token})
             assert res.status_code == 401
-        res = c.post("/login", data={"user": "alice", "password": PASSWORD,
-                                     "csrf_token": token})
+        res = c.post("/login", data={"user": "alice", "password": PASSWORD, "csrf_token": token})
         assert res.status_code == 429 and "too many failed logins" in res.text
         assert c.get("/api/me").json()["user"] is None
         log_in(c, "bob")  # another user from the same client is not locked out

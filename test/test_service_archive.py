@@ -1,5 +1,6 @@
 """The results download: a streamed tar.gz that holds every plain file and nothing a symlink
 points at."""
+
 from __future__ import annotations
 
 import io
@@ -23,7 +24,6 @@ def test_stream_is_a_tar_gz_of_the_plain_files_only(tmp_path: Path) -> None:
     assert len(chunks) > 2
     with tarfile.open(fileobj=io.BytesIO(b"".join(chunks)), mode="r:gz") as tar:
         names = tar.getnames()
-        assert sorted(names) == ["job-1-results/results.json",
-                                 "job-1-results/s/a/run-1/map.pgm"]
+        assert sorted(names) == ["job-1-results/results.json", "job-1-results/s/a/run-1/map.pgm"]
         member = tar.extractfile("job-1-results/s/a/run-1/map.pgm")
         assert member is not None and member.read() == big

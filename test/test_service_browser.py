@@ -9,6 +9,7 @@ reused rather than lost, and the browser opens the finished report (no console e
 table there). The live page's screenshot is saved beside the service folder and printed.
 ROS_DOMAIN_IDs from 86 (this file's: domain_base of the service's jobs).
 """
+
 from __future__ import annotations
 
 import json
@@ -26,13 +27,19 @@ from slam_bench.datasets.synthetic.generator import generate
 from slam_bench.results import layout
 
 DOMAIN = 86
-OUT = Path(os.environ.get("SLAM_BENCH_BROWSER_OUT",
-                          Path(tempfile.gettempdir()) / "slam_bench-service-browser"))
+OUT = Path(
+    os.environ.get(
+        "SLAM_BENCH_BROWSER_OUT", Path(tempfile.gettempdir()) / "slam_bench-service-browser"
+    )
+)
 PASSWORD = "a long enough password"
 
-pytestmark = [pytest.mark.e2e,
-              pytest.mark.skipif(chromium_path() is None,
-                                 reason="chromium is not installed (scripts/setup-env.sh)")]
+pytestmark = [
+    pytest.mark.e2e,
+    pytest.mark.skipif(
+        chromium_path() is None, reason="chromium is not installed (scripts/setup-env.sh)"
+    ),
+]
 
 ROWS_JS = """Array.from(document.querySelectorAll('#runs tbody tr')).map(tr =>
   ({run: tr.dataset.run, state: tr.dataset.state,
@@ -40,8 +47,10 @@ ROWS_JS = """Array.from(document.querySelectorAll('#runs tbody tr')).map(tr =>
 RUNS_JS = f"JSON.stringify({ROWS_JS})"
 # The rows, read at the moment a running row shows its progress ("12 %"), else "": one read, so
 # a short run that finishes between a check and a second read cannot fail the test.
-RUNS_WITH_PROGRESS_JS = (f"(rows => rows.some(r => r.state === 'running' && r.cells[3]"
-                         f".endsWith(' %')) ? JSON.stringify(rows) : '')({ROWS_JS})")
+RUNS_WITH_PROGRESS_JS = (
+    f"(rows => rows.some(r => r.state === 'running' && r.cells[3]"
+    f".endsWith(' %')) ? JSON.stringify(rows) : '')({ROWS_JS})"
+)
 
 
 def _runs(browser: HeadlessChromium) -> list[dict]:
@@ -62,21 +71,27 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
             b.evaluate(f"""document.getElementById('user').value = 'alice';
                 document.getElementById('password').value = {json.dumps(PASSWORD)};
                 document.getElementById('login-form').submit(); true""")
-            b.wait_for("location.pathname === '/' && document.getElementById('upload-form')"
-                       " !== null && document.readyState === 'complete'")
+            b.wait_for(
+                "location.pathname === '/' && document.getElementById('upload-form')"
+                " !== null && document.readyState === 'complete'"
+            )
             assert "alice" in b.evaluate("document.querySelector('.who').textContent")
 
             b.evaluate("document.getElementById('upload-name').value = 'office'; true")
             b.set_file("document.getElementById('upload-log')", seq.bag)
             b.set_file("document.getElementById('upload-reference')", seq.ground_truth_tum)
             b.evaluate("document.getElementById('upload-submit').click(); true")
-            message = b.wait_for("(t => t.startsWith('accepted') || t.includes(':') &&"
-                                 " !t.startsWith('uploading') ? t : '')(document"
-                                 ".getElementById('upload-message').textContent)", 120)
+            message = b.wait_for(
+                "(t => t.startsWith('accepted') || t.includes(':') &&"
+                " !t.startsWith('uploading') ? t : '')(document"
+                ".getElementById('upload-message').textContent)",
+                120,
+            )
             assert message.startswith("accepted uploads/office"), message
 
-            b.wait_for("document.querySelector('.pick-sequence[value=\"uploads/office\"]')"
-                       " !== null")
+            b.wait_for(
+                "document.querySelector('.pick-sequence[value=\"uploads/office\"]') !== null"
+            )
             b.wait_for("document.querySelectorAll('.pick-algorithm').length > 0")
             b.evaluate("""document.querySelector('.pick-sequence[value="uploads/office"]').click();
                 for (const name of ['odom_slam', 'tiny_slam'])
@@ -84,15 +99,18 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
                 document.getElementById('iterations').value = '2';
                 document.getElementById('jobs').value = '2';
                 document.getElementById('submit-job').click(); true""")
-            b.wait_for("location.pathname.startsWith('/jobs/') && document.readyState =="
-                       " 'complete'", 60)
+            b.wait_for(
+                "location.pathname.startsWith('/jobs/') && document.readyState == 'complete'", 60
+            )
             job_id = int(b.evaluate("location.pathname.split('/')[2]"))
 
             # Live: the page changes by itself, with values from the runs' topics.
             b.wait_for("document.getElementById('live-status').textContent === 'live'", 60)
-            b.wait_for("Array.from(document.querySelectorAll('#runs tbody tr[data-state="
-                       "\"running\"] td:nth-child(5)')).some(td => Number(td.textContent) > 0)",
-                       300)
+            b.wait_for(
+                "Array.from(document.querySelectorAll('#runs tbody tr[data-state="
+                '"running"] td:nth-child(5)\')).some(td => Number(td.textContent) > 0)',
+                300,
+            )
             first = int(b.evaluate("document.body.dataset.updates"))
             b.wait_for(f"Number(document.body.dataset.updates) > {first}", 120)
             rows = json.loads(b.wait_for(RUNS_WITH_PROGRESS_JS, 300))  # progress, live
@@ -102,17 +120,22 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
             assert any(r["cells"][3].endswith(" %") for r in running), running
 
             # A finished run, then SIGKILL of the server mid-job.
-            b.wait_for("Array.from(document.querySelectorAll('#runs tbody tr')).some("
-                       "tr => tr.dataset.state === 'ok')", 600)
+            b.wait_for(
+                "Array.from(document.querySelectorAll('#runs tbody tr')).some("
+                "tr => tr.dataset.state === 'ok')",
+                600,
+            )
             before = {r["run"] for r in _runs(b) if r["state"] == "ok"}
             server.kill()
             b.wait_for("document.getElementById('live-status').textContent !== 'live'", 30)
             server.start()
-            done = b.wait_for("['done', 'failed', 'cancelled'].includes(document"
-                              ".getElementById('job-state').textContent) && document"
-                              ".getElementById('job-state').textContent", 900)
-            assert done == "done", b.evaluate("document.getElementById('job-message')"
-                                              ".textContent")
+            done = b.wait_for(
+                "['done', 'failed', 'cancelled'].includes(document"
+                ".getElementById('job-state').textContent) && document"
+                ".getElementById('job-state').textContent",
+                900,
+            )
+            assert done == "done", b.evaluate("document.getElementById('job-message').textContent")
             assert b.evaluate("document.getElementById('live-status').textContent") == "finished"
             rows = _runs(b)
             assert len(rows) == 4 and all(r["state"] == "ok" for r in rows), rows
@@ -120,9 +143,14 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
             report = b.evaluate("document.getElementById('report-link').href")
             # The kill cut the event stream and it could not reconnect while the server was
             # down: expected, and only those.
-            page_errors = [e for e in b.errors() if not (
-                ("ERR_CONNECTION_REFUSED" in e or "ERR_INCOMPLETE_CHUNKED_ENCODING" in e)
-                and e.endswith(f"/api/jobs/{job_id}/events"))]
+            page_errors = [
+                e
+                for e in b.errors()
+                if not (
+                    ("ERR_CONNECTION_REFUSED" in e or "ERR_INCOMPLETE_CHUNKED_ENCODING" in e)
+                    and e.endswith(f"/api/jobs/{job_id}/events")
+                )
+            ]
             b.console.clear()
 
             b.open(report)
@@ -135,9 +163,13 @@ def test_log_in_upload_submit_watch_live_survive_a_kill_and_open_the_report(caps
         print(f"\nservice screenshots: {live_shot}\n                     {final_shot}")
     assert page_errors == [] and report_errors == [], (page_errors, report_errors)
     assert has_rmse
-    results = json.loads((data / "jobs" / str(job_id) / "results" / layout.RESULTS_JSON)
-                         .read_text())
-    reused = {f"{r['sequence']}/{r['algorithm']}/run-{r['iteration']}" for r in results["runs"]
-              if r["reused"]}
+    results = json.loads(
+        (data / "jobs" / str(job_id) / "results" / layout.RESULTS_JSON).read_text()
+    )
+    reused = {
+        f"{r['sequence']}/{r['algorithm']}/run-{r['iteration']}"
+        for r in results["runs"]
+        if r["reused"]
+    }
     assert before <= reused, (before, reused)  # finished before the kill: kept, not rerun
     assert (data / "jobs" / str(job_id) / "logs" / "attempt-2").is_dir()  # resumed once

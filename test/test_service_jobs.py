@@ -2,6 +2,7 @@
 With `max_jobs: 1` the second job waits; cancelling it ends it at once, cancelling the running
 one signals its process group and leaves no process of the job behind (the orchestrator, its
 runs, the job's monitor). ROS_DOMAIN_IDs from 88 (this file's)."""
+
 from __future__ import annotations
 
 import os
@@ -47,9 +48,12 @@ def test_queue_and_cancel_by_process_group(tmp_path: Path) -> None:
     auth = {"Authorization": f"Bearer {add_token(data, 'carol')}"}
     server = ServiceProcess(data).start()
     try:
-        job = {"iterations": 3, "jobs": 1, "sequences": [{"name": "office",
-                                                          "path": "library/office"}],
-               "algorithms": ["odom_slam"]}
+        job = {
+            "iterations": 3,
+            "jobs": 1,
+            "sequences": [{"name": "office", "path": "library/office"}],
+            "algorithms": ["odom_slam"],
+        }
         first = server.post_json("/api/jobs", job, auth)["id"]
         second = server.post_json("/api/jobs", job, auth)["id"]
         _wait(lambda: any(r["state"] == "running" for r in _state(server, first)["runs"]), 180)
@@ -63,8 +67,7 @@ def test_queue_and_cancel_by_process_group(tmp_path: Path) -> None:
         assert _processes_naming(str(results))  # its runs are up
 
         assert server.post_json(f"/api/jobs/{first}/cancel", {}, auth)["state"] == "cancelling"
-        done = _wait(lambda: (s := _state(server, first)["job"])["state"] == "cancelled" and s,
-                     90)
+        done = _wait(lambda: (s := _state(server, first)["job"])["state"] == "cancelled" and s, 90)
         assert "cancelled" in done["message"]
         with pytest.raises(ProcessLookupError):
             os.killpg(pid, 0)  # nothing left in the group

@@ -1,5 +1,6 @@
 """DIR/jobs.sqlite and the queue's state changes, without processes: a cancel and the start of
 a job race on one conditional UPDATE each, so neither is lost."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,8 +15,7 @@ def test_jobs_survive_a_new_connection(tmp_path: Path) -> None:
     store.close()
     again = JobStore(tmp_path / "jobs.sqlite")
     got = again.get(job.id)
-    assert got is not None and (got.owner, got.state, got.runs) == ("alice", QUEUED,
-                                                                    ["s/a/run-1"])
+    assert got is not None and (got.owner, got.state, got.runs) == ("alice", QUEUED, ["s/a/run-1"])
     assert got.config == {"iterations": 1}
     again.close()
 

@@ -1,5 +1,6 @@
 """The live page's data: the monitor's pipe-format lines parsed back into numbers, joined with
 the live registry (runs in flight) and results.json (finished runs)."""
+
 from __future__ import annotations
 
 import json
@@ -9,22 +10,37 @@ from slam_bench.orchestration.live_registry import REGISTRY_NAME, LiveRegistry
 from slam_bench.service.live import MonitorLog, parse_monitor_line, snapshot
 
 # Lines as `slam-bench monitor` prints them to a pipe (copied from a real run's log).
-RUNNING = ("tiny/odom_slam/run-2 [87] player playing          scans sent     22  last stamp"
-           " 1304000002.105 | scans     20  maps    1  ATE 0.031 m  occupied 0.0488  map rate"
-           " 0.53 Hz  sim t 1304000002.1 s")
-EARLY = ("tiny/odom_slam/run-1 [86] player starting         scans sent      0  last stamp -"
-         " | metrics -")
+RUNNING = (
+    "tiny/odom_slam/run-2 [87] player playing          scans sent     22  last stamp"
+    " 1304000002.105 | scans     20  maps    1  ATE 0.031 m  occupied 0.0488  map rate"
+    " 0.53 Hz  sim t 1304000002.1 s"
+)
+EARLY = (
+    "tiny/odom_slam/run-1 [86] player starting         scans sent      0  last stamp - | metrics -"
+)
 
 
 def test_monitor_lines_parse_back_into_numbers() -> None:
     rec = parse_monitor_line(RUNNING)
-    assert rec == {"run": "tiny/odom_slam/run-2", "domain": 87, "player_state": "playing",
-                   "scans_sent": 22, "scans_processed": 20, "maps": 1, "ate_rmse": 0.031,
-                   "occupied_proportion": 0.0488, "map_update_rate": 0.53,
-                   "sim_time": 1304000002.1}
+    assert rec == {
+        "run": "tiny/odom_slam/run-2",
+        "domain": 87,
+        "player_state": "playing",
+        "scans_sent": 22,
+        "scans_processed": 20,
+        "maps": 1,
+        "ate_rmse": 0.031,
+        "occupied_proportion": 0.0488,
+        "map_update_rate": 0.53,
+        "sim_time": 1304000002.1,
+    }
     early = parse_monitor_line(EARLY)
-    assert early == {"run": "tiny/odom_slam/run-1", "domain": 86, "player_state": "starting",
-                     "scans_sent": 0}
+    assert early == {
+        "run": "tiny/odom_slam/run-1",
+        "domain": 86,
+        "player_state": "starting",
+        "scans_sent": 0,
+    }
     assert parse_monitor_line("monitor: watching tiny/odom_slam/run-1 of ...") is None
 
 
@@ -33,15 +49,31 @@ def test_snapshot_joins_registry_monitor_and_results(tmp_path: Path) -> None:
     results.mkdir()
     log = tmp_path / "monitor.stdout.log"
     log.write_text(EARLY + "\n" + RUNNING + "\n" + RUNNING[:40])  # the last line is unfinished
-    (results / "results.json").write_text(json.dumps({"runs": [
-        {"sequence": "tiny", "algorithm": "odom_slam", "iteration": 1, "status": "ok",
-         "metrics": {"ate_rmse": 0.03, "occupied_proportion": 0.05}, "reused": True,
-         "resources": {"scans_processed": 192}, "wall_time_s": 50.0, "reason": None}]}))
+    (results / "results.json").write_text(
+        json.dumps(
+            {
+                "runs": [
+                    {
+                        "sequence": "tiny",
+                        "algorithm": "odom_slam",
+                        "iteration": 1,
+                        "status": "ok",
+                        "metrics": {"ate_rmse": 0.03, "occupied_proportion": 0.05},
+                        "reused": True,
+                        "resources": {"scans_processed": 192},
+                        "wall_time_s": 50.0,
+                        "reason": None,
+                    }
+                ]
+            }
+        )
+    )
     runs = ["tiny/odom_slam/run-1", "tiny/odom_slam/run-2", "tiny/tiny_slam/run-1"]
     with LiveRegistry(results, tmp / REGISTRY_NAME) as reg:
         reg.run_started("tiny/odom_slam/run-2", 87)
-        snap = snapshot({"id": 1}, runs, results, tmp, MonitorLog(log), running=True,
-                        scans={"tiny": 88})
+        snap = snapshot(
+            {"id": 1}, runs, results, tmp, MonitorLog(log), running=True, scans={"tiny": 88}
+        )
     rows = {r["run"]: r for r in snap["runs"]}
     assert rows["tiny/odom_slam/run-1"]["state"] == "ok"
     assert rows["tiny/odom_slam/run-1"]["reused"] is True

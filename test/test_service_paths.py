@@ -1,4 +1,5 @@
 """Names from clients: plain names only, inside their root, through no symlink."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,8 +9,20 @@ import pytest
 from slam_bench.service.paths import PathRefused, check_name, contained
 
 
-@pytest.mark.parametrize("bad", ["..", "../a", "a/../../b", "/etc/passwd", "a/.hidden", "",
-                                 "a\x00b", "\\\\server\\share", "a//..//b"])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "..",
+        "../a",
+        "a/../../b",
+        "/etc/passwd",
+        "a/.hidden",
+        "",
+        "a\x00b",
+        "\\\\server\\share",
+        "a//..//b",
+    ],
+)
 def test_contained_refuses_traversal(tmp_path: Path, bad: str) -> None:
     with pytest.raises(PathRefused):
         contained(tmp_path, bad)

@@ -1,4 +1,5 @@
 """DIR/service.yaml: checked like a config file, one line naming the file and the key."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -17,24 +18,34 @@ def test_defaults_without_a_file(tmp_path: Path) -> None:
 def test_values_are_read(tmp_path: Path) -> None:
     (tmp_path / "service.yaml").write_text(
         "max_jobs: 3\nreads: closed\nupload_limit_mb: 10\ndomain_base: 86\nlibrary: lib\n"
-        "algorithms:\n  - {name: mine, command: [sh, -c, 'exit 0']}\n")
+        "algorithms:\n  - {name: mine, command: [sh, -c, 'exit 0']}\n"
+    )
     s = load_settings(tmp_path)
-    assert (s.max_jobs, s.reads, s.upload_limit_bytes, s.domain_base) == (3, "closed",
-                                                                          10 * 2**20, 86)
+    assert (s.max_jobs, s.reads, s.upload_limit_bytes, s.domain_base) == (
+        3,
+        "closed",
+        10 * 2**20,
+        86,
+    )
     assert s.library_dir == tmp_path.resolve() / "lib"
     assert s.algorithms == [{"name": "mine", "command": ["sh", "-c", "exit 0"]}]
 
 
-@pytest.mark.parametrize("text, message", [
-    ("max_job: 2\n", "unknown key 'max_job' (did you mean 'max_jobs'?)"),
-    ("max_jobs: 0\n", "max_jobs must be an integer in 1..64"),
-    ("reads: public\n", "reads must be one of open, closed"),
-    ("upload_limit_mb: .nan\n", "upload_limit_mb must be a finite number > 0"),
-    ("algorithms: [{name: x}]\n", "algorithms[0] must be a mapping with 'name' and 'command'"),
-    ("- a\n", "must be a mapping"),
-    ("algorithms: [{name: x, command: [no-such-slam-here]}]\n",
-     "algorithms[0] (x).command: executable 'no-such-slam-here' not found on PATH"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("max_job: 2\n", "unknown key 'max_job' (did you mean 'max_jobs'?)"),
+        ("max_jobs: 0\n", "max_jobs must be an integer in 1..64"),
+        ("reads: public\n", "reads must be one of open, closed"),
+        ("upload_limit_mb: .nan\n", "upload_limit_mb must be a finite number > 0"),
+        ("algorithms: [{name: x}]\n", "algorithms[0] must be a mapping with 'name' and 'command'"),
+        ("- a\n", "must be a mapping"),
+        (
+            "algorithms: [{name: x, command: [no-such-slam-here]}]\n",
+            "algorithms[0] (x).command: executable 'no-such-slam-here' not found on PATH",
+        ),
+    ],
+)
 def test_mistakes_are_one_line(tmp_path: Path, text: str, message: str) -> None:
     (tmp_path / "service.yaml").write_text(text)
     with pytest.raises(ConfigError) as err:

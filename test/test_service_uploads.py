@@ -1,6 +1,7 @@
 """Uploads arriving as archives: a ROS 2 bag folder in a tar.gz or zip is unpacked member by
 member, and a member that could land outside the staging folder, or is not a plain file or
 folder, refuses the whole upload (issue 14 item 4: no path traversal)."""
+
 from __future__ import annotations
 
 import io
@@ -58,17 +59,19 @@ def test_a_ros2_bag_folder_in_a_tar_gz_or_zip_is_accepted(data: Path, tmp_path: 
             assert (data / "uploads" / "alice" / name / "bag" / "metadata.yaml").is_file()
 
 
-@pytest.mark.parametrize("members, why", [
-    ([_member("../escaped.txt")], "'..'"),
-    ([_member("bag/../../escaped.txt")], "'..'"),
-    ([_member("/tmp/escaped.txt")], "absolute"),
-    ([_member("bag/metadata.yaml", tarfile.SYMTYPE, "/etc/passwd")], "symlinks"),
-    ([_member("bag/metadata.yaml", tarfile.LNKTYPE, "../../auth.json")], "hard links"),
-    ([_member("bag/dev", tarfile.CHRTYPE)], "devices"),
-    ([_member("bag/.hidden")], "not a plain name"),
-])
-def test_archive_members_that_could_escape_are_refused(data: Path, members: list, why: str
-                                                       ) -> None:
+@pytest.mark.parametrize(
+    "members, why",
+    [
+        ([_member("../escaped.txt")], "'..'"),
+        ([_member("bag/../../escaped.txt")], "'..'"),
+        ([_member("/tmp/escaped.txt")], "absolute"),
+        ([_member("bag/metadata.yaml", tarfile.SYMTYPE, "/etc/passwd")], "symlinks"),
+        ([_member("bag/metadata.yaml", tarfile.LNKTYPE, "../../auth.json")], "hard links"),
+        ([_member("bag/dev", tarfile.CHRTYPE)], "devices"),
+        ([_member("bag/.hidden")], "not a plain name"),
+    ],
+)
+def test_archive_members_that_could_escape_are_refused(data: Path, members: list, why: str) -> None:
     with client_for(data) as c:
         res = upload(c, "evil", _tar(members), token_for(data, "alice"))
     assert res.status_code == 422, res.text
@@ -94,6 +97,5 @@ def test_zip_members_with_dot_dot_or_symlinks_are_refused(data: Path) -> None:
 @pytest.mark.parametrize("name", ["..", "../x", "a/b", "/abs", ".hidden", "a\nb", ""])
 def test_upload_names_that_are_not_plain_folder_names_are_refused(data: Path, name: str) -> None:
     with client_for(data) as c:
-        res = upload(c, name, carmen_log(data / "src.log").read_bytes(),
-                     token_for(data, "alice"))
+        res = upload(c, name, carmen_log(data / "src.log").read_bytes(), token_for(data, "alice"))
     assert res.status_code == 422 and "sequence name" in res.json()["error"]

@@ -2,6 +2,7 @@
 over real DDS (domain 20), on a short synthetic sequence (~15 m), in lockstep: the recorder
 runs in the player's process, the SLAM in its own.
 Checks every per-run file of results/layout.py exists and holds something sensible."""
+
 from __future__ import annotations
 
 import json
@@ -30,12 +31,19 @@ def synthetic(tmp_path_factory: pytest.TempPathFactory):
 def run(synthetic, tmp_path_factory: pytest.TempPathFactory):
     out = tmp_path_factory.mktemp("results") / "synthetic" / "odom_slam" / "run-1"
     spec = RunSpec(
-        sequence=SequenceSpec(name="synthetic", path=str(synthetic.bag),
-                              reader_options={"preset": "mit_stata"},
-                              reference=str(synthetic.ground_truth_tum)),
-        algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam"),
-                                parameters={"odom_wait_s": 3.0}),  # exactness, even when loaded
-        iteration=1, output_dir=str(out), domain_id=20, rate=0.0,
+        sequence=SequenceSpec(
+            name="synthetic",
+            path=str(synthetic.bag),
+            reader_options={"preset": "mit_stata"},
+            reference=str(synthetic.ground_truth_tum),
+        ),
+        algorithm=AlgorithmSpec(
+            name="odom_slam", command=builtin_command("odom_slam"), parameters={"odom_wait_s": 3.0}
+        ),  # exactness, even when loaded
+        iteration=1,
+        output_dir=str(out),
+        domain_id=20,
+        rate=0.0,
         limits=Limits(startup_timeout_s=30, wall_timeout_s=120, final_map_grace_s=5),
     )
     return execute_run(spec), out
@@ -74,9 +82,11 @@ def test_input_counts_reach_run_json_and_match(run) -> None:
     _, out = run
     rj = json.loads((out / layout.RUN_JSON).read_text())
     got = rj["recorder"]["slam_input"]
-    assert got == {"scans_received": rj["player"]["scans_published"],
-                   "odom_received": rj["player"]["odom_published"],
-                   "reliability": "reliable"}
+    assert got == {
+        "scans_received": rj["player"]["scans_published"],
+        "odom_received": rj["player"]["odom_published"],
+        "reliability": "reliable",
+    }
     assert rj["player"]["scans_timed_out"] == 0
 
 
@@ -111,8 +121,17 @@ def test_maps_and_gif(run) -> None:
 def test_metrics(run) -> None:
     result, out = run
     m = json.loads((out / layout.METRICS_JSON).read_text())
-    for key in ("ate_rmse", "ate", "rpe", "relations", "occupied_proportion", "corners",
-                "enclosed_areas", "parameters", "notes"):
+    for key in (
+        "ate_rmse",
+        "ate",
+        "rpe",
+        "relations",
+        "occupied_proportion",
+        "corners",
+        "enclosed_areas",
+        "parameters",
+        "notes",
+    ):
         assert key in m, key
     rmse = float((out / layout.RMSE_TXT).read_text())
     assert 0.0 < rmse < 2.0 and rmse == pytest.approx(m["ate_rmse"])  # odometry drift over 15 m
@@ -125,9 +144,17 @@ def test_metrics(run) -> None:
 def test_resources(run) -> None:
     result, out = run
     r = json.loads((out / layout.RESOURCES_JSON).read_text())
-    for key in ("wall_time_s", "cpu_seconds", "peak_rss_bytes", "cpu_percent",
-                "per_scan_latency_ms", "scans_processed", "sequence_duration_s",
-                "real_time_factor", "harness_cpu_seconds"):
+    for key in (
+        "wall_time_s",
+        "cpu_seconds",
+        "peak_rss_bytes",
+        "cpu_percent",
+        "per_scan_latency_ms",
+        "scans_processed",
+        "sequence_duration_s",
+        "real_time_factor",
+        "harness_cpu_seconds",
+    ):
         assert key in r, key
     assert r["cpu_seconds"] > 0 and r["peak_rss_bytes"] > 10_000_000
     assert r["per_scan_latency_ms"]["n"] == r["scans_processed"]

@@ -3,6 +3,7 @@ announces the end, publishes the counts (latched, protocol.SLAM_INPUT_TOPIC) and
 shortfall in its log: here a test node plays the player over real DDS (domain 171), sends 3
 scans and 4 odometry messages, and announces 5 and 4; odom_slam subscribes best effort, as in
 a lockstep benchmark run, so it also waits for the publishers before subscribing."""
+
 from __future__ import annotations
 
 import json
@@ -38,10 +39,16 @@ def test_counts_and_shortfall_are_published(tmp_path: Path) -> None:
     from slam_bench.nodes import cdr, qos
 
     params = tmp_path / "params.yaml"
-    params.write_text("odom_slam:\n  ros__parameters:\n    input_reliability: best_effort\n"
-                      "    odom_wait_s: 0.2\n    warmup: false\n")
-    env = {**os.environ, "ROS_DOMAIN_ID": str(DOMAIN), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "PYTHONPATH": str(REPO)}
+    params.write_text(
+        "odom_slam:\n  ros__parameters:\n    input_reliability: best_effort\n"
+        "    odom_wait_s: 0.2\n    warmup: false\n"
+    )
+    env = {
+        **os.environ,
+        "ROS_DOMAIN_ID": str(DOMAIN),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "PYTHONPATH": str(REPO),
+    }
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN)
     node = rclpy.create_node("fake_player", context=ctx)
@@ -52,28 +59,57 @@ def test_counts_and_shortfall_are_published(tmp_path: Path) -> None:
     odom = node.create_publisher(Odometry, protocol.Topics.ODOM, qos.sensor_qos())
     status = node.create_publisher(String, protocol.PLAYER_STATUS_TOPIC, qos.latched_qos())
     got: list[dict] = []
-    node.create_subscription(String, protocol.SLAM_INPUT_TOPIC,
-                             lambda m: got.append(json.loads(m.data)), qos.latched_qos())
+    node.create_subscription(
+        String,
+        protocol.SLAM_INPUT_TOPIC,
+        lambda m: got.append(json.loads(m.data)),
+        qos.latched_qos(),
+    )
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
-    proc = subprocess.Popen([*builtin_command("odom_slam"), "--ros-args", "--params-file",
-                             str(params)], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True)
+    proc = subprocess.Popen(
+        [*builtin_command("odom_slam"), "--ros-args", "--params-file", str(params)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     try:
-        assert _spin_until(executor, lambda: scans.get_subscription_count() > 0
-                           and odom.get_subscription_count() > 0, 30.0), "no subscriber"
+        assert _spin_until(
+            executor,
+            lambda: scans.get_subscription_count() > 0 and odom.get_subscription_count() > 0,
+            30.0,
+        ), "no subscriber"
         _spin_until(executor, lambda: False, 0.5)  # the node's side of discovery
         t0 = 1_000_000_000_000
         for k in range(4):
-            odom.publish(cdr.odometry(t0 + k * 50_000_000, "odom", "base_link",
-                                      0.1 * k, 0.0, 0.0))
+            odom.publish(cdr.odometry(t0 + k * 50_000_000, "odom", "base_link", 0.1 * k, 0.0, 0.0))
         for k in range(3):
-            scans.publish(cdr.laser_scan(t0 + k * 50_000_000 + 1, "laser", -1.0, 1.0, 0.5,
-                                         0.1, 10.0, [1.0, 2.0, 3.0, 4.0, 5.0]))
+            scans.publish(
+                cdr.laser_scan(
+                    t0 + k * 50_000_000 + 1,
+                    "laser",
+                    -1.0,
+                    1.0,
+                    0.5,
+                    0.1,
+                    10.0,
+                    [1.0, 2.0, 3.0, 4.0, 5.0],
+                )
+            )
         _spin_until(executor, lambda: False, 0.5)
-        status.publish(String(data=json.dumps({"state": protocol.PlayerState.FINISHED,
-                                               "scans_published": 5, "odom_published": 4,
-                                               "last_clock": 1000.2})))
+        status.publish(
+            String(
+                data=json.dumps(
+                    {
+                        "state": protocol.PlayerState.FINISHED,
+                        "scans_published": 5,
+                        "odom_published": 4,
+                        "last_clock": 1000.2,
+                    }
+                )
+            )
+        )
         assert _spin_until(executor, lambda: bool(got), 20.0), "no input counts published"
     finally:
         os.killpg(proc.pid, signal.SIGINT)

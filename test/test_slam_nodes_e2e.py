@@ -2,6 +2,7 @@
 real ROS processes) on a short synthetic sequence: each run must finish ok and its ATE must
 beat dead reckoning on the same sequence; neither publishes a final trajectory, so none is
 recorded or scored (docs/slam-contract.md §4.3)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,7 +22,6 @@ DOMAINS = {"tiny_slam": 36, "hector_slam": 37}  # this file's ROS_DOMAIN_IDs
 @pytest.fixture(scope="module")
 def prepared(tmp_path_factory: pytest.TempPathFactory):
     return prepare_benchmark(tmp_path_factory.mktemp("e2e"), list(DOMAINS))
-
 
 
 @pytest.mark.parametrize("algorithm", list(DOMAINS))

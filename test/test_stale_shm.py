@@ -1,6 +1,7 @@
 """Which Fast DDS shared-memory files count as stale (no processes: files in a folder of our
 own, locks held by this test). The real case, with processes killed outright, is in
 test_run_isolation.py."""
+
 from __future__ import annotations
 
 import fcntl
@@ -21,17 +22,30 @@ def _make(folder: Path, *names: str, age_s: float = 60.0) -> None:
 
 def test_file_sets() -> None:
     assert file_set("fastrtps_ab12") == file_set("fastrtps_ab12_el") == "fastrtps_ab12"
-    assert file_set("sem.fastrtps_port7000_mutex") == file_set("fastrtps_port7000_sl") \
+    assert (
+        file_set("sem.fastrtps_port7000_mutex")
+        == file_set("fastrtps_port7000_sl")
         == "fastrtps_port7000"
+    )
 
 
 def test_only_sets_without_a_live_lock_that_are_old_enough_go(tmp_path: Path) -> None:
-    _make(tmp_path, "fastrtps_dead", "fastrtps_dead_el", "fastrtps_port7410",
-          "sem.fastrtps_port7410_mutex", "fastrtps_live", "fastrtps_live_el",
-          "fastrtps_port7412", "fastrtps_port7412_sl", "not_fastdds")
+    _make(
+        tmp_path,
+        "fastrtps_dead",
+        "fastrtps_dead_el",
+        "fastrtps_port7410",
+        "sem.fastrtps_port7410_mutex",
+        "fastrtps_live",
+        "fastrtps_live_el",
+        "fastrtps_port7412",
+        "fastrtps_port7412_sl",
+        "not_fastdds",
+    )
     _make(tmp_path, "fastrtps_young", "fastrtps_young_el", age_s=0.0)
-    held = [os.open(tmp_path / n, os.O_RDONLY) for n in ("fastrtps_live_el",
-                                                           "fastrtps_port7412_sl")]
+    held = [
+        os.open(tmp_path / n, os.O_RDONLY) for n in ("fastrtps_live_el", "fastrtps_port7412_sl")
+    ]
     fcntl.flock(held[0], fcntl.LOCK_EX)  # a live owner's segment lock
     fcntl.flock(held[1], fcntl.LOCK_SH)  # a live listener's port lock
     try:
@@ -39,11 +53,21 @@ def test_only_sets_without_a_live_lock_that_are_old_enough_go(tmp_path: Path) ->
     finally:
         for fd in held:
             os.close(fd)
-    assert sorted(removed) == ["fastrtps_dead", "fastrtps_dead_el", "fastrtps_port7410",
-                               "sem.fastrtps_port7410_mutex"]
+    assert sorted(removed) == [
+        "fastrtps_dead",
+        "fastrtps_dead_el",
+        "fastrtps_port7410",
+        "sem.fastrtps_port7410_mutex",
+    ]
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "fastrtps_live", "fastrtps_live_el", "fastrtps_port7412", "fastrtps_port7412_sl",
-        "fastrtps_young", "fastrtps_young_el", "not_fastdds"]
+        "fastrtps_live",
+        "fastrtps_live_el",
+        "fastrtps_port7412",
+        "fastrtps_port7412_sl",
+        "fastrtps_young",
+        "fastrtps_young_el",
+        "not_fastdds",
+    ]
 
 
 def test_a_mapped_file_is_in_use(tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ started on the host killed the container's runs (found running the container pro
 processes: one in a new PID namespace (unshare, as root) and one beside the test, both
 carrying a run token and a supervisor that, read in the host's namespace, is dead.
 """
+
 from __future__ import annotations
 
 import os
@@ -45,8 +46,9 @@ def test_run_processes_of_another_pid_namespace_are_not_taken_for_orphans() -> N
     token = f"subreaper-test-{os.getpid()}"
     here = subprocess.Popen([*_carrier_env(token), "sleep", "60"])
     # Only the process inside the new namespace carries the token, not unshare itself.
-    outer = subprocess.Popen(["unshare", "--pid", "--fork", *_carrier_env(token), "sleep", "60"],
-                             stderr=subprocess.PIPE)
+    outer = subprocess.Popen(
+        ["unshare", "--pid", "--fork", *_carrier_env(token), "sleep", "60"], stderr=subprocess.PIPE
+    )
     inside = None
     try:
         try:
@@ -57,7 +59,7 @@ def test_run_processes_of_another_pid_namespace_are_not_taken_for_orphans() -> N
             raise
         assert os.readlink(f"/proc/{inside.pid}/ns/pid") != os.readlink("/proc/self/ns/pid")
         killed = end_orphans_of_dead_supervisors()
-        assert here.pid in killed           # the sweep works: its own namespace's orphan dies
+        assert here.pid in killed  # the sweep works: its own namespace's orphan dies
         assert inside.pid not in killed and inside.is_running()
     finally:
         if inside is not None and inside.is_running():

@@ -1,5 +1,6 @@
 """The synthetic Stata-like sequence: deterministic, collision-free, revisiting, sensor as
 configured, ranges consistent with the floor plan, odometry that drifts but not wildly."""
+
 from __future__ import annotations
 
 import hashlib
@@ -48,10 +49,13 @@ def short_bag(short) -> dict[str, list]:
 
 def test_same_seed_same_bytes_other_seed_other_bytes(short, tmp_path: Path) -> None:
     again = generate(tmp_path / "again", SyntheticOptions.from_dict(SHORT))
-    for a, b in ((short.bag, again.bag), (short.ground_truth_tum, again.ground_truth_tum),
-                 (short.floorplan_pgm, again.floorplan_pgm),
-                 (short.floorplan_yaml, again.floorplan_yaml),
-                 (short.info_json, again.info_json)):
+    for a, b in (
+        (short.bag, again.bag),
+        (short.ground_truth_tum, again.ground_truth_tum),
+        (short.floorplan_pgm, again.floorplan_pgm),
+        (short.floorplan_yaml, again.floorplan_yaml),
+        (short.info_json, again.info_json),
+    ):
         assert _sha(a) == _sha(b), a.name
     other = generate(tmp_path / "other", SyntheticOptions.from_dict({**SHORT, "seed": 2}))
     assert _sha(other.bag) != _sha(short.bag)
@@ -81,8 +85,12 @@ def test_path_keeps_clear_of_walls_and_clutter(seed: int) -> None:
     t = np.clip(np.sum((p - a) * (b - a), 2) / np.sum((b - a) ** 2, 2), 0, 1)
     dist = np.linalg.norm(p - (a + t[..., None] * (b - a)), axis=2)
     assert dist.min() > 0.4
-    inside = ((xy[:, 0] > 0) & (xy[:, 0] < world.plan.width)
-              & (xy[:, 1] > 0) & (xy[:, 1] < world.plan.height))
+    inside = (
+        (xy[:, 0] > 0)
+        & (xy[:, 0] < world.plan.width)
+        & (xy[:, 1] > 0)
+        & (xy[:, 1] < world.plan.height)
+    )
     assert inside.all()
     assert len(world.plan.obstacles) >= 10
 
@@ -97,8 +105,9 @@ def test_ground_truth_in_free_space_of_floor_plan(short) -> None:
     gt = _read_tum(short.ground_truth_tum)
     rows = img.shape[0]
     occupied = np.argwhere(img == 0)  # (row, col)
-    occ_xy = np.stack([ox + (occupied[:, 1] + 0.5) * 0.05,
-                       oy + (rows - occupied[:, 0] - 0.5) * 0.05], -1)
+    occ_xy = np.stack(
+        [ox + (occupied[:, 1] + 0.5) * 0.05, oy + (rows - occupied[:, 0] - 0.5) * 0.05], -1
+    )
     for x, y in gt[::20, 1:3]:
         col, row = int((x - ox) / 0.05), rows - 1 - int((y - oy) / 0.05)
         assert img[row, col] == 254
@@ -126,8 +135,11 @@ def test_speed_and_turn_rate_stay_in_profile(short) -> None:
 
 def test_bag_layout_and_sensor_as_configured(short_bag) -> None:
     types = dict(short_bag["_types"])
-    assert types == {"/base_scan": "sensor_msgs/msg/LaserScan", "/tf": "tf2_msgs/msg/TFMessage",
-                     "/base_odometry/odom": "nav_msgs/msg/Odometry"}
+    assert types == {
+        "/base_scan": "sensor_msgs/msg/LaserScan",
+        "/tf": "tf2_msgs/msg/TFMessage",
+        "/base_odometry/odom": "nav_msgs/msg/Odometry",
+    }
     scans = [m for _, m in short_bag["/base_scan"]]
     assert all(m.header.frame_id == "base_laser_link" and len(m.ranges) == 1040 for m in scans)
     s = scans[0]
@@ -140,8 +152,9 @@ def test_bag_layout_and_sensor_as_configured(short_bag) -> None:
     np.testing.assert_allclose(np.diff(stamps), 1 / 40, atol=1e-6)
     record = np.array([t for t, _ in short_bag["/base_scan"]])
     assert np.all(np.diff(record) > 0)
-    frames = {(tr.header.frame_id, tr.child_frame_id)
-              for _, m in short_bag["/tf"] for tr in m.transforms}
+    frames = {
+        (tr.header.frame_id, tr.child_frame_id) for _, m in short_bag["/tf"] for tr in m.transforms
+    }
     assert frames == {("odom_combined", "base_link"), ("base_link", "base_laser_link")}
     odom = short_bag["/base_odometry/odom"]
     first = odom[0][1]
@@ -150,21 +163,32 @@ def test_bag_layout_and_sensor_as_configured(short_bag) -> None:
 
 
 def test_other_sensor_settings(tmp_path: Path) -> None:
-    opts = SyntheticOptions.from_dict({"seed": 5, "length": 3, "beams": 181, "fov_deg": 180,
-                                       "rate": 10, "laser_x": 0.1, "still_time": 0.5})
+    opts = SyntheticOptions.from_dict(
+        {
+            "seed": 5,
+            "length": 3,
+            "beams": 181,
+            "fov_deg": 180,
+            "rate": 10,
+            "laser_x": 0.1,
+            "still_time": 0.5,
+        }
+    )
     bag = _read_bag(generate(tmp_path, opts).bag)
     scans = [m for _, m in bag["/base_scan"]]
     assert {len(m.ranges) for m in scans} == {181}
     assert math.isclose(scans[0].angle_increment, math.pi / 180, rel_tol=1e-6)
     stamps = np.array([t for t, _ in bag["/base_scan"]])
     np.testing.assert_allclose(np.diff(stamps), 1e8, atol=1)
-    laser_tf = [tr for _, m in bag["/tf"] for tr in m.transforms
-                if tr.child_frame_id == "base_laser_link"]
+    laser_tf = [
+        tr for _, m in bag["/tf"] for tr in m.transforms if tr.child_frame_id == "base_laser_link"
+    ]
     assert laser_tf and all(abs(tr.transform.translation.x - 0.1) < 1e-12 for tr in laser_tf)
 
 
-def _march(img: np.ndarray, origin: tuple[float, float], x: float, y: float, a: float,
-           rmax: float) -> float:
+def _march(
+    img: np.ndarray, origin: tuple[float, float], x: float, y: float, a: float, rmax: float
+) -> float:
     """Range to the first occupied pixel of the floor plan image (independent of the kernel)."""
     rows = img.shape[0]
     r = np.arange(0.0, rmax, 0.01)
@@ -177,8 +201,9 @@ def _march(img: np.ndarray, origin: tuple[float, float], x: float, y: float, a: 
 
 
 def test_noise_free_ranges_match_floor_plan(tmp_path: Path) -> None:
-    opts = SyntheticOptions.from_dict({"seed": 2, "length": 4, "range_noise": 0, "dropout": 0,
-                                       "spurious_max": 0, "beams": 271})
+    opts = SyntheticOptions.from_dict(
+        {"seed": 2, "length": 4, "range_noise": 0, "dropout": 0, "spurious_max": 0, "beams": 271}
+    )
     out = generate(tmp_path, opts)
     bag = _read_bag(out.bag)
     gt = _read_tum(out.ground_truth_tum)
@@ -212,8 +237,9 @@ def test_sensor_noise_statistics(short, short_bag) -> None:
     laser = np.stack([gt[:, 1] + 0.275 * np.cos(yaw), gt[:, 2] + 0.275 * np.sin(yaw), yaw], -1)
     scans = short_bag["/base_scan"]
     s0 = scans[0][1]
-    exact = true_ranges(laser, world.plan.segments(), s0.angle_min, s0.angle_increment, 1040,
-                        0.023, 30.0)
+    exact = true_ranges(
+        laser, world.plan.segments(), s0.angle_min, s0.angle_increment, 1040, 0.023, 30.0
+    )
     got = np.stack([m.ranges for _, m in scans]).astype(np.float64)
     both = np.isfinite(exact) & np.isfinite(got) & (got < 30.0)
     err = got[both] - exact[both]
@@ -225,8 +251,14 @@ def test_sensor_noise_statistics(short, short_bag) -> None:
 
 def test_odometry_drifts_but_stays_bounded(short, short_bag) -> None:
     gt = _read_tum(short.ground_truth_tum)
-    odom = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.x,
-             m.pose.pose.position.y) for _, m in short_bag["/base_odometry/odom"]]
+    odom = [
+        (
+            m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+            m.pose.pose.position.x,
+            m.pose.pose.position.y,
+        )
+        for _, m in short_bag["/base_odometry/odom"]
+    ]
     odom = np.array(odom)
     assert np.hypot(odom[0, 1] - gt[0, 1], odom[0, 2] - gt[0, 2]) < 1e-3  # starts at the truth
     ox = np.interp(gt[:, 0], odom[:, 0], odom[:, 1])
@@ -244,11 +276,17 @@ def test_default_options_drift_visibly() -> None:
     world = build_world(opts)
     t = np.arange(0.0, world.path.duration, 1 / opts.odom_rate)
     truth = world.path.poses(t)
-    odom, _ = simulate(truth, 1 / opts.odom_rate, opts.odom_scale_error,
-                       math.radians(opts.odom_yaw_bias_deg_per_min) / 60, opts.odom_trans_noise,
-                       opts.odom_rot_noise, np.random.default_rng(0))
+    odom, _ = simulate(
+        truth,
+        1 / opts.odom_rate,
+        opts.odom_scale_error,
+        math.radians(opts.odom_yaw_bias_deg_per_min) / 60,
+        opts.odom_trans_noise,
+        opts.odom_rot_noise,
+        np.random.default_rng(0),
+    )
     err = np.hypot(*(odom[:, :2] - truth[:, :2]).T)
-    assert 0.2 < np.sqrt(np.mean(err ** 2)) < 3.0
+    assert 0.2 < np.sqrt(np.mean(err**2)) < 3.0
 
 
 def test_unknown_or_bad_option_is_config_error() -> None:

@@ -1,6 +1,7 @@
 """The large synthetic floor (`floor: large`): at least 200 x 150 m of corridor rings, halls and
 long corridors, a tour of kilometres that revisits places, deterministic by seed (same bytes
 from the config's options and from `slam-bench synth`), and the office floor left as it was."""
+
 from __future__ import annotations
 
 import hashlib
@@ -29,8 +30,12 @@ def test_same_seed_same_bytes_from_config_and_cli(tmp_path: Path) -> None:
     """A short tour (the building is the whole 200 x 150 m one): the config's `synthetic:`
     options and the `synth` command give the very same files."""
     a = generate(tmp_path / "a", SyntheticOptions.from_dict(SHORT))
-    assert cli_main(["synth", str(tmp_path / "b"), "--floor", "large", "--length", "12",
-                     "--seed", "1"]) == 0
+    assert (
+        cli_main(
+            ["synth", str(tmp_path / "b"), "--floor", "large", "--length", "12", "--seed", "1"]
+        )
+        == 0
+    )
     for f in (a.bag, a.ground_truth_tum, a.floorplan_pgm, a.floorplan_yaml, a.info_json):
         assert _sha(f) == _sha(tmp_path / "b" / f.name), f.name
     info = json.loads(a.info_json.read_text())
@@ -63,8 +68,10 @@ def test_tour_of_two_km_laps_the_ring_and_revisits() -> None:
     corners = [tuple(np.round(p, 6)) for p in tour.points]
     assert ring <= set(corners)  # the whole outer ring is driven
     assert len(corners) - len(set(corners)) > 20  # junctions passed again and again
-    assert any((plan.rooms[i].x1 - plan.rooms[i].x0) * (plan.rooms[i].y1 - plan.rooms[i].y0)
-               >= HALL_AREA for i in tour.rooms_visited)  # a hall is driven through
+    assert any(
+        (plan.rooms[i].x1 - plan.rooms[i].x0) * (plan.rooms[i].y1 - plan.rooms[i].y0) >= HALL_AREA
+        for i in tour.rooms_visited
+    )  # a hall is driven through
     xy = np.stack([path.x, path.y], -1)[::200]
     t = path.t[::200]
     i, j = np.triu_indices(len(t), k=1)

@@ -5,6 +5,7 @@ The composer's rules on plain data (no ROS), then two real runs through execute_
 map -> odom stamped with each scan (lockstep), and republished at a fixed rate with the current
 sim time (rate 1). In both, trajectory.tum must be correction(t) ∘ odometry(t) at its stamps.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -88,14 +89,25 @@ def _run(synthetic, out: Path, domain: int, extra: list[str], rate: float, durat
     from slam_bench.orchestration.run import execute_run
     from slam_bench.orchestration.run_spec import AlgorithmSpec, Limits, RunSpec, SequenceSpec
 
-    seq = SequenceSpec(name="synthetic", path=str(synthetic.bag),
-                       reader_options={"preset": "mit_stata"},
-                       reference=str(synthetic.ground_truth_tum))
-    alg = AlgorithmSpec(name="external_tf", command=[sys.executable, str(FIXTURE), "--tf", *extra],
-                        pose_type="tf")
-    spec = RunSpec(sequence=seq, algorithm=alg, iteration=1, output_dir=str(out), domain_id=domain,
-                   rate=rate, duration_s=duration,
-                   limits=Limits(startup_timeout_s=30, final_map_grace_s=2, wall_timeout_s=120))
+    seq = SequenceSpec(
+        name="synthetic",
+        path=str(synthetic.bag),
+        reader_options={"preset": "mit_stata"},
+        reference=str(synthetic.ground_truth_tum),
+    )
+    alg = AlgorithmSpec(
+        name="external_tf", command=[sys.executable, str(FIXTURE), "--tf", *extra], pose_type="tf"
+    )
+    spec = RunSpec(
+        sequence=seq,
+        algorithm=alg,
+        iteration=1,
+        output_dir=str(out),
+        domain_id=domain,
+        rate=rate,
+        duration_s=duration,
+        limits=Limits(startup_timeout_s=30, final_map_grace_s=2, wall_timeout_s=120),
+    )
     return execute_run(spec)
 
 
@@ -111,8 +123,11 @@ def _expected(synthetic, stamps: np.ndarray, duration: float | None) -> np.ndarr
         start = min(odom[0, 0], next(iter(seq.scans())).stamp)
         odom = odom[odom[:, 0] <= start + duration]
     yaw = np.unwrap(odom[:, 3])
-    base = np.stack([np.interp(stamps, odom[:, 0], odom[:, i]) for i in (1, 2)]
-                    + [np.interp(stamps, odom[:, 0], yaw)], axis=-1)
+    base = np.stack(
+        [np.interp(stamps, odom[:, 0], odom[:, i]) for i in (1, 2)]
+        + [np.interp(stamps, odom[:, 0], yaw)],
+        axis=-1,
+    )
     correction = np.array([_fixture_module().tf_correction(t) for t in stamps])
     return compose_arrays(correction, base)
 

@@ -1,5 +1,6 @@
 """tinySLAM core: recovers a known offset from the odometry prediction, is deterministic for
 a seed, handles laser_pose, and publishes unknown where it never looked."""
+
 from __future__ import annotations
 
 import math

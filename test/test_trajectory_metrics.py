@@ -1,4 +1,5 @@
 """Trajectory metrics: known answers by construction, evo cross-checks, the Intel relations."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -107,8 +108,9 @@ def test_ate_without_alignment_has_the_known_value():
 
 def test_ate_interpolates_an_estimate_at_other_stamps():
     # estimate at 10 Hz along x at 1 m/s; reference at odd stamps in between, shifted 0.2 m in y
-    est = _traj(np.arange(0, 10.01, 0.1),
-                np.column_stack([np.arange(101) * 0.1, np.zeros((101, 2))]))
+    est = _traj(
+        np.arange(0, 10.01, 0.1), np.column_stack([np.arange(101) * 0.1, np.zeros((101, 2))])
+    )
     t = np.arange(0.05, 9.9, 0.37)
     ref = _traj(t, np.column_stack([t, np.full_like(t, 0.2), np.zeros_like(t)]))
     r = ate(est, ref, alignment="none")

@@ -1,5 +1,6 @@
 """read_tum's whole-file path gives exactly what the line-by-line path gives (same floats, bit
 for bit, same order), and every file it does not take goes the line-by-line way unchanged."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -53,8 +54,11 @@ def test_plain_files_read_the_same_both_ways(tmp_path: Path, seed: int) -> None:
 def test_written_files_round_trip_through_the_fast_path(tmp_path: Path) -> None:
     rng = np.random.default_rng(9)
     n = 2000
-    traj = tum.Trajectory(np.cumsum(rng.uniform(0.01, 0.1, n)), rng.normal(0, 50, (n, 2)),
-                          rng.uniform(-np.pi, np.pi, n))
+    traj = tum.Trajectory(
+        np.cumsum(rng.uniform(0.01, 0.1, n)),
+        rng.normal(0, 50, (n, 2)),
+        rng.uniform(-np.pi, np.pi, n),
+    )
     tum.write_tum(tmp_path / "w.tum", traj)
     fast = tum._read_plain(tmp_path / "w.tum")
     assert fast is not None
@@ -62,25 +66,28 @@ def test_written_files_round_trip_through_the_fast_path(tmp_path: Path) -> None:
     assert np.array_equal(fast.xy, traj.xy)
 
 
-@pytest.mark.parametrize("text", [
-    "1 0 0 0 0 0 0 1\n# half way\n2 1 0 0 0 0 0 1\n",  # a comment after a pose
-    "# t x y z qx qy qz qw\n1 0 0 0 0 0 0 1\n2 nan 0 0 0 0 0 1\n",  # a header, then bad
-    "1,0,0,0,0,0,0,1\n2,1,0,0,0,0,0,1\n",  # commas
-    "1 0 0 0 0 0 0 1\r\n2 1 0 0 0 0 0 1\r\n",  # CRLF
-    "1 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n",  # a pose written twice
-    "1 0 0 0 0 0 0 1\n1 5 0 0 0 0 0 1\n",  # one stamp, two poses
-    "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0\n",  # 7 fields
-    "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1 3\n",  # 9 fields
-    "1 0 0 0 0 0 0 1 9\n2 1 0 0 0 0 0 1 3\n",  # 9 fields everywhere
-    "1 0 0 0 0 0 0 1\n2 nan 0 0 0 0 0 1\n",  # not finite
-    "1 0 0 0 0 0 0 1\n2 1e999 0 0 0 0 0 1\n",  # overflows to inf
-    "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 0\n",  # zero quaternion
-    "1 0 0 0 0 0 0 1\n2 1.2.3 0 0 0 0 0 1\n",  # malformed number
-    "1 0 0 0 0 0 0 1\n2 1_0 0 0 0 0 0 1\n",  # float() reads 1_0, loadtxt does not
-    "1 0 0 0 0 0 0 1\n2 - 0 0 0 0 0 1\n",
-    "\n\n  \n",  # no pose
-    "",
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "1 0 0 0 0 0 0 1\n# half way\n2 1 0 0 0 0 0 1\n",  # a comment after a pose
+        "# t x y z qx qy qz qw\n1 0 0 0 0 0 0 1\n2 nan 0 0 0 0 0 1\n",  # a header, then bad
+        "1,0,0,0,0,0,0,1\n2,1,0,0,0,0,0,1\n",  # commas
+        "1 0 0 0 0 0 0 1\r\n2 1 0 0 0 0 0 1\r\n",  # CRLF
+        "1 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n",  # a pose written twice
+        "1 0 0 0 0 0 0 1\n1 5 0 0 0 0 0 1\n",  # one stamp, two poses
+        "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0\n",  # 7 fields
+        "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1 3\n",  # 9 fields
+        "1 0 0 0 0 0 0 1 9\n2 1 0 0 0 0 0 1 3\n",  # 9 fields everywhere
+        "1 0 0 0 0 0 0 1\n2 nan 0 0 0 0 0 1\n",  # not finite
+        "1 0 0 0 0 0 0 1\n2 1e999 0 0 0 0 0 1\n",  # overflows to inf
+        "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 0\n",  # zero quaternion
+        "1 0 0 0 0 0 0 1\n2 1.2.3 0 0 0 0 0 1\n",  # malformed number
+        "1 0 0 0 0 0 0 1\n2 1_0 0 0 0 0 0 1\n",  # float() reads 1_0, loadtxt does not
+        "1 0 0 0 0 0 0 1\n2 - 0 0 0 0 0 1\n",
+        "\n\n  \n",  # no pose
+        "",
+    ],
+)
 def test_other_files_go_line_by_line(tmp_path: Path, text: str) -> None:
     path = tmp_path / "odd.tum"
     path.write_text(text, encoding="utf-8")
@@ -95,11 +102,14 @@ def test_other_files_go_line_by_line(tmp_path: Path, text: str) -> None:
         _same(tum.read_tum(path), expected)
 
 
-@pytest.mark.parametrize("header", [
-    "# t x y z qx qy qz qw\n",
-    "\n  # ground truth: base_link in map\n\n#another\n",
-    "#no newline before the data\n",
-])
+@pytest.mark.parametrize(
+    "header",
+    [
+        "# t x y z qx qy qz qw\n",
+        "\n  # ground truth: base_link in map\n\n#another\n",
+        "#no newline before the data\n",
+    ],
+)
 def test_a_leading_header_keeps_the_whole_file_path(tmp_path: Path, header: str) -> None:
     """Comment lines before the first pose (the synthetic ground truth has one) are skipped as
     the line path skips them, and the rest is read whole."""

@@ -2,6 +2,7 @@
 bit for bit (random doubles in repr, fixed and exponent spellings, 19-digit stamps, numbers a
 hair off a halfway point between two doubles, more than 19 digits), gives way to the other
 paths on anything else, and gives the same trajectory as the line-by-line reader."""
+
 from __future__ import annotations
 
 import math
@@ -47,16 +48,32 @@ def _spellings(seed: int, n: int) -> list[str]:
         elif kind == 5:
             out.append(str(rng.randint(0, 10 ** rng.randint(1, 25))))
         else:
-            out.append(rng.choice(["0", "-0", "-0.0", "1.", ".5", "+1", "00012.500", "1e-400",
-                                   "9007199254740993", "18014398509481985", "-1E+22",
-                                   "0.000000000000000000000000001234", "4.9e-324"]))
+            out.append(
+                rng.choice(
+                    [
+                        "0",
+                        "-0",
+                        "-0.0",
+                        "1.",
+                        ".5",
+                        "+1",
+                        "00012.500",
+                        "1e-400",
+                        "9007199254740993",
+                        "18014398509481985",
+                        "-1E+22",
+                        "0.000000000000000000000000001234",
+                        "4.9e-324",
+                    ]
+                )
+            )
     return out
 
 
 @pytest.mark.parametrize("seed", range(3))
 def test_numbers_are_float_bit_for_bit(seed: int) -> None:
     words = _spellings(seed, 12_000)
-    text = "\n".join(" ".join(words[i:i + 4]) for i in range(0, len(words), 4)).encode()
+    text = "\n".join(" ".join(words[i : i + 4]) for i in range(0, len(words), 4)).encode()
     got = tum._parse_big(text)
     assert got is not None
     want = np.array([float(w) for w in words]).reshape(-1, 4)
@@ -65,9 +82,23 @@ def test_numbers_are_float_bit_for_bit(seed: int) -> None:
     assert bad.size == 0, [words[i] for i in bad[:5]]
 
 
-@pytest.mark.parametrize("text", [b"1 2\n3\n", b"1 2 3\n", b"1 2\n3 4 5\n", b"1 x\n", b"1 2e\n",
-                                  b"1 -\n", b"1 1.2.3\n", b"1 2\r\n", b"1,2\n", b"1 nan\n",
-                                  b"1 +-2\n", b"1 2e5.5\n"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        b"1 2\n3\n",
+        b"1 2 3\n",
+        b"1 2\n3 4 5\n",
+        b"1 x\n",
+        b"1 2e\n",
+        b"1 -\n",
+        b"1 1.2.3\n",
+        b"1 2\r\n",
+        b"1,2\n",
+        b"1 nan\n",
+        b"1 +-2\n",
+        b"1 2e5.5\n",
+    ],
+)
 def test_other_text_is_refused_or_not_finite(text: bytes, tmp_path: Path) -> None:
     """Text that is not plain bytes never reaches the whole-file path (_read_plain gives it to
     the line reader); plain text gives None, or rows that _read_plain refuses (another column
@@ -88,8 +119,9 @@ def test_blank_lines_and_spacing_are_skipped_as_loadtxt_does() -> None:
 
 @pytest.mark.parametrize("seed", range(2))
 @pytest.mark.parametrize("pandas", [True, False])
-def test_large_files_read_the_same_as_line_by_line(tmp_path: Path, seed: int, pandas: bool,
-                                                   monkeypatch) -> None:
+def test_large_files_read_the_same_as_line_by_line(
+    tmp_path: Path, seed: int, pandas: bool, monkeypatch
+) -> None:
     rng = np.random.default_rng(100 + seed)
     path = tmp_path / "big.tum"
     lines = _random_lines(rng, 3500)
@@ -104,8 +136,11 @@ def test_large_files_read_the_same_as_line_by_line(tmp_path: Path, seed: int, pa
 def test_large_written_file_round_trips(tmp_path: Path) -> None:
     rng = np.random.default_rng(11)
     n = 5000
-    traj = tum.Trajectory(1.7e9 + np.cumsum(rng.uniform(0.01, 0.1, n)),
-                          rng.normal(0, 50, (n, 2)), rng.uniform(-np.pi, np.pi, n))
+    traj = tum.Trajectory(
+        1.7e9 + np.cumsum(rng.uniform(0.01, 0.1, n)),
+        rng.normal(0, 50, (n, 2)),
+        rng.uniform(-np.pi, np.pi, n),
+    )
     tum.write_tum(tmp_path / "w.tum", traj)
     assert (tmp_path / "w.tum").stat().st_size >= tum.FAST_PARSE_MIN_BYTES
     back = tum.read_tum(tmp_path / "w.tum")

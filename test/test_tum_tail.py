@@ -1,4 +1,5 @@
 """TumTail follows a stream of (composed) poses, complete lines only, into a PoseLog."""
+
 from __future__ import annotations
 
 import math

@@ -1,6 +1,7 @@
 """vinySLAM core on scans simulated from a known room: recovers a known offset from the
 odometry prediction, tracks a path whose odometry drifts, is deterministic for a seed,
 handles laser_pose, and publishes unknown where it never looked."""
+
 from __future__ import annotations
 
 import math
@@ -112,8 +113,14 @@ def test_grid_unknown_outside_and_walls_occupied():
 
 
 def test_point_weights():
-    hits = np.array([[1.0, 0.0], [0.0, 4.0], [math.cos(0.55), math.sin(0.55)],
-                     [math.cos(math.pi / 4), math.sin(math.pi / 4)]])
+    hits = np.array(
+        [
+            [1.0, 0.0],
+            [0.0, 4.0],
+            [math.cos(0.55), math.sin(0.55)],
+            [math.cos(math.pi / 4), math.sin(math.pi / 4)],
+        ]
+    )
     w = point_weights(hits, np.array([1.0, 4.0, 1.0, 1.0]))
     # |cos 0| = 1 > 0.9: 3; beam at 90 deg: |sin| + |cos| = 1, times sqrt(4);
     # |cos 0.55| = 0.85: 2; 45 deg: sqrt(2)

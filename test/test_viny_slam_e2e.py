@@ -1,6 +1,7 @@
 """viny_slam end to end through the harness (player, recorder, evaluator, real ROS processes)
 on a short synthetic sequence: the run must finish ok, publish a map, and its ATE must beat
 dead reckoning on the same sequence."""
+
 from __future__ import annotations
 
 from pathlib import Path

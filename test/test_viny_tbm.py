@@ -1,6 +1,7 @@
 """vinySLAM's TBM cell: the combination rule and the discrepancy on hand-computed answers, and
 against the conjunctive rule written out on the full frame {empty set, E, O, {O, E}}; the map
 update of one ray cell by cell."""
+
 from __future__ import annotations
 
 import itertools
@@ -93,8 +94,23 @@ def test_one_ray_cell_by_cell():
     res = 0.05
     grid = np.zeros((1, 30, 2), dtype=np.float32)
     q = 0.9
-    vk.update_map(grid, 1.0 / res, -0.025, -0.025, 0.0, 0.0, 0.0,
-                  np.array([[1.0, 0.0]]), np.array([True]), 0.95, 0.04, 0.01, 0.003, q, 0.28)
+    vk.update_map(
+        grid,
+        1.0 / res,
+        -0.025,
+        -0.025,
+        0.0,
+        0.0,
+        0.0,
+        np.array([[1.0, 0.0]]),
+        np.array([True]),
+        0.95,
+        0.04,
+        0.01,
+        0.003,
+        q,
+        0.28,
+    )
     for i in range(30):
         o, e = float(grid[0, i, 0]), float(grid[0, i, 1])
         d = (20 - i) * res

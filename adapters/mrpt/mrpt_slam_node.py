@@ -29,6 +29,7 @@ Parameters (ROS parameters file; slam_bench writes the config's `parameters:` in
 Bad configuration (a missing INI, a key MRPT does not read) is one line on stderr and exit code 2,
 before the node subscribes to anything.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -94,8 +95,9 @@ def overrides_from(params: dict[str, Any]) -> list[tuple[str, str, str]]:
     return out
 
 
-def check_overrides(overrides: list[tuple[str, str, str]], known: set[tuple[str, str]],
-                    what: str) -> None:
+def check_overrides(
+    overrides: list[tuple[str, str, str]], known: set[tuple[str, str]], what: str
+) -> None:
     """Every override must name a key `what` reads (case-insensitively, as MRPT's INI reader)."""
     lower = {(s.lower(), k.lower()) for s, k in known}
     for section, key, _ in overrides:
@@ -109,8 +111,9 @@ def check_overrides(overrides: list[tuple[str, str, str]], known: set[tuple[str,
             more = f" (it reads no key in section [{section}])"
         else:
             more = ""
-        raise ConfigError(f"ini.{section}.{key}: {what} does not read key '{key}' in section "
-                          f"[{section}]{more}")
+        raise ConfigError(
+            f"ini.{section}.{key}: {what} does not read key '{key}' in section [{section}]{more}"
+        )
 
 
 def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any, list[str]]:
@@ -131,8 +134,9 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
         bridge.seed(seed)
     try:
         if algorithm == "icp":
-            slam = bridge.IcpSlam(merged, float(params.get("grid_resolution", 0.05)),
-                                  VERBOSITY[verbosity])
+            slam = bridge.IcpSlam(
+                merged, float(params.get("grid_resolution", 0.05)), VERBOSITY[verbosity]
+            )
         elif algorithm == "rbpf":
             slam = bridge.RbpfSlam(merged, VERBOSITY[verbosity])
         else:
@@ -140,16 +144,24 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
             # keys the INI already has.
             for section, key, _ in overrides:
                 if key not in bridge.ini_keys(merged, section) and key not in bridge.ini_keys(
-                        text, section):
-                    raise ConfigError(f"ini.{section}.{key}: not a key of {ini_path} "
-                                      f"(graph SLAM overrides must name keys its INI has)")
-            slam = bridge.GraphSlam(merged, str(Path(EFFECTIVE_INI).resolve()),
-                                    str(params.get("node_registration", "CICPCriteriaNRD")),
-                                    str(params.get("edge_registration", "CICPCriteriaERD")))
+                    text, section
+                ):
+                    raise ConfigError(
+                        f"ini.{section}.{key}: not a key of {ini_path} "
+                        f"(graph SLAM overrides must name keys its INI has)"
+                    )
+            slam = bridge.GraphSlam(
+                merged,
+                str(Path(EFFECTIVE_INI).resolve()),
+                str(params.get("node_registration", "CICPCriteriaNRD")),
+                str(params.get("edge_registration", "CICPCriteriaERD")),
+            )
     except (RuntimeError, ValueError) as e:
         first = str(e).strip().splitlines()
-        raise ConfigError(f"{ini_path}: MRPT refused the configuration: "
-                          f"{first[-1] if first else type(e).__name__}") from None
+        raise ConfigError(
+            f"{ini_path}: MRPT refused the configuration: "
+            f"{first[-1] if first else type(e).__name__}"
+        ) from None
     warnings: list[str] = []
     if algorithm in ("icp", "rbpf"):
         what = {"icp": "CMetricMapBuilderICP", "rbpf": "CMetricMapBuilderRBPF"}[algorithm]
@@ -157,11 +169,16 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
         check_overrides(overrides, known, f"MRPT's {what}")
         lower = {(s.lower(), k.lower()) for s, k in known}
         for section in bridge.ini_sections(text):
-            unread = [k for k in bridge.ini_keys(text, section)
-                      if (section.lower(), k.lower()) not in lower]
+            unread = [
+                k
+                for k in bridge.ini_keys(text, section)
+                if (section.lower(), k.lower()) not in lower
+            ]
             if unread:
-                warnings.append(f"{ini_path.name} [{section}]: not read by {what} "
-                                f"(application or obsolete keys): {', '.join(unread)}")
+                warnings.append(
+                    f"{ini_path.name} [{section}]: not read by {what} "
+                    f"(application or obsolete keys): {', '.join(unread)}"
+                )
     return slam, warnings
 
 
@@ -220,8 +237,10 @@ def run_node(algorithm: str) -> int:
     try:
         import mrpt_bridge  # type: ignore[import-not-found]
     except ImportError as e:
-        print(f"mrpt_slam_node: the MRPT bridge is not built ({e}); run {HERE}/build.sh",
-              file=sys.stderr)
+        print(
+            f"mrpt_slam_node: the MRPT bridge is not built ({e}); run {HERE}/build.sh",
+            file=sys.stderr,
+        )
         return 2
 
     rclpy.init()
@@ -242,14 +261,24 @@ def run_node(algorithm: str) -> int:
     period = float(params.get("map_publish_period_s", 2.0))
 
     reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    pose_pub = node.create_publisher(PoseStamped, str(params.get("pose_topic", "/slam/pose")),
-                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    latched = QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+    )
+    pose_pub = node.create_publisher(
+        PoseStamped,
+        str(params.get("pose_topic", "/slam/pose")),
+        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+    )
     map_pub = node.create_publisher(OccupancyGrid, str(params.get("map_topic", "/map")), latched)
     odom = OdometryBuffer()
-    state: dict[str, Any] = {"last_map": None, "max_stamp": None, "max_msg": None,
-                             "final_sent": False, "odom_seen": False, "scans": 0}
+    state: dict[str, Any] = {
+        "last_map": None,
+        "max_stamp": None,
+        "max_msg": None,
+        "final_sent": False,
+        "odom_seen": False,
+        "scans": 0,
+    }
 
     def publish_map(stamp_msg: Any) -> None:
         m = slam.map()
@@ -298,10 +327,21 @@ def run_node(algorithm: str) -> int:
 
     def process(t: float, msg: Any) -> None:
         state["scans"] += 1
-        ranges = np.frombuffer(memoryview(msg.ranges), dtype=np.float32) if not isinstance(
-            msg.ranges, list) else np.asarray(msg.ranges, dtype=np.float32)
-        x, y, yaw = slam.process(t, ranges, msg.angle_min, msg.angle_increment, msg.range_min,
-                                 msg.range_max, laser_pose, odom.at(t))
+        ranges = (
+            np.frombuffer(memoryview(msg.ranges), dtype=np.float32)
+            if not isinstance(msg.ranges, list)
+            else np.asarray(msg.ranges, dtype=np.float32)
+        )
+        x, y, yaw = slam.process(
+            t,
+            ranges,
+            msg.angle_min,
+            msg.angle_increment,
+            msg.range_min,
+            msg.range_max,
+            laser_pose,
+            odom.at(t),
+        )
         pose = PoseStamped()
         pose.header.stamp = msg.header.stamp
         pose.header.frame_id = "map"
@@ -336,8 +376,10 @@ def run_node(algorithm: str) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as e:  # MRPT threw while processing: one line, a failed run
-        print(f"mrpt_{algorithm}_slam: MRPT failed: {str(e).strip().splitlines()[-1:]}",
-              file=sys.stderr)
+        print(
+            f"mrpt_{algorithm}_slam: MRPT failed: {str(e).strip().splitlines()[-1:]}",
+            file=sys.stderr,
+        )
         return 1
     finally:
         node.destroy_node()

@@ -1,4 +1,5 @@
 """`slam-bench convert IN OUT`: any readable sequence -> a ROS 2 MCAP bag (datasets/convert.py)."""
+
 from __future__ import annotations
 
 import argparse
@@ -9,12 +10,14 @@ from slam_bench.datasets.presets import PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("input", type=Path,
-                        help="bag, ROS 2 bag folder, CARMEN log or dataset folder")
+    parser.add_argument(
+        "input", type=Path, help="bag, ROS 2 bag folder, CARMEN log or dataset folder"
+    )
     parser.add_argument("output", type=Path, help="new ROS 2 bag folder to write (must not exist)")
     parser.add_argument("--preset", choices=sorted(PRESETS), help="known topic/frame layout")
-    parser.add_argument("--scan-topic",
-                        help="laser topic (default: first LaserScan/MultiEchoLaserScan)")
+    parser.add_argument(
+        "--scan-topic", help="laser topic (default: first LaserScan/MultiEchoLaserScan)"
+    )
     parser.add_argument("--odom-topic", help="nav_msgs/Odometry topic (default: first one)")
     parser.add_argument("--odom-frame", help="odometry frame of a tf chain odom -> base")
     parser.add_argument("--base-frame", help="robot base frame")
@@ -43,8 +46,10 @@ def run(args: argparse.Namespace) -> int:
     )
     rep = convert_to_mcap(seq, args.output)
     ref = f", {rep.reference_poses} reference poses" if rep.reference_poses else ""
-    print(f"{rep.out}: {rep.scans} scans, {rep.odometry} odometry samples{ref}"
-          f" (from {seq.meta.format})")
+    print(
+        f"{rep.out}: {rep.scans} scans, {rep.odometry} odometry samples{ref}"
+        f" (from {seq.meta.format})"
+    )
     for note in seq.meta.notes:
         print(f"  note: {note}")
     return 0

@@ -1,6 +1,7 @@
 """`slam-bench evaluate`: the metrics of a map, a trajectory or both without running anything,
 e.g. to score a map made elsewhere or to recompute a run after changing a parameter. Several
 trajectories against one reference give a table (cli/evaluate_table.py), as evo_res does."""
+
 from __future__ import annotations
 
 import argparse
@@ -15,13 +16,18 @@ from slam_bench.protocol import FINAL_TRAJECTORY_SECTION
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", metavar="MAP", help="map_server YAML, or a bare PGM/PNG")
-    parser.add_argument("--trajectory", nargs="+", metavar="EST.tum",
-                        help="estimated trajectory (TUM); several: one table row each")
     parser.add_argument(
-        "--final-trajectory", metavar="FINAL.tum",
+        "--trajectory",
+        nargs="+",
+        metavar="EST.tum",
+        help="estimated trajectory (TUM); several: one table row each",
+    )
+    parser.add_argument(
+        "--final-trajectory",
+        metavar="FINAL.tum",
         help="a run's final trajectory (trajectory_final.tum: a graph SLAM's whole sequence "
-             "after its final optimisation), scored apart as metrics.json final_trajectory; "
-             "needs exactly one --trajectory",
+        "after its final optimisation), scored apart as metrics.json final_trajectory; "
+        "needs exactly one --trajectory",
     )
     parser.add_argument("--reference", metavar="REF.tum", help="reference trajectory (TUM)")
     parser.add_argument("--relations", metavar="FILE", help="Kümmerle relations file")
@@ -29,7 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--alignment", choices=ALIGNMENTS, help="alignment before ATE (default se2)"
     )
     parser.add_argument(
-        "--max-gap", type=float, metavar="S",
+        "--max-gap",
+        type=float,
+        metavar="S",
         help="longest estimate gap (s) to interpolate over, for every metric (default 0.5)",
     )
     parser.add_argument("--rpe-delta", type=float, metavar="D", help="RPE stretch (default 1)")
@@ -59,14 +67,20 @@ def run(args: argparse.Namespace) -> int:
 
     if args.trajectory is not None and len(args.trajectory) > 1:
         if args.final_trajectory is not None:
-            raise ConfigError("evaluate: --final-trajectory goes with one --trajectory (the "
-                              "per-scan trajectory of the same run), not several")
+            raise ConfigError(
+                "evaluate: --final-trajectory goes with one --trajectory (the "
+                "per-scan trajectory of the same run), not several"
+            )
         from slam_bench.cli.evaluate_table import run_several
 
         return run_several(args, _params(args))
     m = evaluate_files(
-        args.map, args.out, trajectory=args.trajectory[0] if args.trajectory else None,
-        reference=args.reference, relations=args.relations, params=_params(args),
+        args.map,
+        args.out,
+        trajectory=args.trajectory[0] if args.trajectory else None,
+        reference=args.reference,
+        relations=args.relations,
+        params=_params(args),
         final_trajectory=args.final_trajectory,
     )
     for key in ("ate_rmse", "occupied_proportion", "corners", "enclosed_areas"):
@@ -84,9 +98,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"final trajectory: ate_rmse: {'n/a' if rmse is None else rmse}")
         if final.get("relations") is not None:
             r = final["relations"]
-            print(f"final trajectory: relations: {r['translation_mean']:.4f} ± "
-                  f"{r['translation_std']:.4f} m, {r['rotation_mean_deg']:.3f} ± "
-                  f"{r['rotation_std_deg']:.3f} deg ({r['n_used']} used)")
+            print(
+                f"final trajectory: relations: {r['translation_mean']:.4f} ± "
+                f"{r['translation_std']:.4f} m, {r['rotation_mean_deg']:.3f} ± "
+                f"{r['rotation_std_deg']:.3f} deg ({r['n_used']} used)"
+            )
     for note in m["notes"]:
         print(f"note: {note}", file=sys.stderr)
     print(f"written to {args.out}")

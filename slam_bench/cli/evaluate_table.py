@@ -1,6 +1,7 @@
 """`slam-bench evaluate --trajectory A.tum B.tum ...`: several estimates against one reference
 (and/or relations), one row each, printed as a table and written to DIR/trajectories.csv; each
 estimate's metrics.json in DIR/<name>/, the map's (if --map) in DIR itself."""
+
 from __future__ import annotations
 
 import argparse
@@ -24,6 +25,7 @@ def _get(*keys: str) -> Callable[[dict], Any]:
         for k in keys:
             v = v.get(k) if isinstance(v, dict) else None
         return v
+
     return get
 
 
@@ -53,8 +55,13 @@ def run_several(args: argparse.Namespace, params: dict) -> int:
     from slam_bench.metrics.evaluate import NO_MAP_NOTE, evaluate_trajectories
 
     table, map_metrics = evaluate_trajectories(
-        args.trajectory, args.out, reference=args.reference, relations=args.relations,
-        map_path=args.map, params=params)
+        args.trajectory,
+        args.out,
+        reference=args.reference,
+        relations=args.relations,
+        map_path=args.map,
+        params=params,
+    )
     header, rows = table_rows(table)
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerows([header, *rows])
@@ -62,11 +69,19 @@ def run_several(args: argparse.Namespace, params: dict) -> int:
     cells = [header, *([_text(v) for v in row] for row in rows)]
     widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
     for i, r in enumerate(cells):
-        print("  ".join(c.rjust(w) if i and j else c.ljust(w)
-                        for j, (c, w) in enumerate(zip(r, widths))).rstrip())
+        print(
+            "  ".join(
+                c.rjust(w) if i and j else c.ljust(w) for j, (c, w) in enumerate(zip(r, widths))
+            ).rstrip()
+        )
     if map_metrics is not None:
-        print("map: " + ", ".join(f"{k} {_text(map_metrics[k])}" for k in
-                                  ("occupied_proportion", "corners", "enclosed_areas")))
+        print(
+            "map: "
+            + ", ".join(
+                f"{k} {_text(map_metrics[k])}"
+                for k in ("occupied_proportion", "corners", "enclosed_areas")
+            )
+        )
     for name, m in table:
         for note in m["notes"]:
             if note == NO_MAP_NOTE:  # the map, if any, is evaluated once, apart

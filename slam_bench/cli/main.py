@@ -3,6 +3,7 @@
 Modules are imported lazily so `slam-bench synth` never pays for rclpy or matplotlib.
 User errors (SlamBenchError) become one line on stderr and exit code 2, never a traceback.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -68,8 +69,8 @@ def without_ros_args(argv: list[str]) -> list[str]:
     if "--ros-args" not in argv:
         return list(argv)
     start = argv.index("--ros-args")
-    rest = argv[start + 1:]
-    return argv[:start] + (rest[rest.index("--") + 1:] if "--" in rest else [])
+    rest = argv[start + 1 :]
+    return argv[:start] + (rest[rest.index("--") + 1 :] if "--" in rest else [])
 
 
 if __name__ == "__main__":

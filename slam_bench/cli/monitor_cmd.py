@@ -6,6 +6,7 @@ file under the system temp dir, orchestration/live_registry.py) and says what it
 while none runs; --domain-id watches that one domain only.
 Discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless already set).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -16,13 +17,22 @@ from slam_bench.errors import ConfigError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--domain-id", type=int, default=None,
-                        help="ROS_DOMAIN_ID of one run to watch (default: find every run in"
-                        " flight on this machine)")
-    parser.add_argument("--updates", type=int, default=0,
-                        help="exit after this many status updates (0 = until Ctrl-C)")
-    parser.add_argument("--timeout", type=float, default=0.0,
-                        help="exit after this many seconds (0 = until Ctrl-C)")
+    parser.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID of one run to watch (default: find every run in"
+        " flight on this machine)",
+    )
+    parser.add_argument(
+        "--updates",
+        type=int,
+        default=0,
+        help="exit after this many status updates (0 = until Ctrl-C)",
+    )
+    parser.add_argument(
+        "--timeout", type=float, default=0.0, help="exit after this many seconds (0 = until Ctrl-C)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,5 +1,6 @@
 """Numbers from the command line: argparse's float() takes "nan" and "inf" happily, and a NaN
 gap or timeout then compares false with everything; refuse them in one line naming the flag."""
+
 from __future__ import annotations
 
 import math
@@ -7,8 +8,9 @@ import math
 from slam_bench.errors import ConfigError
 
 
-def finite(value: float | None, flag: str, *, minimum: float | None = None,
-           strict: bool = False) -> float | None:
+def finite(
+    value: float | None, flag: str, *, minimum: float | None = None, strict: bool = False
+) -> float | None:
     """`value` (None passes) if finite and >= minimum (> minimum when strict)."""
     if value is None:
         return None

@@ -1,4 +1,5 @@
 """`slam-bench report RESULTS_DIR`: regenerate the HTML report from the results folder alone."""
+
 from __future__ import annotations
 
 import argparse
@@ -6,8 +7,12 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("results_dir", metavar="RESULTS_DIR", type=Path,
-                        help="a results folder written by `slam-bench orchestrate`")
+    parser.add_argument(
+        "results_dir",
+        metavar="RESULTS_DIR",
+        type=Path,
+        help="a results folder written by `slam-bench orchestrate`",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

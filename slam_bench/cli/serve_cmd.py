@@ -3,6 +3,7 @@
 `--add-user NAME` (password from stdin, or asked twice on a terminal) and `--add-token NAME`
 (prints a new API token) manage DIR/auth.json and exit; the running service sees the change.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -14,16 +15,23 @@ from slam_bench.errors import ConfigError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", type=Path, required=True,
-                        help="the service's folder: library/, uploads/, jobs/, jobs.sqlite,"
-                        " service.yaml (settings), auth.json (users and tokens)")
-    parser.add_argument("--host", default="127.0.0.1",
-                        help="address to bind (default 127.0.0.1: this machine only)")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        required=True,
+        help="the service's folder: library/, uploads/, jobs/, jobs.sqlite,"
+        " service.yaml (settings), auth.json (users and tokens)",
+    )
+    parser.add_argument(
+        "--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)"
+    )
     parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
-    parser.add_argument("--add-user", metavar="NAME",
-                        help="add or change a user (password from stdin) and exit")
-    parser.add_argument("--add-token", metavar="NAME",
-                        help="print a new API token acting as NAME and exit")
+    parser.add_argument(
+        "--add-user", metavar="NAME", help="add or change a user (password from stdin) and exit"
+    )
+    parser.add_argument(
+        "--add-token", metavar="NAME", help="print a new API token acting as NAME and exit"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,6 +1,7 @@
 """`slam-bench synth OUT_DIR`: generate the synthetic Stata-like sequence (bag + ground truth +
 floor plan). Flags map one-to-one onto SyntheticOptions keys, so the CLI and the orchestrator
 config (`synthetic: {...}`) describe a dataset the same way."""
+
 from __future__ import annotations
 
 import argparse
@@ -40,21 +41,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     for f in fields(SyntheticOptions):
         default = getattr(defaults, f.name)
         if isinstance(default, str):
-            parser.add_argument("--" + f.name, dest=f.name, default=None, choices=FLOORS,
-                                help=f"{_HELP[f.name]} (default {default})")
+            parser.add_argument(
+                "--" + f.name,
+                dest=f.name,
+                default=None,
+                choices=FLOORS,
+                help=f"{_HELP[f.name]} (default {default})",
+            )
             continue
         is_int = isinstance(default, int)
         parser.add_argument(
-            "--" + f.name.replace("_", "-"), dest=f.name, default=None,
-            type=int if is_int else float, metavar="N" if is_int else "X",
-            help=f"{_HELP.get(f.name, f.name.replace('_', ' '))} (default {default})")
-    parser.add_argument("--force", action="store_true",
-                        help="regenerate even if OUT_DIR already holds these exact options")
+            "--" + f.name.replace("_", "-"),
+            dest=f.name,
+            default=None,
+            type=int if is_int else float,
+            metavar="N" if is_int else "X",
+            help=f"{_HELP.get(f.name, f.name.replace('_', ' '))} (default {default})",
+        )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="regenerate even if OUT_DIR already holds these exact options",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    given = {f.name: getattr(args, f.name) for f in fields(SyntheticOptions)
-             if getattr(args, f.name) is not None}
+    given = {
+        f.name: getattr(args, f.name)
+        for f in fields(SyntheticOptions)
+        if getattr(args, f.name) is not None
+    }
     options = SyntheticOptions.from_dict(given)
     from slam_bench.datasets.synthetic import generate  # numba/rosbags only when generating
 
@@ -64,12 +80,17 @@ def run(args: argparse.Namespace) -> int:
     stats = json.loads(out.info_json.read_text()).get("stats", {})
     state = "up to date (reused)" if out.cached else f"generated in {elapsed:.1f} s"
     print(f"synthetic sequence {state}: {out.bag.parent}")
-    for label, path in (("bag", out.bag), ("ground truth", out.ground_truth_tum),
-                        ("floor plan", out.floorplan_yaml)):
+    for label, path in (
+        ("bag", out.bag),
+        ("ground truth", out.ground_truth_tum),
+        ("floor plan", out.floorplan_yaml),
+    ):
         print(f"  {label:13s} {path}")
     if stats:
-        print(f"  {stats['scans']} scans, {stats['duration_s']:.1f} s, "
-              f"{stats['path_length_m']:.1f} m, odometry error rms "
-              f"{stats['odometry_error_rms_m']:.2f} m, final "
-              f"{stats['odometry_error_final_m']:.2f} m")
+        print(
+            f"  {stats['scans']} scans, {stats['duration_s']:.1f} s, "
+            f"{stats['path_length_m']:.1f} m, odometry error rms "
+            f"{stats['odometry_error_rms_m']:.2f} m, final "
+            f"{stats['odometry_error_final_m']:.2f} m"
+        )
     return 0

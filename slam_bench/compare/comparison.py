@@ -6,6 +6,7 @@ by report/stats.py, so a number here is the number the two reports show. As ther
 give values and n counts every run; `ok_fraction` (the share of ok runs) is compared as a metric
 of its own, so a change that makes runs fail is seen even where the survivors look fine.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -17,8 +18,17 @@ from slam_bench.compare.thresholds import Threshold, Thresholds
 from slam_bench.report.loading import Results, RunRecord, load_results
 from slam_bench.report.stats import Summary, summarize
 
-__all__ = ["PASSED", "FAILED", "SKIPPED", "Cell", "Comparison", "MetricRow", "Verdict",
-           "compare_results", "load_pair"]
+__all__ = [
+    "PASSED",
+    "FAILED",
+    "SKIPPED",
+    "Cell",
+    "Comparison",
+    "MetricRow",
+    "Verdict",
+    "compare_results",
+    "load_pair",
+]
 
 PASSED, FAILED, SKIPPED = "passed", "failed", "skipped"
 _HEADLINE_ORDER = {m.key: i for i, m in enumerate(HEADLINE)}
@@ -120,9 +130,11 @@ def compare_results(baseline: Results, candidate: Results, thresholds: Threshold
     pairs = _pairs(baseline, candidate)
     cells = [_cell(baseline, candidate, seq, alg, thresholds) for seq, alg in pairs]
     known_metrics = {r.key for c in cells for r in c.rows}
-    thresholds.check_names(known_metrics,
-                           set(baseline.sequence_names) | set(candidate.sequence_names),
-                           set(baseline.algorithms) | set(candidate.algorithms))
+    thresholds.check_names(
+        known_metrics,
+        set(baseline.sequence_names) | set(candidate.sequence_names),
+        set(baseline.algorithms) | set(candidate.algorithms),
+    )
     return Comparison(baseline, candidate, thresholds, cells)
 
 
@@ -136,8 +148,9 @@ def _pairs(baseline: Results, candidate: Results) -> list[tuple[str, str]]:
     return list(seen)
 
 
-def _cell(baseline: Results, candidate: Results, seq: str, alg: str,
-          thresholds: Thresholds) -> Cell:
+def _cell(
+    baseline: Results, candidate: Results, seq: str, alg: str, thresholds: Thresholds
+) -> Cell:
     cell = Cell(seq, alg, baseline.cell(seq, alg), candidate.cell(seq, alg))
     cell.parameter_changes = _parameter_changes(cell)
     base_values = [run_values(r) for r in cell.baseline_runs if r.ok]
@@ -167,8 +180,11 @@ def _parameter_changes(cell: Cell) -> list[str]:
         params = first.metrics.get("parameters")
         sides.append(_leaves(params if isinstance(params, dict) else {}, ""))
     base, cand = sides
-    return [f"{k}: {base.get(k, '—')} → {cand.get(k, '—')}"
-            for k in sorted(set(base) | set(cand)) if base.get(k) != cand.get(k)]
+    return [
+        f"{k}: {base.get(k, '—')} → {cand.get(k, '—')}"
+        for k in sorted(set(base) | set(cand))
+        if base.get(k) != cand.get(k)
+    ]
 
 
 def _leaves(obj: dict, prefix: str) -> dict[str, str]:
@@ -200,9 +216,16 @@ def _verdict(row: MetricRow, t: Threshold, cell: Cell) -> Verdict:
     # rounding of means of identical runs must not fail an allowance of 0
     tolerance = 1e-12 * max(1.0, abs(b.mean), abs(c.mean))
     crossed = worse_by > allowed + tolerance
-    limit = f"worse by {worse_by:.4g} (allowed {allowed:.4g}: {t.describe()})" if crossed else \
-        f"within the limit: {t.describe()}"
+    limit = (
+        f"worse by {worse_by:.4g} (allowed {allowed:.4g}: {t.describe()})"
+        if crossed
+        else f"within the limit: {t.describe()}"
+    )
     if crossed and t.significant and row.significance.significant is not True:
-        return Verdict(t, PASSED, f"worse by {worse_by:.4g} (beyond {allowed:.4g}) but not "
-                                  f"significant: {row.significance.text()}")
+        return Verdict(
+            t,
+            PASSED,
+            f"worse by {worse_by:.4g} (beyond {allowed:.4g}) but not "
+            f"significant: {row.significance.text()}",
+        )
     return Verdict(t, FAILED if crossed else PASSED, limit)

@@ -7,6 +7,7 @@ failures, errors, skipped) are on every suite and on <testsuites>, as the common
 require; time is 0 (the checks take no measurable time; the runs' times are in the reports).
 Written with the standard library's ElementTree, which escapes every name and message.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -31,15 +32,20 @@ def junit_xml(comparison: Comparison) -> str:
         for row in gated:
             verdict = row.verdict
             assert verdict is not None  # gated rows have one
-            case = ET.SubElement(suite, "testcase", name=row.key,
-                                 classname=f"slam_bench.compare.{cell.sequence}.{cell.algorithm}",
-                                 time="0")
-            detail = (f"baseline {side(row, 'baseline')}, candidate {side(row, 'candidate')}, "
-                      f"difference {difference(row)}, {row.significance.text()}")
+            case = ET.SubElement(
+                suite,
+                "testcase",
+                name=row.key,
+                classname=f"slam_bench.compare.{cell.sequence}.{cell.algorithm}",
+                time="0",
+            )
+            detail = (
+                f"baseline {side(row, 'baseline')}, candidate {side(row, 'candidate')}, "
+                f"difference {difference(row)}, {row.significance.text()}"
+            )
             if verdict.status == FAILED:
                 counts["failures"] += 1
-                failure = ET.SubElement(case, "failure", message=verdict.message,
-                                        type="threshold")
+                failure = ET.SubElement(case, "failure", message=verdict.message, type="threshold")
                 failure.text = detail
             elif verdict.status == SKIPPED:
                 counts["skipped"] += 1

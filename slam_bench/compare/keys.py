@@ -11,6 +11,7 @@ in every output, with a unit and a direction. Other keys get a direction only wh
 (an error statistic of a trajectory metric is better lower); for the rest, a threshold must say
 which way is better.
 """
+
 from __future__ import annotations
 
 import math
@@ -47,23 +48,26 @@ def _headline(key: str, label: str, unit: str, direction: str, scale: float = 1.
     return MetricInfo(key, label, unit, direction, scale, headline=True)
 
 
-HEADLINE: tuple[MetricInfo, ...] = tuple(_headline(*spec) for spec in (
-    ("ate_rmse", "ATE RMSE", "m", LOWER),
-    ("rpe.translation.rmse", "RPE translation RMSE", "m", LOWER),
-    ("rpe.rotation_deg.rmse", "RPE rotation RMSE", "deg", LOWER),
-    ("relations.translation_mean", "relation translation error", "m", LOWER),
-    ("relations.rotation_mean_deg", "relation rotation error", "deg", LOWER),
-    ("occupied_proportion", "occupied proportion", "", LOWER),  # docs/metrics.md §2: for all
-    ("corners", "corners", "", LOWER),  # three map metrics, more means lower quality
-    ("enclosed_areas", "enclosed areas", "", LOWER),
-    ("cpu_seconds", "CPU time", "s", LOWER),
-    ("per_scan_latency_ms.median", "per-scan latency median", "ms", LOWER),
-    ("per_scan_latency_ms.p95", "per-scan latency p95", "ms", LOWER),
-    ("peak_rss_bytes", "peak memory", "MiB", LOWER, 1.0 / 2**20),
-    ("real_time_factor", "real-time factor", "×", HIGHER),
-    ("wall_time_s", "wall time", "s", LOWER),
-    (OK_FRACTION, "runs ok", "", HIGHER),
-))
+HEADLINE: tuple[MetricInfo, ...] = tuple(
+    _headline(*spec)
+    for spec in (
+        ("ate_rmse", "ATE RMSE", "m", LOWER),
+        ("rpe.translation.rmse", "RPE translation RMSE", "m", LOWER),
+        ("rpe.rotation_deg.rmse", "RPE rotation RMSE", "deg", LOWER),
+        ("relations.translation_mean", "relation translation error", "m", LOWER),
+        ("relations.rotation_mean_deg", "relation rotation error", "deg", LOWER),
+        ("occupied_proportion", "occupied proportion", "", LOWER),  # docs/metrics.md §2: for all
+        ("corners", "corners", "", LOWER),  # three map metrics, more means lower quality
+        ("enclosed_areas", "enclosed areas", "", LOWER),
+        ("cpu_seconds", "CPU time", "s", LOWER),
+        ("per_scan_latency_ms.median", "per-scan latency median", "ms", LOWER),
+        ("per_scan_latency_ms.p95", "per-scan latency p95", "ms", LOWER),
+        ("peak_rss_bytes", "peak memory", "MiB", LOWER, 1.0 / 2**20),
+        ("real_time_factor", "real-time factor", "×", HIGHER),
+        ("wall_time_s", "wall time", "s", LOWER),
+        (OK_FRACTION, "runs ok", "", HIGHER),
+    )
+)
 _BY_KEY = {m.key: m for m in HEADLINE}
 
 
@@ -74,8 +78,11 @@ def info(key: str) -> MetricInfo:
     parts = key.split(".")
     in_trajectory_metric = any(p in TRAJECTORY_METRICS for p in parts[:-1])
     leaf = parts[-1]
-    is_error = in_trajectory_metric and (leaf in _ERROR_STATS or leaf.endswith(
-        tuple(f"_{s}" for s in _ERROR_STATS)) or leaf.endswith("_deg"))
+    is_error = in_trajectory_metric and (
+        leaf in _ERROR_STATS
+        or leaf.endswith(tuple(f"_{s}" for s in _ERROR_STATS))
+        or leaf.endswith("_deg")
+    )
     return MetricInfo(key, key, direction=LOWER if is_error else None)
 
 
@@ -99,6 +106,7 @@ def _flatten(obj: Any, prefix: str, skipped: tuple[str, ...], out: dict[str, flo
             continue
         if isinstance(value, dict):
             _flatten(value, f"{key}.", skipped, out)
-        elif isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and math.isfinite(value):
+        elif (
+            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        ):
             out[key] = float(value)

@@ -1,5 +1,6 @@
 """The comparison as Markdown, sized for a pull-request comment: the gate's result, the gated
 checks, the headline metrics of every (sequence, algorithm), the other metrics folded away."""
+
 from __future__ import annotations
 
 from slam_bench.compare import text
@@ -10,52 +11,77 @@ __all__ = ["markdown"]
 # GitHub refuses a comment over 65,536 characters; past this the folded table of the other
 # metrics is left to the HTML page (it is the part a reviewer needs least).
 MAX_CHARS = 60_000
-_HEAD = ("sequence", "algorithm", "metric", "baseline", "candidate", "difference",
-         "significance")
+_HEAD = ("sequence", "algorithm", "metric", "baseline", "candidate", "difference", "significance")
 
 
 def markdown(comparison: Comparison) -> str:
     mark = "❌" if comparison.exit_code else "✅"
-    lines = [f"## slam-bench compare: {mark} {text.headline(comparison)}", "",
-             f"Baseline `{comparison.baseline.root}` · candidate `{comparison.candidate.root}`"]
+    lines = [
+        f"## slam-bench compare: {mark} {text.headline(comparison)}",
+        "",
+        f"Baseline `{comparison.baseline.root}` · candidate `{comparison.candidate.root}`",
+    ]
     if comparison.thresholds.source is not None:
         lines[-1] += f" · thresholds `{comparison.thresholds.source}`"
     lines += ["", text.METHOD_NOTE, ""]
     verdicts = comparison.verdicts
     if verdicts:
-        lines += ["### Gated checks", "", _row((*_HEAD, "threshold", "result")),
-                  _row(("---",) * (len(_HEAD) + 2))]
+        lines += [
+            "### Gated checks",
+            "",
+            _row((*_HEAD, "threshold", "result")),
+            _row(("---",) * (len(_HEAD) + 2)),
+        ]
         failed_first = sorted(verdicts, key=lambda v: v[2].status != FAILED)
         for cell, row, verdict in failed_first:
-            lines.append(_row((*_cells(cell, row), verdict.message,
-                               f"**{text.verdict_word(row)}**")))
+            lines.append(
+                _row((*_cells(cell, row), verdict.message, f"**{text.verdict_word(row)}**"))
+            )
         lines.append("")
     lines += _unmatched(comparison)
-    head = [(c, r) for c in comparison.cells for r in c.rows if r.info.headline
-            and r.on_both_sides]
+    head = [(c, r) for c in comparison.cells for r in c.rows if r.info.headline and r.on_both_sides]
     if head:
         lines += ["### Headline metrics", "", _row(_HEAD), _row(("---",) * len(_HEAD))]
         lines += [_row(_cells(c, r)) for c, r in head]
         lines.append("")
-    others = [(c, r) for c in comparison.cells for r in c.rows if not r.info.headline
-              and r.on_both_sides]
+    others = [
+        (c, r) for c in comparison.cells for r in c.rows if not r.info.headline and r.on_both_sides
+    ]
     main = "\n".join(lines).rstrip() + "\n"
     if not others:
         return main
-    folded = "\n".join([
-        "", f"<details><summary>Every other metric both sides have ({len(others)})</summary>",
-        "", _row(_HEAD), _row(("---",) * len(_HEAD)), *(_row(_cells(c, r)) for c, r in others),
-        "", "</details>", ""])
+    folded = "\n".join(
+        [
+            "",
+            f"<details><summary>Every other metric both sides have ({len(others)})</summary>",
+            "",
+            _row(_HEAD),
+            _row(("---",) * len(_HEAD)),
+            *(_row(_cells(c, r)) for c, r in others),
+            "",
+            "</details>",
+            "",
+        ]
+    )
     if len(main) + len(folded) > MAX_CHARS:
-        return main + (f"\n{len(others)} more metrics both sides have are on the HTML page "
-                       "(index.html beside this file): all of them would make this too long "
-                       "for a comment.\n")
+        return main + (
+            f"\n{len(others)} more metrics both sides have are on the HTML page "
+            "(index.html beside this file): all of them would make this too long "
+            "for a comment.\n"
+        )
     return main + folded
 
 
 def _cells(cell: Cell, row: MetricRow) -> tuple[str, ...]:
-    return (cell.sequence, cell.algorithm, text.metric_name(row), text.side(row, "baseline"),
-            text.side(row, "candidate"), text.difference(row), row.significance.text())
+    return (
+        cell.sequence,
+        cell.algorithm,
+        text.metric_name(row),
+        text.side(row, "baseline"),
+        text.side(row, "candidate"),
+        text.difference(row),
+        row.significance.text(),
+    )
 
 
 def _unmatched(comparison: Comparison) -> list[str]:
@@ -68,8 +94,10 @@ def _unmatched(comparison: Comparison) -> list[str]:
             out.append(f"- {cell.label}: only in the candidate (no baseline to compare with)")
         else:
             if cell.parameter_changes:
-                out.append(f"- {cell.label}: metric parameters differ, so those metrics are "
-                           f"not comparable: {'; '.join(cell.parameter_changes)}")
+                out.append(
+                    f"- {cell.label}: metric parameters differ, so those metrics are "
+                    f"not comparable: {'; '.join(cell.parameter_changes)}"
+                )
             only_b, only_c = cell.one_sided()
             if only_b:
                 out.append(f"- {cell.label}: only the baseline has {', '.join(only_b)}")

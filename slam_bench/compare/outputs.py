@@ -3,6 +3,7 @@
 Everything is read and checked before anything is written, so bad input (exit 2) leaves the
 output folder as it was; the outputs are written atomically, the Markdown last.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -24,8 +25,12 @@ JUNIT = "junit.xml"
 HTML = "index.html"
 
 
-def compare_folders(baseline_dir: Path, candidate_dir: Path, thresholds: Path | None = None,
-                    out_dir: Path | None = None) -> tuple[Comparison, Path]:
+def compare_folders(
+    baseline_dir: Path,
+    candidate_dir: Path,
+    thresholds: Path | None = None,
+    out_dir: Path | None = None,
+) -> tuple[Comparison, Path]:
     """(comparison, output folder); the exit code is comparison.exit_code."""
     limits = load_thresholds(thresholds) if thresholds is not None else Thresholds(None)
     baseline, candidate = load_pair(Path(baseline_dir), Path(candidate_dir))

@@ -14,6 +14,7 @@ Which test, and why:
   side spreads at all (a deterministic SLAM: every run the same), there is no noise: equal
   values are no difference, different ones an exact one.
 """
+
 from __future__ import annotations
 
 import math
@@ -48,18 +49,21 @@ class Significance:
         return f"p = {self.p_value:.3g} ({self.test})"
 
 
-def significance(baseline: Sequence[float], candidate: Sequence[float],
-                 alpha: float = ALPHA) -> Significance:
+def significance(
+    baseline: Sequence[float], candidate: Sequence[float], alpha: float = ALPHA
+) -> Significance:
     a = np.asarray(baseline, dtype=np.float64)
     b = np.asarray(candidate, dtype=np.float64)
     if len(a) < 2 or len(b) < 2:
-        return Significance(NONE, None, None,
-                            f"not tested: {min(len(a), len(b))} ok run on one side (2 needed)")
+        return Significance(
+            NONE, None, None, f"not tested: {min(len(a), len(b))} ok run on one side (2 needed)"
+        )
     if np.ptp(a) == 0 and np.ptp(b) == 0:
         if a[0] == b[0]:
             return Significance(NO_SPREAD, 1.0, False, "identical runs on both sides")
-        return Significance(NO_SPREAD, None, True,
-                            "every run alike on each side: the difference is exact")
+        return Significance(
+            NO_SPREAD, None, True, "every run alike on each side: the difference is exact"
+        )
     if min(len(a), len(b)) >= WELCH_MIN_N:
         p = float(stats.ttest_ind(a, b, equal_var=False).pvalue)
         return Significance(WELCH, p, p < alpha, f"Welch t-test (both sides ≥ {WELCH_MIN_N} runs)")
@@ -69,6 +73,11 @@ def significance(baseline: Sequence[float], candidate: Sequence[float],
         method = stats.PermutationMethod() if ties else "exact"
         p = float(stats.mannwhitneyu(a, b, alternative="two-sided", method=method).pvalue)
     min_p = min(1.0, 2.0 / math.comb(len(a) + len(b), len(a)))
-    return Significance(MANN_WHITNEY, p, p < alpha,
-                        f"Mann–Whitney U (fewer than {WELCH_MIN_N} runs on a side; "
-                        f"smallest possible p {min_p:.3g})", min_p)
+    return Significance(
+        MANN_WHITNEY,
+        p,
+        p < alpha,
+        f"Mann–Whitney U (fewer than {WELCH_MIN_N} runs on a side; "
+        f"smallest possible p {min_p:.3g})",
+        min_p,
+    )

@@ -1,5 +1,6 @@
 """The comparison's numbers as text, shared by the Markdown, JUnit and HTML outputs so the
 three say the same thing (the report's own formatting: report/tables.py)."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -16,16 +17,25 @@ METHOD_NOTE = (
     f"{WELCH} where both sides have ≥ {WELCH_MIN_N} ok runs, else the exact two-sided "
     f"{MANN_WHITNEY} (no normality assumed; with few runs it cannot reach small p: 2 + 2 runs "
     f"give at best p = 0.33). A gated metric fails when the candidate is worse than the "
-    f"baseline by more than its threshold.")
+    f"baseline by more than its threshold."
+)
 
 
 def _scaled(s: Summary, scale: float) -> Summary:
     if scale == 1.0:
         return s
+
     def mul(v: float | None) -> float | None:
         return None if v is None else v * scale
-    return replace(s, mean=mul(s.mean), std=mul(s.std), ci_low=mul(s.ci_low),
-                   ci_high=mul(s.ci_high), values=tuple(v * scale for v in s.values))
+
+    return replace(
+        s,
+        mean=mul(s.mean),
+        std=mul(s.std),
+        ci_low=mul(s.ci_low),
+        ci_high=mul(s.ci_high),
+        values=tuple(v * scale for v in s.values),
+    )
 
 
 def side(row: MetricRow, which: str) -> str:

@@ -17,6 +17,7 @@ applies (sequence + algorithm, then algorithm, then sequence, then neither), so 
 general limit and loosen it for one noisy algorithm. Every mistake is one ConfigError line
 naming the file and the key, like the benchmark config (orchestration/config.py).
 """
+
 from __future__ import annotations
 
 import difflib
@@ -34,8 +35,7 @@ from slam_bench.errors import ConfigError
 __all__ = ["Threshold", "Thresholds", "load_thresholds", "parse_thresholds"]
 
 TOP_KEYS = ("alpha", "thresholds")
-ENTRY_KEYS = ("metric", "sequence", "algorithm", "absolute", "relative", "direction",
-              "significant")
+ENTRY_KEYS = ("metric", "sequence", "algorithm", "absolute", "relative", "direction", "significant")
 DIRECTIONS = (LOWER, HIGHER)
 
 
@@ -55,8 +55,11 @@ class Threshold:
         return (2 if self.algorithm is not None else 0) + (1 if self.sequence is not None else 0)
 
     def matches(self, sequence: str, algorithm: str, metric: str) -> bool:
-        return (self.metric == metric and self.sequence in (None, sequence)
-                and self.algorithm in (None, algorithm))
+        return (
+            self.metric == metric
+            and self.sequence in (None, sequence)
+            and self.algorithm in (None, algorithm)
+        )
 
     def allowance(self, baseline_mean: float) -> float:
         """How much worse than the baseline mean the candidate mean may be."""
@@ -95,14 +98,17 @@ class Thresholds:
     def check_names(self, metrics: set[str], sequences: set[str], algorithms: set[str]) -> None:
         """A metric, sequence or algorithm that neither results folder has is a typo."""
         for t in self.entries:
-            for key, value, known in (("metric", t.metric, metrics),
-                                      ("sequence", t.sequence, sequences),
-                                      ("algorithm", t.algorithm, algorithms)):
+            for key, value, known in (
+                ("metric", t.metric, metrics),
+                ("sequence", t.sequence, sequences),
+                ("algorithm", t.algorithm, algorithms),
+            ):
                 if value is not None and value not in known:
                     close = difflib.get_close_matches(value, sorted(known), n=1)
                     hint = f" (did you mean {close[0]!r}?)" if close else ""
-                    raise ConfigError(f"{t.where}.{key}: {value!r} is in neither results "
-                                      f"folder{hint}")
+                    raise ConfigError(
+                        f"{t.where}.{key}: {value!r} is in neither results folder{hint}"
+                    )
         self.check_directions()
 
     def check_directions(self) -> None:
@@ -110,8 +116,10 @@ class Thresholds:
         so a misspelt metric is reported as such, not as a missing direction)."""
         for t in self.entries:
             if t.direction is None:
-                raise ConfigError(f"{t.where}.direction: {t.metric!r} has no known better side:"
-                                  " say 'direction: lower' or 'direction: higher'")
+                raise ConfigError(
+                    f"{t.where}.direction: {t.metric!r} has no known better side:"
+                    " say 'direction: lower' or 'direction: higher'"
+                )
 
 
 def load_thresholds(path: str | Path) -> Thresholds:
@@ -125,8 +133,9 @@ def load_thresholds(path: str | Path) -> Thresholds:
     return parse_thresholds(load_yaml(text, label, ConfigError), label, path)
 
 
-def parse_thresholds(data: Any, label: str = "thresholds", source: Path | None = None
-                     ) -> Thresholds:
+def parse_thresholds(
+    data: Any, label: str = "thresholds", source: Path | None = None
+) -> Thresholds:
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -145,8 +154,9 @@ def parse_thresholds(data: Any, label: str = "thresholds", source: Path | None =
     for t in parsed:
         key = (t.metric, t.sequence, t.algorithm)
         if key in seen:
-            raise ConfigError(f"{t.where}: the same metric, sequence and algorithm as "
-                              f"{seen[key].split(': ')[-1]}")
+            raise ConfigError(
+                f"{t.where}: the same metric, sequence and algorithm as {seen[key].split(': ')[-1]}"
+            )
         seen[key] = t.where
     return Thresholds(source, tuple(parsed), alpha)
 
@@ -167,17 +177,24 @@ def _entry(entry: Any, where: str) -> Threshold:
         relative = _non_negative(entry["relative"], f"{where}.relative")
     direction = entry.get("direction", info(metric).direction)
     if direction is not None and direction not in DIRECTIONS:
-        raise ConfigError(f"{where}.direction must be one of {', '.join(DIRECTIONS)}, got "
-                          f"{direction!r}")
+        raise ConfigError(
+            f"{where}.direction must be one of {', '.join(DIRECTIONS)}, got {direction!r}"
+        )
     significant = entry.get("significant", False)
     if not isinstance(significant, bool):
         raise ConfigError(f"{where}.significant must be true or false, got {significant!r}")
     return Threshold(
-        metric=metric, direction=direction, absolute=absolute, relative=relative,
+        metric=metric,
+        direction=direction,
+        absolute=absolute,
+        relative=relative,
         sequence=_name(entry["sequence"], f"{where}.sequence") if "sequence" in entry else None,
-        algorithm=(_name(entry["algorithm"], f"{where}.algorithm") if "algorithm" in entry
-                   else None),
-        significant=significant, where=where)
+        algorithm=(
+            _name(entry["algorithm"], f"{where}.algorithm") if "algorithm" in entry else None
+        ),
+        significant=significant,
+        where=where,
+    )
 
 
 def _known(mapping: dict, allowed: tuple[str, ...], where: str, what: str) -> None:

@@ -1,6 +1,7 @@
 """SE(2) on arrays of shape (..., 3) = (x, y, yaw), vectorised. Every layer uses these,
 so the composition convention is written once: compose(a, b) is "b expressed in a's frame,
 moved into the world", i.e. a ⊕ b."""
+
 from __future__ import annotations
 
 import math
@@ -13,8 +14,10 @@ from slam_bench.core.types import Pose2D
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
     """Angle(s) into [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi if isinstance(a, np.ndarray) else (
-        (a + np.pi) % (2.0 * np.pi) - np.pi
+    return (
+        (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+        if isinstance(a, np.ndarray)
+        else ((a + np.pi) % (2.0 * np.pi) - np.pi)
     )
 
 

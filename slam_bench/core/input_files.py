@@ -4,6 +4,7 @@ Opening a FIFO for reading blocks until a writer appears (forever, if none does)
 or socket is never a dataset; so every reader asks here first and refuses anything that is not
 a regular file (or, where a folder is meant, a directory), in one line naming the path.
 """
+
 from __future__ import annotations
 
 import os
@@ -12,8 +13,12 @@ from pathlib import Path
 
 from slam_bench.errors import InputError, SlamBenchError
 
-_KINDS = ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISSOCK, "a socket"),
-          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"))
+_KINDS = (
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+)
 
 
 def file_kind(mode: int) -> str:
@@ -23,8 +28,13 @@ def file_kind(mode: int) -> str:
     return "a directory" if stat.S_ISDIR(mode) else "not a regular file"
 
 
-def check_input(path: Path | str, what: str, *, allow_dir: bool = False,
-                error: type[SlamBenchError] = InputError) -> Path:
+def check_input(
+    path: Path | str,
+    what: str,
+    *,
+    allow_dir: bool = False,
+    error: type[SlamBenchError] = InputError,
+) -> Path:
     """`path` if it is a regular file (or a directory, with allow_dir); else `error`."""
     path = Path(path)
     try:
@@ -35,5 +45,7 @@ def check_input(path: Path | str, what: str, *, allow_dir: bool = False,
         raise error(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
     if stat.S_ISREG(mode) or (allow_dir and stat.S_ISDIR(mode)):
         return path
-    raise error(f"{path}: {what} is {file_kind(mode)}, not a "
-                f"{'file or folder' if allow_dir else 'regular file'}")
+    raise error(
+        f"{path}: {what} is {file_kind(mode)}, not a "
+        f"{'file or folder' if allow_dir else 'regular file'}"
+    )

@@ -15,6 +15,7 @@ says something new):
   stopped: the sequence ended), later ones are dropped (e.g. a fixed-rate publisher while the
   clock lingers after the sequence).
 """
+
 from __future__ import annotations
 
 import bisect
@@ -88,8 +89,9 @@ class PlanarTrack:
         f = (ns - n0) / (n1 - n0)
         dyaw = math.atan2(math.sin(b.yaw - a.yaw), math.cos(b.yaw - a.yaw))
         yaw = a.yaw + f * dyaw
-        return Pose2D(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y),
-                      math.atan2(math.sin(yaw), math.cos(yaw)))
+        return Pose2D(
+            a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), math.atan2(math.sin(yaw), math.cos(yaw))
+        )
 
 
 class MapOdomComposer:

@@ -4,6 +4,7 @@
 0..100 = occupancy probability in percent. `origin` is the world pose of the corner of cell
 (0, 0). Conversion to images (PGM, top row = highest y) happens in metrics/map I/O.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -5,6 +5,7 @@ rather than ~180 (measured: 178 B a pose in the lists), which is what a multi-ho
 the recorder's memory, and turning it into a Trajectory is a buffer copy, not a walk over
 Python objects.
 """
+
 from __future__ import annotations
 
 from array import array

@@ -6,6 +6,7 @@ until something walks it: hashing or printing the config then expands it without
 EXPANDED size (what a walk would visit) is counted with memoisation, in time linear in the
 file, and anything above `max_nodes`, or an alias that refers to itself, is refused in one line.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -37,8 +38,11 @@ def _expanded_size(root: yaml.Node, limit: int) -> int:
         total = 1
         if isinstance(node, (yaml.SequenceNode, yaml.MappingNode)):
             on_path.add(key)
-            children = node.value if isinstance(node, yaml.SequenceNode) else [
-                n for pair in node.value for n in pair]
+            children = (
+                node.value
+                if isinstance(node, yaml.SequenceNode)
+                else [n for pair in node.value for n in pair]
+            )
             for child in children:
                 total += size(child)
                 if total > limit:
@@ -50,8 +54,9 @@ def _expanded_size(root: yaml.Node, limit: int) -> int:
     return size(root)
 
 
-def load_yaml(text: str, label: str, error: type[SlamBenchError],
-              max_nodes: int = MAX_EXPANDED_NODES) -> Any:
+def load_yaml(
+    text: str, label: str, error: type[SlamBenchError], max_nodes: int = MAX_EXPANDED_NODES
+) -> Any:
     """The document in `text`, or `error` naming `label` and the problem, in one line."""
     try:
         loader = yaml.SafeLoader(text)  # refuses unprintable characters already

@@ -9,6 +9,7 @@ Range convention: `ranges` holds the raw readings in metres (float32). A reading
 return iff it is finite and range_min <= r < range_max; anything else (inf, nan, 0, >= max) is
 "no return". Readers set range_max so that this rule matches the sensor (e.g. CARMEN 81.83).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
@@ -158,8 +159,10 @@ def _merge_by_stamp(
     import heapq
 
     keyed_odom: Iterator[tuple[float, int, int, LaserScan | OdomSample]] = (
-        (o.stamp, 0, i, o) for i, o in enumerate(odom))
+        (o.stamp, 0, i, o) for i, o in enumerate(odom)
+    )
     keyed_scans: Iterator[tuple[float, int, int, LaserScan | OdomSample]] = (
-        (s.stamp, 1, i, s) for i, s in enumerate(scans))
+        (s.stamp, 1, i, s) for i, s in enumerate(scans)
+    )
     for _, _, _, item in heapq.merge(keyed_odom, keyed_scans, key=lambda k: (k[0], k[1], k[2])):
         yield item

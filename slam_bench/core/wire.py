@@ -6,6 +6,7 @@ Kept in one place so the bag writers, the player and the nodes convert alike, an
 replay of a core (benchmarks, tests) can feed it exactly what the node would get: on a log like
 intel-raw-part, hector's result changes with the float32 rounding of the beam angles alone.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -62,16 +63,24 @@ def _f32(v: float) -> float:
 
 def scan_as_received(scan: LaserScan) -> LaserScan:
     return dataclasses.replace(
-        scan, stamp=stamp_as_received(scan.stamp),
+        scan,
+        stamp=stamp_as_received(scan.stamp),
         ranges=np.asarray(scan.ranges, dtype=np.float32),
-        angle_min=_f32(scan.angle_min), angle_increment=_f32(scan.angle_increment),
-        range_min=_f32(scan.range_min), range_max=_f32(scan.range_max))
+        angle_min=_f32(scan.angle_min),
+        angle_increment=_f32(scan.angle_increment),
+        range_min=_f32(scan.range_min),
+        range_max=_f32(scan.range_max),
+    )
 
 
 def odom_as_received(odom: OdomSample) -> OdomSample:
     qz, qw = yaw_to_quaternion(float(odom.yaw))
-    return OdomSample(stamp_as_received(odom.stamp), float(odom.x), float(odom.y),
-                      quaternion_to_yaw(0.0, 0.0, qz, qw))
+    return OdomSample(
+        stamp_as_received(odom.stamp),
+        float(odom.x),
+        float(odom.y),
+        quaternion_to_yaw(0.0, 0.0, qz, qw),
+    )
 
 
 def as_received(events: Iterable[LaserScan | OdomSample]) -> Iterator[LaserScan | OdomSample]:

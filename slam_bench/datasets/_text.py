@@ -1,5 +1,6 @@
 """Line-oriented numeric text files (TUM, relations): one parser so every malformed line is
 reported the same way, as `file:line: problem`."""
+
 from __future__ import annotations
 
 import math

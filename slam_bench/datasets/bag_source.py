@@ -11,6 +11,7 @@ it (from the message definitions the bag carries), over the distribution's store
 types a bag omits (e.g. an old 'roslib/Header' definition) still resolve. The ROS 1 store
 lacks tf2_msgs; a ROS 1 bag's own definition of tf2_msgs/TFMessage fills the gap.
 """
+
 from __future__ import annotations
 
 import functools
@@ -111,8 +112,9 @@ class BagSource:
         try:
             return decode(raw, msgtype)
         except Exception as exc:  # rosbags raises several types for a bad payload
-            raise InputError(f"{self.path}: cannot decode a {msgtype} message on {topic}"
-                             f" ({_flat(exc)})") from None
+            raise InputError(
+                f"{self.path}: cannot decode a {msgtype} message on {topic} ({_flat(exc)})"
+            ) from None
 
     def _ros1_decoder(self, msgtype: str, md5sum: str) -> Any:
         """rosbags' deserializer, or fast_ros1's for a standard LaserScan, Odometry or
@@ -159,13 +161,16 @@ class RosbagsSource(BagSource):
             for c in conns:
                 # rosbags passes metadata.yaml's values through: a topic "named" 0 is damage
                 if not isinstance(c.topic, str) or not isinstance(c.msgtype, str):
-                    raise InputError(f"{path}: the bag lists a topic whose name or type is not"
-                                     f" text ({c.topic!r}: {c.msgtype!r})")
+                    raise InputError(
+                        f"{path}: the bag lists a topic whose name or type is not"
+                        f" text ({c.topic!r}: {c.msgtype!r})"
+                    )
                 old = self.topics.get(c.topic)
                 count = c.msgcount + (old.count if old else 0)
                 self.topics[c.topic] = TopicInfo(c.topic, c.msgtype, count)
             self._types = parse_definitions(
-                [(c.msgdef.format, c.msgdef.data, c.msgtype) for c in conns])
+                [(c.msgdef.format, c.msgdef.data, c.msgtype) for c in conns]
+            )
         except BaseException:
             self.close()
             raise
@@ -203,7 +208,8 @@ class RosbagsSource(BagSource):
             if not conns:
                 return
             decoders = {
-                c.id: self.typestore.deserialize_cdr if self._ros2
+                c.id: self.typestore.deserialize_cdr
+                if self._ros2
                 else self._ros1_decoder(c.msgtype, c.digest)
                 for c in conns
             }
@@ -213,8 +219,10 @@ class RosbagsSource(BagSource):
         except InputError:
             raise
         except Exception as exc:
-            raise InputError(f"{self.path}: bag became unreadable while reading"
-                             f" ({type(exc).__name__}: {_flat(exc)})") from None
+            raise InputError(
+                f"{self.path}: bag became unreadable while reading"
+                f" ({type(exc).__name__}: {_flat(exc)})"
+            ) from None
 
 
 class ChunkScanSource(BagSource):
@@ -230,8 +238,11 @@ class ChunkScanSource(BagSource):
             old = self.topics.get(c.topic)
             count = self._scan.counts.get(cid, 0) + (old.count if old else 0)
             self.topics[c.topic] = TopicInfo(c.topic, msgtype, count)
-        defs = [(MessageDefinitionFormat.MSG, c.msgdef, normalize_msgtype(c.msgtype))
-                for c in self._conns.values() if c.msgdef]
+        defs = [
+            (MessageDefinitionFormat.MSG, c.msgdef, normalize_msgtype(c.msgtype))
+            for c in self._conns.values()
+            if c.msgdef
+        ]
         self._types, self._ros2 = parse_definitions(defs), False
         r = self._scan.report
         self.notes = [
@@ -260,8 +271,9 @@ def open_source(path: Path, fmt: str, storage_suffix: str = "") -> BagSource:
         except InputError:
             raise
         except Exception as exc:
-            raise InputError(f"{path}: unreadable ROS 2 bag"
-                             f" ({type(exc).__name__}: {_flat(exc)})") from None
+            raise InputError(
+                f"{path}: unreadable ROS 2 bag ({type(exc).__name__}: {_flat(exc)})"
+            ) from None
     try:
         return RosbagsSource(path, fmt)
     except InputError:
@@ -273,5 +285,7 @@ def open_source(path: Path, fmt: str, storage_suffix: str = "") -> BagSource:
     except InputError as exc:
         raise InputError(f"{exc} (rosbags also refused it: {why})") from None
     except Exception as exc:  # e.g. a damaged message definition the typestore cannot parse
-        raise InputError(f"{path}: unreadable ROS 1 bag ({type(exc).__name__}: {_flat(exc)};"
-                         f" rosbags refused it: {why})") from None
+        raise InputError(
+            f"{path}: unreadable ROS 1 bag ({type(exc).__name__}: {_flat(exc)};"
+            f" rosbags refused it: {why})"
+        ) from None

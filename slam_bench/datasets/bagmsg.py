@@ -7,6 +7,7 @@ MultiEchoLaserScan: the FIRST echo of each beam is kept (the nearest return, wha
 Cartographer's own 2D pipeline takes first); a beam with no echo becomes NaN (no return).
 Intensities are dropped: no metric here uses them.
 """
+
 from __future__ import annotations
 
 from typing import Any

@@ -18,6 +18,7 @@ going back in time (intel-raw-part) keeps its order, and every header stamp stay
 The bag is written to a temporary directory and renamed into place: OUT is either absent
 or complete.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -55,8 +56,17 @@ def _latched_qos() -> list:
 
     zero = QosTime(0, 0)
     return [
-        Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
-            zero, zero, QosLiveliness.AUTOMATIC, zero, False)
+        Qos(
+            QosHistory.KEEP_LAST,
+            1,
+            QosReliability.RELIABLE,
+            QosDurability.TRANSIENT_LOCAL,
+            zero,
+            zero,
+            QosLiveliness.AUTOMATIC,
+            zero,
+            False,
+        )
     ]
 
 

@@ -14,6 +14,7 @@ anything else goes through rosbags. A payload that does not fit the layout, or h
 over, raises struct.error or ValueError, as rosbags does (bag_source.py turns either into an
 InputError). test/test_fast_ros1.py checks them against rosbags' decoding.
 """
+
 from __future__ import annotations
 
 import struct
@@ -41,7 +42,7 @@ def _string(buf: memoryview, pos: int, name: str, errors: str = "strict") -> tup
     end = pos + 4 + n
     if end > len(buf):
         raise ValueError(f"{name} runs past the end of the message")
-    return bytes(buf[pos + 4:end]).decode("utf-8", errors), end
+    return bytes(buf[pos + 4 : end]).decode("utf-8", errors), end
 
 
 def _header(buf: memoryview, errors: str = "strict") -> tuple[SimpleNamespace, int]:
@@ -74,9 +75,17 @@ def decode_ros1_laser_scan(raw: bytes | memoryview) -> SimpleNamespace:
     ranges, pos = _float32s(buf, pos + _FLOATS.size)
     _intensities, pos = _float32s(buf, pos)
     _check_end(buf, pos, "LaserScan")
-    return SimpleNamespace(header=header, angle_min=a_min, angle_max=a_max,
-                           angle_increment=a_inc, time_increment=t_inc, scan_time=scan_t,
-                           range_min=r_min, range_max=r_max, ranges=ranges)
+    return SimpleNamespace(
+        header=header,
+        angle_min=a_min,
+        angle_max=a_max,
+        angle_increment=a_inc,
+        time_increment=t_inc,
+        scan_time=scan_t,
+        range_min=r_min,
+        range_max=r_max,
+        ranges=ranges,
+    )
 
 
 def decode_ros1_odometry(raw: bytes | memoryview) -> SimpleNamespace:
@@ -86,10 +95,11 @@ def decode_ros1_odometry(raw: bytes | memoryview) -> SimpleNamespace:
     child, pos = _string(buf, pos, "child_frame_id")
     px, py, pz, qx, qy, qz, qw = _POSE.unpack_from(buf, pos)
     _check_end(buf, pos + _POSE.size + _ODOM_TAIL, "Odometry")
-    pose = SimpleNamespace(position=SimpleNamespace(x=px, y=py, z=pz),
-                           orientation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw))
-    return SimpleNamespace(header=header, child_frame_id=child,
-                           pose=SimpleNamespace(pose=pose))
+    pose = SimpleNamespace(
+        position=SimpleNamespace(x=px, y=py, z=pz),
+        orientation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw),
+    )
+    return SimpleNamespace(header=header, child_frame_id=child, pose=SimpleNamespace(pose=pose))
 
 
 def decode_ros1_tf_message(raw: bytes | memoryview) -> SimpleNamespace:
@@ -105,10 +115,11 @@ def decode_ros1_tf_message(raw: bytes | memoryview) -> SimpleNamespace:
         tx, ty, tz, qx, qy, qz, qw = _POSE.unpack_from(buf, pos)
         pos += _POSE.size
         header = SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nsec), frame_id=frame)
-        transform = SimpleNamespace(translation=SimpleNamespace(x=tx, y=ty, z=tz),
-                                    rotation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw))
-        transforms.append(SimpleNamespace(header=header, child_frame_id=child,
-                                          transform=transform))
+        transform = SimpleNamespace(
+            translation=SimpleNamespace(x=tx, y=ty, z=tz),
+            rotation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw),
+        )
+        transforms.append(SimpleNamespace(header=header, child_frame_id=child, transform=transform))
     _check_end(buf, pos, "TFMessage")
     return SimpleNamespace(transforms=transforms)
 

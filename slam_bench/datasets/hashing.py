@@ -3,6 +3,7 @@
 The digests go into Sequence.meta.sources: a result can then name exactly which bytes it
 was computed from.
 """
+
 from __future__ import annotations
 
 import hashlib

@@ -4,6 +4,7 @@ The two shapes differ only in std_msgs/Header.seq (ROS 1). Stamps are integer na
 (core/wire.py makes them from float seconds without float rounding), so a writer that has
 nanoseconds (the synthetic generator) and one that has float stamps write the same header.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -71,8 +72,17 @@ class Msgs:
             intensities=np.zeros(0, dtype=np.float32),
         )
 
-    def odometry(self, ns: int, x: float, y: float, yaw: float, parent: str, child: str,
-                 v: float = 0.0, w: float = 0.0) -> Any:
+    def odometry(
+        self,
+        ns: int,
+        x: float,
+        y: float,
+        yaw: float,
+        parent: str,
+        child: str,
+        v: float = 0.0,
+        w: float = 0.0,
+    ) -> Any:
         """nav_msgs/Odometry of a planar pose; v, w: forward and turn rates (twist)."""
         t = self.t
         cov = np.zeros(36, dtype=np.float64)
@@ -80,7 +90,8 @@ class Msgs:
             header=self.header(ns, parent),
             child_frame_id=child,
             pose=t["geometry_msgs/msg/PoseWithCovariance"](
-                pose=self.pose(float(x), float(y), float(yaw)), covariance=cov),
+                pose=self.pose(float(x), float(y), float(yaw)), covariance=cov
+            ),
             twist=t["geometry_msgs/msg/TwistWithCovariance"](
                 twist=t["geometry_msgs/msg/Twist"](
                     linear=t["geometry_msgs/msg/Vector3"](x=float(v), y=0.0, z=0.0),
@@ -94,9 +105,12 @@ class Msgs:
         """nav_msgs/Path, one PoseStamped per pose, stamped with the pose's own time."""
         t = self.t
         poses = [
-            t["geometry_msgs/msg/PoseStamped"](header=self.header(stamp_to_ns(float(s)), frame),
-                                                pose=self.pose(float(p[0]), float(p[1]), float(a)))
+            t["geometry_msgs/msg/PoseStamped"](
+                header=self.header(stamp_to_ns(float(s)), frame),
+                pose=self.pose(float(p[0]), float(p[1]), float(a)),
+            )
             for s, p, a in zip(stamps, xy, yaw)
         ]
-        return t["nav_msgs/msg/Path"](header=self.header(stamp_to_ns(float(stamps[0])), frame),
-                                      poses=poses)
+        return t["nav_msgs/msg/Path"](
+            header=self.header(stamp_to_ns(float(stamps[0])), frame), poses=poses
+        )

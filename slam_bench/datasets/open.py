@@ -6,6 +6,7 @@ Recognised by their first bytes: ROS 1 bag ('#ROSBAG V2.0'), ROS 2 sqlite3 stora
 a dataset folder: its one laser log, plus a `*.tum` reference and a `*.relations` file if
 present (e.g. intel/). Every file used is hashed into meta.sources.
 """
+
 from __future__ import annotations
 
 import gzip
@@ -97,8 +98,12 @@ def _resolve_folder(folder: Path) -> tuple[Path, Sniffed, Path | None, Path | No
         raise InputError(f"{folder}: no laser log in the folder (no ROS bag, MCAP or CARMEN file)")
     log = _pick_one(folder, [p for p, _ in logs], "laser log")
     assert log is not None
-    return (log, dict(logs)[log], _pick_one(folder, tum, "*.tum reference"),
-            _pick_one(folder, rel, "*.relations file"))
+    return (
+        log,
+        dict(logs)[log],
+        _pick_one(folder, tum, "*.tum reference"),
+        _pick_one(folder, rel, "*.relations file"),
+    )
 
 
 def open_sequence(
@@ -144,8 +149,12 @@ def open_sequence(
         seq = read_carmen(log, name=seq_name, sources=sources, max_range=max_range)
     else:
         opts = BagOptions(
-            scan_topic=scan_topic, odom_topic=odom_topic, odom_frame=odom_frame,
-            base_frame=base_frame, laser_frame=laser_frame, max_range=max_range,
+            scan_topic=scan_topic,
+            odom_topic=odom_topic,
+            odom_frame=odom_frame,
+            base_frame=base_frame,
+            laser_frame=laser_frame,
+            max_range=max_range,
             preset=get_preset(preset) if preset else None,
         )
         seq = read_bag(

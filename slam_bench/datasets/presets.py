@@ -2,6 +2,7 @@
 
 A preset only fills in options the caller left unset; explicit arguments always win.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,5 +1,6 @@
 """Kümmerle et al. 2009 relation files: `t1 t2 x y z roll pitch yaw` per line, the pose at
 t2 in the frame of the pose at t1. Planar: z, roll and pitch are read and dropped."""
+
 from __future__ import annotations
 
 from pathlib import Path

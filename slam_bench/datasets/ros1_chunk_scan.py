@@ -12,6 +12,7 @@ the chunks, and leaves the payloads to rosbags' deserializer. Messages come in f
 A bag damaged beyond that (bad magic, a record cut short, a header that does not parse, an
 undecompressable chunk) raises one InputError line naming the file and the byte offset.
 """
+
 from __future__ import annotations
 
 import bz2

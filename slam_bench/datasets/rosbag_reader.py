@@ -13,6 +13,7 @@ Choices, in order (explicit arguments beat the preset, the preset beats auto-det
 - Stamps are header stamps; if the first scan's header stamp is zero, bag times are used.
 Every pass (scans(), odometry(), events()) re-reads the bag: nothing is held in memory.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterator
@@ -42,8 +43,10 @@ MESSAGE_DAMAGE = (AttributeError, TypeError, ValueError, IndexError, KeyError)
 
 def _lacks_fields(src: BagSource, topic: str, exc: BaseException) -> InputError:
     detail = " ".join(str(exc).split())
-    return InputError(f"{src.path}: a message on {topic} does not have the fields of its type"
-                      f" ({type(exc).__name__}: {detail})")
+    return InputError(
+        f"{src.path}: a message on {topic} does not have the fields of its type"
+        f" ({type(exc).__name__}: {detail})"
+    )
 
 
 @dataclass(frozen=True)
@@ -68,8 +71,9 @@ def _find_topic(src: BagSource, name: str) -> TopicInfo | None:
 def _require_topic(src: BagSource, name: str, types: tuple[str, ...], what: str) -> TopicInfo:
     info = _find_topic(src, name)
     if info is None:
-        raise InputError(f"{src.path}: no {what} topic {name!r} in the bag"
-                         f" (topics: {src.describe_topics()})")
+        raise InputError(
+            f"{src.path}: no {what} topic {name!r} in the bag (topics: {src.describe_topics()})"
+        )
     if info.msgtype not in types:
         raise InputError(f"{src.path}: topic {name!r} is {info.msgtype}, not {' or '.join(types)}")
     return info
@@ -81,8 +85,11 @@ def _first_of(src: BagSource, types: tuple[str, ...]) -> TopicInfo | None:
 
 def _tf_topics(src: BagSource) -> dict[str, bool]:
     """tf topic name -> is static."""
-    return {t.name: t.name.rstrip("/").endswith("tf_static") for t in src.topics.values()
-            if t.msgtype in bagmsg.TF_TYPES}
+    return {
+        t.name: t.name.rstrip("/").endswith("tf_static")
+        for t in src.topics.values()
+        if t.msgtype in bagmsg.TF_TYPES
+    }
 
 
 def _probe_tf(src: BagSource, source: str, target: str) -> tuple[float, float, float] | None:
@@ -117,19 +124,24 @@ class BagSequence:
         if self.bag_time:
             self.notes.append("scan header stamps are zero: bag receive times used as stamps")
         if self.scan.msgtype == bagmsg.MULTI_ECHO:
-            self.notes.append("MultiEchoLaserScan: first echo of each beam kept"
-                              " (NaN where a beam has none)")
+            self.notes.append(
+                "MultiEchoLaserScan: first echo of each beam kept (NaN where a beam has none)"
+            )
         if opts.max_range is not None:
             self.notes.append(f"range_max set to {opts.max_range:g} m by the caller")
         self.tf_odom: tuple[str, str] | None = None
         self.odom_topic: TopicInfo | None = None
         self._choose_odometry(preset)
-        self.base_frame = norm_frame(opts.base_frame or (preset.base_frame if preset else None)
-                                     or self._odom_child() or "base_link")
+        self.base_frame = norm_frame(
+            opts.base_frame
+            or (preset.base_frame if preset else None)
+            or self._odom_child()
+            or "base_link"
+        )
         scan_frame = norm_frame(first_msg.header.frame_id)
-        self.laser_frame = norm_frame(opts.laser_frame
-                                      or (preset.laser_frame if preset else None)
-                                      or scan_frame or "laser")
+        self.laser_frame = norm_frame(
+            opts.laser_frame or (preset.laser_frame if preset else None) or scan_frame or "laser"
+        )
         self.laser_pose = self._laser_pose()
 
     def _laser_pose(self) -> Pose2D:
@@ -150,8 +162,10 @@ class BagSequence:
             return _require_topic(self.src, name, bagmsg.LASER_TYPES, "scan")
         info = _first_of(self.src, bagmsg.LASER_TYPES)
         if info is None:
-            raise InputError(f"{self.src.path}: no LaserScan or MultiEchoLaserScan topic in the"
-                             f" bag (topics: {self.src.describe_topics()})")
+            raise InputError(
+                f"{self.src.path}: no LaserScan or MultiEchoLaserScan topic in the"
+                f" bag (topics: {self.src.describe_topics()})"
+            )
         return info
 
     def _choose_odometry(self, preset: Preset | None) -> None:
@@ -170,8 +184,9 @@ class BagSequence:
             fallback = _find_topic(src, preset.odom_topic) if preset and preset.odom_topic else None
             if fallback is not None and fallback.msgtype == bagmsg.ODOMETRY:
                 self.odom_topic = fallback
-                self.notes.append(f"no tf {odom_frame} -> {base_frame} in the bag:"
-                                  f" odometry from {fallback.name}")
+                self.notes.append(
+                    f"no tf {odom_frame} -> {base_frame} in the bag: odometry from {fallback.name}"
+                )
                 return
             if opts.odom_frame and opts.base_frame:
                 raise InputError(
@@ -203,8 +218,9 @@ class BagSequence:
         self.notes.append(f"reference trajectory from the nav_msgs/Path on {info.name}")
         return bagmsg.path_to_trajectory(last)
 
-    def events(self, want_scans: bool = True,
-               want_odom: bool = True) -> Iterator[LaserScan | OdomSample]:
+    def events(
+        self, want_scans: bool = True, want_odom: bool = True
+    ) -> Iterator[LaserScan | OdomSample]:
         """Scans and odometry in bag order."""
         topics: dict[str, str] = {}
         if want_scans:
@@ -260,6 +276,10 @@ def read_bag(
         raise _lacks_fields(src, "a topic it reads first", exc) from None
     meta = SequenceMeta(name=name, format=fmt, sources=sources, notes=bag.notes)
     return Sequence(
-        meta, bag.scans, bag.odometry, reference=reference, laser_pose=bag.laser_pose,
-        events=bag.events
+        meta,
+        bag.scans,
+        bag.odometry,
+        reference=reference,
+        laser_pose=bag.laser_pose,
+        events=bag.events,
     )

@@ -8,6 +8,7 @@ core events) and the synthetic generator (StataBagWriter, streaming) all write t
 StataBagWriter. The ROS 1 typestore lacks tf2_msgs, so its definition is registered from the
 one-line .msg text (as a ROS 1 recorder would embed it).
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -54,8 +55,14 @@ class StataBagWriter:
     `with_tf=False` / `with_odom_topic=False` leave out one of the two odometry forms;
     `tf_msgtype` may be "tf/msg/tfMessage" (pre-tf2 recordings)."""
 
-    def __init__(self, path: Path, *, with_tf: bool = True, with_odom_topic: bool = True,
-                 tf_msgtype: str = TF2_TYPE) -> None:
+    def __init__(
+        self,
+        path: Path,
+        *,
+        with_tf: bool = True,
+        with_odom_topic: bool = True,
+        tf_msgtype: str = TF2_TYPE,
+    ) -> None:
         from rosbags.rosbag1 import Writer
 
         self._store = ros1_typestore()
@@ -66,14 +73,21 @@ class StataBagWriter:
         add = self._writer.add_connection
         self._scan = add(SCAN_TOPIC, "sensor_msgs/msg/LaserScan", typestore=self._store)
         self._tf = add(TF_TOPIC, tf_msgtype, typestore=self._store) if with_tf else None
-        self._odom = (add(ODOM_TOPIC, "nav_msgs/msg/Odometry", typestore=self._store)
-                      if with_odom_topic else None)
+        self._odom = (
+            add(ODOM_TOPIC, "nav_msgs/msg/Odometry", typestore=self._store)
+            if with_odom_topic
+            else None
+        )
 
     def __enter__(self) -> StataBagWriter:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.close()
 
     def close(self) -> None:
@@ -83,11 +97,16 @@ class StataBagWriter:
         self._writer.write(conn, ns, bytes(self._store.serialize_ros1(msg, msgtype)))
 
     def scan(self, ns: int, scan: LaserScan, scan_time: float = 0.0) -> None:
-        self._write(self._scan, ns, self._msgs.scan(scan, LASER_FRAME, ns, scan_time),
-                    "sensor_msgs/msg/LaserScan")
+        self._write(
+            self._scan,
+            ns,
+            self._msgs.scan(scan, LASER_FRAME, ns, scan_time),
+            "sensor_msgs/msg/LaserScan",
+        )
 
-    def odom_tf(self, ns: int, x: float, y: float, yaw: float,
-                laser_pose: Pose2D | None = None) -> None:
+    def odom_tf(
+        self, ns: int, x: float, y: float, yaw: float, laser_pose: Pose2D | None = None
+    ) -> None:
         """odom -> base on /tf (and base -> laser in the same message, where given)."""
         if self._tf is None:
             return
@@ -100,14 +119,19 @@ class StataBagWriter:
     def laser_tf(self, ns: int, laser_pose: Pose2D) -> None:
         """base -> laser on /tf alone (the Stata logs repeat it at 10 Hz)."""
         if self._tf is not None:
-            self._write(self._tf, ns, self._msgs.tf([self._laser(ns, laser_pose)], self._tf_type),
-                        self._tf_type)
+            self._write(
+                self._tf,
+                ns,
+                self._msgs.tf([self._laser(ns, laser_pose)], self._tf_type),
+                self._tf_type,
+            )
 
     def _laser(self, ns: int, lp: Pose2D) -> Any:
         return self._msgs.transform(ns, BASE_FRAME, LASER_FRAME, lp.x, lp.y, lp.yaw)
 
-    def odometry(self, ns: int, x: float, y: float, yaw: float,
-                 v: float = 0.0, w: float = 0.0) -> None:
+    def odometry(
+        self, ns: int, x: float, y: float, yaw: float, v: float = 0.0, w: float = 0.0
+    ) -> None:
         """nav_msgs/Odometry on the odometry topic (v, w: forward and turn rates)."""
         if self._odom is not None:
             msg = self._msgs.odometry(ns, x, y, yaw, ODOM_FRAME, BASE_FRAME, v, w)
@@ -125,8 +149,9 @@ def write_stata_bag(
 ) -> None:
     """Write the events, in the given order, to a new ROS 1 bag at `path`. The laser transform
     goes on /tf with the first odometry sample (the Stata recordings had no /tf_static)."""
-    with StataBagWriter(path, with_tf=with_tf, with_odom_topic=with_odom_topic,
-                        tf_msgtype=tf_msgtype) as bag:
+    with StataBagWriter(
+        path, with_tf=with_tf, with_odom_topic=with_odom_topic, tf_msgtype=tf_msgtype
+    ) as bag:
         sent_laser = False
         for ev in events:
             ns = stamp_to_ns(ev.stamp)

@@ -17,6 +17,7 @@ is the end link's stamp; the other links contribute their latest transform.
 Scalar math (not numpy) because it runs once per transform, thousands of times a second;
 the composition convention is the one of core/geometry.py (compose(a, b) = a ⊕ b).
 """
+
 from __future__ import annotations
 
 import math

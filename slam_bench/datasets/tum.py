@@ -16,6 +16,7 @@ merges repeated poses.
 All parse with a correctly rounded decimal-to-float conversion and take yaw with the C
 library's atan2 (math.atan2), so they give the same floats (test/test_tum_fast.py checks it).
 """
+
 from __future__ import annotations
 
 import io
@@ -79,7 +80,7 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
-    data = data[_header_end(data):]
+    data = data[_header_end(data) :]
     if data.translate(None, _PLAIN_BYTES):
         return None
     rows = _parse_big(data) if _use_pandas(len(data)) else None
@@ -103,8 +104,7 @@ def _read_plain(path: Path) -> Trajectory | None:
     # where a numba kernel cost 1.5 s of import and set-up in every process that read a file.
     num = 2.0 * (qw * qz + qx * qy)
     den = 1.0 - 2.0 * (qy * qy + qz * qz)
-    yaw = np.fromiter(map(math.atan2, num.tolist(), den.tolist()), dtype=np.float64,
-                      count=len(num))
+    yaw = np.fromiter(map(math.atan2, num.tolist(), den.tolist()), dtype=np.float64, count=len(num))
     return Trajectory(t.copy(), np.column_stack([x, y]), yaw)
 
 
@@ -129,8 +129,7 @@ def _parse_big(data: bytes) -> np.ndarray | None:
     import pandas as pd
 
     try:
-        frame = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, dtype=np.float64,
-                            engine="c")
+        frame = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, dtype=np.float64, engine="c")
     except (ValueError, pd.errors.ParserError):  # EmptyDataError is a ValueError
         return None
     return frame.to_numpy()
@@ -187,8 +186,18 @@ def parse_tum_line(line: str) -> tuple[float, float, float, float] | None:
     except ValueError:
         return None
     return t, x, y, quaternion_to_yaw(qx, qy, qz, qw)
-def _same_pose(path: Path, lineno: int, first: int, t: float, xy0: tuple[float, float],
-               yaw0: float, xy1: tuple[float, float], yaw1: float) -> None:
+
+
+def _same_pose(
+    path: Path,
+    lineno: int,
+    first: int,
+    t: float,
+    xy0: tuple[float, float],
+    yaw0: float,
+    xy1: tuple[float, float],
+    yaw1: float,
+) -> None:
     """Two poses at one stamp: harmless if equal, else the file contradicts itself and any
     metric would depend on which one an association happens to pick (70 m ATE, measured)."""
     d = math.hypot(xy1[0] - xy0[0], xy1[1] - xy0[1])
@@ -197,7 +206,8 @@ def _same_pose(path: Path, lineno: int, first: int, t: float, xy0: tuple[float, 
         raise InputError(
             f"{path}:{lineno}: stamp {t:.9f} is already on line {first} with a different pose"
             f" ({d:.3f} m, {math.degrees(dyaw):.2f} deg apart); a trajectory needs one pose"
-            " per stamp")
+            " per stamp"
+        )
 
 
 def format_tum(traj: Trajectory) -> str:
@@ -205,7 +215,8 @@ def format_tum(traj: Trajectory) -> str:
     qz, qw = yaw_to_quaternion(traj.yaw)
     return "".join(
         tum_line(f"{t:.9f}", x, y, a, b)
-        for t, (x, y), a, b in zip(traj.stamps, traj.xy, np.atleast_1d(qz), np.atleast_1d(qw)))
+        for t, (x, y), a, b in zip(traj.stamps, traj.xy, np.atleast_1d(qz), np.atleast_1d(qw))
+    )
 
 
 def write_tum(path: Path | str, traj: Trajectory) -> None:

@@ -5,6 +5,7 @@ poses this way rather than subscribing to the pose output itself: the player rec
 pose anyway, and each more subscriber of a topic costs ~0.2 ms of CPU per message in rclpy +
 Fast DDS here, once per scan.
 """
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -21,6 +21,7 @@ shape of metrics.json "parameters", so a run's recorded parameters can be fed ba
   occupied_proportion, corners, enclosed_areas: passed to
              slam_bench.metrics.maps.compute_map_metrics (which validates them)
 """
+
 from __future__ import annotations
 
 import copy
@@ -79,7 +80,8 @@ def merge_params(params: dict | None) -> dict[str, dict[str, Any]]:
         gap = merged[group]["max_gap_s"]
         if not _finite(gap) or gap < 0:
             raise ConfigError(
-                f"evaluate params: {group}.max_gap_s must be a finite number >= 0, got {gap!r}")
+                f"evaluate params: {group}.max_gap_s must be a finite number >= 0, got {gap!r}"
+            )
     delta = merged["rpe"]["delta"]
     if not _finite(delta) or delta <= 0:
         raise ConfigError(f"evaluate params: rpe.delta must be a finite number > 0, got {delta!r}")
@@ -89,8 +91,7 @@ def merge_params(params: dict | None) -> dict[str, dict[str, Any]]:
 
 
 def _finite(value: Any) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def check_params(params: dict | None) -> None:
@@ -125,7 +126,11 @@ def _trajectory_metrics(
         try:
             r = p["rpe"]
             out["rpe"] = rpe(
-                estimate, reference, r["delta"], r["delta_unit"], bool(r["all_pairs"]),
+                estimate,
+                reference,
+                r["delta"],
+                r["delta_unit"],
+                bool(r["all_pairs"]),
                 r["max_gap_s"],
             ).as_dict()
         except SlamBenchError as exc:
@@ -187,8 +192,9 @@ def evaluate_files(
     if final_trajectory is not None and trajectory is None:
         raise ConfigError("evaluate: a final trajectory needs the per-scan trajectory too")
     # Read everything first: a bad file stops here, before anything is written.
-    grid, ests, ref, rels = _read(map_path, [trajectory] if trajectory is not None else [],
-                                  reference, relations)
+    grid, ests, ref, rels = _read(
+        map_path, [trajectory] if trajectory is not None else [], reference, relations
+    )
     final = _read_final(final_trajectory)
     metrics = _compute(grid, ests[0] if ests else None, ref, rels, p, final)
     _write(Path(out_dir), metrics)
@@ -239,19 +245,23 @@ def unique_names(paths: list[Path | str]) -> list[str]:
     return names
 
 
-def _check_inputs(map_path: Path | str | None, trajectories: list, reference: Any,
-                  relations: Any) -> None:
+def _check_inputs(
+    map_path: Path | str | None, trajectories: list, reference: Any, relations: Any
+) -> None:
     if not trajectories and (reference is not None or relations is not None):
         raise ConfigError("evaluate: a reference or relations file needs a trajectory to evaluate")
     if map_path is None and not trajectories:
         raise ConfigError("evaluate: nothing to evaluate: give a map and/or a trajectory")
     if map_path is None and reference is None and relations is None:
-        raise ConfigError("evaluate: a trajectory alone has no metric: give a reference or "
-                          "relations file (or a map)")
+        raise ConfigError(
+            "evaluate: a trajectory alone has no metric: give a reference or "
+            "relations file (or a map)"
+        )
 
 
-def _read(map_path: Path | str | None, trajectories: list, reference: Any, relations: Any
-          ) -> tuple[Any, list[Trajectory], Trajectory | None, list[Relation] | None]:
+def _read(
+    map_path: Path | str | None, trajectories: list, reference: Any, relations: Any
+) -> tuple[Any, list[Trajectory], Trajectory | None, list[Relation] | None]:
     from slam_bench.datasets.relations import read_relations
     from slam_bench.datasets.tum import read_tum
     from slam_bench.metrics.maps import load_map
@@ -269,9 +279,14 @@ def _read_final(final_trajectory: Path | str | None) -> Trajectory | None:
     return read_tum(Path(final_trajectory)) if final_trajectory is not None else None
 
 
-def _compute(grid: Any, est: Trajectory | None, ref: Trajectory | None,
-             rels: list[Relation] | None, p: dict[str, dict[str, Any]],
-             final: Trajectory | None = None) -> dict:
+def _compute(
+    grid: Any,
+    est: Trajectory | None,
+    ref: Trajectory | None,
+    rels: list[Relation] | None,
+    p: dict[str, dict[str, Any]],
+    final: Trajectory | None = None,
+) -> dict:
     notes: list[str] = []
     metrics: dict[str, Any] = {"ate_rmse": None, "ate": None, "rpe": None, "relations": None}
     if est is not None:

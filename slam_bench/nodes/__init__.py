@@ -1,4 +1,5 @@
 """ROS 2 nodes: player, recorder, evaluator, monitor and the SLAM wrappers. Only here rclpy."""
+
 import sys
 
 # Every message type's type support is imported through rosidl_generator_py, whose package

@@ -20,6 +20,7 @@ metrics.evaluate.evaluate_files on the run folder (map.yaml, trajectory.tum, and
 trajectory_final.tum where the SLAM published a final trajectory) and exits:
 0 when metrics.json was written, 1 when the evaluation failed (one line on stderr).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -75,9 +76,12 @@ def build_parser() -> argparse.ArgumentParser:
     add_evaluation_args(p)
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
-    p.add_argument("--poses-from", default=None,
-                   help="live poses from this TUM file another node appends to (the player's "
-                        "or a recorder's stream) instead of subscribing to the pose output")
+    p.add_argument(
+        "--poses-from",
+        default=None,
+        help="live poses from this TUM file another node appends to (the player's "
+        "or a recorder's stream) instead of subscribing to the pose output",
+    )
     p.add_argument("--no-final", action="store_true", help="live metrics only")
     return p
 
@@ -102,8 +106,12 @@ class LiveMetrics:
         self.maps_received = 0
         self.latest_map: bytes | OccupancyGrid | None = None  # bytes: deserialized when used
         self.map_dirty = False
-        self.values: dict[str, Any] = {"ate_rmse": None, "occupied_proportion": None,
-                                       "map_update_rate": None, "scans_processed": 0}
+        self.values: dict[str, Any] = {
+            "ate_rmse": None,
+            "occupied_proportion": None,
+            "map_update_rate": None,
+            "scans_processed": 0,
+        }
         self.wall_start = time.monotonic()
         self.pubs = {
             "ate_rmse": node.create_publisher(

@@ -3,6 +3,7 @@ built-in SLAM node.
 
     python -m slam_bench.nodes.gmapping_slam_node --ros-args --params-file config/gmapping_slam.yaml
 """
+
 from __future__ import annotations
 
 from slam_bench.nodes.slam_node import run_slam_node

@@ -1,7 +1,8 @@
 """ROS 2 node `hector_slam`: the hectorSLAM core behind the generic built-in SLAM node.
 
-    python -m slam_bench.nodes.hector_slam_node --ros-args --params-file config/hector_slam.yaml
+python -m slam_bench.nodes.hector_slam_node --ros-args --params-file config/hector_slam.yaml
 """
+
 from __future__ import annotations
 
 from slam_bench.nodes.slam_node import run_slam_node

@@ -10,6 +10,7 @@ exists: the SingleThreadedExecutor rebuilds its wait set in Python on every wake
 cost the recorder and the player about 0.3 ms of CPU per message received (one pose per scan;
 benchmarks/bench_harness.py measures it). Where it is missing, the SingleThreadedExecutor.
 """
+
 from __future__ import annotations
 
 import signal
@@ -64,8 +65,9 @@ def new_executor() -> Executor:
     return EventsExecutor()
 
 
-def spin_until(node: Node, stop: StopFlag, slice_s: float = 0.1,
-               also_stop: Callable[[], bool] | None = None) -> None:
+def spin_until(
+    node: Node, stop: StopFlag, slice_s: float = 0.1, also_stop: Callable[[], bool] | None = None
+) -> None:
     """Spin `node` until the flag is set (or `also_stop()` is true)."""
     executor = new_executor()
     executor.add_node(node)
@@ -85,8 +87,13 @@ class BackgroundSpin:
     callbacks (the player's answers, timed). An exception in a callback ends the spinning;
     `error` keeps it for the owner to report, and `on_error()` (the owner's stop) is called."""
 
-    def __init__(self, node: Node, name: str, slice_s: float = 0.1,
-                 on_error: Callable[[], None] | None = None) -> None:
+    def __init__(
+        self,
+        node: Node,
+        name: str,
+        slice_s: float = 0.1,
+        on_error: Callable[[], None] | None = None,
+    ) -> None:
         self.node, self.slice_s, self.on_error = node, slice_s, on_error
         self.error: BaseException | None = None
         self._stop = StopFlag()  # never installed as a signal handler: close() sets it

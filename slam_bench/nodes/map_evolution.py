@@ -10,6 +10,7 @@ files): update 0 and every update on the stride, never more than max_frames, plu
 at the end. The canvas is the union of what all updates know (a growing map does not jump, the
 unknown margins of the grid are not drawn), unknown white, long side at most max_px.
 """
+
 from __future__ import annotations
 
 import io
@@ -54,8 +55,16 @@ class MapEvolution:
         known = _extent(grid, cells)
         if known is not None:
             b = self.box
-            self.box = known if b is None else (min(b[0], known[0]), min(b[1], known[1]),
-                                                max(b[2], known[2]), max(b[3], known[3]))
+            self.box = (
+                known
+                if b is None
+                else (
+                    min(b[0], known[0]),
+                    min(b[1], known[1]),
+                    max(b[2], known[2]),
+                    max(b[3], known[3]),
+                )
+            )
         self.resolution = min(self.resolution or grid.resolution, grid.resolution)
         if index % self.stride or known is None:
             return
@@ -79,13 +88,21 @@ class MapEvolution:
         scale = min(1.0, self.max_px / max((x1 - x0) / res, (y1 - y0) / res, 1.0))
         px = res / scale  # metres per canvas pixel
         cw, ch = max(1, int(round((x1 - x0) / px))), max(1, int(round((y1 - y0) / px)))
-        images = [Image.fromarray(self._place(frames[i], x0, y1, px, cw, ch))
-                  for i in sorted(frames)]
+        images = [
+            Image.fromarray(self._place(frames[i], x0, y1, px, cw, ch)) for i in sorted(frames)
+        ]
         durations = [self.frame_ms] * len(images)
         durations[-1] = max(self.frame_ms, 1500)  # hold the final map
         buf = io.BytesIO()
-        images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
-                       duration=durations, loop=0, optimize=False)
+        images[0].save(
+            buf,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=durations,
+            loop=0,
+            optimize=False,
+        )
         write_bytes(path, buf.getvalue())
         return True
 
@@ -101,8 +118,9 @@ class MapEvolution:
         w, h = max(1, int(round(cols * k))), max(1, int(round(rows * k)))
         small = img if k == 1.0 else cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
         res = grid.resolution
-        return _Frame(small, grid.origin_x + c0 * res, grid.origin_y + r0 * res, cols * res,
-                      rows * res)
+        return _Frame(
+            small, grid.origin_x + c0 * res, grid.origin_y + r0 * res, cols * res, rows * res
+        )
 
     @staticmethod
     def _place(f: _Frame, x0: float, y1: float, px: float, cw: int, ch: int) -> np.ndarray:
@@ -114,7 +132,7 @@ class MapEvolution:
         c0, r0 = max(0, left), max(0, top)
         c1, r1 = min(cw, left + w), min(ch, top + h)
         if c1 > c0 and r1 > r0:
-            canvas[r0:r1, c0:c1] = small[r0 - top:r1 - top, c0 - left:c1 - left]
+            canvas[r0:r1, c0:c1] = small[r0 - top : r1 - top, c0 - left : c1 - left]
         return canvas
 
 
@@ -128,8 +146,12 @@ def _extent(grid: OccupancyGrid, cells: tuple[int, int, int, int]) -> Box | None
     if r1 == r0:
         return None
     r = grid.resolution
-    return (grid.origin_x + c0 * r, grid.origin_y + r0 * r, grid.origin_x + c1 * r,
-            grid.origin_y + r1 * r)
+    return (
+        grid.origin_x + c0 * r,
+        grid.origin_y + r0 * r,
+        grid.origin_x + c1 * r,
+        grid.origin_y + r1 * r,
+    )
 
 
 def _known_cells(grid: OccupancyGrid) -> tuple[int, int, int, int]:

@@ -9,6 +9,7 @@ It only listens to the latched JSON status topics (/slam_bench/status from the e
   domains (one rclpy context per domain, a run per line, prefixed with its name), follows runs
   as they start and end, and says on stderr what it is waiting for while none runs.
 """
+
 from __future__ import annotations
 
 import json
@@ -39,21 +40,29 @@ def format_metrics(status: dict[str, Any]) -> str:
         v = status.get(key)
         return "-" if v is None else format(v, fmt)
 
-    return (f"scans {status.get('scans_processed', 0):>6}  maps {status.get('maps_received', 0):>4}"
-            f"  ATE {num('ate_rmse', '.3f')} m  occupied {num('occupied_proportion', '.4f')}"
-            f"  map rate {num('map_update_rate', '.2f')} Hz  sim t {num('sim_time', '.1f')} s")
+    return (
+        f"scans {status.get('scans_processed', 0):>6}  maps {status.get('maps_received', 0):>4}"
+        f"  ATE {num('ate_rmse', '.3f')} m  occupied {num('occupied_proportion', '.4f')}"
+        f"  map rate {num('map_update_rate', '.2f')} Hz  sim t {num('sim_time', '.1f')} s"
+    )
 
 
 def format_player(status: dict[str, Any]) -> str:
     last = status.get("last_stamp")
-    return (f"player {status.get('state', '?'):<16}"
-            f" scans sent {status.get('scans_published', 0):>6}"
-            f"  last stamp {last if last is not None else '-'}")
+    return (
+        f"player {status.get('state', '?'):<16}"
+        f" scans sent {status.get('scans_published', 0):>6}"
+        f"  last stamp {last if last is not None else '-'}"
+    )
 
 
 class MonitorNode(Node):
-    def __init__(self, out: TextIO, context: Context | None = None,
-                 on_update: Callable[[], None] | None = None) -> None:
+    def __init__(
+        self,
+        out: TextIO,
+        context: Context | None = None,
+        on_update: Callable[[], None] | None = None,
+    ) -> None:
         super().__init__("slam_bench_monitor", context=context)
         self.out = out
         self.on_update = on_update  # set: someone else renders (the multi-run monitor)
@@ -74,8 +83,10 @@ class MonitorNode(Node):
         self._render()
 
     def lines(self) -> list[str]:
-        return [format_player(self.player) if self.player else "player -",
-                format_metrics(self.metrics) if self.metrics else "metrics -"]
+        return [
+            format_player(self.player) if self.player else "player -",
+            format_metrics(self.metrics) if self.metrics else "metrics -",
+        ]
 
     def _render(self) -> None:
         self.updates += 1
@@ -105,14 +116,20 @@ def run_monitor(updates: int = 0, timeout_s: float = 0.0, out: TextIO = sys.stdo
     stop = lifecycle.init_ros(None)
     node = None
     start = time.monotonic()
-    print(f"monitor: listening for a run's status on ROS_DOMAIN_ID"
-          f" {os.environ.get('ROS_DOMAIN_ID', '0')}", file=sys.stderr, flush=True)
+    print(
+        f"monitor: listening for a run's status on ROS_DOMAIN_ID"
+        f" {os.environ.get('ROS_DOMAIN_ID', '0')}",
+        file=sys.stderr,
+        flush=True,
+    )
     try:
         node = MonitorNode(out)
 
         def done() -> bool:
-            return bool((updates and node.updates >= updates)
-                        or (timeout_s and time.monotonic() - start > timeout_s))
+            return bool(
+                (updates and node.updates >= updates)
+                or (timeout_s and time.monotonic() - start > timeout_s)
+            )
 
         lifecycle.spin_until(node, stop, also_stop=done)
         return 0 if node.updates else 1
@@ -156,16 +173,23 @@ class AutoMonitor:
         for key, run in wanted.items():
             if key not in self.watches:
                 self.watches[key] = self._watch(run)
-                self._say(f"monitor: watching {run.run} of the benchmark writing to"
-                          f" {run.output} (ROS_DOMAIN_ID {run.domain})")
+                self._say(
+                    f"monitor: watching {run.run} of the benchmark writing to"
+                    f" {run.output} (ROS_DOMAIN_ID {run.domain})"
+                )
         if self.watches:
             self._waiting_said = False
         elif not self._waiting_said:
             self._waiting_said = True
-            what = ("no run in flight yet" if benchmarks
-                    else "no slam-bench orchestrate is running on this machine")
-            self._say(f"monitor: waiting for a benchmark run to start ({what}; benchmarks"
-                      f" register their runs' ROS domains in {self.folder})")
+            what = (
+                "no run in flight yet"
+                if benchmarks
+                else "no slam-bench orchestrate is running on this machine"
+            )
+            self._say(
+                f"monitor: waiting for a benchmark run to start ({what}; benchmarks"
+                f" register their runs' ROS domains in {self.folder})"
+            )
 
     def spin_once(self, timeout_s: float) -> None:
         if not self.watches:
@@ -181,8 +205,9 @@ class AutoMonitor:
 
     def _watch(self, run: LiveRun) -> _Watch:
         context = Context()
-        rclpy.init(context=context, domain_id=run.domain,
-                   signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(
+            context=context, domain_id=run.domain, signal_handler_options=SignalHandlerOptions.NO
+        )
         node = MonitorNode(self.out, context=context, on_update=self._render)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
@@ -195,8 +220,10 @@ class AutoMonitor:
 
     def _render(self) -> None:
         self.updates += 1
-        lines = [f"{w.run.run} [{w.run.domain}] " + " | ".join(w.node.lines())
-                 for w in self.watches.values()]
+        lines = [
+            f"{w.run.run} [{w.run.domain}] " + " | ".join(w.node.lines())
+            for w in self.watches.values()
+        ]
         if self.tty:
             if self._drawn:
                 self.out.write(f"\x1b[{self._drawn}F")
@@ -207,8 +234,13 @@ class AutoMonitor:
         self.out.flush()
 
 
-def run_auto_monitor(updates: int = 0, timeout_s: float = 0.0, out: TextIO = sys.stdout,
-                     err: TextIO = sys.stderr, folder: Path | None = None) -> int:
+def run_auto_monitor(
+    updates: int = 0,
+    timeout_s: float = 0.0,
+    out: TextIO = sys.stdout,
+    err: TextIO = sys.stderr,
+    folder: Path | None = None,
+) -> int:
     """Like run_monitor, over every run the live registry lists (see the module docstring)."""
     stop = lifecycle.StopFlag()
     stop.install()
@@ -227,4 +259,3 @@ def run_auto_monitor(updates: int = 0, timeout_s: float = 0.0, out: TextIO = sys
         return 0 if monitor.updates else 1
     finally:
         monitor.close()
-

@@ -8,6 +8,7 @@ hands the same message to the same C function rclpy ends with, naming the caller
 sys._getframe, so the line, its format and /rosout are what rclpy would have given. Where that
 function is missing (another rclpy), the logger's own method is used.
 """
+
 from __future__ import annotations
 
 import sys
@@ -29,8 +30,14 @@ def _log(node: Node, severity: LoggingSeverity, message: str) -> None:
     if not logger.is_enabled_for(severity):
         return
     caller = sys._getframe(2)  # the caller of info() / warning()
-    _C_LOG(severity, logger.name, message, caller.f_code.co_name, caller.f_code.co_filename,
-           caller.f_lineno)
+    _C_LOG(
+        severity,
+        logger.name,
+        message,
+        caller.f_code.co_name,
+        caller.f_code.co_filename,
+        caller.f_lineno,
+    )
 
 
 def info(node: Node, message: str) -> None:

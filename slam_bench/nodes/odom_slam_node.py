@@ -1,4 +1,5 @@
 """`odom_slam`: the dead-reckoning baseline as a ROS 2 node (see nodes/slam_node.py)."""
+
 from __future__ import annotations
 
 from slam_bench.nodes.slam_node import run_slam_node

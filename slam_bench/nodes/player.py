@@ -53,6 +53,7 @@ finishes once the player's stream is closed, then evaluates; the exit code is th
   fire), or until SIGINT/SIGTERM, and exits 0 (3 when stalled, 4 on start-up timeout,
   2 on bad input).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -155,11 +156,17 @@ def build_parser() -> argparse.ArgumentParser:
         "with --recorder-args until SIGINT only: the recorder records until then)",
     )
     p.add_argument("--stats-out", default=None, help="JSON file for the playback statistics")
-    p.add_argument("--poses-out", default=None,
-                   help="stream every pose received to this TUM file (the recorder reads it)")
-    p.add_argument("--recorder-args", default=None,
-                   help="JSON list of recorder options: run the recorder in this process "
-                        "(its node beside the player's, one DDS participant, its own thread)")
+    p.add_argument(
+        "--poses-out",
+        default=None,
+        help="stream every pose received to this TUM file (the recorder reads it)",
+    )
+    p.add_argument(
+        "--recorder-args",
+        default=None,
+        help="JSON list of recorder options: run the recorder in this process "
+        "(its node beside the player's, one DDS participant, its own thread)",
+    )
     return p
 
 
@@ -757,7 +764,7 @@ def main(argv: list[str] | None = None) -> int:
         node_log.info(
             node,
             f"{st['state']}: {st['scans_published']} scans, {st['poses_received']} poses, "
-            f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}"
+            f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}",
         )
         if code == PlayerExit.OK and playback.state == PlayerState.FINISHED:
             playback.linger(until_stopped=recording is not None)

@@ -6,6 +6,7 @@ pose output cost ~0.2 ms of CPU per scan), or the SLAM's pose output itself (Pos
 pose message or map->odom TF). Both fill one PoseLog, and a ReadyAnnouncer tells the player
 when poses sent from now on will not be lost (at once for a file: nothing can be missed).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,20 +31,32 @@ class PoseIntake:
     pose after it is logged (the recorder streams them to its partial TUM file); "ready" waits
     for `also_ready()` too (the recorder's /map subscription)."""
 
-    def __init__(self, node: Node, args: argparse.Namespace, role: str,
-                 on_pose: Callable[[int, Pose2D], None] | None = None,
-                 also_ready: Callable[[], bool] | None = None) -> None:
+    def __init__(
+        self,
+        node: Node,
+        args: argparse.Namespace,
+        role: str,
+        on_pose: Callable[[int, Pose2D], None] | None = None,
+        also_ready: Callable[[], bool] | None = None,
+    ) -> None:
         self.tail = TumTail(Path(args.poses_from)) if args.poses_from else None
         self.log = self.tail.poses if self.tail is not None else PoseLog()
         self.source: PoseSource | None = None
         self._on_pose_extra = on_pose
         if self.tail is None:
-            self.source = PoseSource(node, args.pose_type, args.pose_topic,
-                                     on_pose=self._on_pose, frames=frames_from_args(args))
+            self.source = PoseSource(
+                node,
+                args.pose_type,
+                args.pose_topic,
+                on_pose=self._on_pose,
+                frames=frames_from_args(args),
+            )
         poses_ready = self.source.matched if self.source is not None else lambda: True
         self.ready = ReadyAnnouncer(
-            node, role, poses_ready if also_ready is None else
-            lambda: poses_ready() and also_ready())
+            node,
+            role,
+            poses_ready if also_ready is None else lambda: poses_ready() and also_ready(),
+        )
 
     @property
     def subscribed(self) -> bool:

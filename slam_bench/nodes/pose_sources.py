@@ -13,6 +13,7 @@ Subscriptions are raw (bytes) and parsed with cdr.py: the harness pays a few µs
 a message object. "tf" reads /tf, where the player publishes odom->base_link and the SLAM
 map->odom; it needs tf2_msgs (not on PyPI: generated into the venv at setup).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,8 +37,10 @@ def tf_message_class() -> type:
     try:
         from tf2_msgs.msg import TFMessage
     except ImportError:
-        raise ConfigError("pose_type 'tf' needs tf2_msgs, which is not installed "
-                          "(scripts/build-tf2-msgs.sh generates it)") from None
+        raise ConfigError(
+            "pose_type 'tf' needs tf2_msgs, which is not installed "
+            "(scripts/build-tf2-msgs.sh generates it)"
+        ) from None
     return TFMessage
 
 
@@ -58,10 +61,15 @@ def _strip(frame: str) -> str:
 
 
 class PoseSource:
-    def __init__(self, node: Node, pose_type: str, topic: str,
-                 on_pose: PoseCallback | None = None,
-                 on_answer: Callable[[int], None] | None = None,
-                 frames: TfFrames = TfFrames()) -> None:
+    def __init__(
+        self,
+        node: Node,
+        pose_type: str,
+        topic: str,
+        on_pose: PoseCallback | None = None,
+        on_answer: Callable[[int], None] | None = None,
+        frames: TfFrames = TfFrames(),
+    ) -> None:
         validate_pose_type(pose_type)
         self.pose_type = pose_type
         self.on_pose, self.on_answer = on_pose, on_answer
@@ -72,13 +80,15 @@ class PoseSource:
             self.topic = TF_TOPIC
             self.composer = MapOdomComposer(on_pose) if on_pose is not None else None
             self.min_publishers = 1 + PLAYER_TF_PUBLISHERS
-            self.sub = node.create_subscription(tf_message_class(), TF_TOPIC, self._on_tf,
-                                                qos.sensor_qos(), raw=True)
+            self.sub = node.create_subscription(
+                tf_message_class(), TF_TOPIC, self._on_tf, qos.sensor_qos(), raw=True
+            )
         else:
             self.topic = topic
             self.min_publishers = 1
-            self.sub = node.create_subscription(pose_msg_class(pose_type), topic, self._on_msg,
-                                                qos.sensor_qos(), raw=True)
+            self.sub = node.create_subscription(
+                pose_msg_class(pose_type), topic, self._on_msg, qos.sensor_qos(), raw=True
+            )
 
     def matched(self) -> bool:
         """The SLAM's publisher is (very likely) matched: poses it sends now are not lost."""

@@ -6,6 +6,7 @@
 - status topics: reliable + transient local depth 1, i.e. "latched": the last state is what
   a late joiner needs (end of sequence, live metrics).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -52,4 +53,3 @@ def clock_qos() -> QoSProfile:
 # options, not ROS parameters, so no parameter services. Each service is one more entity in
 # every executor wait, i.e. per message received.
 HARNESS_NODE_OPTIONS: dict[str, Any] = {"start_parameter_services": False}
-

@@ -40,6 +40,7 @@ subscriber for the SLAM to send every map to, and the evaluator's wake-ups.
 Maps are written in map_server's "scale" mode by default: the metrics work on the
 probabilities the SLAM published, which "trinary" would collapse to three values.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -92,21 +93,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output-dir", required=True, help="the run folder")
     protocol.add_pose_args(p)
     protocol.add_frame_args(p)
-    p.add_argument("--scan-topic", default=protocol.Topics.SCAN,
-                   help="the SLAM's scan input: its subscriber there says the SLAM is up")
-    p.add_argument("--final-trajectory-topic", default=protocol.Topics.FINAL_TRAJECTORY,
-                   help="where the SLAM may publish its final trajectory (nav_msgs/Path)")
+    p.add_argument(
+        "--scan-topic",
+        default=protocol.Topics.SCAN,
+        help="the SLAM's scan input: its subscriber there says the SLAM is up",
+    )
+    p.add_argument(
+        "--final-trajectory-topic",
+        default=protocol.Topics.FINAL_TRAJECTORY,
+        help="where the SLAM may publish its final trajectory (nav_msgs/Path)",
+    )
     p.add_argument("--map-mode", default="scale", choices=("scale", "trinary"))
-    p.add_argument("--map-budget-bytes", type=int, default=DEFAULT_BUDGET_BYTES,
-                   help="bytes the intermediate maps may take (0: keep every one)")
+    p.add_argument(
+        "--map-budget-bytes",
+        type=int,
+        default=DEFAULT_BUDGET_BYTES,
+        help="bytes the intermediate maps may take (0: keep every one)",
+    )
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
     p.add_argument("--gif-frame-ms", type=int, default=120)
-    p.add_argument("--poses-from", default=None,
-                   help="the poses from this TUM file the player streams (its --poses-out) "
-                        "instead of subscribing to the pose output")
-    p.add_argument("--evaluate", action="store_true",
-                   help="also be the evaluator: live metrics, and metrics.json at the end")
+    p.add_argument(
+        "--poses-from",
+        default=None,
+        help="the poses from this TUM file the player streams (its --poses-out) "
+        "instead of subscribing to the pose output",
+    )
+    p.add_argument(
+        "--evaluate",
+        action="store_true",
+        help="also be the evaluator: live metrics, and metrics.json at the end",
+    )
     add_evaluation_args(p)
     return p
 
@@ -118,17 +135,23 @@ class RecorderNode(Node):
         self.dir = Path(args.output_dir)
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
-        self.map_sub = self.create_subscription(OccupancyGridMsg, args.map_topic, self._on_map,
-                                                qos.map_qos(5))
+        self.map_sub = self.create_subscription(
+            OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5)
+        )
         self.slam_seen: float | None = None  # monotonic s when the SLAM's /scan reader appeared
         # the poses: the player's stream with --poses-from (a benchmark run), else subscribed
-        self.intake = PoseIntake(self, args, "recorder", on_pose=self._stream_pose,
-                                 also_ready=self._map_matched)
+        self.intake = PoseIntake(
+            self, args, "recorder", on_pose=self._stream_pose, also_ready=self._map_matched
+        )
         self.pose_log = self.intake.log
-        self.stream = (open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
-                       if self.intake.subscribed else None)
-        self.maps_log = open(self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w",
-                             encoding="utf-8")
+        self.stream = (
+            open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
+            if self.intake.subscribed
+            else None
+        )
+        self.maps_log = open(
+            self.dir / layout.LOGS_DIR / layout.MAP_UPDATES_LOG, "w", encoding="utf-8"
+        )
         self.maps_log.write("index\tstamp\twidth\theight\tbytes\n")
         self.evolution = MapEvolution(args.gif_max_px, args.gif_max_frames, args.gif_frame_ms)
         self.budget = MapBudget(args.map_budget_bytes)
@@ -137,11 +160,13 @@ class RecorderNode(Node):
         self.map_write_s = 0.0
         self.final: list[tuple[int, Pose2D]] | None = None  # the SLAM's final trajectory
         self.finals_received = 0
-        self.create_subscription(PathMsg, args.final_trajectory_topic, self._on_final,
-                                 qos.map_qos(1))
+        self.create_subscription(
+            PathMsg, args.final_trajectory_topic, self._on_final, qos.map_qos(1)
+        )
         self.slam_input: dict | None = None  # a built-in SLAM's counts of what it received
-        self.create_subscription(String, protocol.SLAM_INPUT_TOPIC, self._on_slam_input,
-                                 qos.latched_qos())
+        self.create_subscription(
+            String, protocol.SLAM_INPUT_TOPIC, self._on_slam_input, qos.latched_qos()
+        )
         # the stamp (ns) of each map once it is on disk: a lockstep player waits for it
         self.written_pub = self.create_publisher(
             Int64, protocol.MAPS_WRITTEN_TOPIC, qos.latched_qos()
@@ -167,12 +192,18 @@ class RecorderNode(Node):
                 return False
             self.slam_seen = time.monotonic()
         known = self.count_publishers(self.args.map_topic)
-        return (self.map_sub.get_publisher_count() >= known
-                or time.monotonic() - self.slam_seen > MAP_MATCH_GRACE_S)
+        return (
+            self.map_sub.get_publisher_count() >= known
+            or time.monotonic() - self.slam_seen > MAP_MATCH_GRACE_S
+        )
 
     def _counts(self) -> tuple[int, ...]:
-        return (self.intake.received(), len(self.pose_log), self.budget.received,
-                self.finals_received)
+        return (
+            self.intake.received(),
+            len(self.pose_log),
+            self.budget.received,
+            self.finals_received,
+        )
 
     def _on_tick(self) -> None:
         self.intake.poll()
@@ -266,9 +297,11 @@ class RecorderNode(Node):
         if self.final:
             write_tum(
                 self.dir / layout.FINAL_TRAJECTORY,
-                Trajectory(np.array([ns_to_stamp(ns) for ns, _ in self.final]),
-                           np.array([(p.x, p.y) for _, p in self.final]),
-                           np.array([p.yaw for _, p in self.final])),
+                Trajectory(
+                    np.array([ns_to_stamp(ns) for ns, _ in self.final]),
+                    np.array([(p.x, p.y) for _, p in self.final]),
+                    np.array([p.yaw for _, p in self.final]),
+                ),
             )
         if self.last_grid is not None:
             write_map(
@@ -277,12 +310,16 @@ class RecorderNode(Node):
                 mode=self.args.map_mode,
                 extra={"index": self.budget.received - 1},
             )
-            self.evolution.write(self.dir / layout.MAP_GIF, self.last_grid,
-                                 self.budget.received - 1)
+            self.evolution.write(
+                self.dir / layout.MAP_GIF, self.last_grid, self.budget.received - 1
+            )
         self.write_state(done=True)
         kept = self.budget.summary()
-        node_log.info(self, f"recorded {len(self.pose_log)} poses and {kept['received']} maps"
-                            f" ({kept['kept']} kept in {layout.MAPS_DIR}/)")
+        node_log.info(
+            self,
+            f"recorded {len(self.pose_log)} poses and {kept['received']} maps"
+            f" ({kept['kept']} kept in {layout.MAPS_DIR}/)",
+        )
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -298,8 +335,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     validate_pose_type(args.pose_type)
     check_evaluation_args(args)
     if args.map_budget_bytes < 0:
-        raise ConfigError(f"--map-budget-bytes must be >= 0 (0: no limit), got "
-                          f"{args.map_budget_bytes}")
+        raise ConfigError(
+            f"--map-budget-bytes must be >= 0 (0: no limit), got {args.map_budget_bytes}"
+        )
     return args
 
 

@@ -4,6 +4,7 @@ Fast paths matter here (measured on the PyPI wheels): array fields are assigned 
 `array.array` built from raw bytes, which costs microseconds, where assigning a numpy array
 costs ~100 µs per LaserScan and far more per OccupancyGrid.
 """
+
 from __future__ import annotations
 
 import array

@@ -202,19 +202,25 @@ class SlamNode(Node):
         self.shortfall_said = False
         self.process_time_s = 0.0
 
-        self.pose_pub = self.create_publisher(PoseStamped, self.params["pose_topic"],
-                                              qos.sensor_qos())
-        self.map_pub = self.create_publisher(OccupancyGridMsg, self.params["map_topic"],
-                                             qos.map_qos(3))
+        self.pose_pub = self.create_publisher(
+            PoseStamped, self.params["pose_topic"], qos.sensor_qos()
+        )
+        self.map_pub = self.create_publisher(
+            OccupancyGridMsg, self.params["map_topic"], qos.map_qos(3)
+        )
         # a core with a final trajectory: the header stamp of every scan processed, in order
         self.final_pub = None
         self.scan_stamps: list[Any] = []
         if hasattr(self.core, "final_trajectory"):
             self.final_pub = self.create_publisher(
-                PathMsg, self.params["final_trajectory_topic"], qos.map_qos(1))
+                PathMsg, self.params["final_trajectory_topic"], qos.map_qos(1)
+            )
         self.tf_pub = None
-        if (bool(self.params["publish_map_to_odom"]) and TFMessage is not None
-                and hasattr(self.core, "map_to_odom")):
+        if (
+            bool(self.params["publish_map_to_odom"])
+            and TFMessage is not None
+            and hasattr(self.core, "map_to_odom")
+        ):
             self.tf_pub = self.create_publisher(TFMessage, protocol.Topics.TF, qos.sensor_qos(100))
         self._wait_for_pose_subscribers(int(self.params["wait_for_pose_subscribers"]))
         reliable = self._input_reliable()
@@ -222,16 +228,18 @@ class SlamNode(Node):
         if not reliable:
             self._wait_for_publishers(inputs)
         self.scans_received = self.odom_received = 0
-        self.input_pub = self.create_publisher(String, protocol.SLAM_INPUT_TOPIC,
-                                               qos.latched_qos())
+        self.input_pub = self.create_publisher(String, protocol.SLAM_INPUT_TOPIC, qos.latched_qos())
         # /odom first: the player starts once /scan is matched, and its first odometry must
         # find the /odom reader there already
-        self.create_subscription(Odometry, inputs[0], self._on_odom,
-                                 qos.sensor_qos(reliable=reliable))
-        self.create_subscription(LaserScanMsg, inputs[1], self._on_scan,
-                                 qos.sensor_qos(reliable=reliable))
-        self.create_subscription(String, protocol.PLAYER_STATUS_TOPIC, self._on_status,
-                                 qos.latched_qos())
+        self.create_subscription(
+            Odometry, inputs[0], self._on_odom, qos.sensor_qos(reliable=reliable)
+        )
+        self.create_subscription(
+            LaserScanMsg, inputs[1], self._on_scan, qos.sensor_qos(reliable=reliable)
+        )
+        self.create_subscription(
+            String, protocol.PLAYER_STATUS_TOPIC, self._on_status, qos.latched_qos()
+        )
         self.create_timer(0.05, self._on_wall_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _wait_for_pose_subscribers(self, n: int, timeout_s: float = 10.0) -> None:
@@ -249,8 +257,10 @@ class SlamNode(Node):
     def _input_reliable(self) -> bool:
         value = str(self.params["input_reliability"])
         if value not in INPUT_RELIABILITIES:
-            raise SystemExit(f"parameter input_reliability: expected one of "
-                             f"{', '.join(INPUT_RELIABILITIES)}, got {value!r}")
+            raise SystemExit(
+                f"parameter input_reliability: expected one of "
+                f"{', '.join(INPUT_RELIABILITIES)}, got {value!r}"
+            )
         return value == "reliable"
 
     def _wait_for_publishers(self, topics: tuple[str, ...], timeout_s: float = 10.0) -> None:
@@ -263,21 +273,26 @@ class SlamNode(Node):
             if missing:
                 time.sleep(0.01)
         if missing:
-            self.get_logger().warning(f"no publisher of {', '.join(missing)} after "
-                                      f"{timeout_s:g} s; subscribing anyway")
+            self.get_logger().warning(
+                f"no publisher of {', '.join(missing)} after {timeout_s:g} s; subscribing anyway"
+            )
 
     def publish_input_counts(self, status: dict[str, Any]) -> None:
         """What the node received of what the player sent (its "finished" status counts), for
         the recorder and the supervisor, latched: at "finished" and again for each message
         that comes after it; a shortfall is also said here, in the SLAM's log."""
-        counts = {"scans_received": self.scans_received, "odom_received": self.odom_received,
-                  "reliability": str(self.params["input_reliability"])}
+        counts = {
+            "scans_received": self.scans_received,
+            "odom_received": self.odom_received,
+            "reliability": str(self.params["input_reliability"]),
+        }
         self.input_pub.publish(String(data=json.dumps(counts)))
         short = protocol.input_shortfall(status, counts)
         if short and not self.shortfall_said:
             self.shortfall_said = True  # said once; later counts (late messages) still go out
             self.get_logger().error(
-                f"received {protocol.shortfall_text(short)} the player sent (so far)")
+                f"received {protocol.shortfall_text(short)} the player sent (so far)"
+            )
 
     # --- inputs -------------------------------------------------------------------------
     # A scan is processed once the odometry that pairs with it has arrived (OdomBuffer.pair:
@@ -385,9 +400,11 @@ class SlamNode(Node):
             m2o = self.core.map_to_odom()  # type: ignore[attr-defined]
             if m2o is not None:
                 ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                self.tf_pub.publish(cdr.tf_message(ns, self.map_frame,
-                                                   str(self.params["odom_frame"]),
-                                                   m2o.x, m2o.y, m2o.yaw))
+                self.tf_pub.publish(
+                    cdr.tf_message(
+                        ns, self.map_frame, str(self.params["odom_frame"]), m2o.x, m2o.y, m2o.yaw
+                    )
+                )
         self.scans_processed += 1
         self.last_scan_stamp = scan.stamp
         if self.last_map_stamp is None or scan.stamp - self.last_map_stamp >= self.map_period:
@@ -401,7 +418,8 @@ class SlamNode(Node):
         if len(poses) != len(self.scan_stamps):
             self.get_logger().error(
                 f"final trajectory: {len(poses)} poses for {len(self.scan_stamps)} scans; "
-                "not published")
+                "not published"
+            )
             return
         self.final_pub.publish(path_msg(self.scan_stamps, poses, self.map_frame))
 

@@ -1,7 +1,8 @@
 """ROS 2 node `viny_slam`: the vinySLAM core behind the generic built-in SLAM node.
 
-    python -m slam_bench.nodes.viny_slam_node --ros-args --params-file config/viny_slam.yaml
+python -m slam_bench.nodes.viny_slam_node --ros-args --params-file config/viny_slam.yaml
 """
+
 from __future__ import annotations
 
 from slam_bench.nodes.slam_node import run_slam_node

@@ -3,6 +3,7 @@
 Built-ins run as `python -m slam_bench.nodes.<name>_node` with the interpreter running the
 harness, so they work the same after a pip install and in a colcon workspace.
 """
+
 from __future__ import annotations
 
 import sys

@@ -26,6 +26,7 @@ do the same), and Fast DDS in LOCALHOST mode still binds sockets on every interf
 `network: inherit` in the config passes the environment through unchanged (only
 ROS_AUTOMATIC_DISCOVERY_RANGE defaults to LOCALHOST), for SLAMs that must reach other hosts.
 """
+
 from __future__ import annotations
 
 import os
@@ -36,15 +37,32 @@ NETWORK_LOOPBACK = "loopback"
 NETWORK_INHERIT = "inherit"
 NETWORK_MODES = (NETWORK_LOOPBACK, NETWORK_INHERIT)
 
-DISCOVERY_VARIABLES = frozenset({
-    "ROS_STATIC_PEERS", "ROS_DISCOVERY_SERVER", "ROS_SUPER_CLIENT", "ROS_LOCALHOST_ONLY",
-    "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID",
-})
+DISCOVERY_VARIABLES = frozenset(
+    {
+        "ROS_STATIC_PEERS",
+        "ROS_DISCOVERY_SERVER",
+        "ROS_SUPER_CLIENT",
+        "ROS_LOCALHOST_ONLY",
+        "ROS_AUTOMATIC_DISCOVERY_RANGE",
+        "ROS_DOMAIN_ID",
+    }
+)
 # Vendor settings: Fast DDS (profiles, environment file, builtin transports, discovery),
 # Cyclone DDS (CYCLONEDDS_URI), RTI Connext (NDDS_DISCOVERY_PEERS, NDDS_QOS_PROFILES),
 # OpenSplice, GurumDDS, Zenoh (router and session configuration).
-DISCOVERY_PREFIXES = ("FASTDDS_", "FASTRTPS_", "RMW_FASTRTPS_", "CYCLONEDDS_", "NDDS_",
-                      "CONNEXTDDS_", "RTI_", "OSPL_", "GURUMDDS_", "ZENOH_", "RMW_ZENOH_")
+DISCOVERY_PREFIXES = (
+    "FASTDDS_",
+    "FASTRTPS_",
+    "RMW_FASTRTPS_",
+    "CYCLONEDDS_",
+    "NDDS_",
+    "CONNEXTDDS_",
+    "RTI_",
+    "OSPL_",
+    "GURUMDDS_",
+    "ZENOH_",
+    "RMW_ZENOH_",
+)
 FASTDDS_RMWS = ("", "rmw_fastrtps_cpp", "rmw_fastrtps_dynamic_cpp")
 PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
 PROFILE_NAME = "fastdds-loopback.xml"
@@ -92,9 +110,14 @@ def write_fastdds_profile(folder: Path) -> Path:
     return path
 
 
-def child_env(base: Mapping[str, str], *, domain_id: int, network: str = NETWORK_LOOPBACK,
-              extra: Mapping[str, str] | None = None, profile_dir: Path | None = None
-              ) -> dict[str, str]:
+def child_env(
+    base: Mapping[str, str],
+    *,
+    domain_id: int,
+    network: str = NETWORK_LOOPBACK,
+    extra: Mapping[str, str] | None = None,
+    profile_dir: Path | None = None,
+) -> dict[str, str]:
     """The environment for one run's processes: `base` (the orchestrator's) scrubbed, `extra`
     (an algorithm's env:) on top, the domain and discovery settings last so nothing overrides
     them. `profile_dir` is where the Fast DDS profile is written (the run's logs folder)."""

@@ -4,6 +4,7 @@ Every mistake a user can make in the file (a typo in a key, a wrong type, two se
 the same name, a SLAM executable that is not installed) is caught here, before anything runs,
 as one ConfigError line naming the file and the key. Relative paths are relative to the file.
 """
+
 from __future__ import annotations
 
 import difflib
@@ -36,18 +37,53 @@ NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")  # distributed's network schemes
 SCHEDULER_RE = re.compile(
     rf"^(?:(?:{'|'.join(DASK_SCHEMES)})://)?(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?"
-    r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})\Z")
+    r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})\Z"
+)
 
-TOP_KEYS = ("iterations", "jobs", "rate", "executor", "scheduler", "dask_results", "domain_base",
-            "network", "limits", "metrics", "storage", "sequences", "algorithms")
+TOP_KEYS = (
+    "iterations",
+    "jobs",
+    "rate",
+    "executor",
+    "scheduler",
+    "dask_results",
+    "domain_base",
+    "network",
+    "limits",
+    "metrics",
+    "storage",
+    "sequences",
+    "algorithms",
+)
 STORAGE_KEYS = ("map_budget_mb",)
 LIMIT_KEYS = ("startup_timeout_s", "stall_timeout_sim_s", "wall_timeout_s", "final_map_grace_s")
-SEQUENCE_KEYS = ("name", "path", "synthetic", "preset", "topics", "frames", "reference",
-                 "relations", "floorplan", "start_offset", "duration")
+SEQUENCE_KEYS = (
+    "name",
+    "path",
+    "synthetic",
+    "preset",
+    "topics",
+    "frames",
+    "reference",
+    "relations",
+    "floorplan",
+    "start_offset",
+    "duration",
+)
 TOPIC_KEYS = ("scan", "odom")
 FRAME_KEYS = ("odom", "base", "laser")
-ALGORITHM_KEYS = ("name", "builtin", "command", "parameters", "remappings", "pose", "map_topic",
-                  "env", "iterations", "final_trajectory_topic")
+ALGORITHM_KEYS = (
+    "name",
+    "builtin",
+    "command",
+    "parameters",
+    "remappings",
+    "pose",
+    "map_topic",
+    "env",
+    "iterations",
+    "final_trajectory_topic",
+)
 POSE_KEYS = ("topic", "type")
 ATE_KEYS = ("alignment", "max_gap_s")
 
@@ -102,9 +138,15 @@ class BenchmarkConfig:
     def label(self) -> str:
         return str(self.source) if self.source else "config"
 
-    def with_overrides(self, *, iterations: int | None = None, jobs: int | None = None,
-                       executor: str | None = None, scheduler: str | None = None,
-                       domain_base: int | None = None) -> BenchmarkConfig:
+    def with_overrides(
+        self,
+        *,
+        iterations: int | None = None,
+        jobs: int | None = None,
+        executor: str | None = None,
+        scheduler: str | None = None,
+        domain_base: int | None = None,
+    ) -> BenchmarkConfig:
         """CLI flags win over the file; checked with the same rules."""
         where = f"{self.label()} (command line)"
         changes: dict[str, Any] = {}
@@ -175,8 +217,9 @@ def load_config(path: str | Path) -> BenchmarkConfig:
     return parse_config(data, base_dir=path.resolve().parent, label=label, source=path.resolve())
 
 
-def parse_config(data: Any, base_dir: Path, label: str = "config",
-                 source: Path | None = None) -> BenchmarkConfig:
+def parse_config(
+    data: Any, base_dir: Path, label: str = "config", source: Path | None = None
+) -> BenchmarkConfig:
     """Checks an already-parsed mapping (tests and code build configs this way too)."""
     if data is None:
         data = {}
@@ -195,8 +238,12 @@ def parse_config(data: Any, base_dir: Path, label: str = "config",
         jobs=_positive_int(top.get("jobs", 2), label, "jobs"),
         rate=_non_negative(top.get("rate", 0.0), label, "rate"),
         # A scheduler address only makes sense for Dask, as on the command line.
-        executor=_choice(top.get("executor", "dask" if top.get("scheduler") else "local"),
-                         EXECUTORS, label, "executor"),
+        executor=_choice(
+            top.get("executor", "dask" if top.get("scheduler") else "local"),
+            EXECUTORS,
+            label,
+            "executor",
+        ),
         scheduler=_scheduler(top.get("scheduler"), label, "scheduler"),
         dask_results=_choice(top.get("dask_results", "auto"), DASK_RESULTS, label, "dask_results"),
         domain_base=domain_base,
@@ -229,7 +276,8 @@ def _check_domains(cfg: BenchmarkConfig, label: str) -> None:
     if cfg.executor == "local" and cfg.domain_base + cfg.jobs - 1 > DOMAIN_ID_MAX:
         raise ConfigError(
             f"{label}: domain_base {cfg.domain_base} + jobs {cfg.jobs} exceeds the highest safe"
-            f" ROS_DOMAIN_ID {DOMAIN_ID_MAX}")
+            f" ROS_DOMAIN_ID {DOMAIN_ID_MAX}"
+        )
 
 
 def _limits(value: Any, label: str) -> Limits:
@@ -249,8 +297,7 @@ def _map_budget(value: Any, label: str) -> int:
     _known_keys(section, STORAGE_KEYS, label, "storage")
     if "map_budget_mb" not in section:
         return DEFAULT_BUDGET_BYTES
-    return int(round(_non_negative(section["map_budget_mb"], label, "storage.map_budget_mb")
-                     * 1e6))
+    return int(round(_non_negative(section["map_budget_mb"], label, "storage.map_budget_mb") * 1e6))
 
 
 def _metrics(value: Any, label: str) -> dict[str, dict[str, Any]]:
@@ -274,8 +321,9 @@ def _metrics(value: Any, label: str) -> dict[str, dict[str, Any]]:
             if "alignment" in params:
                 _choice(params["alignment"], ATE_ALIGNMENTS, label, f"{where}.alignment")
             if "max_gap_s" in params:
-                params["max_gap_s"] = _positive_float(params["max_gap_s"], label,
-                                                      f"{where}.max_gap_s")
+                params["max_gap_s"] = _positive_float(
+                    params["max_gap_s"], label, f"{where}.max_gap_s"
+                )
         out[name] = dict(params)
     from slam_bench.metrics.evaluate import check_params
 
@@ -306,21 +354,25 @@ def _sequences(value: Any, base_dir: Path, label: str) -> list[SequenceConfig]:
         else:
             path = _existing_path(entry["path"], base_dir, label, f"{where}.path")
         duration = entry.get("duration")
-        out.append(SequenceConfig(
-            name=name,
-            path=path,
-            synthetic=synthetic,
-            preset=_preset(entry.get("preset"), label, f"{where}.preset"),
-            topics=_str_map(entry.get("topics"), TOPIC_KEYS, label, f"{where}.topics"),
-            frames=_str_map(entry.get("frames"), FRAME_KEYS, label, f"{where}.frames"),
-            reference=_opt_path(entry.get("reference"), base_dir, label, f"{where}.reference"),
-            relations=_opt_path(entry.get("relations"), base_dir, label, f"{where}.relations"),
-            floorplan=_opt_path(entry.get("floorplan"), base_dir, label, f"{where}.floorplan"),
-            start_offset=_non_negative(entry.get("start_offset", 0.0), label,
-                                       f"{where}.start_offset"),
-            duration=None if duration is None else _positive_float(duration, label,
-                                                                   f"{where}.duration"),
-        ))
+        out.append(
+            SequenceConfig(
+                name=name,
+                path=path,
+                synthetic=synthetic,
+                preset=_preset(entry.get("preset"), label, f"{where}.preset"),
+                topics=_str_map(entry.get("topics"), TOPIC_KEYS, label, f"{where}.topics"),
+                frames=_str_map(entry.get("frames"), FRAME_KEYS, label, f"{where}.frames"),
+                reference=_opt_path(entry.get("reference"), base_dir, label, f"{where}.reference"),
+                relations=_opt_path(entry.get("relations"), base_dir, label, f"{where}.relations"),
+                floorplan=_opt_path(entry.get("floorplan"), base_dir, label, f"{where}.floorplan"),
+                start_offset=_non_negative(
+                    entry.get("start_offset", 0.0), label, f"{where}.start_offset"
+                ),
+                duration=None
+                if duration is None
+                else _positive_float(duration, label, f"{where}.duration"),
+            )
+        )
     _unique([s.name for s in out], label, "sequences")
     return out
 
@@ -341,8 +393,9 @@ def _synthetic_options(value: Any, label: str, where: str) -> dict[str, Any]:
     from slam_bench.datasets.synthetic import SyntheticOptions
 
     options = _mapping(value if value is not None else {}, label, f"{where}.synthetic")
-    _known_keys(options, tuple(f.name for f in fields(SyntheticOptions)), label,
-                f"{where}.synthetic")
+    _known_keys(
+        options, tuple(f.name for f in fields(SyntheticOptions)), label, f"{where}.synthetic"
+    )
     try:
         SyntheticOptions.from_dict(dict(options))
     except (ConfigError, TypeError, ValueError) as exc:
@@ -353,8 +406,9 @@ def _synthetic_options(value: Any, label: str, where: str) -> dict[str, Any]:
     return dict(options)
 
 
-def _algorithms(value: Any, base_dir: Path, label: str,
-                network: str = NETWORK_LOOPBACK) -> list[AlgorithmSpec]:
+def _algorithms(
+    value: Any, base_dir: Path, label: str, network: str = NETWORK_LOOPBACK
+) -> list[AlgorithmSpec]:
     if not isinstance(value, list) or not value:
         raise ConfigError(f"{label}: 'algorithms' must be a non-empty list")
     out: list[AlgorithmSpec] = []
@@ -380,22 +434,29 @@ def _algorithms(value: Any, base_dir: Path, label: str,
         _choice(pose_type, POSE_TYPES, label, f"{where}.pose.type")
         params = entry.get("parameters") or {}
         params = _mapping(params, label, f"{where}.parameters")
-        out.append(AlgorithmSpec(
-            name=name,
-            command=command,
-            builtin=builtin,
-            parameters=dict(params),
-            remappings=_str_map(entry.get("remappings"), None, label, f"{where}.remappings"),
-            pose_topic=pose.get("topic", Topics.POSE),
-            pose_type=pose_type,
-            map_topic=_opt_str(entry.get("map_topic"), label, f"{where}.map_topic") or Topics.MAP,
-            final_trajectory_topic=_opt_str(entry.get("final_trajectory_topic"), label,
-                                            f"{where}.final_trajectory_topic")
-            or Topics.FINAL_TRAJECTORY,
-            env=_algorithm_env(entry.get("env"), label, f"{where}.env", network),
-            iterations=(None if entry.get("iterations") is None else
-                        _positive_int(entry["iterations"], label, f"{where}.iterations")),
-        ))
+        out.append(
+            AlgorithmSpec(
+                name=name,
+                command=command,
+                builtin=builtin,
+                parameters=dict(params),
+                remappings=_str_map(entry.get("remappings"), None, label, f"{where}.remappings"),
+                pose_topic=pose.get("topic", Topics.POSE),
+                pose_type=pose_type,
+                map_topic=_opt_str(entry.get("map_topic"), label, f"{where}.map_topic")
+                or Topics.MAP,
+                final_trajectory_topic=_opt_str(
+                    entry.get("final_trajectory_topic"), label, f"{where}.final_trajectory_topic"
+                )
+                or Topics.FINAL_TRAJECTORY,
+                env=_algorithm_env(entry.get("env"), label, f"{where}.env", network),
+                iterations=(
+                    None
+                    if entry.get("iterations") is None
+                    else _positive_int(entry["iterations"], label, f"{where}.iterations")
+                ),
+            )
+        )
     _unique([a.name for a in out], label, "algorithms")
     return out
 
@@ -405,9 +466,11 @@ def _algorithm_env(value: Any, label: str, where: str, network: str) -> dict[str
     if network == NETWORK_LOOPBACK:
         for key in env:
             if widens_discovery(key):
-                raise ConfigError(f"{label}: {where}.{key}: DDS discovery settings are not"
-                                  " passed to runs (they could reach other machines); set"
-                                  " 'network: inherit' to use them")
+                raise ConfigError(
+                    f"{label}: {where}.{key}: DDS discovery settings are not"
+                    " passed to runs (they could reach other machines); set"
+                    " 'network: inherit' to use them"
+                )
     return env
 
 
@@ -418,7 +481,8 @@ def _builtin_command(name: str | None, label: str, where: str) -> list[str]:
     if name not in known:
         raise ConfigError(
             f"{label}: {where}: unknown builtin {name!r}{_suggest(name or '', known)}"
-            f" (builtins: {', '.join(known)})")
+            f" (builtins: {', '.join(known)})"
+        )
     return list(builtins.builtin_command(name))
 
 
@@ -449,12 +513,12 @@ def _command(value: Any, base_dir: Path, label: str, where: str) -> list[str]:
 # Small checkers: each raises one ConfigError line naming the file and the key.
 
 
-def _known_keys(section: dict[str, Any], allowed: tuple[str, ...], label: str,
-                where: str) -> None:
+def _known_keys(section: dict[str, Any], allowed: tuple[str, ...], label: str, where: str) -> None:
     for key in section:
         if key not in allowed:
             raise ConfigError(
-                f"{label}: unknown key '{key}' in {where}{_suggest(str(key), allowed)}")
+                f"{label}: unknown key '{key}' in {where}{_suggest(str(key), allowed)}"
+            )
 
 
 def _suggest(word: str, choices: tuple[str, ...]) -> str:
@@ -471,8 +535,14 @@ def _mapping(value: Any, label: str, where: str) -> dict[str, Any]:
 def _kind(value: Any) -> str:
     if value is None:
         return "nothing"
-    return {list: "a list", str: "a string", bool: "a boolean", int: "an integer",
-            float: "a number", dict: "a mapping"}.get(type(value), type(value).__name__)
+    return {
+        list: "a list",
+        str: "a string",
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        dict: "a mapping",
+    }.get(type(value), type(value).__name__)
 
 
 def _name(entry: dict[str, Any], label: str, where: str, top_level: bool = False) -> str:
@@ -482,12 +552,16 @@ def _name(entry: dict[str, Any], label: str, where: str, top_level: bool = False
         raise ConfigError(f"{label}: {where} is missing 'name'")
     name = entry["name"]
     if not isinstance(name, str) or not NAME_RE.fullmatch(name):
-        raise ConfigError(f"{label}: {where}.name {name!r} must be letters, digits, '_', '-' or"
-                          " '.' (it becomes a folder name)")
+        raise ConfigError(
+            f"{label}: {where}.name {name!r} must be letters, digits, '_', '-' or"
+            " '.' (it becomes a folder name)"
+        )
     if top_level and layout.is_reserved_top_level(name):
-        raise ConfigError(f"{label}: {where}.name {name!r} is reserved: the results folder"
-                          f" holds {', '.join(sorted(layout.RESERVED_TOP_LEVEL))} beside the"
-                          " sequence folders")
+        raise ConfigError(
+            f"{label}: {where}.name {name!r} is reserved: the results folder"
+            f" holds {', '.join(sorted(layout.RESERVED_TOP_LEVEL))} beside the"
+            " sequence folders"
+        )
     return name
 
 
@@ -542,8 +616,10 @@ def _non_negative(value: Any, label: str, key: str) -> float:
 
 def _choice(value: Any, choices: tuple[str, ...], label: str, key: str) -> str:
     if value not in choices:
-        raise ConfigError(f"{label}: {key} must be one of {', '.join(choices)}, got {value!r}"
-                          f"{_suggest(str(value), choices)}")
+        raise ConfigError(
+            f"{label}: {key} must be one of {', '.join(choices)}, got {value!r}"
+            f"{_suggest(str(value), choices)}"
+        )
     return value
 
 
@@ -557,7 +633,8 @@ def _scheduler(value: Any, label: str, key: str) -> str | None:
     if m is None or not 1 <= int(m.group("port")) <= 65535:
         raise ConfigError(
             f"{label}: {key} {address!r} is not a Dask scheduler address"
-            f" ([{'|'.join(DASK_SCHEMES)}://]host:port, port 1..65535, e.g. tcp://10.0.0.5:8786)")
+            f" ([{'|'.join(DASK_SCHEMES)}://]host:port, port 1..65535, e.g. tcp://10.0.0.5:8786)"
+        )
     return address
 
 
@@ -569,8 +646,9 @@ def _opt_str(value: Any, label: str, key: str) -> str | None:
     return value
 
 
-def _str_map(value: Any, allowed: tuple[str, ...] | None, label: str, where: str,
-             coerce: bool = False) -> dict[str, str]:
+def _str_map(
+    value: Any, allowed: tuple[str, ...] | None, label: str, where: str, coerce: bool = False
+) -> dict[str, str]:
     if value is None:
         return {}
     section = _mapping(value, label, where)
@@ -593,8 +671,9 @@ def _resolve(value: Any, base_dir: Path, label: str, key: str) -> Path:
     return p if p.is_absolute() else (base_dir / p)
 
 
-def _existing_path(value: Any, base_dir: Path, label: str, key: str,
-                   allow_dir: bool = True) -> Path:
+def _existing_path(
+    value: Any, base_dir: Path, label: str, key: str, allow_dir: bool = True
+) -> Path:
     p = _resolve(value, base_dir, label, key)
     if not p.exists():
         raise ConfigError(f"{label}: {key}: '{value}' does not exist ({p})")
@@ -606,5 +685,4 @@ def _existing_path(value: Any, base_dir: Path, label: str, key: str,
 
 
 def _opt_path(value: Any, base_dir: Path, label: str, key: str) -> Path | None:
-    return None if value is None else _existing_path(value, base_dir, label, key,
-                                                     allow_dir=False)
+    return None if value is None else _existing_path(value, base_dir, label, key, allow_dir=False)

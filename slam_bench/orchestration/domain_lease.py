@@ -10,6 +10,7 @@ The search starts at the configured base and skips ids that are leased, up to DO
 never goes below the base (a host may keep the low ids for other ROS work). The lock file holds
 the holder's PID and output folder, so a person (or `slam-bench monitor`) can see who has what.
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -90,7 +91,8 @@ class DomainLease:
         if not self.ids:
             raise ConfigError(
                 f"no free ROS_DOMAIN_ID in {self.base}..{self.max_id}: other benchmarks on this"
-                f" machine hold them all (see {self.folder}); lower domain_base or wait")
+                f" machine hold them all (see {self.folder}); lower domain_base or wait"
+            )
         return list(self.ids)
 
     def release(self) -> None:

@@ -1,6 +1,7 @@
 """ROS_DOMAIN_ID allocation: runs that overlap in time must never share a domain, or their
 nodes would hear each other on the same topic names. A run borrows an id for its whole life
 and gives it back when its processes are gone."""
+
 from __future__ import annotations
 
 import threading

@@ -17,6 +17,7 @@ sets its run's stop_event so execute_run tears the run down on the worker.
 Without --scheduler a LocalCluster (processes, one thread each, jobs workers) is started on
 127.0.0.1.
 """
+
 from __future__ import annotations
 
 import os
@@ -71,14 +72,18 @@ class RemoteRun:
     archive: bytes | None = None
 
 
-def remote_execute(spec: RunSpec, stop_name: str | None = None,
-                   delivery: Delivery = Delivery()) -> RemoteRun:
+def remote_execute(
+    spec: RunSpec, stop_name: str | None = None, delivery: Delivery = Delivery()
+) -> RemoteRun:
     """What a worker runs: execute_run with a stop event mirrored from the client's Event."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     root = _results_root(spec)
     in_place = delivery.mode == "shared" or (
-        delivery.mode == "auto" and delivery.marker is not None and delivery.token is not None
-        and sees_folder(root, delivery.marker, delivery.token))
+        delivery.mode == "auto"
+        and delivery.marker is not None
+        and delivery.token is not None
+        and sees_folder(root, delivery.marker, delivery.token)
+    )
     missing = _unreachable(spec, check_output=in_place)
     if missing is not None:
         return RemoteRun(failed_result(spec, missing))
@@ -103,8 +108,12 @@ def _execute(spec: RunSpec, stop_name: str | None) -> RunResult:
         from distributed import get_client
 
         client = get_client()  # only the task's own thread can look its worker's client up
-        threading.Thread(target=_watch_stop, args=(client, stop_name, stop, finished),
-                         daemon=True, name="slam-bench-stop-watch").start()
+        threading.Thread(
+            target=_watch_stop,
+            args=(client, stop_name, stop, finished),
+            daemon=True,
+            name="slam-bench-stop-watch",
+        ).start()
     try:
         return execute_run(spec, stop)
     finally:
@@ -121,16 +130,17 @@ def _unreachable(spec: RunSpec, check_output: bool) -> str | None:
     host = socket.gethostname()
     results_root = _results_root(spec)
     if check_output and not results_root.is_dir():
-        return (f"output folder {results_root} is not reachable from Dask worker {host}"
-                " (dask_results: shared needs a filesystem shared with the workers;"
-                " auto or copy sends run folders back)")
+        return (
+            f"output folder {results_root} is not reachable from Dask worker {host}"
+            " (dask_results: shared needs a filesystem shared with the workers;"
+            " auto or copy sends run folders back)"
+        )
     if not Path(spec.sequence.path).exists():
         return f"input {spec.sequence.path} is not reachable from Dask worker {host}"
     return None
 
 
-def _watch_stop(client: Any, name: str, stop: threading.Event,
-                finished: threading.Event) -> None:
+def _watch_stop(client: Any, name: str, stop: threading.Event, finished: threading.Event) -> None:
     from distributed import Event
 
     try:
@@ -146,8 +156,9 @@ def _watch_stop(client: Any, name: str, stop: threading.Event,
 class DaskExecutor:
     """Same contract as LocalExecutor.run; runs go wherever the scheduler puts them."""
 
-    def __init__(self, scheduler: str | None, domain_base: int, local_jobs: int = 2,
-                 results: str = "auto") -> None:
+    def __init__(
+        self, scheduler: str | None, domain_base: int, local_jobs: int = 2, results: str = "auto"
+    ) -> None:
         self.scheduler = scheduler
         self.domain_base = domain_base
         self.local_jobs = local_jobs
@@ -155,8 +166,13 @@ class DaskExecutor:
         self._lease: DomainLease | None = None
         self._owner = ""
 
-    def run(self, entries: Sequence[MatrixEntry], on_start: OnStart, on_result: OnResult,
-            stop_event: threading.Event) -> None:
+    def run(
+        self,
+        entries: Sequence[MatrixEntry],
+        on_start: OnStart,
+        on_result: OnResult,
+        stop_event: threading.Event,
+    ) -> None:
         if not entries:
             return
         root = _results_root(entries[0].spec)
@@ -180,25 +196,38 @@ class DaskExecutor:
 
         if self.scheduler is None:
             with _workers_ignore_sigint():
-                cluster = LocalCluster(n_workers=self.local_jobs, threads_per_worker=1,
-                                       processes=True, host="127.0.0.1",
-                                       dashboard_address=None)
+                cluster = LocalCluster(
+                    n_workers=self.local_jobs,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                )
             return Client(cluster), cluster
         try:
             return Client(self.scheduler, timeout="20s"), None
         except (OSError, TimeoutError) as exc:
             raise ConfigError(f"--scheduler {self.scheduler}: cannot connect ({exc})") from None
 
-    def _run(self, client: Any, entries: Sequence[MatrixEntry], on_start: OnStart,
-             on_result: OnResult, stop_event: threading.Event, delivery: Delivery) -> None:
+    def _run(
+        self,
+        client: Any,
+        entries: Sequence[MatrixEntry],
+        on_start: OnStart,
+        on_result: OnResult,
+        stop_event: threading.Event,
+        delivery: Delivery,
+    ) -> None:
         """Submit while domains are free; on a stop (or a failing callback) tell the workers
         and wait for their runs to tear down before returning, so none is orphaned."""
         from distributed import Event, wait
 
         slots = max(1, sum(client.nthreads().values()))
         if self.domain_base + slots - 1 > DOMAIN_ID_MAX:
-            raise ConfigError(f"domain_base {self.domain_base} + {slots} worker threads exceeds"
-                              f" the highest safe ROS_DOMAIN_ID {DOMAIN_ID_MAX}")
+            raise ConfigError(
+                f"domain_base {self.domain_base} + {slots} worker threads exceeds"
+                f" the highest safe ROS_DOMAIN_ID {DOMAIN_ID_MAX}"
+            )
         # Leased machine-wide on this (the client's) machine: covers a LocalCluster and workers
         # on this host; other hosts' runs are apart only from this client's other runs.
         self._lease = DomainLease(self.domain_base, slots, owner=self._owner)
@@ -223,9 +252,14 @@ class DaskExecutor:
                         fatal = fatal or exc
                         stop_event.set()
                         break
-                    future = client.submit(remote_execute, with_domain(entry.spec, domain),
-                                           stop_name, delivery, pure=False,
-                                           key=f"{entry.label}-{uuid.uuid4().hex[:8]}")
+                    future = client.submit(
+                        remote_execute,
+                        with_domain(entry.spec, domain),
+                        stop_name,
+                        delivery,
+                        pure=False,
+                        key=f"{entry.label}-{uuid.uuid4().hex[:8]}",
+                    )
                     in_flight[future] = (entry, domain, time.time())
                 if stop_event.is_set():
                     pending.clear()

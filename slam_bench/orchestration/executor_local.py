@@ -1,6 +1,7 @@
 """Run the matrix on this machine: N runs at a time, each in its own thread calling
 execute_run (which owns the run's processes). A run that fails, hangs or crashes only ends
 its own thread; the others go on. Each concurrent run gets its own ROS_DOMAIN_ID."""
+
 from __future__ import annotations
 
 import threading
@@ -27,17 +28,28 @@ class LocalExecutor:
     """`jobs` runs in parallel; domains base .. base + jobs - 1, or the `domain_ids` given
     (the orchestrator's machine-wide lease: as many runs at once as ids)."""
 
-    def __init__(self, jobs: int, domain_base: int, run_fn: RunFn | None = None,
-                 domain_ids: Sequence[int] | None = None) -> None:
+    def __init__(
+        self,
+        jobs: int,
+        domain_base: int,
+        run_fn: RunFn | None = None,
+        domain_ids: Sequence[int] | None = None,
+    ) -> None:
         self.jobs = jobs if domain_ids is None else len(domain_ids)
-        self.pool = (DomainPool(domain_base, jobs) if domain_ids is None
-                     else DomainPool.of(domain_ids))
+        self.pool = (
+            DomainPool(domain_base, jobs) if domain_ids is None else DomainPool.of(domain_ids)
+        )
         self.run_fn = run_fn or default_run_fn()
         self._fatal: BaseException | None = None
         self._fatal_lock = threading.Lock()
 
-    def run(self, entries: Sequence[MatrixEntry], on_start: OnStart, on_result: OnResult,
-            stop_event: threading.Event) -> None:
+    def run(
+        self,
+        entries: Sequence[MatrixEntry],
+        on_start: OnStart,
+        on_result: OnResult,
+        stop_event: threading.Event,
+    ) -> None:
         """Returns when every run has ended or was skipped because stop_event was set.
         An exception from a callback (e.g. the disk is full) stops launching and is re-raised
         here once the runs in flight have been torn down."""
@@ -47,8 +59,13 @@ class LocalExecutor:
         if self._fatal is not None:
             raise self._fatal
 
-    def _one(self, entry: MatrixEntry, on_start: OnStart, on_result: OnResult,
-             stop_event: threading.Event) -> None:
+    def _one(
+        self,
+        entry: MatrixEntry,
+        on_start: OnStart,
+        on_result: OnResult,
+        stop_event: threading.Event,
+    ) -> None:
         if stop_event.is_set():
             return
         domain = self.pool.acquire()

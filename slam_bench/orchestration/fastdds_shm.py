@@ -14,6 +14,7 @@ live process. A file set (a segment `fastrtps_<id>`, its lock `fastrtps_<id>_el`
   and /dev/shm's sticky bit would refuse the unlink anyway) and older than MIN_AGE_S (a
   process may be creating it right now, between creating and mapping it).
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -89,8 +90,7 @@ def _live(members: list[Path], used: set[str], uid: int, now: float, min_age_s: 
     return False
 
 
-def clean_stale_fastdds_shm(shm_dir: Path = SHM_DIR, min_age_s: float | None = None
-                            ) -> list[str]:
+def clean_stale_fastdds_shm(shm_dir: Path = SHM_DIR, min_age_s: float | None = None) -> list[str]:
     """Remove the stale files; returns their names."""
     removed = []
     for path in stale_fastdds_files(shm_dir, MIN_AGE_S if min_age_s is None else min_age_s):

@@ -10,6 +10,7 @@ removed by the next orchestrator that registers. REGISTRY_DIR is under the syste
 world-writable with the sticky bit, like /tmp, so benchmarks of several users share it.
 The registry is advice for the monitor, never a lock: a write that fails is ignored.
 """
+
 from __future__ import annotations
 
 import json
@@ -75,8 +76,9 @@ def live_runs(folder: Path | None = None) -> tuple[list[LiveRun], int]:
         benchmarks += 1
         for r in doc.get("runs") or []:
             if isinstance(r, dict) and isinstance(r.get("domain"), int):
-                runs.append(LiveRun(doc["pid"], str(doc.get("output")), r["domain"],
-                                    str(r.get("run"))))
+                runs.append(
+                    LiveRun(doc["pid"], str(doc.get("output")), r["domain"], str(r.get("run")))
+                )
     return runs, benchmarks
 
 
@@ -88,8 +90,12 @@ class LiveRegistry:
         self.path = self.folder / f"{os.getpid()}.json"
         self._lock = threading.Lock()
         self._runs: dict[int, dict] = {}
-        self._doc = {"pid": os.getpid(), "create_time": _create_time(os.getpid()),
-                     "output": str(output), "started": time.time()}
+        self._doc = {
+            "pid": os.getpid(),
+            "create_time": _create_time(os.getpid()),
+            "output": str(output),
+            "started": time.time(),
+        }
         try:
             self.folder.mkdir(exist_ok=True)
             if self.folder.stat().st_uid == os.getuid():

@@ -6,6 +6,7 @@ playback rate, the metric parameters, and the sha256 of every input file). `--re
 finished run only when that hash is unchanged. Not in it: iterations, jobs, executor, output
 folder and the limits (a longer time limit does not change a run that already finished).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -45,43 +46,51 @@ def canonical_hash(obj: Any) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def run_hash(cfg: BenchmarkConfig, seq: SequenceConfig, input_sha256: dict[str, str],
-             alg: AlgorithmSpec) -> str:
+def run_hash(
+    cfg: BenchmarkConfig, seq: SequenceConfig, input_sha256: dict[str, str], alg: AlgorithmSpec
+) -> str:
     """What the run's result depends on; file contents by digest, not by path."""
-    return canonical_hash({
-        "sequence": {
-            "name": seq.name,
-            "reader_options": seq.reader_options(),
-            "synthetic": seq.synthetic,
-            "start_offset": seq.start_offset,
-            "duration": seq.duration,
-            "inputs": sorted(input_sha256.values()),
-        },
-        "algorithm": {
-            "command": alg.builtin or alg.command,  # a builtin's path may differ per machine
-            "parameters": alg.parameters,
-            "remappings": alg.remappings,
-            "pose": [alg.pose_topic, alg.pose_type],
-            "map_topic": alg.map_topic,
-            "env": alg.env,
-            # only where it is not the default, so configs from before it keep their hash
-            **({} if alg.final_trajectory_topic == Topics.FINAL_TRAJECTORY else
-               {"final_trajectory_topic": alg.final_trajectory_topic}),
-        },
-        "rate": cfg.rate,
-        "metrics": cfg.metrics,
-    })
+    return canonical_hash(
+        {
+            "sequence": {
+                "name": seq.name,
+                "reader_options": seq.reader_options(),
+                "synthetic": seq.synthetic,
+                "start_offset": seq.start_offset,
+                "duration": seq.duration,
+                "inputs": sorted(input_sha256.values()),
+            },
+            "algorithm": {
+                "command": alg.builtin or alg.command,  # a builtin's path may differ per machine
+                "parameters": alg.parameters,
+                "remappings": alg.remappings,
+                "pose": [alg.pose_topic, alg.pose_type],
+                "map_topic": alg.map_topic,
+                "env": alg.env,
+                # only where it is not the default, so configs from before it keep their hash
+                **(
+                    {}
+                    if alg.final_trajectory_topic == Topics.FINAL_TRAJECTORY
+                    else {"final_trajectory_topic": alg.final_trajectory_topic}
+                ),
+            },
+            "rate": cfg.rate,
+            "metrics": cfg.metrics,
+        }
+    )
 
 
-def expand(cfg: BenchmarkConfig, prepared: dict[str, PreparedSequence],
-           output_dir: Path) -> list[MatrixEntry]:
+def expand(
+    cfg: BenchmarkConfig, prepared: dict[str, PreparedSequence], output_dir: Path
+) -> list[MatrixEntry]:
     """Every run in order sequence, algorithm, iteration (iterations of one cell adjacent, so
     with --jobs N they run side by side)."""
     entries: list[MatrixEntry] = []
     for seq in cfg.sequences:
         prep = prepared[seq.name]
-        seq_spec = prep.spec or SequenceSpec(name=seq.name, path=str(seq.path or ""),
-                                             reader_options=seq.reader_options())
+        seq_spec = prep.spec or SequenceSpec(
+            name=seq.name, path=str(seq.path or ""), reader_options=seq.reader_options()
+        )
         for alg in cfg.algorithms:
             digest = run_hash(cfg, seq, seq_spec.input_sha256, alg)
             for k in range(1, cfg.iterations_of(alg) + 1):
@@ -89,8 +98,9 @@ def expand(cfg: BenchmarkConfig, prepared: dict[str, PreparedSequence],
                     sequence=seq_spec,
                     algorithm=alg,
                     iteration=k,
-                    output_dir=str(layout.run_dir(Path(output_dir).resolve(), seq.name,
-                                                  alg.name, k)),
+                    output_dir=str(
+                        layout.run_dir(Path(output_dir).resolve(), seq.name, alg.name, k)
+                    ),
                     domain_id=UNASSIGNED_DOMAIN,
                     rate=cfg.rate,
                     start_offset_s=seq.start_offset,
@@ -113,5 +123,10 @@ def with_domain(spec: RunSpec, domain_id: int) -> RunSpec:
 def failed_result(spec: RunSpec, reason: str) -> RunResult:
     """A run that failed before (or outside) its own supervision: bad input, harness error."""
     return RunResult(
-        sequence=spec.sequence.name, algorithm=spec.algorithm.name, iteration=spec.iteration,
-        status=layout.STATUS_FAILED, reason=reason, dir=spec.output_dir)
+        sequence=spec.sequence.name,
+        algorithm=spec.algorithm.name,
+        iteration=spec.iteration,
+        status=layout.STATUS_FAILED,
+        reason=reason,
+        dir=spec.output_dir,
+    )

@@ -6,6 +6,7 @@ results.json is rewritten atomically after every finished run, so killing the or
 the exit code is 0 when the matrix completed, 130/143 after SIGINT/SIGTERM, and 1 when the
 output folder could not be written mid-benchmark.
 """
+
 from __future__ import annotations
 
 import errno
@@ -38,9 +39,15 @@ from slam_bench.results import atomic, layout
 MIN_FREE_BYTES = 100 * 1024 * 1024  # below this before a run starts, stop launching
 PER_RUN_BYTES = 64 * 1024 * 1024  # one run of the default 100 m sequence writes ~57 MiB (maps, GIF)
 SOFTWARE = {  # name in results.json -> distribution name
-    "rclpy": "ros-jazzy-rclpy", "numpy": "numpy", "opencv": "opencv-python-headless",
-    "numba": "numba", "rosbags": "rosbags", "scipy": "scipy", "dask": "dask",
-    "distributed": "distributed", "psutil": "psutil",
+    "rclpy": "ros-jazzy-rclpy",
+    "numpy": "numpy",
+    "opencv": "opencv-python-headless",
+    "numba": "numba",
+    "rosbags": "rosbags",
+    "scipy": "scipy",
+    "dask": "dask",
+    "distributed": "distributed",
+    "psutil": "psutil",
 }
 
 
@@ -48,10 +55,17 @@ class OutputFull(Exception):
     """The results folder stopped accepting writes (disk full, quota, removed)."""
 
 
-def orchestrate(config: BenchmarkConfig, output_dir: str | Path, *, resume: bool = False,
-                stop_event: threading.Event | None = None, out: TextIO | None = None,
-                report: bool = True, progress: str = "auto",
-                progress_period_s: float | None = None) -> int:
+def orchestrate(
+    config: BenchmarkConfig,
+    output_dir: str | Path,
+    *,
+    resume: bool = False,
+    stop_event: threading.Event | None = None,
+    out: TextIO | None = None,
+    report: bool = True,
+    progress: str = "auto",
+    progress_period_s: float | None = None,
+) -> int:
     """progress: "auto" (a live display on a terminal, plain lines otherwise), "plain" or
     "off"; progress_period_s: how often it updates (progress.py's defaults)."""
     out = out or sys.stdout
@@ -59,8 +73,9 @@ def orchestrate(config: BenchmarkConfig, output_dir: str | Path, *, resume: bool
     check_output_dir(root, runs=config.run_count())
     display = ProgressOptions(progress, progress_period_s)
     with OutputLock(root):  # a second orchestrate on this folder fails here, at once
-        return _orchestrate_locked(config, root, resume, stop_event or threading.Event(), out,
-                                   report, display)
+        return _orchestrate_locked(
+            config, root, resume, stop_event or threading.Event(), out, report, display
+        )
 
 
 class ProgressOptions:
@@ -80,25 +95,42 @@ class ProgressOptions:
         return LiveProgress(out, total_runs, tty=tty, period_s=self.period_s)
 
 
-def _orchestrate_locked(config: BenchmarkConfig, root: Path, resume: bool,
-                        stop_event: threading.Event, out: TextIO, report: bool,
-                        display: ProgressOptions) -> int:
+def _orchestrate_locked(
+    config: BenchmarkConfig,
+    root: Path,
+    resume: bool,
+    stop_event: threading.Event,
+    out: TextIO,
+    report: bool,
+    display: ProgressOptions,
+) -> int:
     _loopback_discovery()
     orphans = end_orphans_of_dead_supervisors()
     if orphans:
-        print(f"orchestrate: ended {len(orphans)} processes left running by benchmarks that"
-              " were killed outright", file=out, flush=True)
+        print(
+            f"orchestrate: ended {len(orphans)} processes left running by benchmarks that"
+            " were killed outright",
+            file=out,
+            flush=True,
+        )
     stale = clean_stale_fastdds_shm()
     if stale:
-        print(f"orchestrate: removed {len(stale)} Fast DDS shared-memory files of processes"
-              " that died without removing them", file=out, flush=True)
+        print(
+            f"orchestrate: removed {len(stale)} Fast DDS shared-memory files of processes"
+            " that died without removing them",
+            file=out,
+            flush=True,
+        )
     index = RunIndex(root / layout.RUN_INDEX_DB, root=root)
     try:
         with StopOnSignals(stop_event) as signals:
             code = _benchmark(config, root, index, resume, stop_event, out, display)
             if signals.exit_code is not None:
-                print(f"orchestrate: interrupted; finished runs are saved in {root}", file=out,
-                      flush=True)
+                print(
+                    f"orchestrate: interrupted; finished runs are saved in {root}",
+                    file=out,
+                    flush=True,
+                )
                 return signals.exit_code
     finally:
         index.close()
@@ -115,13 +147,16 @@ def check_output_dir(root: Path, runs: int) -> None:
         probe.write_bytes(b"x")
         probe.unlink()
     except OSError as exc:
-        raise ConfigError(f"--output {root}: folder is not writable ({exc.strerror or exc})"
-                          ) from None
+        raise ConfigError(
+            f"--output {root}: folder is not writable ({exc.strerror or exc})"
+        ) from None
     free = shutil.disk_usage(root).free
     need = MIN_FREE_BYTES + runs * PER_RUN_BYTES
     if free < need:
-        raise ConfigError(f"--output {root}: only {free / 2**20:.0f} MiB free, {runs} runs need"
-                          f" about {need / 2**20:.0f} MiB")
+        raise ConfigError(
+            f"--output {root}: only {free / 2**20:.0f} MiB free, {runs} runs need"
+            f" about {need / 2**20:.0f} MiB"
+        )
 
 
 def _loopback_discovery() -> None:
@@ -131,8 +166,15 @@ def _loopback_discovery() -> None:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
-def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: bool,
-               stop_event: threading.Event, out: TextIO, display: ProgressOptions) -> int:
+def _benchmark(
+    config: BenchmarkConfig,
+    root: Path,
+    index: RunIndex,
+    resume: bool,
+    stop_event: threading.Event,
+    out: TextIO,
+    display: ProgressOptions,
+) -> int:
     prepared = _prepare_all(config, root, out)
     entries = expand(config, prepared, root)
     book = ResultsBook(config, root, prepared, entries)
@@ -156,12 +198,16 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
             live.run_started(entry.label, domain)
             progress.start(entry, domain, prepared[entry.spec.sequence.name])
 
-        def on_result(entry: MatrixEntry, result: RunResult, started: float,
-                      domain: int) -> None:
+        def on_result(entry: MatrixEntry, result: RunResult, started: float, domain: int) -> None:
             live.run_finished(domain)
             try:
-                index.record(result, entry.spec.config_hash, entry.spec.sequence.input_sha256,
-                             started_at=started, domain_id=domain)
+                index.record(
+                    result,
+                    entry.spec.config_hash,
+                    entry.spec.sequence.input_sha256,
+                    started_at=started,
+                    domain_id=domain,
+                )
                 book.add(entry, result)
                 book.write()
             except Exception as exc:
@@ -174,8 +220,11 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
     except (OutputFull, OSError, sqlite3.Error) as exc:
         stop_event.set()
         message = str(exc) if isinstance(exc, OutputFull) else _write_failure(root, exc)
-        print(f"orchestrate: error: {message}; results saved before this are intact",
-              file=out, flush=True)
+        print(
+            f"orchestrate: error: {message}; results saved before this are intact",
+            file=out,
+            flush=True,
+        )
         _try_write(book, None)
         return 1
     finally:
@@ -187,14 +236,24 @@ def _benchmark(config: BenchmarkConfig, root: Path, index: RunIndex, resume: boo
     return 0
 
 
-def _run_matrix(config: BenchmarkConfig, root: Path, to_run: list[MatrixEntry],
-                on_start: Any, on_result: Any, stop_event: threading.Event,
-                out: TextIO) -> None:
+def _run_matrix(
+    config: BenchmarkConfig,
+    root: Path,
+    to_run: list[MatrixEntry],
+    on_start: Any,
+    on_result: Any,
+    stop_event: threading.Event,
+    out: TextIO,
+) -> None:
     if config.executor == "dask":  # it leases its domains once it knows its worker count
         from slam_bench.orchestration.executor_dask import DaskExecutor
 
-        DaskExecutor(config.scheduler, config.domain_base, local_jobs=config.jobs,
-                     results=config.dask_results).run(to_run, on_start, on_result, stop_event)
+        DaskExecutor(
+            config.scheduler,
+            config.domain_base,
+            local_jobs=config.jobs,
+            results=config.dask_results,
+        ).run(to_run, on_start, on_result, stop_event)
         return
     from slam_bench.orchestration.executor_local import LocalExecutor
 
@@ -203,15 +262,18 @@ def _run_matrix(config: BenchmarkConfig, root: Path, to_run: list[MatrixEntry],
     jobs = min(config.jobs, len(to_run))
     with DomainLease(config.domain_base, jobs, owner=str(root)) as ids:
         if len(ids) < jobs:
-            print(f"orchestrate: only {len(ids)} free ROS_DOMAIN_IDs from {config.domain_base}"
-                  f" (other benchmarks on this machine hold the rest): {len(ids)} runs at once",
-                  file=out, flush=True)
+            print(
+                f"orchestrate: only {len(ids)} free ROS_DOMAIN_IDs from {config.domain_base}"
+                f" (other benchmarks on this machine hold the rest): {len(ids)} runs at once",
+                file=out,
+                flush=True,
+            )
         LocalExecutor(jobs, config.domain_base, domain_ids=ids).run(
-            to_run, on_start, on_result, stop_event)
+            to_run, on_start, on_result, stop_event
+        )
 
 
-def _prepare_all(config: BenchmarkConfig, root: Path, out: TextIO
-                 ) -> dict[str, PreparedSequence]:
+def _prepare_all(config: BenchmarkConfig, root: Path, out: TextIO) -> dict[str, PreparedSequence]:
     """Every sequence opened before any run starts; one that cannot be read at all is an input
     error of the benchmark (exit 2, one line per sequence), never a column of failed runs.
     Recorded sequences go first: a wrong path fails in seconds, not after a generation."""
@@ -234,16 +296,21 @@ def _prepare(seq: Any, root: Path, out: TextIO) -> PreparedSequence:
         print(f"prepare {seq.name}: FAILED: {prep.error}", file=out, flush=True)
     else:
         kind = "synthetic" if seq.synthetic is not None else "recorded"
-        print(f"prepare {seq.name}: {kind}, {len(prep.sources)} input files ({took:.1f} s)",
-              file=out, flush=True)
+        print(
+            f"prepare {seq.name}: {kind}, {len(prep.sources)} input files ({took:.1f} s)",
+            file=out,
+            flush=True,
+        )
     return prep
 
 
 def _ensure_space(root: Path) -> None:
     free = shutil.disk_usage(root).free
     if free < MIN_FREE_BYTES:
-        raise OutputFull(f"the disk holding {root} is full: {free / 2**20:.0f} MiB left,"
-                         f" {MIN_FREE_BYTES / 2**20:.0f} MiB needed to start a run")
+        raise OutputFull(
+            f"the disk holding {root} is full: {free / 2**20:.0f} MiB left,"
+            f" {MIN_FREE_BYTES / 2**20:.0f} MiB needed to start a run"
+        )
 
 
 def _write_failure(root: Path, exc: BaseException) -> str:
@@ -261,8 +328,12 @@ def _try_write(book: ResultsBook, out: TextIO | None) -> None:
         if out is None:
             return
         reason = "disk full" if exc.errno == errno.ENOSPC else (exc.strerror or str(exc))
-        print(f"orchestrate: error: cannot write {book.path} ({reason}); the previous version"
-              " is intact", file=out, flush=True)
+        print(
+            f"orchestrate: error: cannot write {book.path} ({reason}); the previous version"
+            " is intact",
+            file=out,
+            flush=True,
+        )
 
 
 def _build_report(root: Path, out: TextIO) -> None:
@@ -281,8 +352,13 @@ def _build_report(root: Path, out: TextIO) -> None:
 class ResultsBook:
     """results.json in memory, in matrix order, rewritten whole and atomically."""
 
-    def __init__(self, config: BenchmarkConfig, root: Path,
-                 prepared: dict[str, PreparedSequence], entries: list[MatrixEntry]) -> None:
+    def __init__(
+        self,
+        config: BenchmarkConfig,
+        root: Path,
+        prepared: dict[str, PreparedSequence],
+        entries: list[MatrixEntry],
+    ) -> None:
         self.root = root
         self.path = root / layout.RESULTS_JSON
         self._order = {e.key: i for i, e in enumerate(entries)}
@@ -293,8 +369,12 @@ class ResultsBook:
             "schema": 1,
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "config": config.to_dict(),
-            "config_hash": canonical_hash({"runs": run_hashes, "iterations": {
-                a.name: config.iterations_of(a) for a in config.algorithms}}),
+            "config_hash": canonical_hash(
+                {
+                    "runs": run_hashes,
+                    "iterations": {a.name: config.iterations_of(a) for a in config.algorithms},
+                }
+            ),
             "machine": machine_info(),
             "software": software_versions(),
             "sequences": {name: p.info(root) for name, p in prepared.items()},
@@ -302,12 +382,18 @@ class ResultsBook:
 
     def add(self, entry: MatrixEntry, result: RunResult, reused: bool = False) -> None:
         rec = {
-            "sequence": result.sequence, "algorithm": result.algorithm,
-            "iteration": result.iteration, "status": result.status, "reason": result.reason,
+            "sequence": result.sequence,
+            "algorithm": result.algorithm,
+            "iteration": result.iteration,
+            "status": result.status,
+            "reason": result.reason,
             "dir": _relative(self.root, result.dir or entry.spec.output_dir),
-            "metrics": result.metrics, "resources": result.resources,
-            "wall_time_s": result.wall_time_s, "exit_codes": result.exit_codes,
-            "config_hash": entry.spec.config_hash, "reused": reused,
+            "metrics": result.metrics,
+            "resources": result.resources,
+            "wall_time_s": result.wall_time_s,
+            "exit_codes": result.exit_codes,
+            "config_hash": entry.spec.config_hash,
+            "reused": reused,
         }
         with self._lock:
             self._runs[entry.key] = rec
@@ -364,10 +450,12 @@ class Progress:
     def start(self, entry: MatrixEntry, domain: int, prepared: PreparedSequence) -> None:
         with self._lock:
             if self.live is not None:
-                scans, seconds = prepared.window_totals(entry.spec.start_offset_s,
-                                                        entry.spec.duration_s)
-                self.live.run_started(entry.label, entry.spec.output_dir, scans or None,
-                                      seconds or None)
+                scans, seconds = prepared.window_totals(
+                    entry.spec.start_offset_s, entry.spec.duration_s
+                )
+                self.live.run_started(
+                    entry.label, entry.spec.output_dir, scans or None, seconds or None
+                )
             self._print(f"[start] {entry.label} (ROS_DOMAIN_ID {domain})")
 
     def done(self, entry: MatrixEntry, result: RunResult, note: str = "") -> None:
@@ -376,8 +464,10 @@ class Progress:
                 self.live.run_finished(entry.label, result.wall_time_s, reused=bool(note))
             self.finished += 1
             width = len(str(self.total))
-            line = (f"[{self.finished:{width}d}/{self.total}] {result.status:<7} {entry.label}"
-                    f"  {result.wall_time_s:.1f} s")
+            line = (
+                f"[{self.finished:{width}d}/{self.total}] {result.status:<7} {entry.label}"
+                f"  {result.wall_time_s:.1f} s"
+            )
             rmse = result.metrics.get("ate_rmse") if result.metrics else None
             if isinstance(rmse, (int, float)):
                 line += f"  ATE {rmse:.3f} m"
@@ -400,9 +490,17 @@ def print_summary(book: ResultsBook, out: TextIO) -> None:
     rows = [header]
     for (seq, alg), rs in cells.items():
         ok = [r for r in rs if r["status"] == layout.STATUS_OK]
-        rows.append((seq, alg, f"{len(ok)}/{len(rs)}", _mean_std(ok, "ate_rmse", 3),
-                     _mean_std(ok, "corners", 0), _mean_std(ok, "occupied_proportion", 4),
-                     _mean_std(rs, "wall_time_s", 1, top=True)))
+        rows.append(
+            (
+                seq,
+                alg,
+                f"{len(ok)}/{len(rs)}",
+                _mean_std(ok, "ate_rmse", 3),
+                _mean_std(ok, "corners", 0),
+                _mean_std(ok, "occupied_proportion", 4),
+                _mean_std(rs, "wall_time_s", 1, top=True),
+            )
+        )
     widths = [max(len(str(row[i])) for row in rows) for i in range(len(header))]
     for row in rows:
         print("  ".join(str(c).ljust(w) for c, w in zip(row, widths)).rstrip(), file=out)
@@ -410,8 +508,11 @@ def print_summary(book: ResultsBook, out: TextIO) -> None:
     if bad:
         print("\nRuns not ok:", file=out)
         for r in bad:
-            print(f"  {r['sequence']}/{r['algorithm']}/run-{r['iteration']}: {r['status']}:"
-                  f" {r['reason']}", file=out)
+            print(
+                f"  {r['sequence']}/{r['algorithm']}/run-{r['iteration']}: {r['status']}:"
+                f" {r['reason']}",
+                file=out,
+            )
     out.flush()
 
 

@@ -6,6 +6,7 @@ an flock on DIR/.orchestrate.lock, which the kernel drops when the holder exits 
 exits (SIGKILL included), so a stale lock can never keep the folder closed. The holder writes
 its PID into the file for the second orchestrator's error line.
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -32,16 +33,20 @@ class OutputLock:
         try:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
         except OSError as exc:
-            raise ConfigError(f"--output {self.root}: cannot create the lock file {self.path}"
-                              f" ({exc.strerror or exc})") from None
+            raise ConfigError(
+                f"--output {self.root}: cannot create the lock file {self.path}"
+                f" ({exc.strerror or exc})"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = _holder_pid(fd)
             os.close(fd)
             who = f"PID {holder}" if holder else "another process"
-            raise ConfigError(f"--output {self.root}: already in use by another orchestrate"
-                              f" ({who}); wait for it to end or choose another folder") from None
+            raise ConfigError(
+                f"--output {self.root}: already in use by another orchestrate"
+                f" ({who}); wait for it to end or choose another folder"
+            ) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
@@ -57,8 +62,12 @@ class OutputLock:
         self.acquire()
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.release()
 
 

@@ -6,6 +6,7 @@ types: bool, int, float, str, a homogeneous list of one of them, or a dict (a pa
 namespace). Lists of numbers mixing int and float are written as floats, because ROS rejects
 a double-array parameter given as integers.
 """
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -36,8 +36,7 @@ class PreparedSequence:
     # stamps of its scans in log order, for the live progress's totals (not in results.json)
     scan_stamps: list[float] = field(default_factory=list, repr=False)
 
-    def window_totals(self, start_offset_s: float, duration_s: float | None
-                      ) -> tuple[int, float]:
+    def window_totals(self, start_offset_s: float, duration_s: float | None) -> tuple[int, float]:
         """(scans, seconds of sequence time) a run with this window plays: a close estimate,
         the window counted from the first scan, where the player counts from the first event."""
         if not self.scan_stamps:

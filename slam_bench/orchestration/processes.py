@@ -17,6 +17,7 @@ which then execs the command): if the orchestrator (or the Dask worker) is kille
 cannot tear its runs down, the kernel kills their processes instead of leaving them running.
 (Not covered: the orchestrator dying in the millisecond between a spawn and setpriv's prctl.)
 """
+
 from __future__ import annotations
 
 import os
@@ -89,8 +90,13 @@ class ManagedProcess:
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             try:
                 self.popen = subprocess.Popen(
-                    _spawn_argv(self.argv, self.env, self.cwd), stdin=subprocess.DEVNULL,
-                    stdout=out, stderr=err, env=self.env, cwd=self.cwd, start_new_session=True,
+                    _spawn_argv(self.argv, self.env, self.cwd),
+                    stdin=subprocess.DEVNULL,
+                    stdout=out,
+                    stderr=err,
+                    env=self.env,
+                    cwd=self.cwd,
+                    start_new_session=True,
                     close_fds=True,
                 )
             except OSError as exc:

@@ -18,6 +18,7 @@ per run in flight every `period_s`, of this shape:
 (one line; `-` for what is not known yet). The start and end lines of orchestrate.Progress go
 through `log()` so that they print above the display, never through it.
 """
+
 from __future__ import annotations
 
 import json
@@ -50,8 +51,9 @@ class RunProgress:
     eta_s: float | None
 
 
-def read_run_progress(label: str, run_dir: Path | str, scans_total: int | None,
-                      sim_total_s: float | None) -> RunProgress:
+def read_run_progress(
+    label: str, run_dir: Path | str, scans_total: int | None, sim_total_s: float | None
+) -> RunProgress:
     """Progress of one run from its player's stats file (absent or half-read: starting)."""
     stats: dict[str, Any] = {}
     try:
@@ -68,8 +70,16 @@ def read_run_progress(label: str, run_dir: Path | str, scans_total: int | None,
         eta = max(0.0, (scans_total - scans) * wall / scans)  # at the pace so far
     elif sim_total_s and sim is not None and rtf:
         eta = max(0.0, (sim_total_s - sim) / rtf)
-    return RunProgress(label, str(stats.get("state") or PlayerState.STARTING), scans,
-                       scans_total, sim, sim_total_s, rtf, eta)
+    return RunProgress(
+        label,
+        str(stats.get("state") or PlayerState.STARTING),
+        scans,
+        scans_total,
+        sim,
+        sim_total_s,
+        rtf,
+        eta,
+    )
 
 
 def _num(v: Any) -> float | None:
@@ -100,9 +110,11 @@ def _of(value: float | int | None, total: float | int | None, digits: int) -> st
 def format_plain(p: RunProgress, done: int, total: int) -> str:
     """The documented plain line (module docstring) of one run in flight."""
     rtf = "-" if p.rtf is None else f"{p.rtf:.2f}"
-    return (f"[progress] {p.label}: {_of(p.scans, p.scans_total, 0)} scans, "
-            f"sim {_of(p.sim_s, p.sim_total_s, 1)} s, RTF {rtf}, ETA {format_eta(p.eta_s)}"
-            f" | runs {done}/{total} done")
+    return (
+        f"[progress] {p.label}: {_of(p.scans, p.scans_total, 0)} scans, "
+        f"sim {_of(p.sim_s, p.sim_total_s, 1)} s, RTF {rtf}, ETA {format_eta(p.eta_s)}"
+        f" | runs {done}/{total} done"
+    )
 
 
 @dataclass
@@ -116,8 +128,14 @@ class _InFlight:
 class LiveProgress:
     """The display of one benchmark; thread-safe (executors call back from their threads)."""
 
-    def __init__(self, out: TextIO, total_runs: int, *, tty: bool | None = None,
-                 period_s: float | None = None) -> None:
+    def __init__(
+        self,
+        out: TextIO,
+        total_runs: int,
+        *,
+        tty: bool | None = None,
+        period_s: float | None = None,
+    ) -> None:
         self.out = out
         self.total = total_runs
         self.done = 0
@@ -134,8 +152,9 @@ class LiveProgress:
         self._live: Any = None  # rich.live.Live on a terminal
 
     # --- what the orchestrator tells it --------------------------------------------------
-    def run_started(self, label: str, run_dir: Path | str, scans_total: int | None,
-                    sim_total_s: float | None) -> None:
+    def run_started(
+        self, label: str, run_dir: Path | str, scans_total: int | None, sim_total_s: float | None
+    ) -> None:
         with self._lock:
             self._runs[label] = _InFlight(label, str(run_dir), scans_total, sim_total_s)
             self._jobs = max(self._jobs, len(self._runs))
@@ -162,8 +181,9 @@ class LiveProgress:
     def snapshot(self) -> tuple[list[RunProgress], int]:
         with self._lock:
             runs, done = list(self._runs.values()), self.done
-        return [read_run_progress(r.label, r.run_dir, r.scans_total, r.sim_total_s)
-                for r in runs], done
+        return [
+            read_run_progress(r.label, r.run_dir, r.scans_total, r.sim_total_s) for r in runs
+        ], done
 
     def matrix_eta_s(self, in_flight: list[RunProgress]) -> float | None:
         """Runs not started × mean wall of the finished ones / runs at once, plus the longest
@@ -210,15 +230,22 @@ class LiveProgress:
 
         runs, done = self.snapshot()
         elapsed = format_eta(time.monotonic() - self._t0)
-        title = (f"runs {done}/{self.total} done, {len(runs)} running, {elapsed} elapsed,"
-                 f" ETA {format_eta(self.matrix_eta_s(runs))}")
+        title = (
+            f"runs {done}/{self.total} done, {len(runs)} running, {elapsed} elapsed,"
+            f" ETA {format_eta(self.matrix_eta_s(runs))}"
+        )
         table = Table(title=title, title_justify="left", box=None, pad_edge=False)
         for name in ("run", "state", "scans", "sim [s]", "RTF", "ETA"):
             table.add_column(name, justify="left" if name in ("run", "state") else "right")
         for p in runs:
-            table.add_row(p.label, p.state, _of(p.scans, p.scans_total, 0),
-                          _of(p.sim_s, p.sim_total_s, 1),
-                          "-" if p.rtf is None else f"{p.rtf:.2f}", format_eta(p.eta_s))
+            table.add_row(
+                p.label,
+                p.state,
+                _of(p.scans, p.scans_total, 0),
+                _of(p.sim_s, p.sim_total_s, 1),
+                "-" if p.rtf is None else f"{p.rtf:.2f}",
+                format_eta(p.eta_s),
+            )
         return table
 
     def __enter__(self) -> LiveProgress:
@@ -239,5 +266,11 @@ def _rich_live(out: TextIO, render: Any) -> Any:
     from rich.console import Console
     from rich.live import Live
 
-    return Live(render(), console=Console(file=out), refresh_per_second=2,
-                transient=True, redirect_stdout=False, redirect_stderr=False)
+    return Live(
+        render(),
+        console=Console(file=out),
+        refresh_per_second=2,
+        transient=True,
+        redirect_stdout=False,
+        redirect_stderr=False,
+    )

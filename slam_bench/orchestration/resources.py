@@ -12,6 +12,7 @@ half second is missed here, and run.py takes wait4's ru_maxrss beside it where t
 process's own (processes.py: on Linux a child inherits its parent's high-water mark at fork
 and keeps it across exec, so ru_maxrss alone would report at least the orchestrator's size).
 """
+
 from __future__ import annotations
 
 import threading
@@ -92,8 +93,9 @@ class ProcessTreeSampler:
                 cpu = float(times.user + times.system)
                 # Never go backwards (a zombie may report 0).
                 self._cpu_seen[key] = max(cpu, self._cpu_seen.get(key, 0.0))
-                self._hwm_seen[key] = max(_high_water_mark(proc.pid) or rss,
-                                          self._hwm_seen.get(key, 0))
+                self._hwm_seen[key] = max(
+                    _high_water_mark(proc.pid) or rss, self._hwm_seen.get(key, 0)
+                )
                 rss_total += rss
             self._peak_rss = max(self._peak_rss, rss_total)
             now = time.monotonic()

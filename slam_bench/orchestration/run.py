@@ -24,6 +24,7 @@ Teardown always sends SIGINT, SIGTERM, SIGKILL to each group, kills whatever sti
 run's token (a daemon that left its group, subreaper.py) and removes the Fast DDS shared-memory
 files the run's processes left behind.
 """
+
 from __future__ import annotations
 
 import json
@@ -77,10 +78,20 @@ RECORDER_FLUSH_S = 60.0
 ENDED_STATES = (PlayerState.STALLED, PlayerState.STARTUP_TIMEOUT, PlayerState.FAILED)
 EVALUATOR_S = 180.0
 
-_RESULT_FILES = (layout.TRAJECTORY, layout.FINAL_MAP_PGM, layout.FINAL_MAP_YAML, layout.MAP_GIF,
-                 layout.FINAL_TRAJECTORY, layout.RMSE_TXT, layout.OCCUPIED_TXT, layout.CORNERS_TXT,
-                 layout.ENCLOSED_TXT,
-                 layout.METRICS_JSON, layout.RESOURCES_JSON, layout.RUN_JSON)
+_RESULT_FILES = (
+    layout.TRAJECTORY,
+    layout.FINAL_MAP_PGM,
+    layout.FINAL_MAP_YAML,
+    layout.MAP_GIF,
+    layout.FINAL_TRAJECTORY,
+    layout.RMSE_TXT,
+    layout.OCCUPIED_TXT,
+    layout.CORNERS_TXT,
+    layout.ENCLOSED_TXT,
+    layout.METRICS_JSON,
+    layout.RESOURCES_JSON,
+    layout.RUN_JSON,
+)
 
 
 class _Outcome:
@@ -109,8 +120,13 @@ def _read_json(path: Path) -> dict[str, Any] | None:
 def _child_env(spec: RunSpec, logs: Path, token: str) -> dict[str, str]:
     """Discovery kept on this machine (child_env.py), the run's token for escaped processes
     (subreaper.py)."""
-    env = child_env(os.environ, domain_id=spec.domain_id, network=spec.network,
-                    extra=spec.algorithm.env, profile_dir=logs)
+    env = child_env(
+        os.environ,
+        domain_id=spec.domain_id,
+        network=spec.network,
+        extra=spec.algorithm.env,
+        profile_dir=logs,
+    )
     env[RUN_TOKEN_ENV] = token
     env[SUPERVISOR_ENV] = supervisor_id()
     env["PYTHONUNBUFFERED"] = "1"
@@ -168,8 +184,10 @@ def input_shortfall(player: dict[str, Any], recorder: dict[str, Any]) -> str | N
     short = protocol_input_shortfall(player, got)
     if not short:
         return None
-    return (f"the SLAM received {shortfall_text(short)} the player sent"
-            f" ({got.get('reliability', '?')} input)")
+    return (
+        f"the SLAM received {shortfall_text(short)} the player sent"
+        f" ({got.get('reliability', '?')} input)"
+    )
 
 
 def _node(module: str) -> list[str]:
@@ -183,8 +201,14 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     logs = run_dir / layout.LOGS_DIR
     # The harness nodes need no sim time (they read stamps from the messages): without it they
     # do not subscribe to /clock, which the player publishes once per event.
-    topics = ["--pose-topic", alg.pose_topic, "--pose-type", alg.pose_type,
-              "--map-topic", alg.map_topic]
+    topics = [
+        "--pose-topic",
+        alg.pose_topic,
+        "--pose-type",
+        alg.pose_type,
+        "--map-topic",
+        alg.map_topic,
+    ]
     # The recorder is the evaluator too (--evaluate): the live metrics use the poses and maps
     # it receives, and it writes metrics.json once its files are flushed.
     evaluation = ["--evaluate", "--params", json.dumps(spec.metric_parameters)]
@@ -223,10 +247,18 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     ]
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
-    recorder = ["--output-dir", str(run_dir), *topics,
-                "--final-trajectory-topic", alg.final_trajectory_topic,
-                "--map-budget-bytes", str(int(spec.map_budget_bytes)),
-                "--poses-from", str(logs / PLAYER_POSE_STREAM), *evaluation]
+    recorder = [
+        "--output-dir",
+        str(run_dir),
+        *topics,
+        "--final-trajectory-topic",
+        alg.final_trajectory_topic,
+        "--map-budget-bytes",
+        str(int(spec.map_budget_bytes)),
+        "--poses-from",
+        str(logs / PLAYER_POSE_STREAM),
+        *evaluation,
+    ]
     if records_in_player(spec):
         return {"slam": slam, "player": [*player, "--recorder-args", json.dumps(recorder)]}
     return {"recorder": [*_node("recorder"), *recorder], "slam": slam, "player": player}
@@ -290,8 +322,7 @@ class _Supervisor:
 
     def _harness_cpu_now(self) -> dict[str, float | None]:
         """CPU seconds each harness process has used so far (None once it is gone)."""
-        return {n: _cpu_seconds(self.procs[n].pid) for n in HARNESS_PROCESSES
-                if n in self.procs}
+        return {n: _cpu_seconds(self.procs[n].pid) for n in HARNESS_PROCESSES if n in self.procs}
 
     def _check_limits(self) -> bool:
         """True (and the outcome set) when the run must end now for an outside reason."""
@@ -422,9 +453,11 @@ class _Supervisor:
                 return
             st = self.recorder_state() or {}
             stamp = st.get("last_map_stamp")
-            if ((last is None or (stamp is not None and stamp >= last - 1e-6))
-                    and int(st.get("poses") or 0) >= poses
-                    and (not counts or self._counts_complete(stats, st))):
+            if (
+                (last is None or (stamp is not None and stamp >= last - 1e-6))
+                and int(st.get("poses") or 0) >= poses
+                and (not counts or self._counts_complete(stats, st))
+            ):
                 self.timings["final_map_s"] = round(self.elapsed(), 3)
                 return
             time.sleep(POLL_S)
@@ -447,8 +480,11 @@ class _Supervisor:
         # evaluate, fails the evaluation fast)
         evaluation = 10.0 if quick else EVALUATOR_S
         recorder = RECORDER_FLUSH_S + evaluation
-        waits = {"player": recorder if records_in_player(self.spec) else 5.0,
-                 "recorder": recorder, "slam": 5.0}
+        waits = {
+            "player": recorder if records_in_player(self.spec) else 5.0,
+            "recorder": recorder,
+            "slam": 5.0,
+        }
         for name in ("player", "recorder", "slam"):
             proc = self.procs.get(name)
             if proc is None:
@@ -505,8 +541,14 @@ class _Supervisor:
         """A process's peak RSS: its sampler's high-water mark, or wait4's exact figure where
         that is larger (a peak in the last half second, which the sampler misses)."""
         proc = self.procs.get(name)
-        found = [v for v in (self.sampled.get(name, {}).get("peak_rss_bytes"),
-                             proc.own_peak_rss_bytes if proc else None) if v]
+        found = [
+            v
+            for v in (
+                self.sampled.get(name, {}).get("peak_rss_bytes"),
+                proc.own_peak_rss_bytes if proc else None,
+            )
+            if v
+        ]
         return max(found) if found else None
 
     def resources(self) -> dict[str, Any]:

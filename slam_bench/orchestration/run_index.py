@@ -5,6 +5,7 @@ and the same input digests, and its run folder still holds run.json. WAL mode ke
 (a report built while the benchmark runs) from blocking the writer; every write is its own
 transaction, so a killed orchestrator loses at most the run that was being written.
 """
+
 from __future__ import annotations
 
 import json
@@ -53,8 +54,9 @@ class RunIndex:
         self.root = Path(root if root is not None else self.path.parent).resolve()
         self._lock = threading.Lock()
         try:
-            self._db = sqlite3.connect(str(self.path), timeout=30.0, check_same_thread=False,
-                                       isolation_level=None)
+            self._db = sqlite3.connect(
+                str(self.path), timeout=30.0, check_same_thread=False, isolation_level=None
+            )
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
             self._db.execute(_SCHEMA)
@@ -65,28 +67,47 @@ class RunIndex:
         with self._lock:
             self._db.close()
 
-    def record(self, result: RunResult, config_hash: str, input_sha256: dict[str, str],
-               started_at: float | None = None, domain_id: int | None = None) -> None:
+    def record(
+        self,
+        result: RunResult,
+        config_hash: str,
+        input_sha256: dict[str, str],
+        started_at: float | None = None,
+        domain_id: int | None = None,
+    ) -> None:
         """Insert or replace the row of this run (a rerun overwrites the old outcome)."""
         row = (
-            result.sequence, result.algorithm, result.iteration, config_hash,
+            result.sequence,
+            result.algorithm,
+            result.iteration,
+            config_hash,
             json.dumps({self._relative(k): v for k, v in input_sha256.items()}, sort_keys=True),
-            result.status, result.reason, self._relative(result.dir),
-            _dumps(result.metrics), _dumps(result.resources), _dumps(result.exit_codes),
-            result.wall_time_s, started_at, time.time(), domain_id,
+            result.status,
+            result.reason,
+            self._relative(result.dir),
+            _dumps(result.metrics),
+            _dumps(result.resources),
+            _dumps(result.exit_codes),
+            result.wall_time_s,
+            started_at,
+            time.time(),
+            domain_id,
         )
         with self._lock, self._db:
             self._db.execute(
                 "INSERT OR REPLACE INTO runs (sequence, algorithm, iteration, config_hash,"
                 " input_sha256, status, reason, dir, metrics, resources, exit_codes,"
                 " wall_time_s, started_at, finished_at, domain_id)"
-                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                row,
+            )
 
     def get(self, sequence: str, algorithm: str, iteration: int) -> dict[str, Any] | None:
         with self._lock:
             cur = self._db.execute(
                 "SELECT * FROM runs WHERE sequence=? AND algorithm=? AND iteration=?",
-                (sequence, algorithm, iteration))
+                (sequence, algorithm, iteration),
+            )
             row = cur.fetchone()
             names = [d[0] for d in cur.description]
         if row is None:
@@ -100,11 +121,13 @@ class RunIndex:
         with self._lock:
             keys = self._db.execute(
                 "SELECT sequence, algorithm, iteration FROM runs"
-                " ORDER BY sequence, algorithm, iteration").fetchall()
+                " ORDER BY sequence, algorithm, iteration"
+            ).fetchall()
         return [r for k in keys if (r := self.get(*k)) is not None]
 
-    def reusable(self, sequence: str, algorithm: str, iteration: int,
-                 config_hash: str) -> RunResult | None:
+    def reusable(
+        self, sequence: str, algorithm: str, iteration: int, config_hash: str
+    ) -> RunResult | None:
         """The stored result if the run finished ok with the same config hash, which covers
         the input digests too (matrix.run_hash), and its folder is still there."""
         rec = self.get(sequence, algorithm, iteration)
@@ -116,11 +139,17 @@ class RunIndex:
         if run_dir is None or not (run_dir / layout.RUN_JSON).is_file():
             return None
         return RunResult(
-            sequence=sequence, algorithm=algorithm, iteration=iteration, status=rec["status"],
-            reason=rec["reason"], dir=str(run_dir), metrics=rec["metrics"],
-            resources=rec["resources"], wall_time_s=rec["wall_time_s"] or 0.0,
-            exit_codes=rec["exit_codes"])
-
+            sequence=sequence,
+            algorithm=algorithm,
+            iteration=iteration,
+            status=rec["status"],
+            reason=rec["reason"],
+            dir=str(run_dir),
+            metrics=rec["metrics"],
+            resources=rec["resources"],
+            wall_time_s=rec["wall_time_s"] or 0.0,
+            exit_codes=rec["exit_codes"],
+        )
 
     def _relative(self, path: str) -> str:
         """Relative to the results folder where inside it (every run folder, the prepared

@@ -2,6 +2,7 @@
 Dask workers) can carry it: `execute_run(spec) -> RunResult` in orchestration/run.py is the
 single function every executor calls.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field

@@ -7,6 +7,7 @@ orchestrator leaves a marker file with a random token in the output folder, and 
 that reads the same token there writes in place (the same path on another host may be a
 different, local folder whose results the orchestrator would never see).
 """
+
 from __future__ import annotations
 
 import io
@@ -62,7 +63,7 @@ def unpack_run(archive: bytes, run_dir: Path) -> None:
             members = tar.getmembers()
             for m in members:
                 parts = PurePosixPath(m.name).parts
-                if (m.name.startswith("/") or ".." in parts or not (m.isfile() or m.isdir())):
+                if m.name.startswith("/") or ".." in parts or not (m.isfile() or m.isdir()):
                     raise ValueError(f"run archive for {run_dir}: refusing member {m.name!r}")
             for m in members:
                 target = incoming / m.name

@@ -5,6 +5,7 @@ the orchestrator then waits for the runs' own teardown (bounded by their supervi
 writes results.json before it exits with 128 + the signal number. Further signals while that
 happens are acknowledged and ignored, so a second Ctrl-C cannot leave orphans behind.
 """
+
 from __future__ import annotations
 
 import signal
@@ -31,8 +32,12 @@ class StopOnSignals:
                 self._previous[sig] = signal.signal(sig, self._handle)
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
         self._previous.clear()
@@ -41,11 +46,18 @@ class StopOnSignals:
         name = signal.Signals(signum).name
         if self.signum is None:
             self.signum = signum
-            print(f"orchestrate: {name}: stopping the runs in flight and saving results"
-                  " (this takes a few seconds)", file=self.out, flush=True)
+            print(
+                f"orchestrate: {name}: stopping the runs in flight and saving results"
+                " (this takes a few seconds)",
+                file=self.out,
+                flush=True,
+            )
         else:
-            print(f"orchestrate: {name} again: still tearing down, please wait", file=self.out,
-                  flush=True)
+            print(
+                f"orchestrate: {name} again: still tearing down, please wait",
+                file=self.out,
+                flush=True,
+            )
         self.stop_event.set()
 
     @property

@@ -23,6 +23,7 @@ and every orchestrate starts by ending the token carriers whose supervisor is go
 
 Not caught: a descendant that replaces its whole environment (env -i) and escapes the group.
 """
+
 from __future__ import annotations
 
 import ctypes

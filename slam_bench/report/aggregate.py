@@ -3,6 +3,7 @@
 Only ok runs contribute values; n_total counts every run of the cell, so a failed or timed-out
 run is never silently dropped from a mean: the cell says n ok / n total.
 """
+
 from __future__ import annotations
 
 import math
@@ -13,8 +14,18 @@ from slam_bench.report.stats import Summary, median_index, summarize
 
 Getter = Callable[[RunRecord], "float | None"]
 
-ALGORITHM_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
-                     "#e377c2", "#17becf", "#bcbd22", "#393b79")
+ALGORITHM_PALETTE = (
+    "#1f77b4",
+    "#d62728",
+    "#2ca02c",
+    "#ff7f0e",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#17becf",
+    "#bcbd22",
+    "#393b79",
+)
 BASELINE = "odom_slam"
 BASELINE_COLOUR = "#555555"
 

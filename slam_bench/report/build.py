@@ -3,6 +3,7 @@
 The report is built in a fresh sibling folder and swapped in at the end, so a crash mid-build
 leaves the previous report intact and a rebuild never keeps stale pages of removed runs.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -20,9 +21,16 @@ from slam_bench.report.run_page import write_run_page
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_text
 
-SECTIONS = (("accuracy", "Accuracy"), ("maps", "Maps"), ("metrics", "Map metrics"),
-            ("trajectories", "Trajectories"), ("resources", "Resources"),
-            ("failures", "Failed runs"), ("runs", "All runs"), ("provenance", "Provenance"))
+SECTIONS = (
+    ("accuracy", "Accuracy"),
+    ("maps", "Maps"),
+    ("metrics", "Map metrics"),
+    ("trajectories", "Trajectories"),
+    ("resources", "Resources"),
+    ("failures", "Failed runs"),
+    ("runs", "All runs"),
+    ("provenance", "Provenance"),
+)
 
 
 def build_report(results_dir: Path) -> Path:
@@ -54,25 +62,36 @@ def _write(results: Results, report_dir: Path) -> None:
         write_run_page(results, run, report_dir)
     n_ok = sum(r.ok for r in results.runs)
     body = [
-        el("nav", [el("a", title, href=f"#{anchor}") for anchor, title in SECTIONS],
-           class_="toc"),
-        _section("accuracy", "Accuracy",
-                 el("h3", "Trajectory RMSE (ATE)"), tables.rmse_section(results),
-                 el("h3", "Relative pose error (RPE)"), tables.rpe_section(results),
-                 el("h3", "Kümmerle relation error"), tables.relations_section(results)),
+        el("nav", [el("a", title, href=f"#{anchor}") for anchor, title in SECTIONS], class_="toc"),
+        _section(
+            "accuracy",
+            "Accuracy",
+            el("h3", "Trajectory RMSE (ATE)"),
+            tables.rmse_section(results),
+            el("h3", "Relative pose error (RPE)"),
+            tables.rpe_section(results),
+            el("h3", "Kümmerle relation error"),
+            tables.relations_section(results),
+        ),
         _section("maps", "Final maps", maps_table(results, here, report_dir)),
-        _section("metrics", "Map metrics and RMSE over the runs", _metric_figures(results,
-                                                                                  report_dir)),
+        _section(
+            "metrics", "Map metrics and RMSE over the runs", _metric_figures(results, report_dir)
+        ),
         _section("trajectories", "Trajectories", _trajectory_figures(results, report_dir)),
         _section("resources", "Resources", tables.resources_table(results)),
-        _section("failures", "Failed and timed-out runs",
-                 tables.failures_section(results, here, report_dir)),
+        _section(
+            "failures",
+            "Failed and timed-out runs",
+            tables.failures_section(results, here, report_dir),
+        ),
         _section("runs", "All runs", tables.run_index(results, here, report_dir)),
         _section("provenance", "Provenance", tables.provenance_section(results)),
     ]
-    subtitle = (f"{_count(len(results.sequence_names), 'sequence')} × "
-                f"{_count(len(results.algorithms), 'algorithm')} · "
-                f"{_count(len(results.runs), 'run')}, {n_ok} ok · created {results.created or '?'}")
+    subtitle = (
+        f"{_count(len(results.sequence_names), 'sequence')} × "
+        f"{_count(len(results.algorithms), 'algorithm')} · "
+        f"{_count(len(results.runs), 'run')}, {n_ok} ok · created {results.created or '?'}"
+    )
     write_text(index, page("slam_bench report", body, subtitle=subtitle))
 
 
@@ -90,14 +109,24 @@ def _metric_figures(results: Results, report_dir: Path) -> Markup:
     for spec in METRIC_PLOTS:
         path = images_dir(report_dir) / f"metric_{spec.key}.png"
         if metric_plot(results, spec, path):
-            figs.append(el("figure", el("img", src=href(here, path), alt=spec.title),
-                           el("figcaption", f"{spec.title}: each point is the mean over the ok "
-                                            "runs with its 95 % Student-t confidence interval; "
-                                            "small dots are single runs.")))
+            figs.append(
+                el(
+                    "figure",
+                    el("img", src=href(here, path), alt=spec.title),
+                    el(
+                        "figcaption",
+                        f"{spec.title}: each point is the mean over the ok "
+                        "runs with its 95 % Student-t confidence interval; "
+                        "small dots are single runs.",
+                    ),
+                )
+            )
         else:
             figs.append(el("p", f"{spec.title}: no sequence to plot.", class_="note"))
-    legend = [el("span", el("span", class_="swatch", style=f"background:{c}"), alg, " ")
-              for alg, c in agg.colours(results.algorithms).items()]
+    legend = [
+        el("span", el("span", class_="swatch", style=f"background:{c}"), alg, " ")
+        for alg, c in agg.colours(results.algorithms).items()
+    ]
     return Markup(el("p", "Colours: ", legend, class_="note") + "".join(figs))
 
 
@@ -111,6 +140,11 @@ def _trajectory_figures(results: Results, report_dir: Path) -> Markup:
             caption = f"{seq}: the reference (dashed) and each algorithm's median run by ATE"
         else:
             caption = f"{seq}: no reference; each algorithm's first ok run, in its own map frame"
-        figs.append(el("figure", el("img", src=href(report_dir, path), alt=f"trajectories {seq}"),
-                       el("figcaption", caption)))
+        figs.append(
+            el(
+                "figure",
+                el("img", src=href(report_dir, path), alt=f"trajectories {seq}"),
+                el("figcaption", caption),
+            )
+        )
     return Markup("".join(figs))

@@ -6,6 +6,7 @@ the sequence figure; a sequence's reference and floor plan on every run page of 
 Keys include (mtime, size), so a file rewritten between builds is read again. Maps can be large
 (a 4000² grid is 16 MB), so only a few are kept; trajectories are small.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache

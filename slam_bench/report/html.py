@@ -1,5 +1,6 @@
 """Tiny HTML builder on the stdlib: every value is escaped unless it is already `Markup`,
 so names and log lines from a results folder can never inject markup into the report."""
+
 from __future__ import annotations
 
 import functools
@@ -65,11 +66,20 @@ def page(title: str, body: object, subtitle: object = None) -> str:
         "<!DOCTYPE html>\n"
         + el(
             "html",
-            el("head", Markup('<meta charset="utf-8">'),
-               Markup('<meta name="viewport" content="width=device-width, initial-scale=1">'),
-               el("title", title), el("style", Markup(css))),
-            el("body", el("header", el("h1", title), el("p", subtitle, class_="sub") if subtitle
-                          else None), el("main", body)),
+            el(
+                "head",
+                Markup('<meta charset="utf-8">'),
+                Markup('<meta name="viewport" content="width=device-width, initial-scale=1">'),
+                el("title", title),
+                el("style", Markup(css)),
+            ),
+            el(
+                "body",
+                el(
+                    "header", el("h1", title), el("p", subtitle, class_="sub") if subtitle else None
+                ),
+                el("main", body),
+            ),
             lang="en",
         )
         + "\n"

@@ -4,6 +4,7 @@ results.json is the source of truth (a missing or corrupt one is an InputError).
 are secondary: a run folder with missing or corrupt files is recorded as such on the run, so
 the report shows it instead of crashing.
 """
+
 from __future__ import annotations
 
 import json
@@ -15,9 +16,16 @@ from slam_bench.errors import InputError
 from slam_bench.results import layout
 
 RUN_FILES = (
-    layout.RUN_JSON, layout.TRAJECTORY, layout.FINAL_MAP_PGM, layout.FINAL_MAP_YAML,
-    layout.MAP_GIF, layout.METRICS_JSON, layout.RESOURCES_JSON, layout.OCCUPIED_TXT,
-    layout.CORNERS_TXT, layout.ENCLOSED_TXT,
+    layout.RUN_JSON,
+    layout.TRAJECTORY,
+    layout.FINAL_MAP_PGM,
+    layout.FINAL_MAP_YAML,
+    layout.MAP_GIF,
+    layout.METRICS_JSON,
+    layout.RESOURCES_JSON,
+    layout.OCCUPIED_TXT,
+    layout.CORNERS_TXT,
+    layout.ENCLOSED_TXT,
 )
 
 
@@ -206,9 +214,10 @@ def _run(root: Path, index: int, entry: Any, path: Path) -> RunRecord:
             resources = from_file
         run_json = read_json_optional(run_dir / layout.RUN_JSON, file_problems)
         for name in RUN_FILES:
-            if name not in (layout.METRICS_JSON, layout.RESOURCES_JSON, layout.RUN_JSON) and not (
-                run_dir / name
-            ).is_file():
+            if (
+                name not in (layout.METRICS_JSON, layout.RESOURCES_JSON, layout.RUN_JSON)
+                and not (run_dir / name).is_file()
+            ):
                 file_problems.append(f"{name} is missing")
     else:
         run_json = None

@@ -1,5 +1,6 @@
 """Map images for the report: unknown drawn white as the paper does, and every map of one
 sequence drawn at the same metres per pixel so sizes and drift compare at a glance."""
+
 from __future__ import annotations
 
 import math
@@ -47,10 +48,13 @@ def crop_known(grid: OccupancyGrid, margin_m: float = CROP_MARGIN_M) -> Occupanc
     r0, r1 = max(0, rows[0] - m), min(grid.height, rows[-1] + 1 + m)
     c0, c1 = max(0, cols[0] - m), min(grid.width, cols[-1] + 1 + m)
     return OccupancyGrid(
-        data=np.ascontiguousarray(grid.data[r0:r1, c0:c1]), resolution=grid.resolution,
+        data=np.ascontiguousarray(grid.data[r0:r1, c0:c1]),
+        resolution=grid.resolution,
         origin_x=grid.origin_x + c0 * grid.resolution,
         origin_y=grid.origin_y + r0 * grid.resolution,
-        origin_yaw=grid.origin_yaw, stamp=grid.stamp)
+        origin_yaw=grid.origin_yaw,
+        stamp=grid.stamp,
+    )
 
 
 def grid_image(grid: OccupancyGrid) -> np.ndarray:

@@ -1,5 +1,6 @@
 """The table of final maps: one row per sequence, one column per algorithm, every map of a row
 at the same metres per pixel; a click opens the run page with the full-size map and its GIF."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -44,27 +45,57 @@ def maps_table(results: Results, index_dir: Path, report_dir: Path) -> Markup:
                 continue
             if run is None:
                 reasons = "; ".join(sorted({r.reason or r.status for r in cell_runs}))
-                cells.append(el("td", f"no ok run ({len(cell_runs)} failed): {reasons}",
-                                class_="failed"))
+                cells.append(
+                    el("td", f"no ok run ({len(cell_runs)} failed): {reasons}", class_="failed")
+                )
                 continue
             page = href(index_dir, run_page(report_dir, run))
             if alg not in loaded:
-                cells.append(el("td", el("a", f"run-{run.iteration}", href=page), ": ",
-                                problems.get(alg, "no map"), class_="failed"))
+                cells.append(
+                    el(
+                        "td",
+                        el("a", f"run-{run.iteration}", href=page),
+                        ": ",
+                        problems.get(alg, "no map"),
+                        class_="failed",
+                    )
+                )
                 continue
             img_path = images_dir(report_dir) / "maps" / seq / f"{alg}.png"
             w, h = save_png(scaled_image(loaded[alg].grid, mpp), img_path)
             pick = "median ATE" if run.metric("ate_rmse") is not None else "first ok run"
-            others = [el("a", str(r.iteration), href=href(index_dir, run_page(report_dir, r)),
-                         class_=f"status-{r.status}") for r in cell_runs]
-            cells.append(el(
-                "td",
-                el("a", el("img", src=href(index_dir, img_path), width=w, height=h,
-                           alt=f"final map of {alg} on {seq}"),
-                   href=page + "#map", title="open the full-size map and its evolution"),
-                el("div", f"run-{run.iteration} ({pick}), {loaded[alg].grid.resolution:g} m/cell",
-                   class_="note"),
-                el("div", "runs: ", Markup(" · ".join(others)), class_="note")))
+            others = [
+                el(
+                    "a",
+                    str(r.iteration),
+                    href=href(index_dir, run_page(report_dir, r)),
+                    class_=f"status-{r.status}",
+                )
+                for r in cell_runs
+            ]
+            cells.append(
+                el(
+                    "td",
+                    el(
+                        "a",
+                        el(
+                            "img",
+                            src=href(index_dir, img_path),
+                            width=w,
+                            height=h,
+                            alt=f"final map of {alg} on {seq}",
+                        ),
+                        href=page + "#map",
+                        title="open the full-size map and its evolution",
+                    ),
+                    el(
+                        "div",
+                        f"run-{run.iteration} ({pick}), {loaded[alg].grid.resolution:g} m/cell",
+                        class_="note",
+                    ),
+                    el("div", "runs: ", Markup(" · ".join(others)), class_="note"),
+                )
+            )
         scale = f"1 px = {mpp * 100:.3g} cm" if loaded else ""
         rows.append(el("tr", el("th", seq, el("div", scale, class_="note"), scope="row"), cells))
     return Markup(

@@ -1,4 +1,5 @@
 """Where the report puts each page and image inside RESULTS/report (all relative links)."""
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,5 +1,6 @@
 """Figures of the report (matplotlib, Agg, no global pyplot state): one plot per metric laid out
 as the paper's figures 4-7, and trajectory plots over the ground-truth floor plan."""
+
 from __future__ import annotations
 
 import io
@@ -35,8 +36,13 @@ class MetricPlot:
 
 METRIC_PLOTS = (
     MetricPlot("ate_rmse", "Trajectory RMSE (ATE)", "ATE RMSE [m]", True, True),
-    MetricPlot("occupied_proportion", "Proportion of occupied cells",
-               "occupied cells / all cells [fraction]", False, bounds=(0.0, 1.0)),
+    MetricPlot(
+        "occupied_proportion",
+        "Proportion of occupied cells",
+        "occupied cells / all cells [fraction]",
+        False,
+        bounds=(0.0, 1.0),
+    ),
     MetricPlot("corners", "Number of corners", "corners [count]", True),
     MetricPlot("enclosed_areas", "Number of enclosed areas", "enclosed areas [count]", True),
 )
@@ -51,8 +57,11 @@ def save_figure(fig: Figure, path: Path) -> None:
 def metric_plot(results: Results, spec: MetricPlot, path: Path) -> bool:
     """Paper fig. 4-7 layout: x groups the algorithms by sequence, each point the mean with its
     t-interval over the ok runs. False (and no file) when no sequence qualifies."""
-    seqs = [s for s in results.sequence_names
-            if not spec.reference_only or results.sequences[s].has_reference]
+    seqs = [
+        s
+        for s in results.sequence_names
+        if not spec.reference_only or results.sequences[s].has_reference
+    ]
     algs = results.algorithms
     if not seqs or not algs:
         return False
@@ -65,15 +74,29 @@ def metric_plot(results: Results, spec: MetricPlot, path: Path) -> bool:
         for i, alg in enumerate(algs):
             x = g + (i - (len(algs) - 1) / 2.0) * width
             s = agg.cell_summary(results, seq, alg, agg.metric(spec.key))
-            ax.annotate(f"{s.n}/{s.n_total}", (x, 0.0), xycoords=("data", "axes fraction"),
-                        xytext=(0, 3), textcoords="offset points", ha="center", fontsize=7,
-                        color=colours[alg])
+            ax.annotate(
+                f"{s.n}/{s.n_total}",
+                (x, 0.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(0, 3),
+                textcoords="offset points",
+                ha="center",
+                fontsize=7,
+                color=colours[alg],
+            )
             if s.mean is None:
                 continue
             vals = np.asarray(s.values)
             zero_seen |= bool(np.any(vals <= 0))
-            ax.plot(np.full(len(vals), x + width * 0.22), vals, linestyle="none", marker=".",
-                    markersize=4, color=colours[alg], alpha=0.45)
+            ax.plot(
+                np.full(len(vals), x + width * 0.22),
+                vals,
+                linestyle="none",
+                marker=".",
+                markersize=4,
+                color=colours[alg],
+                alpha=0.45,
+            )
             _point(ax, x, s, colours[alg], spec.bounds)
             low, high = s.ci_low, s.ci_high
             if spec.bounds is not None and low is not None and high is not None:
@@ -91,14 +114,30 @@ def metric_plot(results: Results, spec: MetricPlot, path: Path) -> bool:
     ax.set_ylabel(ylabel)
     ax.set_title(f"{spec.title}: mean and {CI_LEVEL:.0%} t-interval over ok runs", fontsize=10)
     ax.grid(axis="y", which="both", alpha=0.25)
-    handles = [Line2D([], [], color=colours[a], marker="o", linestyle="none", label=a)
-               for a in algs]
-    handles.append(Line2D([], [], color="#777777", marker=".", linestyle="none", alpha=0.6,
-                          label="single runs"))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              title="algorithm", title_fontsize=8, frameon=False)
-    fig.text(0.01, -0.04, "numbers at the bottom: ok runs / all runs; hollow marker: a single "
-             "run (no interval)", fontsize=7, color="#555555")
+    handles = [
+        Line2D([], [], color=colours[a], marker="o", linestyle="none", label=a) for a in algs
+    ]
+    handles.append(
+        Line2D(
+            [], [], color="#777777", marker=".", linestyle="none", alpha=0.6, label="single runs"
+        )
+    )
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=8,
+        title="algorithm",
+        title_fontsize=8,
+        frameon=False,
+    )
+    fig.text(
+        0.01,
+        -0.04,
+        "numbers at the bottom: ok runs / all runs; hollow marker: a single run (no interval)",
+        fontsize=7,
+        color="#555555",
+    )
     save_figure(fig, path)
     return True
 
@@ -113,8 +152,9 @@ def _point(ax, x: float, s: Summary, colour: str, bounds: tuple[float, float] | 
     if bounds is not None:
         low, high = max(low, bounds[0]), min(high, bounds[1])
     err = np.array([[s.mean - low], [high - s.mean]])
-    ax.errorbar([x], [s.mean], yerr=err, fmt="o", color=colour, capsize=4, markersize=6,
-                linewidth=1.4)
+    ax.errorbar(
+        [x], [s.mean], yerr=err, fmt="o", color=colour, capsize=4, markersize=6, linewidth=1.4
+    )
 
 
 def _log_axis(ax, lows: list[float], highs: list[float], zero_seen: bool, label: str) -> str:
@@ -139,8 +179,9 @@ def _plain_log_ticks(ax) -> None:
     narrow = lo > 0 and hi / lo < 12
     plain = FuncFormatter(lambda v, _pos: f"{v:g}")
     ax.yaxis.set_major_formatter(plain)
-    ax.yaxis.set_minor_formatter(FuncFormatter(
-        lambda v, _pos: f"{v:g}" if narrow or f"{v:.1e}"[0] in "25" else ""))
+    ax.yaxis.set_minor_formatter(
+        FuncFormatter(lambda v, _pos: f"{v:g}" if narrow or f"{v:.1e}"[0] in "25" else "")
+    )
 
 
 def align_for_display(estimate: Trajectory, transform: np.ndarray | None) -> np.ndarray:
@@ -154,10 +195,16 @@ def draw_background(ax, grid: OccupancyGrid) -> None:
     map_server maps of these benchmarks have yaw 0."""
     img = grid_image(grid)
     x0, y0 = grid.origin_x, grid.origin_y
-    ax.imshow(img, cmap="gray", vmin=0, vmax=255, interpolation="nearest",
-              extent=(x0, x0 + grid.width * grid.resolution,
-                      y0, y0 + grid.height * grid.resolution),
-              alpha=0.9, zorder=0)
+    ax.imshow(
+        img,
+        cmap="gray",
+        vmin=0,
+        vmax=255,
+        interpolation="nearest",
+        extent=(x0, x0 + grid.width * grid.resolution, y0, y0 + grid.height * grid.resolution),
+        alpha=0.9,
+        zorder=0,
+    )
 
 
 @dataclass
@@ -169,15 +216,27 @@ class TrackLine:
     width: float = 1.4
 
 
-def trajectory_plot(lines: list[TrackLine], background: OccupancyGrid | None, title: str,
-                    path: Path, note: str | None = None) -> None:
+def trajectory_plot(
+    lines: list[TrackLine],
+    background: OccupancyGrid | None,
+    title: str,
+    path: Path,
+    note: str | None = None,
+) -> None:
     fig = Figure(figsize=(7.0, 5.6))
     ax = fig.add_subplot()
     if background is not None:
         draw_background(ax, background)
     for ln in lines:
-        ax.plot(ln.xy[:, 0], ln.xy[:, 1], ln.style, color=ln.colour, linewidth=ln.width,
-                label=ln.label, zorder=2)
+        ax.plot(
+            ln.xy[:, 0],
+            ln.xy[:, 1],
+            ln.style,
+            color=ln.colour,
+            linewidth=ln.width,
+            label=ln.label,
+            zorder=2,
+        )
         ax.plot(ln.xy[:1, 0], ln.xy[:1, 1], "o", color=ln.colour, markersize=4, zorder=3)
     if lines:  # zoom on the tracks: a floor plan can be far larger than a short run
         pts = np.concatenate([ln.xy for ln in lines])

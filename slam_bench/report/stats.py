@@ -3,6 +3,7 @@
 The paper reports mean ± standard deviation and plots confidence intervals over runs; with 2-10
 iterations a normal interval would be too narrow, so the interval is Student's t.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,8 +30,9 @@ class Summary:
     values: tuple[float, ...] = ()
 
 
-def summarize(values: Iterable[float | None], n_total: int | None = None,
-              level: float = CI_LEVEL) -> Summary:
+def summarize(
+    values: Iterable[float | None], n_total: int | None = None, level: float = CI_LEVEL
+) -> Summary:
     """Summarise the finite values; None/NaN (a run without that metric) are not counted in n."""
     raw = list(values)
     vals = [float(v) for v in raw if v is not None and math.isfinite(float(v))]
@@ -56,4 +58,3 @@ def median_index(values: list[float]) -> int:
         raise ValueError("median_index of an empty list")
     order = sorted(range(len(values)), key=lambda i: values[i])
     return order[(len(order) - 1) // 2]
-

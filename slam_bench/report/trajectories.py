@@ -5,6 +5,7 @@ final trajectory (trajectory_final.tum: a graph SLAM's whole sequence after its 
 optimisation) gets it drawn too, dash-dotted in the run's colour beside the per-scan one, each
 placed by its own ATE alignment: the two differ most where the per-scan poses jumped or
 drifted before a loop closure, which is what the figure should show."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -36,8 +37,9 @@ def read_reference(info: SequenceInfo) -> tuple[Trajectory | None, str | None]:
 FINAL_STYLE = "-."  # a final trajectory: the run's colour, dash-dotted
 
 
-def run_track(run: RunRecord, reference: Trajectory | None,
-              final: bool = False) -> tuple[np.ndarray | None, str]:
+def run_track(
+    run: RunRecord, reference: Trajectory | None, final: bool = False
+) -> tuple[np.ndarray | None, str]:
     """(xy of the run in the reference frame where it can be aligned, how it was placed); with
     final, of its final trajectory (aligned by the final trajectory's own ATE transform)."""
     name = layout.FINAL_TRAJECTORY if final else layout.TRAJECTORY
@@ -54,8 +56,9 @@ def run_track(run: RunRecord, reference: Trajectory | None,
         return align_for_display(est, None)[:, :2], "unaligned (alignment: none)"
     tf = recorded.get("transform")
     if isinstance(tf, dict) and all(isinstance(tf.get(k), (int, float)) for k in ("x", "y", "yaw")):
-        return align_for_display(est, np.array([tf["x"], tf["y"], tf["yaw"]]))[:, :2], \
-            "SE(2)-aligned with the ATE transform"
+        return align_for_display(est, np.array([tf["x"], tf["y"], tf["yaw"]]))[
+            :, :2
+        ], "SE(2)-aligned with the ATE transform"
     try:  # metrics.json lacks the transform (an older or failed evaluation): redo the ATE fit
         transform = ate(est, reference, alignment="se2").transform
     except InputError as exc:
@@ -91,10 +94,18 @@ def sequence_plot(results: Results, sequence: str, path: Path) -> list[str]:
         if final is not None:
             lines.append(final)
     where = "over the ground-truth floor plan" if floor is not None else "no floor plan"
-    frame = "estimates SE(2)-aligned onto the reference" if reference is not None else \
-        "estimates in their own map frames (no reference)"
-    trajectory_plot(lines, floor.grid if floor else None, f"{sequence}: trajectories ({where})",
-                    path, note=frame + ("; " + "; ".join(notes) if notes else ""))
+    frame = (
+        "estimates SE(2)-aligned onto the reference"
+        if reference is not None
+        else "estimates in their own map frames (no reference)"
+    )
+    trajectory_plot(
+        lines,
+        floor.grid if floor else None,
+        f"{sequence}: trajectories ({where})",
+        path,
+        note=frame + ("; " + "; ".join(notes) if notes else ""),
+    )
     return notes
 
 
@@ -127,8 +138,9 @@ def run_plot(results: Results, run: RunRecord, path: Path) -> tuple[bool, str]:
     return True, how
 
 
-def final_line(run: RunRecord, reference: Trajectory | None, colour: str, label: str,
-               notes: list[str]) -> TrackLine | None:
+def final_line(
+    run: RunRecord, reference: Trajectory | None, colour: str, label: str, notes: list[str]
+) -> TrackLine | None:
     """The run's final trajectory as a line, or None where it wrote none (most SLAMs); an
     unreadable one is a note, not a failure."""
     if run.file(layout.FINAL_TRAJECTORY) is None:

@@ -7,6 +7,7 @@ Two things a plain `tempfile` write gets wrong, both fixed here:
   JSON.parse, jq, most languages) reject. A non-finite number is written as null and its
   place named under NON_FINITE_KEY, so a reader can tell "not finite" from "not computed".
 """
+
 from __future__ import annotations
 
 import json
@@ -54,8 +55,7 @@ def ensure_dir(path: Path | str, what: str = "output folder") -> Path:
     return path
 
 
-def write_bytes(path: Path, data: bytes, mode: int | None = None, *,
-                durable: bool = True) -> None:
+def write_bytes(path: Path, data: bytes, mode: int | None = None, *, durable: bool = True) -> None:
     """`mode` None: what open() would give (0666 less the umask); else exactly `mode` (0600
     for a file only its owner may read: mkstemp creates it so, it is never wider).
     durable=False skips the fsync: still never half written (rename), but possibly lost in a
@@ -102,8 +102,7 @@ def finite_or_null(obj: Any, where: str = "") -> tuple[Any, list[str]]:
 
 def _clean(obj: Any, where: str, replaced: list[str]) -> Any:
     if isinstance(obj, dict):
-        return {k: _clean(v, f"{where}.{k}" if where else str(k), replaced)
-                for k, v in obj.items()}
+        return {k: _clean(v, f"{where}.{k}" if where else str(k), replaced) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [_clean(v, f"{where}[{i}]", replaced) for i, v in enumerate(obj)]
     if type(obj).__module__ == "numpy":

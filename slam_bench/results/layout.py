@@ -44,6 +44,7 @@ results.json: {schema: 1, created, config, config_hash, machine, software,
   runs: [{sequence, algorithm, iteration, status: "ok"|"failed"|"timeout", reason, dir,
           metrics, resources, wall_time_s}]}
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -58,9 +59,19 @@ OUTPUT_LOCK = ".orchestrate.lock"  # held (flock) by the one orchestrator writin
 # named like one of them (compared ignoring case: a case-insensitive file system would mix
 # them too). SQLite's companion files of runs.sqlite are included; every other top-level name
 # the harness writes starts with a dot, which a sequence name cannot.
-RESERVED_TOP_LEVEL = frozenset(n.lower() for n in (
-    RESULTS_JSON, RUN_INDEX_DB, f"{RUN_INDEX_DB}-wal", f"{RUN_INDEX_DB}-shm",
-    f"{RUN_INDEX_DB}-journal", REPORT_DIR, SEQUENCES_DIR, COMPARE_DIR))
+RESERVED_TOP_LEVEL = frozenset(
+    n.lower()
+    for n in (
+        RESULTS_JSON,
+        RUN_INDEX_DB,
+        f"{RUN_INDEX_DB}-wal",
+        f"{RUN_INDEX_DB}-shm",
+        f"{RUN_INDEX_DB}-journal",
+        REPORT_DIR,
+        SEQUENCES_DIR,
+        COMPARE_DIR,
+    )
+)
 
 RUN_JSON = "run.json"
 TRAJECTORY = "trajectory.tum"

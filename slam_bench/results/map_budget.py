@@ -12,6 +12,7 @@ one of a run (the final map) always stays.
 `MapBudget.add(index, files)` is called once per update, after its files are written, and
 deletes whatever thinning asks for; `summary()` is what run.json and the report show.
 """
+
 from __future__ import annotations
 
 from pathlib import Path

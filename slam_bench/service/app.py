@@ -5,6 +5,7 @@ or a logged-in browser session, whose requests must also carry the session's CSR
 `X-CSRF-Token` header the pages' scripts send, or the `csrf_token` field of the login and
 logout forms). Reads are open or need a caller, as `reads:` in DIR/service.yaml says.
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -60,8 +61,9 @@ SSE_POLL_S = 0.5
 SSE_KEEPALIVE_S = 15.0
 PAGE_HEADERS = {
     "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; "
-                               "style-src 'self' 'unsafe-inline'; frame-ancestors 'none'",
-    "X-Content-Type-Options": "nosniff", "Referrer-Policy": "same-origin",
+    "style-src 'self' 'unsafe-inline'; frame-ancestors 'none'",
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "same-origin",
 }
 
 
@@ -80,15 +82,20 @@ class Service:
     runner: Runner
 
 
-def create_app(settings: ServiceSettings, *, run_jobs: bool = True,
-               live_metrics: bool = True) -> FastAPI:
+def create_app(
+    settings: ServiceSettings, *, run_jobs: bool = True, live_metrics: bool = True
+) -> FastAPI:
     """`run_jobs=False` builds the app without its queue thread (unit tests of the API)."""
     for d in (settings.data, settings.library_dir, settings.uploads_dir, settings.jobs_dir):
         d.mkdir(parents=True, exist_ok=True)
     store = JobStore(settings.data / "jobs.sqlite")
-    svc = Service(settings, store, Catalog(settings.library_dir, settings.uploads_dir),
-                  Credentials(settings.data),
-                  Runner(store, settings.jobs_dir, settings.max_jobs, live_metrics))
+    svc = Service(
+        settings,
+        store,
+        Catalog(settings.library_dir, settings.uploads_dir),
+        Credentials(settings.data),
+        Runner(store, settings.jobs_dir, settings.max_jobs, live_metrics),
+    )
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -103,18 +110,28 @@ def create_app(settings: ServiceSettings, *, run_jobs: bool = True,
             svc.catalog.close()
             store.close()
 
-    app = FastAPI(title="slam_bench testing service", version=__version__, lifespan=lifespan,
-                  description="Submit 2D laser SLAM benchmarks, watch them live, read their"
-                  " reports. Changes need `Authorization: Bearer TOKEN` (or a logged-in"
-                  " browser session with its CSRF token); errors are `{\"error\": \"...\"}`.")
+    app = FastAPI(
+        title="slam_bench testing service",
+        version=__version__,
+        lifespan=lifespan,
+        description="Submit 2D laser SLAM benchmarks, watch them live, read their"
+        " reports. Changes need `Authorization: Bearer TOKEN` (or a logged-in"
+        ' browser session with its CSRF token); errors are `{"error": "..."}`.',
+    )
     app.state.service = svc
-    app.add_middleware(SessionMiddleware, secret_key=session_key(settings.data),
-                       session_cookie=SESSION_COOKIE, max_age=SESSION_AGE_S, same_site="strict",
-                       https_only=settings.secure_cookies)
+    app.add_middleware(
+        SessionMiddleware,
+        secret_key=session_key(settings.data),
+        session_cookie=SESSION_COOKIE,
+        max_age=SESSION_AGE_S,
+        same_site="strict",
+        https_only=settings.secure_cookies,
+    )
     install_error_handlers(app)
     app.mount("/static", StaticFiles(directory=HERE / "static"), name="static")
-    templates = Environment(loader=FileSystemLoader(HERE / "templates"),
-                            autoescape=select_autoescape(["html"]))
+    templates = Environment(
+        loader=FileSystemLoader(HERE / "templates"), autoescape=select_autoescape(["html"])
+    )
     _api_routes(app, svc)
     _page_routes(app, svc, templates)
     return app
@@ -140,16 +157,22 @@ def _caller(request: Request) -> Caller:
 def reader(request: Request) -> Caller:
     caller = _caller(request)
     if caller.user is None and request.app.state.service.settings.reads == "closed":
-        raise ApiError(401, "this service's reads are closed: log in or send an API token",
-                       {"WWW-Authenticate": "Bearer"})
+        raise ApiError(
+            401,
+            "this service's reads are closed: log in or send an API token",
+            {"WWW-Authenticate": "Bearer"},
+        )
     return caller
 
 
 def writer(request: Request) -> Caller:
     caller = _caller(request)
     if caller.user is None:
-        raise ApiError(401, "log in or send an API token (Authorization: Bearer TOKEN) to"
-                       " change anything", {"WWW-Authenticate": "Bearer"})
+        raise ApiError(
+            401,
+            "log in or send an API token (Authorization: Bearer TOKEN) to change anything",
+            {"WWW-Authenticate": "Bearer"},
+        )
     if caller.via == "session":
         _check_csrf(request, request.headers.get("x-csrf-token"))
     return caller
@@ -178,11 +201,21 @@ def _job_or_404(svc: Service, job_id: int) -> Job:
 def _job_snapshot(svc: Service, job: Job) -> dict[str, Any]:
     folder = JobFolder(svc.settings.jobs_dir, job.id)
     info = job.public()
-    info["report"] = (f"/jobs/{job.id}/results/{layout.REPORT_DIR}/index.html"
-                      if (folder.results / layout.REPORT_DIR / "index.html").is_file() else None)
+    info["report"] = (
+        f"/jobs/{job.id}/results/{layout.REPORT_DIR}/index.html"
+        if (folder.results / layout.REPORT_DIR / "index.html").is_file()
+        else None
+    )
     info["download"] = f"/api/jobs/{job.id}/results.tar.gz"
-    return snapshot(info, job.runs, folder.results, folder.tmp, svc.runner.monitor_log(job.id),
-                    running=job.state not in FINAL, scans=folder.scan_totals())
+    return snapshot(
+        info,
+        job.runs,
+        folder.results,
+        folder.tmp,
+        svc.runner.monitor_log(job.id),
+        running=job.state not in FINAL,
+        scans=folder.scan_totals(),
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -192,24 +225,32 @@ def _job_snapshot(svc: Service, job: Job) -> dict[str, Any]:
 def _api_routes(app: FastAPI, svc: Service) -> None:
     settings = svc.settings
 
-    @app.get("/api/sequences", tags=["library"],
-             summary="The sequence library and your own uploads")
+    @app.get(
+        "/api/sequences", tags=["library"], summary="The sequence library and your own uploads"
+    )
     def sequences(caller: Caller = Depends(reader)) -> dict[str, Any]:
         return {"sequences": [e.to_dict() for e in svc.catalog.entries(caller.user)]}
 
-    @app.get("/api/algorithms", tags=["library"],
-             summary="The built-in SLAMs and the configured commands")
+    @app.get(
+        "/api/algorithms",
+        tags=["library"],
+        summary="The built-in SLAMs and the configured commands",
+    )
     def algorithms(caller: Caller = Depends(reader)) -> dict[str, Any]:
         out = [{"name": n, "kind": "builtin"} for n in BUILTINS]
         out += [{"name": a["name"], "kind": "command"} for a in settings.algorithms]
         return {"algorithms": out}
 
-    @app.post("/api/uploads", tags=["library"], status_code=201,
-              summary="Upload a sequence (multipart: name, log, optional reference, relations)",
-              description="`log` is a ROS 1 bag, a ROS 2 bag file (sqlite3 or MCAP), a CARMEN"
-              " log (gzip too) or a tar/tar.gz/zip of a ROS 2 bag folder, recognised by content."
-              " It is streamed to disk and read through by slam_bench's readers before it is"
-              " accepted.")
+    @app.post(
+        "/api/uploads",
+        tags=["library"],
+        status_code=201,
+        summary="Upload a sequence (multipart: name, log, optional reference, relations)",
+        description="`log` is a ROS 1 bag, a ROS 2 bag file (sqlite3 or MCAP), a CARMEN"
+        " log (gzip too) or a tar/tar.gz/zip of a ROS 2 bag folder, recognised by content."
+        " It is streamed to disk and read through by slam_bench's readers before it is"
+        " accepted.",
+    )
     async def upload(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
         length = request.headers.get("content-length")
@@ -217,32 +258,43 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
             raise ApiError(411, "an upload needs a Content-Length")
         limit = settings.upload_limit_bytes
         if int(length) > limit + FORM_SLACK:
-            raise ApiError(413, f"upload of {int(length) / 2**20:.0f} MiB is larger than the"
-                           f" limit of {limit / 2**20:.0f} MiB")
+            raise ApiError(
+                413,
+                f"upload of {int(length) / 2**20:.0f} MiB is larger than the"
+                f" limit of {limit / 2**20:.0f} MiB",
+            )
         check_free_space(settings.uploads_dir, int(length), settings.min_free_bytes)
         staging = new_staging(settings.uploads_dir)
-        form = StreamingForm(request.headers.get("content-type", ""), staging,
-                             limit + FORM_SLACK)
+        form = StreamingForm(request.headers.get("content-type", ""), staging, limit + FORM_SLACK)
         try:
             async for chunk in request.stream():
                 form.feed(chunk)
             staged = form.finish()
-            info = await run_in_threadpool(accept_upload, staged, caller.user, svc.catalog,
-                                           limit)
+            info = await run_in_threadpool(accept_upload, staged, caller.user, svc.catalog, limit)
         finally:
             form.close()
             await run_in_threadpool(_remove_tree, staging)
         return info.to_dict()
 
-    @app.post("/api/jobs", tags=["jobs"], status_code=201,
-              summary="Submit a job: a benchmark config (JSON, or YAML as application/yaml)",
-              description="The keys of a config file (sequences, algorithms, iterations, jobs,"
-              " rate, limits, metrics), checked by the config file's own loader. Paths name"
-              " `library/NAME` or `uploads/NAME`; algorithms are built-ins or configured"
-              " commands by name.",
-              openapi_extra={"requestBody": {"content": {
-                  "application/json": {"schema": {"type": "object"}},
-                  "application/yaml": {"schema": {"type": "string"}}}, "required": True}})
+    @app.post(
+        "/api/jobs",
+        tags=["jobs"],
+        status_code=201,
+        summary="Submit a job: a benchmark config (JSON, or YAML as application/yaml)",
+        description="The keys of a config file (sequences, algorithms, iterations, jobs,"
+        " rate, limits, metrics), checked by the config file's own loader. Paths name"
+        " `library/NAME` or `uploads/NAME`; algorithms are built-ins or configured"
+        " commands by name.",
+        openapi_extra={
+            "requestBody": {
+                "content": {
+                    "application/json": {"schema": {"type": "object"}},
+                    "application/yaml": {"schema": {"type": "string"}},
+                },
+                "required": True,
+            }
+        },
+    )
     async def submit_job(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
         body = await _small_body(request)
@@ -254,11 +306,13 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
                 mapping = json.loads(body)
             except ValueError as exc:
                 raise ApiError(400, f"body is not JSON ({exc})") from None
-        data, config = await run_in_threadpool(submit.check_job, mapping, caller.user,
-                                               settings, svc.catalog)
+        data, config = await run_in_threadpool(
+            submit.check_job, mapping, caller.user, settings, svc.catalog
+        )
         job = svc.store.add(caller.user, data, submit.run_labels(config))
         JobFolder(settings.jobs_dir, job.id).write_config(
-            data, submit.scan_totals(config, svc.catalog))
+            data, submit.scan_totals(config, svc.catalog)
+        )
         svc.runner.wake()
         return job.public()
 
@@ -266,16 +320,22 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
     def jobs(caller: Caller = Depends(reader)) -> dict[str, Any]:
         return {"jobs": [j.public() for j in svc.store.all()]}
 
-    @app.get("/api/jobs/{job_id}", tags=["jobs"],
-             summary="A job and each run's state and live metrics")
+    @app.get(
+        "/api/jobs/{job_id}", tags=["jobs"], summary="A job and each run's state and live metrics"
+    )
     def job(job_id: int, caller: Caller = Depends(reader)) -> dict[str, Any]:
         return _job_snapshot(svc, _job_or_404(svc, job_id))
 
-    @app.get("/api/jobs/{job_id}/events", tags=["jobs"],
-             summary="Server-sent events: `snapshot` (as GET /api/jobs/{id}) on every change,"
-             " `end` when the job is over", response_class=StreamingResponse)
-    async def events(job_id: int, request: Request,
-                     caller: Caller = Depends(reader)) -> StreamingResponse:
+    @app.get(
+        "/api/jobs/{job_id}/events",
+        tags=["jobs"],
+        summary="Server-sent events: `snapshot` (as GET /api/jobs/{id}) on every change,"
+        " `end` when the job is over",
+        response_class=StreamingResponse,
+    )
+    async def events(
+        job_id: int, request: Request, caller: Caller = Depends(reader)
+    ) -> StreamingResponse:
         _job_or_404(svc, job_id)
 
         async def stream() -> AsyncIterator[str]:
@@ -298,12 +358,17 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
                     return
                 await asyncio.sleep(SSE_POLL_S)
 
-        return StreamingResponse(stream(), media_type="text/event-stream",
-                                 headers={"Cache-Control": "no-cache",
-                                          "X-Accel-Buffering": "no"})
+        return StreamingResponse(
+            stream(),
+            media_type="text/event-stream",
+            headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
+        )
 
-    @app.post("/api/jobs/{job_id}/cancel", tags=["jobs"],
-              summary="Cancel a queued or running job (its owner only)")
+    @app.post(
+        "/api/jobs/{job_id}/cancel",
+        tags=["jobs"],
+        summary="Cancel a queued or running job (its owner only)",
+    )
     def cancel(job_id: int, caller: Caller = Depends(writer)) -> dict[str, Any]:
         job = _job_or_404(svc, job_id)
         if job.owner != caller.user:
@@ -314,26 +379,37 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         assert cancelled is not None
         return cancelled.public()
 
-    @app.get("/api/jobs/{job_id}/results.tar.gz", tags=["jobs"],
-             summary="The job's results folder as a streamed .tar.gz",
-             response_class=StreamingResponse)
+    @app.get(
+        "/api/jobs/{job_id}/results.tar.gz",
+        tags=["jobs"],
+        summary="The job's results folder as a streamed .tar.gz",
+        response_class=StreamingResponse,
+    )
     def download(job_id: int, caller: Caller = Depends(reader)) -> StreamingResponse:
         job = _job_or_404(svc, job_id)
         folder = JobFolder(settings.jobs_dir, job.id).results
         if not folder.is_dir():
             raise ApiError(404, f"job {job_id} has no results yet")
         name = f"job-{job.id}-results"
-        return StreamingResponse(stream_tar_gz(folder, name), media_type="application/gzip",
-                                 headers={"Content-Disposition":
-                                          f'attachment; filename="{name}.tar.gz"'})
+        return StreamingResponse(
+            stream_tar_gz(folder, name),
+            media_type="application/gzip",
+            headers={"Content-Disposition": f'attachment; filename="{name}.tar.gz"'},
+        )
 
-    @app.get("/api/me", tags=["session"], summary="Who you are, and the CSRF token of the"
-             " browser session")
+    @app.get(
+        "/api/me",
+        tags=["session"],
+        summary="Who you are, and the CSRF token of the browser session",
+    )
     def me(request: Request) -> dict[str, Any]:
         caller = _caller(request)
-        return {"user": caller.user, "via": caller.via,
-                "csrf_token": _csrf(request) if caller.via != "token" else None,
-                "reads": settings.reads}
+        return {
+            "user": caller.user,
+            "via": caller.via,
+            "csrf_token": _csrf(request) if caller.via != "token" else None,
+            "reads": settings.reads,
+        }
 
 
 async def _small_body(request: Request) -> bytes:
@@ -361,8 +437,12 @@ def _page_routes(app: FastAPI, svc: Service, templates: Environment) -> None:
     def page(request: Request, name: str, status: int = 200, **context: Any) -> HTMLResponse:
         caller = _caller(request)
         html = templates.get_template(name).render(
-            user=caller.user, csrf=_csrf(request), reads=settings.reads, version=__version__,
-            **context)
+            user=caller.user,
+            csrf=_csrf(request),
+            reads=settings.reads,
+            version=__version__,
+            **context,
+        )
         return HTMLResponse(html, status_code=status, headers=PAGE_HEADERS)
 
     def readable(request: Request) -> bool:
@@ -392,8 +472,12 @@ def _page_routes(app: FastAPI, svc: Service, templates: Environment) -> None:
         user, password = _text(form.get("user")), _text(form.get("password"))
         client = request.client.host if request.client else "?"
         if throttle.blocked(client, user):
-            return page(request, "login.html", status=429,
-                        error="too many failed logins: wait a few minutes")
+            return page(
+                request,
+                "login.html",
+                status=429,
+                error="too many failed logins: wait a few minutes",
+            )
         ok = await run_in_threadpool(svc.credentials.check_password, user, password)
         if not ok:
             throttle.failed(client, user)
@@ -423,13 +507,11 @@ def _page_routes(app: FastAPI, svc: Service, templates: Environment) -> None:
         if not target.is_file():
             raise ApiError(404, f"no file {path!r} in job {job_id}'s results")
         media = mimetypes.guess_type(target.name)[0] or "application/octet-stream"
-        return FileResponse(target, media_type=media,
-                            headers={"X-Content-Type-Options": "nosniff"})
+        return FileResponse(target, media_type=media, headers={"X-Content-Type-Options": "nosniff"})
 
     @app.get("/healthz", include_in_schema=False)
     def healthz() -> JSONResponse:
         return JSONResponse({"ok": True})
-
 
 
 def _text(value: Any) -> str:

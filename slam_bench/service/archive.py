@@ -7,6 +7,7 @@ cut there, one that shrank is padded), as tar requires. Symlinks and anything th
 plain file are left out: a results folder holds none, and one planted there must not leak what
 it points at.
 """
+
 from __future__ import annotations
 
 import os

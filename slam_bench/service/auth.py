@@ -5,6 +5,7 @@ Passwords are hashed with argon2-cffi's defaults (argon2id); API tokens are 32 r
 so a plain SHA-256 of them is enough to store and is cheap to check on every request.
 The session cookie's signing key is DIR/session.key (0600), made once.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -22,8 +23,15 @@ from slam_bench.errors import ConfigError
 from slam_bench.results import atomic
 from slam_bench.service.paths import check_name
 
-__all__ = ["AUTH_FILE", "SESSION_KEY_FILE", "Credentials", "LoginThrottle", "session_key",
-           "new_csrf_token", "same_token"]
+__all__ = [
+    "AUTH_FILE",
+    "SESSION_KEY_FILE",
+    "Credentials",
+    "LoginThrottle",
+    "session_key",
+    "new_csrf_token",
+    "same_token",
+]
 
 AUTH_FILE = "auth.json"
 SESSION_KEY_FILE = "session.key"

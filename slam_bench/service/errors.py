@@ -4,6 +4,7 @@ Expected problems (bad input, refused paths, a config mistake) say what is wrong
 message slam_bench's own checks wrote; anything unexpected is logged on the server with its
 traceback and reaches the client as "internal error" only.
 """
+
 from __future__ import annotations
 
 import logging
@@ -32,8 +33,9 @@ def one_line(text: object) -> str:
     return " ".join(str(text).split())[:2000]
 
 
-def error_response(status: int, message: str,
-                   headers: dict[str, str] | None = None) -> JSONResponse:
+def error_response(
+    status: int, message: str, headers: dict[str, str] | None = None
+) -> JSONResponse:
     return JSONResponse({"error": one_line(message)}, status_code=status, headers=headers)
 
 
@@ -56,8 +58,9 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(SlamBenchError)
     async def _ours(request: Request, exc: SlamBenchError) -> JSONResponse:
-        return error_response(_status_of(exc), str(exc).splitlines()[0] if str(exc) else
-                              type(exc).__name__)
+        return error_response(
+            _status_of(exc), str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        )
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:

@@ -4,6 +4,7 @@ One row per job, written in its own transaction at each change of state, WAL mod
 never block the queue. It is what survives a server killed with SIGKILL: on start the service
 reads back the jobs that were running and resumes them (see runner.py).
 """
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["QUEUED", "RUNNING", "CANCELLING", "DONE", "FAILED", "CANCELLED", "FINAL", "Job",
-           "JobStore"]
+__all__ = [
+    "QUEUED",
+    "RUNNING",
+    "CANCELLING",
+    "DONE",
+    "FAILED",
+    "CANCELLED",
+    "FINAL",
+    "Job",
+    "JobStore",
+]
 
 QUEUED, RUNNING, CANCELLING = "queued", "running", "cancelling"
 DONE, FAILED, CANCELLED = "done", "failed", "cancelled"
@@ -60,17 +70,26 @@ class Job:
 
     def public(self) -> dict[str, Any]:
         """What a client sees (no pid)."""
-        return {"id": self.id, "owner": self.owner, "created": self.created,
-                "state": self.state, "runs": len(self.runs), "started": self.started,
-                "finished": self.finished, "exit_code": self.exit_code,
-                "message": self.message, "resumed": self.attempts > 1}
+        return {
+            "id": self.id,
+            "owner": self.owner,
+            "created": self.created,
+            "state": self.state,
+            "runs": len(self.runs),
+            "started": self.started,
+            "finished": self.finished,
+            "exit_code": self.exit_code,
+            "message": self.message,
+            "resumed": self.attempts > 1,
+        }
 
 
 class JobStore:
     def __init__(self, path: Path) -> None:
         self._lock = threading.Lock()
-        self._db = sqlite3.connect(str(path), timeout=30.0, check_same_thread=False,
-                                   isolation_level=None)
+        self._db = sqlite3.connect(
+            str(path), timeout=30.0, check_same_thread=False, isolation_level=None
+        )
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute(_SCHEMA)
@@ -83,7 +102,8 @@ class JobStore:
         with self._lock, self._db:
             cur = self._db.execute(
                 "INSERT INTO jobs (owner, created, state, config, runs) VALUES (?, ?, ?, ?, ?)",
-                (owner, time.time(), QUEUED, json.dumps(config), json.dumps(runs)))
+                (owner, time.time(), QUEUED, json.dumps(config), json.dumps(runs)),
+            )
             job_id = cur.lastrowid
         assert job_id is not None
         job = self.get(job_id)
@@ -113,8 +133,10 @@ class JobStore:
         cancel race for a queued job)."""
         cols = ", ".join(f"{k}=?" for k in changes)
         with self._lock, self._db:
-            cur = self._db.execute(f"UPDATE jobs SET {cols} WHERE id=? AND state=?",
-                                   (*changes.values(), job_id, expected))
+            cur = self._db.execute(
+                f"UPDATE jobs SET {cols} WHERE id=? AND state=?",
+                (*changes.values(), job_id, expected),
+            )
             return cur.rowcount == 1
 
     def _select(self, where: str, args: tuple[Any, ...]) -> list[Job]:

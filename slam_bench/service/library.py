@@ -6,6 +6,7 @@ odometry's), reference and relations present. Reading a real log takes seconds, 
 described once per (path, size, mtime) in a background thread and cached; a listing shows what
 is known and `pending` for the rest.
 """
+
 from __future__ import annotations
 
 import math
@@ -73,11 +74,17 @@ def describe(path: Path, ref: str, name: str) -> SequenceInfo:
         length, source = None, None
     duration = (max(stamps) - min(stamps)) if stamps else 0.0
     return SequenceInfo(
-        ref, name, format=seq.meta.format, scans=len(stamps),
+        ref,
+        name,
+        format=seq.meta.format,
+        scans=len(stamps),
         duration_s=round(duration, 3) if math.isfinite(duration) else None,
         path_length_m=None if length is None else round(length, 3),
-        path_length_from=source, reference=seq.reference is not None,
-        relations=bool(seq.relations), size_bytes=size)
+        path_length_from=source,
+        reference=seq.reference is not None,
+        relations=bool(seq.relations),
+        size_bytes=size,
+    )
 
 
 def _size(path: Path) -> int:
@@ -130,8 +137,10 @@ class Catalog:
             return contained(self.library, rest, "sequence")
         if head == UPLOADS and rest and user is not None:
             return contained(self.user_dir(user), rest, "upload")
-        raise PathRefused(f"{ref!r} refused: a job reads only '{LIBRARY}/NAME' (the library)"
-                          f" or '{UPLOADS}/NAME' (your own uploads)")
+        raise PathRefused(
+            f"{ref!r} refused: a job reads only '{LIBRARY}/NAME' (the library)"
+            f" or '{UPLOADS}/NAME' (your own uploads)"
+        )
 
     def scans_of(self, path: Path) -> int | None:
         """The scan count of an entry already described (None while unknown)."""
@@ -172,6 +181,8 @@ def _children(folder: Path) -> list[Path]:
     """Entries with plain names; symlinks are never followed (they are refused on use too)."""
     if not folder.is_dir():
         return []
-    return sorted(p for p in folder.iterdir()
-                  if NAME_RE.fullmatch(p.name) and not p.is_symlink()
-                  and (p.is_file() or p.is_dir()))
+    return sorted(
+        p
+        for p in folder.iterdir()
+        if NAME_RE.fullmatch(p.name) and not p.is_symlink() and (p.is_file() or p.is_dir())
+    )

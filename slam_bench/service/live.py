@@ -11,6 +11,7 @@
   occupied X  map rate X Hz  sim t X s`).
 - Finished runs: results.json, which the orchestrator rewrites after every run.
 """
+
 from __future__ import annotations
 
 import json
@@ -28,7 +29,8 @@ _LINE = re.compile(r"^(?P<run>\S+) \[(?P<domain>\d+)\] (?P<player>player .*?) \|
 _PLAYER = re.compile(r"player (?P<state>\S+)\s+scans sent\s+(?P<sent>\d+)")
 _METRICS = re.compile(
     r"scans\s+(?P<scans>\d+)\s+maps\s+(?P<maps>\d+)\s+ATE (?P<ate>\S+) m\s+occupied (?P<occ>\S+)"
-    r"\s+map rate (?P<rate>\S+) Hz\s+sim t (?P<sim>\S+) s")
+    r"\s+map rate (?P<rate>\S+) Hz\s+sim t (?P<sim>\S+) s"
+)
 
 
 def _num(text: str) -> float | None:
@@ -50,9 +52,14 @@ def parse_monitor_line(line: str) -> dict[str, Any] | None:
         out.update(player_state=p["state"], scans_sent=int(p["sent"]))
     q = _METRICS.match(m["metrics"])
     if q is not None:
-        out.update(scans_processed=int(q["scans"]), maps=int(q["maps"]), ate_rmse=_num(q["ate"]),
-                   occupied_proportion=_num(q["occ"]), map_update_rate=_num(q["rate"]),
-                   sim_time=_num(q["sim"]))
+        out.update(
+            scans_processed=int(q["scans"]),
+            maps=int(q["maps"]),
+            ate_rmse=_num(q["ate"]),
+            occupied_proportion=_num(q["occ"]),
+            map_update_rate=_num(q["rate"]),
+            sim_time=_num(q["sim"]),
+        )
     return out
 
 
@@ -97,9 +104,15 @@ def _results(results_dir: Path) -> dict[str, dict[str, Any]]:
     return out
 
 
-def snapshot(job: dict[str, Any], runs: list[str], results_dir: Path, tmp_dir: Path,
-             monitor: MonitorLog | None, running: bool,
-             scans: dict[str, int] | None = None) -> dict[str, Any]:
+def snapshot(
+    job: dict[str, Any],
+    runs: list[str],
+    results_dir: Path,
+    tmp_dir: Path,
+    monitor: MonitorLog | None,
+    running: bool,
+    scans: dict[str, int] | None = None,
+) -> dict[str, Any]:
     """The job and each of its runs: pending, running (with live metrics and, where the
     sequence's scan count is known, `progress` 0..1 of scans sent) or finished."""
     finished = _results(results_dir)
@@ -114,17 +127,20 @@ def snapshot(job: dict[str, Any], runs: list[str], results_dir: Path, tmp_dir: P
         rec = finished.get(label)
         if rec is not None:
             metrics = rec.get("metrics") or {}
-            row.update(state=rec.get("status"), reason=rec.get("reason"),
-                       reused=bool(rec.get("reused")), wall_time_s=rec.get("wall_time_s"),
-                       ate_rmse=metrics.get("ate_rmse"),
-                       occupied_proportion=metrics.get("occupied_proportion"))
+            row.update(
+                state=rec.get("status"),
+                reason=rec.get("reason"),
+                reused=bool(rec.get("reused")),
+                wall_time_s=rec.get("wall_time_s"),
+                ate_rmse=metrics.get("ate_rmse"),
+                occupied_proportion=metrics.get("occupied_proportion"),
+            )
             processed = (rec.get("resources") or {}).get("scans_processed")
             if processed is not None:
                 row["scans_processed"] = processed
         elif label in in_flight:
             row.update(state="running", domain=in_flight[label])
-            row.update({k: v for k, v in live.get(label, {}).items()
-                        if k not in ("run", "domain")})
+            row.update({k: v for k, v in live.get(label, {}).items() if k not in ("run", "domain")})
             total = (scans or {}).get(label.split("/")[0])
             if total and isinstance(row.get("scans_sent"), int):
                 row["progress"] = round(min(1.0, row["scans_sent"] / total), 3)

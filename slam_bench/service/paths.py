@@ -5,6 +5,7 @@ Each component must be a plain name (no `..`, no absolute path, no NUL or contro
 not hidden), and the path it leads to must stay inside its root with no symlink anywhere on the
 way: a symlink in the library or a results folder could point anywhere on the machine.
 """
+
 from __future__ import annotations
 
 import os
@@ -26,8 +27,10 @@ class PathRefused(InputError):
 def check_name(name: str, what: str = "name") -> str:
     """A single path component: letters, digits, `_ - .`, starting with a letter or digit."""
     if not isinstance(name, str) or not NAME_RE.fullmatch(name) or ".." in name:
-        raise PathRefused(f"{what} {name!r} refused: use letters, digits, '_', '-' or '.',"
-                          " starting with a letter or digit (no '..', no '/')")
+        raise PathRefused(
+            f"{what} {name!r} refused: use letters, digits, '_', '-' or '.',"
+            " starting with a letter or digit (no '..', no '/')"
+        )
     return name
 
 
@@ -44,8 +47,10 @@ def contained(root: Path, relative: str, what: str = "path") -> Path:
         raise PathRefused(f"{what} {relative!r} refused: names nothing")
     for part in parts:
         if part == ".." or not NAME_RE.fullmatch(part) or ".." in part:
-            raise PathRefused(f"{what} {relative!r} refused: component {part!r} is not a plain"
-                              " name (no '..', no hidden names)")
+            raise PathRefused(
+                f"{what} {relative!r} refused: component {part!r} is not a plain"
+                " name (no '..', no hidden names)"
+            )
     root = Path(root).resolve()
     path = root
     for part in parts:

@@ -13,6 +13,7 @@ moment it ends. When the service starts again, a job the database still calls ru
 queued again with `orchestrate --resume`, which reuses every run that had finished (same
 config hash, same inputs) and reruns only the rest.
 """
+
 from __future__ import annotations
 
 import json
@@ -59,8 +60,10 @@ class JobFolder:
 
     def write_config(self, mapping: dict[str, Any], scans: dict[str, int]) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
-        text = ("# written by slam-bench serve: the job as submitted, paths resolved\n"
-                + yaml.safe_dump(mapping, sort_keys=False))
+        text = (
+            "# written by slam-bench serve: the job as submitted, paths resolved\n"
+            + yaml.safe_dump(mapping, sort_keys=False)
+        )
         self.config.write_text(text, encoding="utf-8")
         self.scans.write_text(json.dumps(scans), encoding="utf-8")
 
@@ -73,8 +76,13 @@ class JobFolder:
 
 
 class _Active:
-    def __init__(self, job: Job, folder: JobFolder, orchestrate: ManagedProcess,
-                 monitor: ManagedProcess | None) -> None:
+    def __init__(
+        self,
+        job: Job,
+        folder: JobFolder,
+        orchestrate: ManagedProcess,
+        monitor: ManagedProcess | None,
+    ) -> None:
         self.job, self.folder = job, folder
         self.orchestrate, self.monitor = orchestrate, monitor
         self.monitor_log = MonitorLog(orchestrate.log_dir / "monitor.stdout.log")
@@ -84,8 +92,9 @@ class _Active:
 class Runner:
     """The queue's one thread: starts queued jobs, watches running ones, records the end."""
 
-    def __init__(self, store: JobStore, jobs_dir: Path, max_jobs: int,
-                 live_metrics: bool = True) -> None:
+    def __init__(
+        self, store: JobStore, jobs_dir: Path, max_jobs: int, live_metrics: bool = True
+    ) -> None:
         self.store, self.jobs_dir, self.max_jobs = store, jobs_dir, max_jobs
         self.live_metrics = live_metrics
         self._active: dict[int, _Active] = {}
@@ -118,8 +127,13 @@ class Runner:
         return active.monitor_log if active is not None else None
 
     def cancel(self, job_id: int) -> Job | None:
-        if not self.store.update_if(job_id, QUEUED, state=CANCELLED, finished=time.time(),
-                                    message="cancelled before it started"):
+        if not self.store.update_if(
+            job_id,
+            QUEUED,
+            state=CANCELLED,
+            finished=time.time(),
+            message="cancelled before it started",
+        ):
             if self.store.update_if(job_id, RUNNING, state=CANCELLING):
                 self._wake.set()  # the queue thread signals its process group
         return self.store.get(job_id)
@@ -129,12 +143,22 @@ class Runner:
         for job in self.store.in_state(RUNNING, CANCELLING):
             _end_left_over(job.pid, job.pid_created)  # its folder lock must be free again
             if job.state == CANCELLING:
-                self.store.update(job.id, state=CANCELLED, finished=time.time(),
-                                  message="cancelled (the service restarted meanwhile)")
+                self.store.update(
+                    job.id,
+                    state=CANCELLED,
+                    finished=time.time(),
+                    message="cancelled (the service restarted meanwhile)",
+                )
             else:
-                self.store.update(job.id, state=QUEUED, resume=1, pid=None, pid_created=None,
-                                  message="interrupted by a service restart: resumes with"
-                                          " --resume, finished runs kept")
+                self.store.update(
+                    job.id,
+                    state=QUEUED,
+                    resume=1,
+                    pid=None,
+                    pid_created=None,
+                    message="interrupted by a service restart: resumes with"
+                    " --resume, finished runs kept",
+                )
 
     # --- the loop ---------------------------------------------------------------------------
     def _loop(self) -> None:
@@ -157,17 +181,30 @@ class Runner:
 
     def _launch(self, job: Job) -> None:
         # Claimed first: a cancel that comes in now finds it running and signals it.
-        if not self.store.update_if(job.id, QUEUED, state=RUNNING,
-                                    started=job.started or time.time()):
+        if not self.store.update_if(
+            job.id, QUEUED, state=RUNNING, started=job.started or time.time()
+        ):
             return  # cancelled meanwhile
         folder = JobFolder(self.jobs_dir, job.id)
         for d in (folder.results, folder.logs, folder.tmp):
             d.mkdir(parents=True, exist_ok=True)
-        env = {**os.environ, "TMPDIR": str(folder.tmp), "PYTHONUNBUFFERED": "1",
-               "ROS_AUTOMATIC_DISCOVERY_RANGE": os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE",
-                                                               "LOCALHOST")}
-        argv = [sys.executable, "-m", "slam_bench", "orchestrate", str(folder.config),
-                "--output", str(folder.results)]
+        env = {
+            **os.environ,
+            "TMPDIR": str(folder.tmp),
+            "PYTHONUNBUFFERED": "1",
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": os.environ.get(
+                "ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"
+            ),
+        }
+        argv = [
+            sys.executable,
+            "-m",
+            "slam_bench",
+            "orchestrate",
+            str(folder.config),
+            "--output",
+            str(folder.results),
+        ]
         if job.resume:
             argv.append("--resume")
         logs = folder.logs / f"attempt-{job.attempts + 1}"  # a resumed job keeps the first logs
@@ -180,14 +217,20 @@ class Runner:
         assert proc.pid is not None
         monitor = None
         if self.live_metrics:
-            monitor = ManagedProcess("monitor", [sys.executable, "-m", "slam_bench", "monitor"],
-                                     env, logs, cwd=folder.root)
+            monitor = ManagedProcess(
+                "monitor",
+                [sys.executable, "-m", "slam_bench", "monitor"],
+                env,
+                logs,
+                cwd=folder.root,
+            )
             try:
                 monitor.start()
             except RunError:
                 monitor = None  # the page then shows states without live topic metrics
-        self.store.update(job.id, pid=proc.pid, pid_created=_created(proc.pid),
-                          attempts=job.attempts + 1)
+        self.store.update(
+            job.id, pid=proc.pid, pid_created=_created(proc.pid), attempts=job.attempts + 1
+        )
         with self._lock:
             self._active[job.id] = _Active(job, folder, proc, monitor)
 
@@ -212,12 +255,12 @@ class Runner:
                 final, message = DONE, None
             else:
                 final = FAILED
-                message = (_error_line(a.orchestrate)
-                           or f"orchestrate exited with code {code}")
+                message = _error_line(a.orchestrate) or f"orchestrate exited with code {code}"
                 if code in EXIT_INTERRUPTED:
                     message = "interrupted: " + message
-            self.store.update(a.job.id, state=final, exit_code=code, finished=time.time(),
-                              message=message)
+            self.store.update(
+                a.job.id, state=final, exit_code=code, finished=time.time(), message=message
+            )
             with self._lock:
                 self._active.pop(a.job.id, None)
 

@@ -1,4 +1,5 @@
 """Runs the service on uvicorn: loopback unless told otherwise."""
+
 from __future__ import annotations
 
 import logging
@@ -22,6 +23,13 @@ def serve(data: Path, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> int
     app = create_app(settings)
     # proxy_headers with uvicorn's default forwarded_allow_ips (127.0.0.1): a reverse proxy on
     # this machine may set X-Forwarded-For/-Proto, nobody else can.
-    uvicorn.run(app, host=host, port=port, server_header=False, proxy_headers=True,
-                timeout_graceful_shutdown=GRACEFUL_S, log_level="info")
+    uvicorn.run(
+        app,
+        host=host,
+        port=port,
+        server_header=False,
+        proxy_headers=True,
+        timeout_graceful_shutdown=GRACEFUL_S,
+        log_level="info",
+    )
     return 0

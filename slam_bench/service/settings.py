@@ -4,6 +4,7 @@ DIR is the one folder the service owns: the sequence library, uploads, jobs with
 folders, the jobs database and the credentials. The file is checked like a benchmark config:
 an unknown key or a wrong type is one line naming the file and the key.
 """
+
 from __future__ import annotations
 
 import difflib
@@ -26,8 +27,17 @@ __all__ = ["SETTINGS_FILE", "READS", "ServiceSettings", "load_settings"]
 
 SETTINGS_FILE = "service.yaml"
 READS = ("open", "closed")  # open: anyone who reaches the port may read; closed: log in first
-KEYS = ("max_jobs", "max_runs_per_job", "reads", "upload_limit_mb", "min_free_mb",
-        "domain_base", "library", "algorithms", "secure_cookies")
+KEYS = (
+    "max_jobs",
+    "max_runs_per_job",
+    "reads",
+    "upload_limit_mb",
+    "min_free_mb",
+    "domain_base",
+    "library",
+    "algorithms",
+    "secure_cookies",
+)
 ALGORITHM_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
@@ -98,8 +108,9 @@ def load_settings(data: Path) -> ServiceSettings:
             kw[key] = _number(doc[key], label, key)
     if "reads" in doc:
         if doc["reads"] not in READS:
-            raise ConfigError(f"{label}: reads must be one of {', '.join(READS)},"
-                              f" got {doc['reads']!r}")
+            raise ConfigError(
+                f"{label}: reads must be one of {', '.join(READS)}, got {doc['reads']!r}"
+            )
         kw["reads"] = doc["reads"]
     if "secure_cookies" in doc:
         if not isinstance(doc["secure_cookies"], bool):
@@ -121,22 +132,33 @@ def _algorithms(value: Any, label: str, data: Path) -> list[dict[str, Any]]:
     out = []
     for i, entry in enumerate(value):
         if not isinstance(entry, dict) or "command" not in entry:
-            raise ConfigError(f"{label}: algorithms[{i}] must be a mapping with 'name' and"
-                              " 'command' (the built-ins need no entry)")
+            raise ConfigError(
+                f"{label}: algorithms[{i}] must be a mapping with 'name' and"
+                " 'command' (the built-ins need no entry)"
+            )
         name = entry.get("name")
         if not isinstance(name, str) or not ALGORITHM_NAME_RE.fullmatch(name):
-            raise ConfigError(f"{label}: algorithms[{i}].name {name!r} must be letters, digits,"
-                              " '_', '-' or '.'")
+            raise ConfigError(
+                f"{label}: algorithms[{i}].name {name!r} must be letters, digits, '_', '-' or '.'"
+            )
         out.append(dict(entry))
     # Checked now by the config file's own rules (executable found, keys known), so a mistake
     # stops the service at start rather than every job that names the algorithm.
-    parse_config({"sequences": [{"name": "check", "synthetic": {}}], "algorithms": out},
-                 base_dir=data, label=label)
+    parse_config(
+        {"sequences": [{"name": "check", "synthetic": {}}], "algorithms": out},
+        base_dir=data,
+        label=label,
+    )
     return out
 
 
 def _number(value: Any, label: str, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
-            or value != value or value == float("inf"):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not value > 0
+        or value != value
+        or value == float("inf")
+    ):
         raise ConfigError(f"{label}: {key} must be a finite number > 0, got {value!r}")
     return float(value)

@@ -11,6 +11,7 @@ alone decides, because a job runs on the server with the server's rights:
 - where runs execute (`executor`, `scheduler`, `dask_results`, `network`) and which ROS
   domains they lease (`domain_base`) are the service's settings.
 """
+
 from __future__ import annotations
 
 import copy
@@ -31,8 +32,9 @@ PATH_KEYS = ("path", "reference", "relations", "floorplan")
 REFUSED_ALGORITHM_KEYS = ("command", "env")
 
 
-def check_job(submitted: Any, user: str, settings: ServiceSettings,
-              catalog: Catalog) -> tuple[dict[str, Any], BenchmarkConfig]:
+def check_job(
+    submitted: Any, user: str, settings: ServiceSettings, catalog: Catalog
+) -> tuple[dict[str, Any], BenchmarkConfig]:
     """(the mapping to write as the job's config file, the checked config)."""
     if not isinstance(submitted, dict):
         raise ConfigError(f"{LABEL}: must be a mapping (the keys of a benchmark config file)")
@@ -42,16 +44,20 @@ def check_job(submitted: Any, user: str, settings: ServiceSettings,
             raise ConfigError(f"{LABEL}: '{key}' is set by the service, not by a job")
     jobs = data.get("jobs")
     if isinstance(jobs, int) and not isinstance(jobs, bool) and jobs > settings.max_runs_per_job:
-        raise ConfigError(f"{LABEL}: jobs {jobs} is more than this service allows at once per"
-                          f" job ({settings.max_runs_per_job})")
+        raise ConfigError(
+            f"{LABEL}: jobs {jobs} is more than this service allows at once per"
+            f" job ({settings.max_runs_per_job})"
+        )
     data.setdefault("jobs", min(2, settings.max_runs_per_job))
     if isinstance(data.get("sequences"), list):
-        data["sequences"] = [_sequence(s, i, user, catalog)
-                             for i, s in enumerate(data["sequences"])]
+        data["sequences"] = [
+            _sequence(s, i, user, catalog) for i, s in enumerate(data["sequences"])
+        ]
     if isinstance(data.get("algorithms"), list):
         configured = {a["name"]: a for a in settings.algorithms}
-        data["algorithms"] = [_algorithm(a, i, configured)
-                              for i, a in enumerate(data["algorithms"])]
+        data["algorithms"] = [
+            _algorithm(a, i, configured) for i, a in enumerate(data["algorithms"])
+        ]
     data["domain_base"] = settings.domain_base
     config = parse_config(data, base_dir=settings.data, label=LABEL)
     return data, config
@@ -66,18 +72,24 @@ def _sequence(entry: Any, i: int, user: str, catalog: Catalog) -> Any:
         if value is None:
             continue
         if not isinstance(value, str):
-            raise ConfigError(f"{LABEL}: sequences[{i}].{key} must be 'library/NAME' or"
-                              f" 'uploads/NAME', got {value!r}")
+            raise ConfigError(
+                f"{LABEL}: sequences[{i}].{key} must be 'library/NAME' or"
+                f" 'uploads/NAME', got {value!r}"
+            )
         try:
             path = catalog.resolve(value, user)
         except InputError as exc:  # PathRefused: reported as the config's error
             raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {exc}") from None
         if not path.exists():  # said here, in the client's terms, not the server's paths
-            raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {value!r} does not exist (not"
-                              " in the library, nor among your uploads)")
+            raise ConfigError(
+                f"{LABEL}: sequences[{i}].{key}: {value!r} does not exist (not"
+                " in the library, nor among your uploads)"
+            )
         if path.is_dir() and has_symlink_inside(path) is not None:
-            raise ConfigError(f"{LABEL}: sequences[{i}].{key}: {value!r} refused: the folder"
-                              " holds a symlink (it could point anywhere on the server)")
+            raise ConfigError(
+                f"{LABEL}: sequences[{i}].{key}: {value!r} refused: the folder"
+                " holds a symlink (it could point anywhere on the server)"
+            )
         out[key] = str(path)
     return out
 
@@ -94,7 +106,8 @@ def _algorithm(entry: Any, i: int, configured: dict[str, dict[str, Any]]) -> Any
             raise ConfigError(
                 f"{LABEL}: algorithms[{i}].{key}: a job cannot set '{key}' (it would run a"
                 " program of the submitter's choosing); use a built-in or one of the"
-                f" configured algorithms: {', '.join(sorted(configured)) or 'none configured'}")
+                f" configured algorithms: {', '.join(sorted(configured)) or 'none configured'}"
+            )
     name = entry.get("name")
     if "builtin" not in entry and isinstance(name, str) and name in configured:
         merged = copy.deepcopy(configured[name])
@@ -119,5 +132,9 @@ def scan_totals(config: BenchmarkConfig, catalog: Catalog) -> dict[str, int]:
 
 def run_labels(config: BenchmarkConfig) -> list[str]:
     """Every run of the matrix, as the orchestrator labels them (sequence/algorithm/run-k)."""
-    return [f"{s.name}/{a.name}/run-{k}" for s in config.sequences for a in config.algorithms
-            for k in range(1, config.iterations_of(a) + 1)]
+    return [
+        f"{s.name}/{a.name}/run-{k}"
+        for s in config.sequences
+        for a in config.algorithms
+        for k in range(1, config.iterations_of(a) + 1)
+    ]

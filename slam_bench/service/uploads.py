@@ -10,6 +10,7 @@ no symlinks, hard links or devices). Only a sequence the readers can read throug
 it then moves into DIR/uploads/<user>/<name>/ as a dataset folder (log, reference.tum,
 relations.relations).
 """
+
 from __future__ import annotations
 
 import shutil
@@ -30,8 +31,14 @@ from slam_bench.errors import InputError, SlamBenchError
 from slam_bench.service.library import UPLOADS, Catalog, SequenceInfo, describe
 from slam_bench.service.paths import NAME_RE, PathRefused, check_name, contained
 
-__all__ = ["UploadRefused", "TooLarge", "Staged", "StreamingForm", "accept_upload",
-           "check_free_space"]
+__all__ = [
+    "UploadRefused",
+    "TooLarge",
+    "Staged",
+    "StreamingForm",
+    "accept_upload",
+    "check_free_space",
+]
 
 INCOMING = ".incoming"
 FILE_PARTS = ("log", "reference", "relations")
@@ -55,9 +62,11 @@ class DiskFull(UploadRefused):
 def check_free_space(folder: Path, incoming: int, min_free: int) -> None:
     free = shutil.disk_usage(folder).free
     if free - incoming < min_free:
-        raise DiskFull(f"not enough free disk: {free / 2**20:.0f} MiB free, the upload needs"
-                       f" {incoming / 2**20:.0f} MiB and {min_free / 2**20:.0f} MiB must stay"
-                       " free")
+        raise DiskFull(
+            f"not enough free disk: {free / 2**20:.0f} MiB free, the upload needs"
+            f" {incoming / 2**20:.0f} MiB and {min_free / 2**20:.0f} MiB must stay"
+            " free"
+        )
 
 
 @dataclass
@@ -85,9 +94,12 @@ class StreamingForm:
         self._text = bytearray()
         self._error: SlamBenchError | None = None
         callbacks: Any = {
-            "on_part_begin": self._part_begin, "on_part_data": self._part_data,
-            "on_part_end": self._part_end, "on_header_field": self._on_header_field,
-            "on_header_value": self._on_header_value, "on_header_end": self._header_end,
+            "on_part_begin": self._part_begin,
+            "on_part_data": self._part_data,
+            "on_part_end": self._part_end,
+            "on_header_field": self._on_header_field,
+            "on_header_value": self._on_header_value,
+            "on_header_end": self._header_end,
             "on_headers_finished": self._headers_finished,
         }
         self._parser = MultipartParser(params[b"boundary"], callbacks)
@@ -141,8 +153,9 @@ class StreamingForm:
             self.staged.files[name] = path
             self._file = open(path, "wb")
         elif name not in TEXT_PARTS:
-            self._error = UploadRefused(f"unknown form field '{name}' (expected"
-                                        f" {', '.join(TEXT_PARTS + FILE_PARTS)})")
+            self._error = UploadRefused(
+                f"unknown form field '{name}' (expected {', '.join(TEXT_PARTS + FILE_PARTS)})"
+            )
             return
         self._part = name
 
@@ -229,9 +242,11 @@ def _place_log(log: Path, dataset: Path, limit: int) -> None:
     elif zipfile.is_zipfile(log):
         _unzip(log, bag, limit)
     else:
-        raise UploadRefused("log: not a ROS 1 bag, ROS 2 bag (sqlite3, MCAP), CARMEN log or an"
-                            " archive of a ROS 2 bag folder (the content was checked, not the"
-                            " file name)")
+        raise UploadRefused(
+            "log: not a ROS 1 bag, ROS 2 bag (sqlite3, MCAP), CARMEN log or an"
+            " archive of a ROS 2 bag folder (the content was checked, not the"
+            " file name)"
+        )
     log.unlink()
     _flatten(bag)
 
@@ -239,10 +254,8 @@ def _place_log(log: Path, dataset: Path, limit: int) -> None:
 def _member_path(root: Path, name: str) -> Path:
     pure = PurePosixPath(name)
     parts = [p for p in pure.parts if p not in ("", ".")]
-    if pure.is_absolute() or not parts or any(
-            p == ".." or not NAME_RE.fullmatch(p) for p in parts):
-        raise UploadRefused(f"archive member {name!r} refused (absolute, '..' or not a plain"
-                            " name)")
+    if pure.is_absolute() or not parts or any(p == ".." or not NAME_RE.fullmatch(p) for p in parts):
+        raise UploadRefused(f"archive member {name!r} refused (absolute, '..' or not a plain name)")
     return root.joinpath(*parts)
 
 
@@ -256,8 +269,10 @@ def _untar(path: Path, root: Path, limit: int) -> None:
                     target.mkdir(parents=True, exist_ok=True)
                     continue
                 if not m.isreg():
-                    raise UploadRefused(f"archive member {m.name!r} refused: only files and"
-                                        " folders (no symlinks, hard links or devices)")
+                    raise UploadRefused(
+                        f"archive member {m.name!r} refused: only files and"
+                        " folders (no symlinks, hard links or devices)"
+                    )
                 total += m.size
                 if total > limit:
                     raise TooLarge("archive unpacks beyond the upload limit")
@@ -279,8 +294,10 @@ def _unzip(path: Path, root: Path, limit: int) -> None:
                     target.mkdir(parents=True, exist_ok=True)
                     continue
                 if mode and not stat.S_ISREG(mode):
-                    raise UploadRefused(f"archive member {info.filename!r} refused: only files"
-                                        " and folders (no symlinks or devices)")
+                    raise UploadRefused(
+                        f"archive member {info.filename!r} refused: only files"
+                        " and folders (no symlinks or devices)"
+                    )
                 total += info.file_size
                 if total > limit:
                     raise TooLarge("archive unpacks beyond the upload limit")

@@ -5,6 +5,7 @@ and the odometry pose of the base at the scan's stamp (None when the sequence ha
 and returns the pose of the base in the map frame. `occupancy_grid()` is called by the node
 at its map publishing rate, not after every scan, so it may be expensive.
 """
+
 from __future__ import annotations
 
 from typing import Protocol

@@ -1,5 +1,6 @@
 """Parameter handling shared by the built-in cores: defaults, kwargs or a ROS params dict,
 and laser_pose in any of the forms a parameters file or a caller gives it."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -27,8 +28,12 @@ def as_pose2d(value: Any, name: str = "laser_pose") -> Pose2D:
     return Pose2D(*vals)
 
 
-def merge_params(name: str, defaults: Mapping[str, Any], params: Mapping[str, Any] | None,
-                 kwargs: Mapping[str, Any]) -> dict[str, Any]:
+def merge_params(
+    name: str,
+    defaults: Mapping[str, Any],
+    params: Mapping[str, Any] | None,
+    kwargs: Mapping[str, Any],
+) -> dict[str, Any]:
     """defaults <- params <- kwargs; an unknown key is a ConfigError naming it (typos in a
     parameters file must not silently fall back to a default)."""
     merged = dict(defaults)

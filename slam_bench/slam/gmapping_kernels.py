@@ -9,6 +9,7 @@ Maps are slam/shared_tiles.py tables: `table` (tiles_y, tiles_x) int32 into `poo
 `hits` (n, 2) the end points and `frees` (n, 2) the points a little before them along the
 beam, so a pose (x, y, th) of the base moves both with one rotation.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,10 +33,23 @@ def _tile_cell(table: np.ndarray, bits: int, cx: int, cy: int) -> int:
 
 
 @njit(cache=True)
-def beam_fit(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox: float,
-             oy: float, hits: np.ndarray, frees: np.ndarray, x: float, y: float, th: float,
-             kernel: int, sigma: float, lsigma: float,
-             free_check: bool = True) -> tuple[float, float, int]:
+def beam_fit(
+    table: np.ndarray,
+    pool: np.ndarray,
+    bits: int,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    frees: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    kernel: int,
+    sigma: float,
+    lsigma: float,
+    free_check: bool = True,
+) -> tuple[float, float, int]:
     """GMapping's per-beam fit of a pose: for each beam, among the cells within `kernel`
     cells of its end point that hold hits while the cell the same offset back along the beam
     (at the beam's free point) holds none, the one whose mean hit point is nearest; its
@@ -93,18 +107,49 @@ def beam_fit(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox:
 
 
 @njit(cache=True)
-def hill_climb(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox: float,
-               oy: float, hits: np.ndarray, frees: np.ndarray, x0: float, y0: float,
-               th0: float, kernel: int, sigma: float, lsigma: float, lstep: float,
-               astep: float, iterations: int, max_rounds: int,
-               free_check: bool = True) -> tuple[float, float, float, float, int]:
+def hill_climb(
+    table: np.ndarray,
+    pool: np.ndarray,
+    bits: int,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    frees: np.ndarray,
+    x0: float,
+    y0: float,
+    th0: float,
+    kernel: int,
+    sigma: float,
+    lsigma: float,
+    lstep: float,
+    astep: float,
+    iterations: int,
+    max_rounds: int,
+    free_check: bool = True,
+) -> tuple[float, float, float, float, int]:
     """GMapping's matcher: from (x0, y0, th0) try the six moves +-lstep in x and y and
     +-astep in heading, take the best if it raises the score, else halve both steps
     (a refinement); stop when nothing improves after `iterations` refinements (or after
     max_rounds rounds, a guard). Returns (x, y, th, score, score evaluations)."""
     cx, cy, cth = x0, y0, th0
-    current = beam_fit(table, pool, bits, inv_res, ox, oy, hits, frees, cx, cy, cth,
-                       kernel, sigma, lsigma, free_check)[0]
+    current = beam_fit(
+        table,
+        pool,
+        bits,
+        inv_res,
+        ox,
+        oy,
+        hits,
+        frees,
+        cx,
+        cy,
+        cth,
+        kernel,
+        sigma,
+        lsigma,
+        free_check,
+    )[0]
     best = -1.0
     ld = lstep
     ad = astep
@@ -132,8 +177,23 @@ def hill_climb(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, o
                 pth += ad
             else:
                 pth -= ad
-            sc = beam_fit(table, pool, bits, inv_res, ox, oy, hits, frees, px, py, pth,
-                          kernel, sigma, lsigma, free_check)[0]
+            sc = beam_fit(
+                table,
+                pool,
+                bits,
+                inv_res,
+                ox,
+                oy,
+                hits,
+                frees,
+                px,
+                py,
+                pth,
+                kernel,
+                sigma,
+                lsigma,
+                free_check,
+            )[0]
             evals += 1
             if sc > current:
                 current = sc
@@ -146,11 +206,28 @@ def hill_climb(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, o
 
 
 @njit(cache=True)
-def proposal(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox: float,
-             oy: float, hits: np.ndarray, frees: np.ndarray, mode: np.ndarray,
-             prev: np.ndarray, odo: np.ndarray, odo_var: np.ndarray, kernel: int,
-             sigma: float, lsigma: float, lrange: float, lstep: float, arange: float,
-             astep: float, free_check: bool = True) -> tuple[np.ndarray, np.ndarray, float]:
+def proposal(
+    table: np.ndarray,
+    pool: np.ndarray,
+    bits: int,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    frees: np.ndarray,
+    mode: np.ndarray,
+    prev: np.ndarray,
+    odo: np.ndarray,
+    odo_var: np.ndarray,
+    kernel: int,
+    sigma: float,
+    lsigma: float,
+    lrange: float,
+    lstep: float,
+    arange: float,
+    astep: float,
+    free_check: bool = True,
+) -> tuple[np.ndarray, np.ndarray, float]:
     """The improved proposal (Grisetti et al. 2007, eq. 9-11) around the matcher's mode:
     poses x_j on the grid mode + [-lrange, lrange]^2 x [-arange, arange] (steps lstep,
     astep: GMapping's llsample*/lasample* parameters) are weighted by
@@ -172,8 +249,23 @@ def proposal(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox:
                 px = mode[0] - lrange + a * lstep
                 py = mode[1] - lrange + b * lstep
                 pth = mode[2] - arange + g * astep
-                lik = beam_fit(table, pool, bits, inv_res, ox, oy, hits, frees, px, py, pth,
-                               kernel, sigma, lsigma, free_check)[1]
+                lik = beam_fit(
+                    table,
+                    pool,
+                    bits,
+                    inv_res,
+                    ox,
+                    oy,
+                    hits,
+                    frees,
+                    px,
+                    py,
+                    pth,
+                    kernel,
+                    sigma,
+                    lsigma,
+                    free_check,
+                )[1]
                 # motion term: the pose's increment from prev against the odometry's
                 dx = px - prev[0]
                 dy = py - prev[1]
@@ -181,8 +273,7 @@ def proposal(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox:
                 ry = -sp * dx + cp * dy - odo[1]
                 rt = pth - prev[2] - odo[2]
                 rt = math.atan2(math.sin(rt), math.cos(rt))
-                mot = -0.5 * (rx * rx / odo_var[0] + ry * ry / odo_var[1]
-                              + rt * rt / odo_var[2])
+                mot = -0.5 * (rx * rx / odo_var[0] + ry * ry / odo_var[1] + rt * rt / odo_var[2])
                 poses[k, 0] = px
                 poses[k, 1] = py
                 poses[k, 2] = pth
@@ -214,8 +305,17 @@ def proposal(table: np.ndarray, pool: np.ndarray, bits: int, inv_res: float, ox:
 
 
 @njit(cache=True)
-def cast_counts(hits_n: np.ndarray, visits: np.ndarray, inv_res: float, ox: float, oy: float,
-                sx: float, sy: float, ends: np.ndarray, is_hit: np.ndarray) -> None:
+def cast_counts(
+    hits_n: np.ndarray,
+    visits: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    sx: float,
+    sy: float,
+    ends: np.ndarray,
+    is_hit: np.ndarray,
+) -> None:
     """GMapping's published map (its `generateMap` registration): every cell a ray
     crosses from the sensor (sx, sy) to its end, the end excluded, gains a visit; the end
     cell of a hit gains a visit and a hit. Ends in world metres; the arrays cover them."""
@@ -226,8 +326,9 @@ def cast_counts(hits_n: np.ndarray, visits: np.ndarray, inv_res: float, ox: floa
         y1 = (ends[k, 1] - oy) * inv_res
         dx = x1 - x0
         dy = y1 - y0
-        (ix, iy, ex, ey, step_x, step_y, tdx, tdy, tmx, tmy,
-         n_steps) = walk_start(x0, y0, x1, y1, dx, dy)
+        (ix, iy, ex, ey, step_x, step_y, tdx, tdy, tmx, tmy, n_steps) = walk_start(
+            x0, y0, x1, y1, dx, dy
+        )
         for _ in range(n_steps):
             if ix == ex and iy == ey:
                 break

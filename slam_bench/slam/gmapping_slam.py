@@ -68,6 +68,7 @@ worse than the trajectory that survives (0.026-0.029 m); intel-raw-part Kümmerl
 0.059 m mean over 5 seeds (0.048-0.074). CPU time per filter update (30 particles) 63-66 ms
 median on the synthetic sequence, 42-44 ms on intel-raw-part.
 """
+
 from __future__ import annotations
 
 import math
@@ -186,11 +187,15 @@ class GmappingSlam:
         else:
             if odom_a is not None and self.last_odom is not None:
                 self._move(relative(self.last_odom, odom_a))
-            due = (odom_a is None
-                   or self.moved_lin >= float(self.params["linearUpdate"])
-                   or self.moved_ang >= float(self.params["angularUpdate"])
-                   or (float(self.params["temporalUpdate"]) >= 0.0
-                       and scan.stamp - self.last_update_t > float(self.params["temporalUpdate"])))
+            due = (
+                odom_a is None
+                or self.moved_lin >= float(self.params["linearUpdate"])
+                or self.moved_ang >= float(self.params["angularUpdate"])
+                or (
+                    float(self.params["temporalUpdate"]) >= 0.0
+                    and scan.stamp - self.last_update_t > float(self.params["temporalUpdate"])
+                )
+            )
             if due:
                 self._update(scan, odom_a)
         if odom_a is not None:
@@ -204,8 +209,14 @@ class GmappingSlam:
         chain = self._chain(int(self.nodes[self.best])) if self.maps is not None else []
         if self._map_cache is None:
             self._map_cache = _PublishedMap(self.delta)
-        return self._map_cache.build(chain, self.node_pose, self.node_reading, self.readings,
-                                     self.laser_pose, float(self.params["occ_thresh"]))
+        return self._map_cache.build(
+            chain,
+            self.node_pose,
+            self.node_reading,
+            self.readings,
+            self.laser_pose,
+            float(self.params["occ_thresh"]),
+        )
 
     # --- the filter -------------------------------------------------------------------------
     def _start(self, scan: LaserScan, odom_a: np.ndarray | None) -> None:
@@ -233,9 +244,13 @@ class GmappingSlam:
         srr, srt, s_tr, stt = (float(p[k]) for k in ("srr", "srt", "str", "stt"))
         ax, ay, at = abs(d[0]), abs(d[1]), abs(d[2])
         sxy = 0.3 * srr
-        sig = np.array([srr * ax + s_tr * at + sxy * ay,
-                        srr * ay + s_tr * at + sxy * ax,
-                        stt * at + srt * math.hypot(d[0], d[1])])
+        sig = np.array(
+            [
+                srr * ax + s_tr * at + sxy * ay,
+                srr * ay + s_tr * at + sxy * ax,
+                stt * at + srt * math.hypot(d[0], d[1]),
+            ]
+        )
         z = self.rng.standard_normal((self.n, 3))
         self.poses = compose(self.poses, d[None, :] + z * sig[None, :])
         self.odo_var += sig * sig
@@ -247,8 +262,11 @@ class GmappingSlam:
         assert maps is not None
         p = self.params
         beams = self._beams(scan)
-        odo = (relative(self.odom_at_update, odom_a)
-               if odom_a is not None and self.odom_at_update is not None else np.zeros(3))
+        odo = (
+            relative(self.odom_at_update, odom_a)
+            if odom_a is not None and self.odom_at_update is not None
+            else np.zeros(3)
+        )
         var = self.odo_var + _VAR_FLOOR
         z = self.rng.standard_normal((self.n, 3))
         gains = np.zeros(self.n)
@@ -265,8 +283,9 @@ class GmappingSlam:
         self._add_nodes(beams, scan.stamp)
         self._finish_update(scan, odom_a)
 
-    def _match(self, i: int, beams: _Beams, odo: np.ndarray, var: np.ndarray, z: np.ndarray,
-               draw: bool) -> tuple[np.ndarray, float]:
+    def _match(
+        self, i: int, beams: _Beams, odo: np.ndarray, var: np.ndarray, z: np.ndarray, draw: bool
+    ) -> tuple[np.ndarray, float]:
         """The improved proposal for particle i: the matcher's mode from its current pose,
         then the Gaussian of the samples around it (a draw from it, or its mean). Returns
         the new pose and the log weight factor."""
@@ -274,23 +293,54 @@ class GmappingSlam:
         assert maps is not None
         p = self.params
         table = maps.tables[i]
-        grid = (table, maps.pool, maps.bits, maps.inv_res, maps.origin_x, maps.origin_y,
-                beams.match_hits, beams.match_frees)
+        grid = (
+            table,
+            maps.pool,
+            maps.bits,
+            maps.inv_res,
+            maps.origin_x,
+            maps.origin_y,
+            beams.match_hits,
+            beams.match_frees,
+        )
         kernel, sigma, lsigma = int(p["kernelSize"]), float(p["sigma"]), float(p["lsigma"])
         fc = bool(p["free_check"])
         pose = self.poses[i]
         x, y, th, score, _ = gk.hill_climb(
-            *grid, float(pose[0]), float(pose[1]), float(pose[2]), kernel, sigma, lsigma,
-            float(p["lstep"]), float(p["astep"]), int(p["iterations"]), int(p["max_rounds"]), fc)
+            *grid,
+            float(pose[0]),
+            float(pose[1]),
+            float(pose[2]),
+            kernel,
+            sigma,
+            lsigma,
+            float(p["lstep"]),
+            float(p["astep"]),
+            int(p["iterations"]),
+            int(p["max_rounds"]),
+            fc,
+        )
         if score <= float(p["minimumScore"]) or not len(beams.match_hits):
             # a failed match keeps the motion model's pose and weighs it as it is
-            lik = gk.beam_fit(*grid, float(pose[0]), float(pose[1]), float(pose[2]), kernel,
-                              sigma, lsigma, fc)[1]
+            lik = gk.beam_fit(
+                *grid, float(pose[0]), float(pose[1]), float(pose[2]), kernel, sigma, lsigma, fc
+            )[1]
             return pose.copy(), float(lik)
         mean, cov, log_eta = gk.proposal(
-            *grid, np.array([x, y, th]), self.prev_poses[i], odo, var, kernel, sigma, lsigma,
-            float(p["llsamplerange"]), float(p["llsamplestep"]), float(p["lasamplerange"]),
-            float(p["lasamplestep"]), fc)
+            *grid,
+            np.array([x, y, th]),
+            self.prev_poses[i],
+            odo,
+            var,
+            kernel,
+            sigma,
+            lsigma,
+            float(p["llsamplerange"]),
+            float(p["llsamplestep"]),
+            float(p["lasamplerange"]),
+            float(p["lasamplestep"]),
+            fc,
+        )
         new = mean + (_cholesky(cov) @ z if draw else 0.0)
         new[2] = math.atan2(math.sin(new[2]), math.cos(new[2]))
         return new, float(log_eta)
@@ -364,8 +414,13 @@ class GmappingSlam:
         r = np.asarray(scan.ranges, dtype=np.float64)
         a = scan.angles().astype(np.float64)
         with np.errstate(invalid="ignore"):
-            valid = (np.isfinite(r) & (r > 0.0) & (r >= scan.range_min)
-                     & (r >= float(p["min_range"])) & (r < max_range))
+            valid = (
+                np.isfinite(r)
+                & (r > 0.0)
+                & (r >= scan.range_min)
+                & (r >= float(p["min_range"]))
+                & (r < max_range)
+            )
             hit = valid & (r < usable)
         step = int(p["lskip"]) + 1
         if step <= 0:  # auto: about one beam per degree, as the 180-beam lasers gmapping knew
@@ -376,8 +431,11 @@ class GmappingSlam:
 
         def base(pts: np.ndarray) -> np.ndarray:
             c, s = math.cos(lp[2]), math.sin(lp[2])
-            return np.ascontiguousarray(np.column_stack(
-                [lp[0] + c * pts[:, 0] - s * pts[:, 1], lp[1] + s * pts[:, 0] + c * pts[:, 1]]))
+            return np.ascontiguousarray(
+                np.column_stack(
+                    [lp[0] + c * pts[:, 0] - s * pts[:, 1], lp[1] + s * pts[:, 0] + c * pts[:, 1]]
+                )
+            )
 
         free_back = self.delta * math.sqrt(2.0)
         cast = np.minimum(r[valid], usable)
@@ -401,8 +459,9 @@ class _Beams:
 
 def _to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     c, s = math.cos(pose[2]), math.sin(pose[2])
-    return np.column_stack([pose[0] + c * pts[:, 0] - s * pts[:, 1],
-                            pose[1] + s * pts[:, 0] + c * pts[:, 1]])
+    return np.column_stack(
+        [pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]]
+    )
 
 
 def _cholesky(cov: np.ndarray) -> np.ndarray:
@@ -426,9 +485,15 @@ class _PublishedMap:
         self.ox = self.oy = 0.0
         self.fresh = True
 
-    def build(self, chain: list[int], poses: list[np.ndarray], reading_of: list[int],
-              readings: list[_Reading], laser_pose: np.ndarray,
-              occ_thresh: float) -> OccupancyGrid:
+    def build(
+        self,
+        chain: list[int],
+        poses: list[np.ndarray],
+        reading_of: list[int],
+        readings: list[_Reading],
+        laser_pose: np.ndarray,
+        occ_thresh: float,
+    ) -> OccupancyGrid:
         k = len(self.chain)
         if self.fresh or chain[:k] != self.chain:
             self.hits = np.zeros((1, 1), dtype=np.int32)
@@ -441,11 +506,24 @@ class _PublishedMap:
             ends = _to_world(pose, rd.ends.astype(np.float64))
             sensor = compose(pose, laser_pose)
             self._ensure(np.vstack([ends, sensor[None, :2]]))
-            gk.cast_counts(self.hits, self.visits, self.inv_res, self.ox, self.oy,
-                           float(sensor[0]), float(sensor[1]), ends, rd.is_hit)
+            gk.cast_counts(
+                self.hits,
+                self.visits,
+                self.inv_res,
+                self.ox,
+                self.oy,
+                float(sensor[0]),
+                float(sensor[1]),
+                ends,
+                rd.is_hit,
+            )
         self.chain = list(chain)
-        return OccupancyGrid(data=gk.counts_to_percent(self.hits, self.visits, occ_thresh),
-                             resolution=self.delta, origin_x=self.ox, origin_y=self.oy)
+        return OccupancyGrid(
+            data=gk.counts_to_percent(self.hits, self.visits, occ_thresh),
+            resolution=self.delta,
+            origin_x=self.ox,
+            origin_y=self.oy,
+        )
 
     def _ensure(self, xy: np.ndarray) -> None:
         if self.fresh:
@@ -458,8 +536,9 @@ class _PublishedMap:
             self.ox, self.oy = float(lo[0]), float(lo[1])
             self.fresh = False
             return
-        cells = np.column_stack([(xy[:, 0] - self.ox) * self.inv_res,
-                                 (xy[:, 1] - self.oy) * self.inv_res])
+        cells = np.column_stack(
+            [(xy[:, 0] - self.ox) * self.inv_res, (xy[:, 1] - self.oy) * self.inv_res]
+        )
         pad = growth_padding(cells, self.visits.shape, int(5.0 * self.inv_res))
         if pad is None:
             return

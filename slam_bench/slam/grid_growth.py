@@ -1,5 +1,6 @@
 """How much to pad a grid so given cells fit: shared by every growing grid of the cores.
 Growing by whole cells keeps every existing cell at the same world position."""
+
 from __future__ import annotations
 
 import numpy as np

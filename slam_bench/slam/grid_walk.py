@@ -3,6 +3,7 @@ that traces rays: the log-odds mapper, tinySLAM's hole profile, vinySLAM's belie
 gmapping's map casting. Each kernel does its own work per cell; the set-up is the same, so it is
 written once here and inlined by numba into each caller (no call per ray).
 """
+
 from __future__ import annotations
 
 import math
@@ -13,8 +14,9 @@ NO_CROSSING = 1e30  # a ray parallel to an axis never crosses that axis's cell b
 
 
 @njit(cache=True, inline="always")
-def walk_start(x0: float, y0: float, x1: float, y1: float, dx: float,
-               dy: float) -> tuple[int, int, int, int, int, int, float, float, float, float, int]:
+def walk_start(
+    x0: float, y0: float, x1: float, y1: float, dx: float, dy: float
+) -> tuple[int, int, int, int, int, int, float, float, float, float, int]:
     """From (x0, y0) to (x1, y1), in cells, with direction (dx, dy) in any scale.
 
     Returns (ix, iy, ex, ey, step_x, step_y, t_delta_x, t_delta_y, t_max_x, t_max_y, n_steps):

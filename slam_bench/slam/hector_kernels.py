@@ -6,6 +6,7 @@ The map value M is the occupancy probability of a log-odds grid, sampled at cell
 interpolated bilinearly (paper eq. 4-6); the pose is refined by Gauss-Newton on
 sum_i (1 - M(S_i(xi)))^2 (eq. 7-13).
 """
+
 from __future__ import annotations
 
 import math
@@ -42,8 +43,16 @@ def interpolate(logodds: np.ndarray, u: float, v: float) -> tuple[float, float, 
 
 @njit(cache=True)
 def gauss_newton(
-    logodds: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
-    x: float, y: float, th: float, iterations: int, max_dtheta: float,
+    logodds: np.ndarray,
+    ox: float,
+    oy: float,
+    res: float,
+    pts: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    iterations: int,
+    max_dtheta: float,
 ) -> tuple[float, float, float, float]:
     """Refine the laser pose (x, y, th) against one map level.
 
@@ -110,8 +119,16 @@ def gauss_newton(
 
 
 @njit(cache=True)
-def mean_residual(logodds: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
-                  x: float, y: float, th: float) -> float:
+def mean_residual(
+    logodds: np.ndarray,
+    ox: float,
+    oy: float,
+    res: float,
+    pts: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+) -> float:
     """Hector's own cost at one laser pose: the mean of 1 - M over the end points that fall on
     the map (1.0 when none does)."""
     inv = 1.0 / res
@@ -130,9 +147,18 @@ def mean_residual(logodds: np.ndarray, ox: float, oy: float, res: float, pts: np
 
 
 @njit(cache=True)
-def pose_sweep(logodds: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
-               x: float, y: float, th: float, dxy: np.ndarray,
-               dth: np.ndarray) -> tuple[float, float, float, float]:
+def pose_sweep(
+    logodds: np.ndarray,
+    ox: float,
+    oy: float,
+    res: float,
+    pts: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    dxy: np.ndarray,
+    dth: np.ndarray,
+) -> tuple[float, float, float, float]:
     """The pose (x + dxy[i], y + dxy[j], th + dth[k]) with the lowest mean residual, and that
     residual: the start for Gauss-Newton when the prior may be outside its basin. The prior
     itself is a candidate."""
@@ -141,8 +167,7 @@ def pose_sweep(logodds: np.ndarray, ox: float, oy: float, res: float, pts: np.nd
     for k in range(dth.shape[0]):
         for i in range(dxy.shape[0]):
             for j in range(dxy.shape[0]):
-                r = mean_residual(logodds, ox, oy, res, pts, x + dxy[i], y + dxy[j],
-                                  th + dth[k])
+                r = mean_residual(logodds, ox, oy, res, pts, x + dxy[i], y + dxy[j], th + dth[k])
                 if r < best:
                     best = r
                     bx, by, bth = x + dxy[i], y + dxy[j], th + dth[k]

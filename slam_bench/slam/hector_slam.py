@@ -30,6 +30,7 @@ over 2650 s, median 0.67 m and 23 deg between scans) ATE 0.11 m against the GMap
 (before 11.3 m, odometry 24.0 m); a heading-only sweep reached 4.3 m there, hence the
 position sweep too.
 """
+
 from __future__ import annotations
 
 import math
@@ -89,10 +90,15 @@ class HectorSlam:
         l_free = _logit(float(p["update_factor_free"]))
         self.maps = [
             LogOddsMapper(
-                resolution=float(p["resolution"]) * 2**i, l_occ=l_occ, l_free=l_free,
+                resolution=float(p["resolution"]) * 2**i,
+                l_occ=l_occ,
+                l_free=l_free,
                 # hector bounds only the occupied side, at 50; the free side likewise here
-                l_min=-50.0, l_max=50.0, max_range=None,
-                initial_size_m=float(p["initial_size_m"]), grow_margin_m=5.0 * 2**i,
+                l_min=-50.0,
+                l_max=50.0,
+                max_range=None,
+                initial_size_m=float(p["initial_size_m"]),
+                grow_margin_m=5.0 * 2**i,
             )
             for i in range(int(p["levels"]))
         ]
@@ -101,14 +107,17 @@ class HectorSlam:
         self.last_update_laser: np.ndarray | None = None
         self.last_residual = float("nan")
         self.map_updates = 0
-        self.odom_error = OdometryErrorModel(float(p["odom_error_xy_per_m"]),
-                                             float(p["odom_error_yaw_per_rad"]),
-                                             float(p["odom_error_yaw_per_m"]))
+        self.odom_error = OdometryErrorModel(
+            float(p["odom_error_xy_per_m"]),
+            float(p["odom_error_yaw_per_rad"]),
+            float(p["odom_error_yaw_per_m"]),
+        )
         self.swept = 0  # scans whose heading prior came from a sweep (large motion)
 
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
-        beams = split_beams(scan, float(self.params["laser_min_dist"]),
-                            float(self.params["laser_max_dist"]))
+        beams = split_beams(
+            scan, float(self.params["laser_min_dist"]), float(self.params["laser_max_dist"])
+        )
         odom_a = as_array(odom) if odom is not None else None
         if self.pose is None:
             self.pose = odom_a.copy() if odom_a is not None else np.zeros(3)
@@ -117,8 +126,11 @@ class HectorSlam:
         else:
             pred = self.pose
             increment = None
-            if (bool(self.params["use_odometry"]) and odom_a is not None
-                    and self.last_odom is not None):
+            if (
+                bool(self.params["use_odometry"])
+                and odom_a is not None
+                and self.last_odom is not None
+            ):
                 increment = relative(self.last_odom, odom_a)
                 pred = compose(self.pose, increment)
             laser = compose(pred, self.laser_pose)
@@ -127,8 +139,9 @@ class HectorSlam:
             self.pose = compose(laser, inverse(self.laser_pose))
             assert self.last_update_laser is not None
             moved = relative(self.last_update_laser, laser)
-            if (math.hypot(moved[0], moved[1]) > float(self.params["map_update_distance_thresh"])
-                    or abs(moved[2]) > float(self.params["map_update_angle_thresh"])):
+            if math.hypot(moved[0], moved[1]) > float(
+                self.params["map_update_distance_thresh"]
+            ) or abs(moved[2]) > float(self.params["map_update_angle_thresh"]):
                 self._update_maps(laser, beams.hits)
         if odom_a is not None:
             self.last_odom = odom_a
@@ -137,8 +150,9 @@ class HectorSlam:
     def occupancy_grid(self) -> OccupancyGrid:
         return self.maps[0].to_occupancy_grid()
 
-    def _match(self, laser: np.ndarray, hits: np.ndarray,
-               increment: np.ndarray | None = None) -> np.ndarray:
+    def _match(
+        self, laser: np.ndarray, hits: np.ndarray, increment: np.ndarray | None = None
+    ) -> np.ndarray:
         x, y, th = float(laser[0]), float(laser[1]), float(laser[2])
         if increment is not None and bool(self.params["motion_sweep"]):
             w_xy, w_yaw = self.odom_error.window(increment)
@@ -146,14 +160,23 @@ class HectorSlam:
             dth = sweep_offsets(w_yaw, float(self.params["sweep_step_yaw"]))
             if len(dxy) > 1 or len(dth) > 1:
                 m = self.maps[-1]
-                x, y, th, _ = pose_sweep(m.logodds, m.origin_x, m.origin_y, m.resolution, hits,
-                                         x, y, th, dxy, dth)
+                x, y, th, _ = pose_sweep(
+                    m.logodds, m.origin_x, m.origin_y, m.resolution, hits, x, y, th, dxy, dth
+                )
                 self.swept += 1
         for level in range(len(self.maps) - 1, -1, -1):
             m = self.maps[level]
             iters = int(self.params["iterations_fine" if level == 0 else "iterations_coarse"])
             x, y, th, self.last_residual = gauss_newton(
-                m.logodds, m.origin_x, m.origin_y, m.resolution, hits, x, y, th, iters,
+                m.logodds,
+                m.origin_x,
+                m.origin_y,
+                m.resolution,
+                hits,
+                x,
+                y,
+                th,
+                iters,
                 float(self.params["max_dtheta"]),
             )
         return np.array([x, y, float(wrap_angle(th))])

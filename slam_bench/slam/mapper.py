@@ -6,6 +6,7 @@ Probabilistic Robotics, inverse sensor model in log-odds form). Each cell is upd
 once per scan, occupied taking precedence, so the many rays near the sensor do not saturate
 the free cells in one scan. The grid grows, with a margin, whenever a scan reaches outside.
 """
+
 from __future__ import annotations
 
 import math
@@ -65,8 +66,10 @@ class LogOddsMapper:
         """Continuous cell coordinates (col, row) of world points (n, 2)."""
         xy = np.asarray(xy, dtype=np.float64)
         return np.stack(
-            [(xy[..., 0] - self.origin_x) / self.resolution,
-             (xy[..., 1] - self.origin_y) / self.resolution],
+            [
+                (xy[..., 0] - self.origin_x) / self.resolution,
+                (xy[..., 1] - self.origin_y) / self.resolution,
+            ],
             axis=-1,
         )
 
@@ -87,8 +90,9 @@ class LogOddsMapper:
         rays = split_beams(scan, max_range=self.max_range).rays(self.max_range)
         self.integrate_points(as_array(laser_pose), rays.ends, rays.is_hit)
 
-    def integrate_points(self, laser_pose: np.ndarray, ends_laser: np.ndarray,
-                         is_hit: np.ndarray) -> None:
+    def integrate_points(
+        self, laser_pose: np.ndarray, ends_laser: np.ndarray, is_hit: np.ndarray
+    ) -> None:
         """Lower-level entry: ray ends in the laser frame (n, 2), True where a ray ends in
         a hit (False = clear the whole ray, mark nothing occupied)."""
         x, y, yaw = float(laser_pose[0]), float(laser_pose[1]), float(laser_pose[2])
@@ -101,16 +105,27 @@ class LogOddsMapper:
         cells = self.world_to_cell(world)
         o = self.world_to_cell(np.array([[x, y]]))[0]
         integrate_logodds(
-            self.logodds, self.observed_scan, self._scan_id, float(o[0]), float(o[1]),
-            np.ascontiguousarray(cells[:, 0]), np.ascontiguousarray(cells[:, 1]),
+            self.logodds,
+            self.observed_scan,
+            self._scan_id,
+            float(o[0]),
+            float(o[1]),
+            np.ascontiguousarray(cells[:, 0]),
+            np.ascontiguousarray(cells[:, 1]),
             np.ascontiguousarray(is_hit, dtype=np.bool_),
-            self.l_occ, self.l_free, self.l_min, self.l_max,
+            self.l_occ,
+            self.l_free,
+            self.l_min,
+            self.l_max,
         )
         self._scan_id += 1
 
     def to_occupancy_grid(self, stamp: float = 0.0) -> OccupancyGrid:
         data = logodds_to_percent(self.logodds, self.observed_scan)
         return OccupancyGrid(
-            data=data, resolution=self.resolution,
-            origin_x=self.origin_x, origin_y=self.origin_y, stamp=stamp,
+            data=data,
+            resolution=self.resolution,
+            origin_x=self.origin_x,
+            origin_y=self.origin_y,
+            stamp=stamp,
         )

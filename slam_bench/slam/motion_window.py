@@ -8,6 +8,7 @@ median 1 m and 17 degrees between scans) the raw Intel log's odometry is off by 
 median, 7 degrees p95 per step (measured against its GMapping-corrected poses), which carries
 a hit 10 m away 1.2 m off its wall: outside tinySLAM's hole and hector's coarsest cell.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,8 +34,10 @@ class OdometryErrorModel:
         for the odometry increment [dx, dy, dyaw] since the last scan."""
         d = math.hypot(float(increment[0]), float(increment[1]))
         a = abs(math.atan2(math.sin(float(increment[2])), math.cos(float(increment[2]))))
-        return (min(self.xy_per_m * d, self.max_xy),
-                min(self.yaw_per_rad * a + self.yaw_per_m * d, self.max_yaw))
+        return (
+            min(self.xy_per_m * d, self.max_xy),
+            min(self.yaw_per_rad * a + self.yaw_per_m * d, self.max_yaw),
+        )
 
 
 def sweep_offsets(half_width: float, step: float) -> np.ndarray:

@@ -7,6 +7,7 @@ the two samples around it, found next to the scan in log order (OdomBuffer), so 
 stamps go back (intel-raw-part) pairs each scan with its own part of the log, not with a
 neighbour by stamp from elsewhere. A scan whose odometry has not come yet waits for it.
 """
+
 from __future__ import annotations
 
 import bisect

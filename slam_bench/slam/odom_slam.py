@@ -5,6 +5,7 @@ odometry drift, and its map shows how blurred walls get without correction. The 
 the odometry frame (map -> odom is the identity); with no odometry the pose stays where it
 was last.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -29,8 +30,9 @@ class OdomSlam:
         p = merge_params("odom_slam", DEFAULTS, params, kwargs)
         self.params = p
         max_range = float(p["max_range"])
-        self.mapper = LogOddsMapper(resolution=float(p["resolution"]),
-                                    max_range=max_range if max_range > 0 else None)
+        self.mapper = LogOddsMapper(
+            resolution=float(p["resolution"]), max_range=max_range if max_range > 0 else None
+        )
         self.laser_pose = as_array(p["laser_pose"])
         self.pose = Pose2D(0.0, 0.0, 0.0)
         self.stamp = 0.0

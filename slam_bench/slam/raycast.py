@@ -5,6 +5,7 @@ so cell (i, j) covers [j, j+1) x [i, i+1) (row i = y, column j = x, ROS order). 
 is the exact grid walk of Amanatides & Woo (1987): every cell the segment crosses is visited
 once, in order, which a plain Bresenham line only approximates.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,8 +33,9 @@ def _walk_free(
     h, w = logodds.shape
     dx = x1 - x0
     dy = y1 - y0
-    (ix, iy, ex, ey, step_x, step_y, t_delta_x, t_delta_y, t_max_x, t_max_y,
-     n_steps) = walk_start(x0, y0, x1, y1, dx, dy)
+    (ix, iy, ex, ey, step_x, step_y, t_delta_x, t_delta_y, t_max_x, t_max_y, n_steps) = walk_start(
+        x0, y0, x1, y1, dx, dy
+    )
     for _ in range(n_steps + 1):
         at_end = ix == ex and iy == ey
         if at_end and not include_end:

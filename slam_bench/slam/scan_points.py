@@ -1,5 +1,6 @@
 """Scan beams as points: the one place the range convention of core/types.py is applied
 for the SLAM cores, so every core treats no-return and invalid beams the same way."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,10 +29,11 @@ class Beams:
         if max_range is None or not len(self.no_return_dirs):
             return Rays(self.hits, self.hit_ranges, np.ones(len(self.hits), dtype=np.bool_))
         m = len(self.no_return_dirs)
-        return Rays(np.concatenate([self.hits, self.no_return_dirs * max_range], axis=0),
-                    np.concatenate([self.hit_ranges, np.full(m, float(max_range))]),
-                    np.concatenate([np.ones(len(self.hits), dtype=np.bool_),
-                                    np.zeros(m, dtype=np.bool_)]))
+        return Rays(
+            np.concatenate([self.hits, self.no_return_dirs * max_range], axis=0),
+            np.concatenate([self.hit_ranges, np.full(m, float(max_range))]),
+            np.concatenate([np.ones(len(self.hits), dtype=np.bool_), np.zeros(m, dtype=np.bool_)]),
+        )
 
 
 @dataclass(frozen=True)

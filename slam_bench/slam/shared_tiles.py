@@ -14,6 +14,7 @@ integrate free space, `generateMap false`): the mean of the hit points that fell
 tile = cell >> bits, the cell within it = cell & (2^bits - 1). Table entry -1 = no tile yet
 (every cell unknown, i.e. no hit).
 """
+
 from __future__ import annotations
 
 import math
@@ -26,9 +27,18 @@ FIELDS = 3  # mean x, mean y, number of hits
 
 
 @njit(cache=True)
-def _register_hits(table: np.ndarray, pool: np.ndarray, refs: np.ndarray, free: np.ndarray,
-                   n_free: np.ndarray, bits: int, inv_res: float, ox: float, oy: float,
-                   pts: np.ndarray) -> int:
+def _register_hits(
+    table: np.ndarray,
+    pool: np.ndarray,
+    refs: np.ndarray,
+    free: np.ndarray,
+    n_free: np.ndarray,
+    bits: int,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    pts: np.ndarray,
+) -> int:
     """Add world points `pts` (n, 2) as hits to the map `table`; a tile that is missing or
     shared (refs > 1) is replaced by a fresh or copied one from the free stack first. The
     caller guarantees n_free[0] >= n (one tile per point at most) and that every point lies
@@ -80,8 +90,16 @@ class SharedTileMaps:
     tables: int32 (n, tiles_y, tiles_x); pool: float32 (capacity, T, T, 3); refs: int32
     (capacity,); the free stack holds the indices of unreferenced tiles."""
 
-    def __init__(self, n: int, resolution: float, center_x: float, center_y: float,
-                 size_m: float, bits: int = TILE_BITS, capacity: int = 256) -> None:
+    def __init__(
+        self,
+        n: int,
+        resolution: float,
+        center_x: float,
+        center_y: float,
+        size_m: float,
+        bits: int = TILE_BITS,
+        capacity: int = 256,
+    ) -> None:
         self.bits = int(bits)
         self.tile = 1 << self.bits
         self.resolution = float(resolution)
@@ -141,8 +159,9 @@ class SharedTileMaps:
         right = int(hi[0] - tw + 1) + extra if hi[0] >= tw else 0
         top = int(hi[1] - th + 1) + extra if hi[1] >= th else 0
         if left or right or bottom or top:
-            self.tables = np.pad(self.tables, ((0, 0), (bottom, top), (left, right)),
-                                 constant_values=-1)
+            self.tables = np.pad(
+                self.tables, ((0, 0), (bottom, top), (left, right)), constant_values=-1
+            )
             self.origin_x -= left * self.tile_m
             self.origin_y -= bottom * self.tile_m
 
@@ -154,8 +173,20 @@ class SharedTileMaps:
             return 0
         self.ensure_contains(pts)
         self._reserve(len(pts))
-        return int(_register_hits(self.tables[m], self.pool, self.refs, self.free, self.n_free,
-                                  self.bits, self.inv_res, self.origin_x, self.origin_y, pts))
+        return int(
+            _register_hits(
+                self.tables[m],
+                self.pool,
+                self.refs,
+                self.free,
+                self.n_free,
+                self.bits,
+                self.inv_res,
+                self.origin_x,
+                self.origin_y,
+                pts,
+            )
+        )
 
     def resample(self, sources: np.ndarray) -> None:
         """Map k becomes a copy of map sources[k] for every k at once (the filter's
@@ -171,8 +202,10 @@ class SharedTileMaps:
 
     def tile_index_of(self, x: float, y: float) -> tuple[int, int]:
         """(ty, tx) of the tile holding world point (x, y)."""
-        return (int(math.floor((y - self.origin_y) / self.tile_m)),
-                int(math.floor((x - self.origin_x) / self.tile_m)))
+        return (
+            int(math.floor((y - self.origin_y) / self.tile_m)),
+            int(math.floor((x - self.origin_x) / self.tile_m)),
+        )
 
     def hit_count(self, m: int, x: float, y: float) -> float:
         """Hits in the cell of world point (x, y) in map m (0 where no tile)."""

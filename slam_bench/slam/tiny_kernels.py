@@ -4,6 +4,7 @@
 The map holds one uint16 per cell: 0 = surely an obstacle, NO_OBSTACLE = surely free.
 Cell coordinates are continuous: (world - origin) / resolution.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,8 +21,15 @@ UNKNOWN = 32768
 
 @njit(cache=True, fastmath=True)
 def scan_distance(
-    grid: np.ndarray, inv_res: float, ox: float, oy: float,
-    hits: np.ndarray, x: float, y: float, th: float, bilinear: bool,
+    grid: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    bilinear: bool,
 ) -> float:
     """The paper's distance of a scan to the map: the mean map value at the transformed hit
     points (lower = the scan lies on obstacles). With `bilinear`, the value is interpolated
@@ -64,10 +72,22 @@ def scan_distance(
 
 @njit(cache=True)
 def monte_carlo_search(
-    grid: np.ndarray, inv_res: float, ox: float, oy: float, hits: np.ndarray,
-    x0: float, y0: float, th0: float, sigma_xy: float, sigma_theta: float,
-    noise: np.ndarray, failures_to_halve: int, bilinear: bool, min_sigma_xy: float,
-    max_dxy: float = math.inf, max_dth: float = math.inf,
+    grid: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    x0: float,
+    y0: float,
+    th0: float,
+    sigma_xy: float,
+    sigma_theta: float,
+    noise: np.ndarray,
+    failures_to_halve: int,
+    bilinear: bool,
+    min_sigma_xy: float,
+    max_dxy: float = math.inf,
+    max_dth: float = math.inf,
 ) -> tuple[float, float, float, float, int]:
     """Random-mutation hill climbing: mutate the best pose so far with Gaussian noise
     (standard normals given in `noise` (n, 3), so the caller owns the seed), keep a mutation
@@ -109,8 +129,9 @@ def monte_carlo_search(
 
 
 @njit(cache=True)
-def _blend(grid: np.ndarray, touched: np.ndarray, ix: int, iy: int, value: float,
-           quality: int) -> None:
+def _blend(
+    grid: np.ndarray, touched: np.ndarray, ix: int, iy: int, value: float, quality: int
+) -> None:
     v = int(value)
     grid[iy, ix] = ((256 - quality) * int(grid[iy, ix]) + quality * v) >> 8
     touched[iy, ix] = True
@@ -118,9 +139,19 @@ def _blend(grid: np.ndarray, touched: np.ndarray, ix: int, iy: int, value: float
 
 @njit(cache=True)
 def update_map(
-    grid: np.ndarray, touched: np.ndarray, inv_res: float, ox: float, oy: float,
-    lx: float, ly: float, lth: float, ends: np.ndarray, ranges: np.ndarray,
-    is_hit: np.ndarray, hole_width: float, quality: int,
+    grid: np.ndarray,
+    touched: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    lx: float,
+    ly: float,
+    lth: float,
+    ends: np.ndarray,
+    ranges: np.ndarray,
+    is_hit: np.ndarray,
+    hole_width: float,
+    quality: int,
 ) -> None:
     """Integrate one scan from laser pose (lx, ly, lth): every ray is walked from the laser
     to half a hole width beyond its hit, and each cell is blended towards the profile value
@@ -142,8 +173,9 @@ def update_map(
         length = r + half if is_hit[k] else r
         x1 = x0 + ux * length * inv_res
         y1 = y0 + uy * length * inv_res
-        (ix, iy, ex, ey, step_x, step_y, tdx, tdy, tmx, tmy,
-         n_steps) = walk_start(x0, y0, x1, y1, ux, uy)
+        (ix, iy, ex, ey, step_x, step_y, tdx, tdy, tmx, tmy, n_steps) = walk_start(
+            x0, y0, x1, y1, ux, uy
+        )
         for _ in range(n_steps + 1):
             if 0 <= ix < w and 0 <= iy < h:
                 if is_hit[k]:
@@ -184,8 +216,17 @@ def to_percent(grid: np.ndarray, touched: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def sweep_search(
-    grid: np.ndarray, inv_res: float, ox: float, oy: float, hits: np.ndarray,
-    x0: float, y0: float, th0: float, dxy: np.ndarray, dth: np.ndarray, bilinear: bool,
+    grid: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    x0: float,
+    y0: float,
+    th0: float,
+    dxy: np.ndarray,
+    dth: np.ndarray,
+    bilinear: bool,
 ) -> tuple[float, float, float, float]:
     """Exhaustive search of the distance over the prior (x0, y0, th0) plus every combination
     of offsets dxy (in x and in y) and dth: where the window the odometry error spans is wider

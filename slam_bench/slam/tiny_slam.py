@@ -43,6 +43,7 @@ the GMapping poses (before 19.3, 10.9, 17.1 m; odometry 24.0 m); intel-raw-part 
 window swept; the region binds now and then) relation error 0.080, 0.030, 0.055 m for core
 seeds 0-2 (before 0.074, 0.028, 0.055 m).
 """
+
 from __future__ import annotations
 
 import math
@@ -127,9 +128,11 @@ class TinySlam:
         self.last_odom: np.ndarray | None = None
         self.last_score = float("nan")
         self.last_tried = 0
-        self.odom_error = OdometryErrorModel(float(p["odom_error_xy_per_m"]),
-                                             float(p["odom_error_yaw_per_rad"]),
-                                             float(p["odom_error_yaw_per_m"]))
+        self.odom_error = OdometryErrorModel(
+            float(p["odom_error_xy_per_m"]),
+            float(p["odom_error_yaw_per_rad"]),
+            float(p["odom_error_yaw_per_m"]),
+        )
         self.swept = 0  # scans whose search started from a sweep (large motion)
 
     # --- SlamCore ---------------------------------------------------------------------------
@@ -159,13 +162,16 @@ class TinySlam:
 
     def occupancy_grid(self) -> OccupancyGrid:
         return OccupancyGrid(
-            data=tk.to_percent(self.grid, self.touched), resolution=self.resolution,
-            origin_x=self.origin_x, origin_y=self.origin_y,
+            data=tk.to_percent(self.grid, self.touched),
+            resolution=self.resolution,
+            origin_x=self.origin_x,
+            origin_y=self.origin_y,
         )
 
     # --- internals --------------------------------------------------------------------------
-    def _search(self, laser: np.ndarray, hits: np.ndarray,
-                increment: np.ndarray | None = None) -> np.ndarray:
+    def _search(
+        self, laser: np.ndarray, hits: np.ndarray, increment: np.ndarray | None = None
+    ) -> np.ndarray:
         """Hill climbing from the prior `laser`; when the odometry `increment` since the last
         scan is large, from the best pose of a sweep of its error window instead. With
         trust_region, within that window (or 3 initial sigmas) around the start."""
@@ -180,11 +186,22 @@ class TinySlam:
             laser = self._sweep(laser, hits, increment)
         noise = self.rng.standard_normal((int(self.params["max_iterations"]), 3))
         x, y, th, score, self.last_tried = tk.monte_carlo_search(
-            self.grid, self.inv_res, self.origin_x, self.origin_y,
-            np.ascontiguousarray(hits), float(laser[0]), float(laser[1]), float(laser[2]),
-            float(self.params["sigma_xy"]), float(self.params["sigma_theta"]), noise,
-            int(self.params["failures_to_halve"]), bool(self.params["bilinear"]),
-            float(self.params["min_sigma_xy"]), max_dxy, max_dth,
+            self.grid,
+            self.inv_res,
+            self.origin_x,
+            self.origin_y,
+            np.ascontiguousarray(hits),
+            float(laser[0]),
+            float(laser[1]),
+            float(laser[2]),
+            float(self.params["sigma_xy"]),
+            float(self.params["sigma_theta"]),
+            noise,
+            int(self.params["failures_to_halve"]),
+            bool(self.params["bilinear"]),
+            float(self.params["min_sigma_xy"]),
+            max_dxy,
+            max_dth,
         )
         self.last_score = score
         return np.array([x, y, math.atan2(math.sin(th), math.cos(th))])
@@ -200,9 +217,18 @@ class TinySlam:
             return laser  # the prior is within the hill climbing's reach
         self.swept += 1
         x, y, th, _ = tk.sweep_search(
-            self.grid, self.inv_res, self.origin_x, self.origin_y, np.ascontiguousarray(hits),
-            float(laser[0]), float(laser[1]), float(laser[2]), dxy, dth,
-            bool(self.params["bilinear"]))
+            self.grid,
+            self.inv_res,
+            self.origin_x,
+            self.origin_y,
+            np.ascontiguousarray(hits),
+            float(laser[0]),
+            float(laser[1]),
+            float(laser[2]),
+            dxy,
+            dth,
+            bool(self.params["bilinear"]),
+        )
         return np.array([x, y, th])
 
     def _integrate(self, laser: np.ndarray, beams: Beams, large_motion: bool = False) -> None:
@@ -213,20 +239,30 @@ class TinySlam:
         # the ray of a hit runs half a hole beyond it: that end must fit in the grid too
         ext = ends_a * ((ranges_a + 0.5 * float(self.params["hole_width"])) / ranges_a)[:, None]
         c, s = math.cos(laser[2]), math.sin(laser[2])
-        world = np.column_stack([laser[0] + c * ext[:, 0] - s * ext[:, 1],
-                                 laser[1] + s * ext[:, 0] + c * ext[:, 1]])
+        world = np.column_stack(
+            [laser[0] + c * ext[:, 0] - s * ext[:, 1], laser[1] + s * ext[:, 0] + c * ext[:, 1]]
+        )
         self._ensure_contains(np.vstack([world, laser[None, :2]]))
         tk.update_map(
-            self.grid, self.touched, self.inv_res, self.origin_x, self.origin_y,
-            float(laser[0]), float(laser[1]), float(laser[2]), np.ascontiguousarray(ends_a),
-            np.ascontiguousarray(ranges_a), is_hit_a,
+            self.grid,
+            self.touched,
+            self.inv_res,
+            self.origin_x,
+            self.origin_y,
+            float(laser[0]),
+            float(laser[1]),
+            float(laser[2]),
+            np.ascontiguousarray(ends_a),
+            np.ascontiguousarray(ranges_a),
+            is_hit_a,
             float(self.params["hole_width"]),
             int(self.params["quality_large_motion" if large_motion else "quality"]),
         )
 
     def _ensure_contains(self, xy: np.ndarray) -> None:
-        cells = np.column_stack([(xy[:, 0] - self.origin_x) * self.inv_res,
-                                 (xy[:, 1] - self.origin_y) * self.inv_res])
+        cells = np.column_stack(
+            [(xy[:, 0] - self.origin_x) * self.inv_res, (xy[:, 1] - self.origin_y) * self.inv_res]
+        )
         pad = growth_padding(cells, self.grid.shape, self.margin)
         if pad is None:
             return

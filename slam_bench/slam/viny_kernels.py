@@ -10,6 +10,7 @@ stored as (o, e) in a float32 (h, w, 2) array and u = 1 - o - e; a cell never ob
 
 Cell coordinates are continuous: (world - origin) / resolution; row = y, column = x.
 """
+
 from __future__ import annotations
 
 import math
@@ -71,9 +72,18 @@ def _impact(grid: np.ndarray, i: int, j: int) -> float:
 
 
 @njit(cache=True)
-def scan_probability(grid: np.ndarray, inv_res: float, ox: float, oy: float,
-                     hits: np.ndarray, weights: np.ndarray, x: float, y: float,
-                     th: float, bilinear: bool) -> float:
+def scan_probability(
+    grid: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    weights: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    bilinear: bool,
+) -> float:
     """The method's scan-to-map score: the weighted mean over the scan's hits of
     1 - discrepancy(cell under the hit, a sure obstacle). Higher = better. A hit off the
     grid lands on an unknown cell (the original's map is unbounded): 0.5. `hits` in metres
@@ -107,11 +117,22 @@ def scan_probability(grid: np.ndarray, inv_res: float, ox: float, oy: float,
 
 
 @njit(cache=True)
-def monte_carlo_search(grid: np.ndarray, inv_res: float, ox: float, oy: float,
-                       hits: np.ndarray, weights: np.ndarray, x0: float, y0: float,
-                       th0: float, sigma_xy: float, sigma_theta: float, noise: np.ndarray,
-                       failed_limit: int, bilinear: bool
-                       ) -> tuple[float, float, float, float, int, bool]:
+def monte_carlo_search(
+    grid: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    hits: np.ndarray,
+    weights: np.ndarray,
+    x0: float,
+    y0: float,
+    th0: float,
+    sigma_xy: float,
+    sigma_theta: float,
+    noise: np.ndarray,
+    failed_limit: int,
+    bilinear: bool,
+) -> tuple[float, float, float, float, int, bool]:
     """The Monte-Carlo scan matcher of tinySLAM in slam-constructor's form: Gaussian samples
     around the best pose so far (standard normals in `noise` (n, 3), so the caller owns the
     seed), a sample that scores strictly better becomes the best; the search ends after
@@ -147,10 +168,23 @@ def monte_carlo_search(grid: np.ndarray, inv_res: float, ox: float, oy: float,
 
 
 @njit(cache=True)
-def update_map(grid: np.ndarray, inv_res: float, ox: float, oy: float, lx: float, ly: float,
-               lth: float, ends: np.ndarray, is_hit: np.ndarray, occ_prob: float,
-               occ_qual: float, empty_prob: float, empty_qual: float, scan_quality: float,
-               blur: float) -> None:
+def update_map(
+    grid: np.ndarray,
+    inv_res: float,
+    ox: float,
+    oy: float,
+    lx: float,
+    ly: float,
+    lth: float,
+    ends: np.ndarray,
+    is_hit: np.ndarray,
+    occ_prob: float,
+    occ_qual: float,
+    empty_prob: float,
+    empty_qual: float,
+    scan_quality: float,
+    blur: float,
+) -> None:
     """Integrate one scan from laser pose (lx, ly, lth), ray by ray in scan order, every cell
     a ray crosses combined once per ray (as the original: a cell crossed by many rays of a
     scan gets many weak empty observations). The end cell of a hit gets the occupied
@@ -179,8 +213,9 @@ def update_map(grid: np.ndarray, inv_res: float, ox: float, oy: float, lx: float
         blurred = is_hit[k] and blur_sq > 0.0 and blur_sq < length_sq
         dx = x1 - x0
         dy = y1 - y0
-        (ix, iy, ex, ey, step_x, step_y, tdx, tdy, tmx, tmy,
-         n_steps) = walk_start(x0, y0, x1, y1, dx, dy)
+        (ix, iy, ex, ey, step_x, step_y, tdx, tdy, tmx, tmy, n_steps) = walk_start(
+            x0, y0, x1, y1, dx, dy
+        )
         for _ in range(n_steps + 1):
             at_end = ix == ex and iy == ey
             if 0 <= ix < w and 0 <= iy < h:

@@ -71,6 +71,7 @@ relation error 0.098 / 0.024 / 0.025 / 0.028 / 0.024 m (tiny_slam 0.028-0.095, h
 0.036). No loop closure and a single hypothesis: a seed whose search misses one hard scan
 (seed 0 here) keeps the error it made, as tiny_slam's runs do.
 """
+
 from __future__ import annotations
 
 import math
@@ -147,8 +148,11 @@ class VinySlam:
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
         beams = split_beams(scan, float(self.params["min_range"]), self.max_range)
         odom_a = as_array(odom) if odom is not None else None
-        pred = self.pose if self.pose is not None else (
-            odom_a.copy() if odom_a is not None else np.zeros(3))
+        pred = (
+            self.pose
+            if self.pose is not None
+            else (odom_a.copy() if odom_a is not None else np.zeros(3))
+        )
         if self.pose is not None and odom_a is not None and self.last_odom is not None:
             pred = compose(self.pose, relative(self.last_odom, odom_a))
         laser = compose(pred, self.laser_pose)
@@ -158,30 +162,47 @@ class VinySlam:
         self.pose = compose(laser, inverse(self.laser_pose))
         if odom_a is not None:
             self.last_odom = odom_a
-        self.last_quality = float(self.params["corrected_pose_quality" if improved
-                                              else "raw_pose_quality"])
+        self.last_quality = float(
+            self.params["corrected_pose_quality" if improved else "raw_pose_quality"]
+        )
         self._integrate(laser, scan, beams.hits, beams.no_return_dirs)
         return as_pose(self.pose)
 
     def occupancy_grid(self) -> OccupancyGrid:
-        return OccupancyGrid(data=vk.to_percent(self.grid), resolution=self.resolution,
-                             origin_x=self.origin_x, origin_y=self.origin_y)
+        return OccupancyGrid(
+            data=vk.to_percent(self.grid),
+            resolution=self.resolution,
+            origin_x=self.origin_x,
+            origin_y=self.origin_y,
+        )
 
     # --- internals --------------------------------------------------------------------------
-    def _search(self, laser: np.ndarray, hits: np.ndarray, ranges: np.ndarray
-                ) -> tuple[np.ndarray, bool]:
+    def _search(
+        self, laser: np.ndarray, hits: np.ndarray, ranges: np.ndarray
+    ) -> tuple[np.ndarray, bool]:
         noise = self.rng.standard_normal((int(self.params["attempts_limit"]), 3))
         x, y, th, score, self.last_tried, improved = vk.monte_carlo_search(
-            self.grid, self.inv_res, self.origin_x, self.origin_y, np.ascontiguousarray(hits),
-            point_weights(hits, ranges), float(laser[0]), float(laser[1]), float(laser[2]),
-            float(self.params["sigma_xy"]), float(self.params["sigma_theta"]), noise,
-            int(self.params["failed_attempts_limit"]), bool(self.params["bilinear"]),
+            self.grid,
+            self.inv_res,
+            self.origin_x,
+            self.origin_y,
+            np.ascontiguousarray(hits),
+            point_weights(hits, ranges),
+            float(laser[0]),
+            float(laser[1]),
+            float(laser[2]),
+            float(self.params["sigma_xy"]),
+            float(self.params["sigma_theta"]),
+            noise,
+            int(self.params["failed_attempts_limit"]),
+            bool(self.params["bilinear"]),
         )
         self.last_score = score
         return np.array([x, y, math.atan2(math.sin(th), math.cos(th))]), improved
 
-    def _integrate(self, laser: np.ndarray, scan: LaserScan, hits: np.ndarray,
-                   no_return_dirs: np.ndarray) -> None:
+    def _integrate(
+        self, laser: np.ndarray, scan: LaserScan, hits: np.ndarray, no_return_dirs: np.ndarray
+    ) -> None:
         ends = [hits]
         if bool(self.params["no_return_clears"]) and len(no_return_dirs):
             cap = min(float(scan.range_max), self.max_range or math.inf)
@@ -192,20 +213,36 @@ class VinySlam:
         is_hit = np.zeros(len(ends_a), dtype=np.bool_)
         is_hit[: len(hits)] = True
         c, s = math.cos(laser[2]), math.sin(laser[2])
-        world = np.column_stack([laser[0] + c * ends_a[:, 0] - s * ends_a[:, 1],
-                                 laser[1] + s * ends_a[:, 0] + c * ends_a[:, 1]])
+        world = np.column_stack(
+            [
+                laser[0] + c * ends_a[:, 0] - s * ends_a[:, 1],
+                laser[1] + s * ends_a[:, 0] + c * ends_a[:, 1],
+            ]
+        )
         self._ensure_contains(np.vstack([world, laser[None, :2]]))
         p = self.params
         vk.update_map(
-            self.grid, self.inv_res, self.origin_x, self.origin_y, float(laser[0]),
-            float(laser[1]), float(laser[2]), ends_a, is_hit, float(p["occupied_prob"]),
-            float(p["occupied_quality"]), float(p["empty_prob"]), float(p["empty_quality"]),
-            self.last_quality, float(p["blur"]),
+            self.grid,
+            self.inv_res,
+            self.origin_x,
+            self.origin_y,
+            float(laser[0]),
+            float(laser[1]),
+            float(laser[2]),
+            ends_a,
+            is_hit,
+            float(p["occupied_prob"]),
+            float(p["occupied_quality"]),
+            float(p["empty_prob"]),
+            float(p["empty_quality"]),
+            self.last_quality,
+            float(p["blur"]),
         )
 
     def _ensure_contains(self, xy: np.ndarray) -> None:
-        cells = np.column_stack([(xy[:, 0] - self.origin_x) * self.inv_res,
-                                 (xy[:, 1] - self.origin_y) * self.inv_res])
+        cells = np.column_stack(
+            [(xy[:, 0] - self.origin_x) * self.inv_res, (xy[:, 1] - self.origin_y) * self.inv_res]
+        )
         pad = growth_padding(cells, (self.grid.shape[0], self.grid.shape[1]), self.margin)
         if pad is None:
             return

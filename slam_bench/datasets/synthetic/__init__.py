@@ -8,6 +8,7 @@ Modules: options (what determines the bytes), floorplan + clutter (the world), t
 trajectory (where and how the robot drives), laser, odometry, bag_writer, map_image, and
 generator (wires them, caches by options).
 """
+
 from slam_bench.datasets.synthetic.generator import SyntheticOutput, build_world, generate
 from slam_bench.datasets.synthetic.options import SyntheticOptions
 

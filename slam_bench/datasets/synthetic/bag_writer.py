@@ -7,6 +7,7 @@ twist). Messages are written in stamp order (odometry and tf before a scan with 
 stamp), with the record time equal to the header stamp, so replaying by record time is
 replaying by stamp.
 """
+
 from __future__ import annotations
 
 import heapq
@@ -34,9 +35,16 @@ class ScanGeometry:
 Event = tuple[int, int, int, Callable[[], None]]  # (stamp ns, kind order, index, write)
 
 
-def write_bag(path: Path, geometry: ScanGeometry, scans: Iterator[tuple[int, np.ndarray]],
-              odom_ns: np.ndarray, odom_poses: np.ndarray, odom_vel: np.ndarray,
-              laser_x: float, laser_tf_ns: np.ndarray) -> None:
+def write_bag(
+    path: Path,
+    geometry: ScanGeometry,
+    scans: Iterator[tuple[int, np.ndarray]],
+    odom_ns: np.ndarray,
+    odom_poses: np.ndarray,
+    odom_vel: np.ndarray,
+    laser_x: float,
+    laser_tf_ns: np.ndarray,
+) -> None:
     """Write a new bag at `path` (must not exist); `scans` yields (stamp ns, float32 ranges)."""
     g = geometry
     laser = Pose2D(float(laser_x), 0.0, 0.0)
@@ -56,11 +64,18 @@ def write_bag(path: Path, geometry: ScanGeometry, scans: Iterator[tuple[int, np.
 
         def scan_events() -> Iterator[Event]:
             for k, (ns, ranges) in enumerate(scans):
-                scan = LaserScan(int(ns) * 1e-9, np.ascontiguousarray(ranges, dtype=np.float32),
-                                 g.angle_min, g.angle_increment, g.range_min, g.range_max,
-                                 LASER_FRAME)
+                scan = LaserScan(
+                    int(ns) * 1e-9,
+                    np.ascontiguousarray(ranges, dtype=np.float32),
+                    g.angle_min,
+                    g.angle_increment,
+                    g.range_min,
+                    g.range_max,
+                    LASER_FRAME,
+                )
                 yield int(ns), 3, k, partial(bag.scan, int(ns), scan, g.scan_time)
 
-        for *_, write in heapq.merge(odom_events(), laser_tf_events(), scan_events(),
-                                     key=lambda e: e[:3]):
+        for *_, write in heapq.merge(
+            odom_events(), laser_tf_events(), scan_events(), key=lambda e: e[:3]
+        ):
             write()

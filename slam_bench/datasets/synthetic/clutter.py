@@ -5,6 +5,7 @@ clear of every path the tour *could* take: all corridor centrelines and the door
 in-room loop of every visitable room. Keeping 1 m from those polylines leaves > 0.6 m to the
 filleted path actually driven (a fillet cuts a corner by at most 0.31 m).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,16 +32,18 @@ def add_clutter(plan: FloorPlan, rng: np.random.Generator) -> None:
     by_x = reserved_all[np.argsort(reserved_all[:, 0], kind="stable")]
     for room in plan.rooms:
         m = RESERVED_CLEARANCE
-        span = by_x[np.searchsorted(by_x[:, 0], room.x0 - m, side="right"):
-                    np.searchsorted(by_x[:, 0], room.x1 + m, side="left")]
+        span = by_x[
+            np.searchsorted(by_x[:, 0], room.x0 - m, side="right") : np.searchsorted(
+                by_x[:, 0], room.x1 + m, side="left"
+            )
+        ]
         reserved = span[(span[:, 1] > room.y0 - m) & (span[:, 1] < room.y1 + m)]
         box = np.array([room.x0, room.y0]), np.array([room.x1, room.y1])
         doors_near = _in_box(door_pts, box[0] - door_reach, box[1] + door_reach)
         for _ in range(int(rng.integers(1, 5))):
             for _attempt in range(30):
                 poly = _candidate(room, rng)
-                if _fits(poly, room, reserved, door_pts[doors_near], door_half[doors_near],
-                         placed):
+                if _fits(poly, room, reserved, door_pts[doors_near], door_half[doors_near], placed):
                     centre = poly.mean(axis=0)
                     placed.add(centre, float(np.max(np.hypot(*(poly - centre).T))))
                     plan.obstacles.append(poly)
@@ -48,8 +51,12 @@ def add_clutter(plan: FloorPlan, rng: np.random.Generator) -> None:
     _corridor_pillars(plan, reserved_all, doors, rng)
 
 
-def _corridor_pillars(plan: FloorPlan, reserved: np.ndarray,
-                      doors: list[tuple[np.ndarray, float]], rng: np.random.Generator) -> None:
+def _corridor_pillars(
+    plan: FloorPlan,
+    reserved: np.ndarray,
+    doors: list[tuple[np.ndarray, float]],
+    rng: np.random.Generator,
+) -> None:
     """Columns standing against the ring corridor walls every 5-8 m (Stata has many).
 
     Each candidate is tested against the reserved points near it only (a box PILLAR_CLEARANCE
@@ -70,14 +77,19 @@ def _corridor_pillars(plan: FloorPlan, reserved: np.ndarray,
             while s < length - 2.0:
                 width, depth = rng.uniform(0.4, 0.6), rng.uniform(0.2, 0.3)
                 wall = p + d * s + side * n * half
-                poly = np.array([wall - d * width / 2, wall + d * width / 2,
-                                 wall + d * width / 2 - side * n * depth,
-                                 wall - d * width / 2 - side * n * depth])
+                poly = np.array(
+                    [
+                        wall - d * width / 2,
+                        wall + d * width / 2,
+                        wall + d * width / 2 - side * n * depth,
+                        wall - d * width / 2 - side * n * depth,
+                    ]
+                )
                 lo, hi = poly.min(axis=0) - PILLAR_CLEARANCE, poly.max(axis=0) + PILLAR_CLEARANCE
                 near = along[_in_box(along, lo, hi)]
-                if (not np.any(_distance(poly, door_pts) < door_half + DOOR_CLEARANCE)
-                        and (len(near) == 0
-                             or _distance(poly, near).min() >= PILLAR_CLEARANCE)):
+                if not np.any(_distance(poly, door_pts) < door_half + DOOR_CLEARANCE) and (
+                    len(near) == 0 or _distance(poly, near).min() >= PILLAR_CLEARANCE
+                ):
                     plan.obstacles.append(poly)
                 s += rng.uniform(5.0, 8.0)
 
@@ -137,11 +149,20 @@ class _Placed:
         return bool(np.all(gaps > radius + self.radii + 0.3))
 
 
-def _fits(poly: np.ndarray, room: Room, reserved: np.ndarray, door_pts: np.ndarray,
-          door_half: np.ndarray, placed: _Placed) -> bool:
-    if (poly[:, 0].min() < room.x0 + WALL_GAP - 1e-9 or poly[:, 0].max() > room.x1 - WALL_GAP + 1e-9
-            or poly[:, 1].min() < room.y0 + WALL_GAP - 1e-9
-            or poly[:, 1].max() > room.y1 - WALL_GAP + 1e-9):
+def _fits(
+    poly: np.ndarray,
+    room: Room,
+    reserved: np.ndarray,
+    door_pts: np.ndarray,
+    door_half: np.ndarray,
+    placed: _Placed,
+) -> bool:
+    if (
+        poly[:, 0].min() < room.x0 + WALL_GAP - 1e-9
+        or poly[:, 0].max() > room.x1 - WALL_GAP + 1e-9
+        or poly[:, 1].min() < room.y0 + WALL_GAP - 1e-9
+        or poly[:, 1].max() > room.y1 - WALL_GAP + 1e-9
+    ):
         return False
     centre = poly.mean(axis=0)
     radius = float(np.max(np.hypot(*(poly - centre).T)))
@@ -150,8 +171,11 @@ def _fits(poly: np.ndarray, room: Room, reserved: np.ndarray, door_pts: np.ndarr
     if np.any(_distance(poly, door_pts) < door_half + DOOR_CLEARANCE):
         return False
     # only the reserved points near the polygon can be too near it (exact, and fast in halls)
-    near = reserved[_in_box(reserved, poly.min(axis=0) - RESERVED_CLEARANCE,
-                            poly.max(axis=0) + RESERVED_CLEARANCE)]
+    near = reserved[
+        _in_box(
+            reserved, poly.min(axis=0) - RESERVED_CLEARANCE, poly.max(axis=0) + RESERVED_CLEARANCE
+        )
+    ]
     return not (len(near) and _distance(poly, near).min() < RESERVED_CLEARANCE)
 
 

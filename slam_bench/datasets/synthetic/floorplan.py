@@ -15,6 +15,7 @@ that is not corridor, so corridor walls are simply the room walls facing it. Doo
 A room is *visitable* when a robot can drive a loop inside it with room to spare; only those
 get a `d_out`/`d_in` (corridor-side and room-side points on the door axis).
 """
+
 from __future__ import annotations
 
 from collections import defaultdict
@@ -54,13 +55,23 @@ class Room:
         """(4, 2) corners of the in-room loop, counter-clockwise from the lower left."""
         m = LOOP_INSET
         return np.array(
-            [[self.x0 + m, self.y0 + m], [self.x1 - m, self.y0 + m],
-             [self.x1 - m, self.y1 - m], [self.x0 + m, self.y1 - m]]
+            [
+                [self.x0 + m, self.y0 + m],
+                [self.x1 - m, self.y0 + m],
+                [self.x1 - m, self.y1 - m],
+                [self.x0 + m, self.y1 - m],
+            ]
         )
 
 
-RING_EDGES: list[tuple[str, str]] = [("SW", "SC"), ("SC", "SE"), ("SE", "NE"), ("NE", "NC"),
-                                     ("NC", "NW"), ("NW", "SW")]
+RING_EDGES: list[tuple[str, str]] = [
+    ("SW", "SC"),
+    ("SC", "SE"),
+    ("SE", "NE"),
+    ("NE", "NC"),
+    ("NC", "NW"),
+    ("NW", "SW"),
+]
 CORRIDOR_EDGES = RING_EDGES + [("SC", "NC")]  # plus the cross corridor
 
 
@@ -87,7 +98,6 @@ class FloorPlan:
         return np.ascontiguousarray(np.vstack(parts), dtype=np.float64)
 
 
-
 _NORMALS = {"S": (0.0, -1.0), "N": (0.0, 1.0), "W": (-1.0, 0.0), "E": (1.0, 0.0)}
 
 
@@ -105,29 +115,44 @@ def build_floorplan(rng: np.random.Generator) -> FloorPlan:
     xc = ix0 + cw / 2 + (ix1 - ix0 - cw) * rng.uniform(0.42, 0.58)
     ym = 0.5 * (iy0 + iy1) + rng.uniform(-0.4, 0.4)
     nodes = {
-        "SW": np.array([xw, ys]), "SC": np.array([xc, ys]), "SE": np.array([xe, ys]),
-        "NW": np.array([xw, yn]), "NC": np.array([xc, yn]), "NE": np.array([xe, yn]),
+        "SW": np.array([xw, ys]),
+        "SC": np.array([xc, ys]),
+        "SE": np.array([xe, ys]),
+        "NW": np.array([xw, yn]),
+        "NC": np.array([xc, yn]),
+        "NE": np.array([xe, yn]),
     }
 
     rooms: list[Room] = []
     # Corner rooms: reached only through the neighbouring strip room (a closed office).
     for cx0, cy0, cx1, cy1, door_x in (
-        (0.0, 0.0, d_w, d_s, d_w), (W - d_e, 0.0, W, d_s, W - d_e),
-        (0.0, H - d_n, d_w, H, d_w), (W - d_e, H - d_n, W, H, W - d_e),
+        (0.0, 0.0, d_w, d_s, d_w),
+        (W - d_e, 0.0, W, d_s, W - d_e),
+        (0.0, H - d_n, d_w, H, d_w),
+        (W - d_e, H - d_n, W, H, W - d_e),
     ):
         dy = rng.uniform(cy0 + 0.8, cy1 - 0.8)
         normal = np.array([1.0, 0.0]) if door_x == cx1 else np.array([-1.0, 0.0])
         rooms.append(Room(cx0, cy0, cx1, cy1, np.array([door_x, dy]), normal, 0.9))
 
-    def strip(lo: float, hi: float, fixed: tuple[float, float], along_x: bool, side: str,
-              corridor: float, node_keys: list[str], target: float, min_w: float) -> None:
+    def strip(
+        lo: float,
+        hi: float,
+        fixed: tuple[float, float],
+        along_x: bool,
+        side: str,
+        corridor: float,
+        node_keys: list[str],
+        target: float,
+        min_w: float,
+    ) -> None:
         cuts = _partition(lo, hi, target, min_w, rng)
         for a, b in zip(cuts[:-1], cuts[1:]):
             if along_x:
                 room = (a, fixed[0], b, fixed[1])
             else:
                 room = (fixed[0], a, fixed[1], b)
-            depth = (fixed[1] - fixed[0])
+            depth = fixed[1] - fixed[0]
             rooms.append(_corridor_room(room, side, a, b, depth, corridor, node_keys, nodes, rng))
 
     # Outer strips (doors face the ring) and the four inner rows.
@@ -143,8 +168,9 @@ def build_floorplan(rng: np.random.Generator) -> FloorPlan:
     return FloorPlan(float(W), float(H), float(cw), _walls(rooms), rooms, nodes)
 
 
-def _partition(lo: float, hi: float, target: float, min_w: float,
-               rng: np.random.Generator) -> list[float]:
+def _partition(
+    lo: float, hi: float, target: float, min_w: float, rng: np.random.Generator
+) -> list[float]:
     """Cut [lo, hi] into rooms about `target` wide, none narrower than `min_w` (if it fits)."""
     span = hi - lo
     n = max(1, int(span / target + 0.5))
@@ -156,9 +182,17 @@ def _partition(lo: float, hi: float, target: float, min_w: float,
     return [lo, *inner, hi]
 
 
-def _corridor_room(box: tuple[float, float, float, float], side: str, a: float, b: float,
-                   depth: float, corridor: float, node_keys: list[str],
-                   nodes: dict[str, np.ndarray], rng: np.random.Generator) -> Room:
+def _corridor_room(
+    box: tuple[float, float, float, float],
+    side: str,
+    a: float,
+    b: float,
+    depth: float,
+    corridor: float,
+    node_keys: list[str],
+    nodes: dict[str, np.ndarray],
+    rng: np.random.Generator,
+) -> Room:
     """A room whose door (on `side`) opens onto the corridor centreline at `corridor`."""
     x0, y0, x1, y1 = (float(v) for v in box)
     along_x = side in ("N", "S")

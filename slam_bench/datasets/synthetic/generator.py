@@ -5,6 +5,7 @@ so e.g. changing `length` keeps the same building. Outputs are written atomicall
 `synthetic.json` last; a folder whose synthetic.json records the same options, generator
 version and file digests is reused as is (same options -> same bytes, so caching is safe).
 """
+
 from __future__ import annotations
 
 import json
@@ -71,22 +72,39 @@ def build_world(options: SyntheticOptions) -> World:
     add_clutter(plan, seeds["clutter"])
     tour = (plan_large_tour if large else plan_tour)(plan, options.length, seeds["tour"])
     room_speed = min(options.speed, max(0.5, 0.65 * options.speed))
-    path = build_path(tour.points, tour.in_room, options.length, options.speed, room_speed,
-                      options.max_turn_rate, options.still_time, options.weave_amplitude,
-                      options.weave_wavelength, options.acceleration)
+    path = build_path(
+        tour.points,
+        tour.in_room,
+        options.length,
+        options.speed,
+        room_speed,
+        options.max_turn_rate,
+        options.still_time,
+        options.weave_amplitude,
+        options.weave_wavelength,
+        options.acceleration,
+    )
     return World(plan, path, tour.rooms_visited)
 
 
-def generate(out_dir: Path | str, options: SyntheticOptions | None = None,
-             force: bool = False) -> SyntheticOutput:
+def generate(
+    out_dir: Path | str, options: SyntheticOptions | None = None, force: bool = False
+) -> SyntheticOutput:
     """Write bag, ground truth and floor plan into out_dir (reused when already up to date)."""
     options = options or SyntheticOptions()
     out = Path(out_dir)
-    paths = SyntheticOutput(out / BAG_NAME, out / TUM_NAME, out / YAML_NAME, out / PGM_NAME,
-                            out / INFO_NAME)
+    paths = SyntheticOutput(
+        out / BAG_NAME, out / TUM_NAME, out / YAML_NAME, out / PGM_NAME, out / INFO_NAME
+    )
     if not force and _up_to_date(paths, options):
-        return SyntheticOutput(paths.bag, paths.ground_truth_tum, paths.floorplan_yaml,
-                               paths.floorplan_pgm, paths.info_json, cached=True)
+        return SyntheticOutput(
+            paths.bag,
+            paths.ground_truth_tum,
+            paths.floorplan_yaml,
+            paths.floorplan_pgm,
+            paths.info_json,
+            cached=True,
+        )
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -96,10 +114,19 @@ def generate(out_dir: Path | str, options: SyntheticOptions | None = None,
 
     world = build_world(options)
     stats = _write_all(paths, options, world)
-    files = {p.name: sha256_file(p) for p in
-             (paths.bag, paths.ground_truth_tum, paths.floorplan_pgm, paths.floorplan_yaml)}
-    write_json(paths.info_json, {"generator_version": GENERATOR_VERSION,
-                                 "options": options.to_dict(), "files": files, "stats": stats})
+    files = {
+        p.name: sha256_file(p)
+        for p in (paths.bag, paths.ground_truth_tum, paths.floorplan_pgm, paths.floorplan_yaml)
+    }
+    write_json(
+        paths.info_json,
+        {
+            "generator_version": GENERATOR_VERSION,
+            "options": options.to_dict(),
+            "files": files,
+            "stats": stats,
+        },
+    )
     return paths
 
 
@@ -116,8 +143,10 @@ def _up_to_date(paths: SyntheticOutput, options: SyntheticOptions) -> bool:
             return False
         if info.get("options") != json.loads(json.dumps(options.to_dict())):
             return False
-        return all(sha256_file(paths.info_json.parent / name) == digest
-                   for name, digest in info["files"].items())
+        return all(
+            sha256_file(paths.info_json.parent / name) == digest
+            for name, digest in info["files"].items()
+        )
     except (OSError, ValueError, KeyError, TypeError, InputError):
         return False
 
@@ -138,9 +167,14 @@ def _write_all(paths: SyntheticOutput, o: SyntheticOptions, world: World) -> dic
     _check_clearance(truth_scan, plan)
     truth_odom = path.poses(odom_rel / 1e9)
     odom, vel = simulate_odometry(
-        truth_odom, odom_period / 1e9, o.odom_scale_error,
-        math.radians(o.odom_yaw_bias_deg_per_min) / 60.0, o.odom_trans_noise, o.odom_rot_noise,
-        seeds["odometry"])
+        truth_odom,
+        odom_period / 1e9,
+        o.odom_scale_error,
+        math.radians(o.odom_yaw_bias_deg_per_min) / 60.0,
+        o.odom_trans_noise,
+        o.odom_rot_noise,
+        seeds["odometry"],
+    )
 
     fov = math.radians(o.fov_deg)
     inc = fov / (o.beams - 1)
@@ -151,11 +185,19 @@ def _write_all(paths: SyntheticOutput, o: SyntheticOptions, world: World) -> dic
 
     def scans():
         for lo in range(0, len(scan_rel), CHUNK):
-            chunk = laser_poses[lo:lo + CHUNK]
-            exact = true_ranges(chunk, _within(segments, chunk[:, :2], o.range_max),
-                                geometry.angle_min, inc, o.beams, o.range_min, o.range_max)
-            noisy = add_sensor_effects(exact, o.range_noise, o.dropout, o.spurious_max,
-                                       o.range_min, o.range_max, laser_rng)
+            chunk = laser_poses[lo : lo + CHUNK]
+            exact = true_ranges(
+                chunk,
+                _within(segments, chunk[:, :2], o.range_max),
+                geometry.angle_min,
+                inc,
+                o.beams,
+                o.range_min,
+                o.range_max,
+            )
+            noisy = add_sensor_effects(
+                exact, o.range_noise, o.dropout, o.spurious_max, o.range_min, o.range_max, laser_rng
+            )
             for k in range(len(noisy)):
                 yield start_ns + int(scan_rel[lo + k]), noisy[k]
 
@@ -163,8 +205,9 @@ def _write_all(paths: SyntheticOutput, o: SyntheticOptions, world: World) -> dic
     if tmp.exists():
         tmp.unlink()
     try:
-        write_bag(tmp, geometry, scans(), start_ns + odom_rel, odom, vel, o.laser_x,
-                  start_ns + tf_rel)
+        write_bag(
+            tmp, geometry, scans(), start_ns + odom_rel, odom, vel, o.laser_x, start_ns + tf_rel
+        )
         os.replace(tmp, paths.bag)
     finally:
         if tmp.exists():
@@ -186,7 +229,7 @@ def _write_all(paths: SyntheticOutput, o: SyntheticOptions, world: World) -> dic
         "rooms_visited": world.rooms_visited,
         "min_clearance_m": round(_min_clearance(truth_scan[:, :2], plan.segments()), 6),
         "odometry_error_final_m": round(float(err[-1]), 6),
-        "odometry_error_rms_m": round(float(np.sqrt(np.mean(err ** 2))), 6),
+        "odometry_error_rms_m": round(float(np.sqrt(np.mean(err**2))), 6),
     }
 
 
@@ -203,10 +246,12 @@ def _within(segs: np.ndarray, xy: np.ndarray, reach: float) -> np.ndarray:
     them, so ray casting against these gives the very ranges all segments give (the large
     floor has ~10,000 segments, one chunk of scans sees a few hundred)."""
     lo, hi = xy.min(axis=0) - reach, xy.max(axis=0) + reach
-    keep = ((np.minimum(segs[:, 0], segs[:, 2]) <= hi[0])
-            & (np.maximum(segs[:, 0], segs[:, 2]) >= lo[0])
-            & (np.minimum(segs[:, 1], segs[:, 3]) <= hi[1])
-            & (np.maximum(segs[:, 1], segs[:, 3]) >= lo[1]))
+    keep = (
+        (np.minimum(segs[:, 0], segs[:, 2]) <= hi[0])
+        & (np.maximum(segs[:, 0], segs[:, 2]) >= lo[0])
+        & (np.minimum(segs[:, 1], segs[:, 3]) <= hi[1])
+        & (np.maximum(segs[:, 1], segs[:, 3]) >= lo[1])
+    )
     return segs[keep]
 
 
@@ -216,7 +261,7 @@ def _min_clearance(xy: np.ndarray, segs: np.ndarray) -> float:
     be closer, so only a block with none near is tested against all."""
     best = np.inf
     for lo in range(0, len(xy), 1024):
-        block = xy[lo:lo + 1024]
+        block = xy[lo : lo + 1024]
         d = _clearance(block, _within(segs, block, CLEARANCE_REACH))
         best = min(best, d if d <= CLEARANCE_REACH else _clearance(block, segs))
     return best
@@ -228,10 +273,11 @@ def _clearance(xy: np.ndarray, segs: np.ndarray) -> float:
     a, b = segs[None, :, :2], segs[None, :, 2:]
     best = np.inf
     for lo in range(0, len(xy), 1024):
-        p = xy[lo:lo + 1024, None, :]
+        p = xy[lo : lo + 1024, None, :]
         ab = b - a
-        t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-18),
-                    0.0, 1.0)
+        t = np.clip(
+            np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-18), 0.0, 1.0
+        )
         d = np.hypot(*(p - (a + t[..., None] * ab)).transpose(2, 0, 1))
         best = min(best, float(d.min()))
     return best

@@ -16,6 +16,7 @@ a hall fills its block (about 32 x 29 m, columns inside) with one door. Walls, r
 follow the office floor (floorplan.py): zero-thickness segments, doors are gaps, visitable
 rooms have a door axis and an in-room loop. The grid's junction nodes are named "i,j".
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -47,8 +48,9 @@ def build_large_floor(rng: np.random.Generator) -> FloorPlan:
     xs = cw / 2 + np.concatenate([[0.0], np.cumsum(widths + cw)])  # corridor centrelines
     ys = cw / 2 + np.concatenate([[0.0], np.cumsum(heights + cw)])
     width, height = float(xs[-1] + cw / 2), float(ys[-1] + cw / 2)
-    nodes = {node(i, j): np.array([xs[i], ys[j]])
-             for i in range(COLUMNS + 1) for j in range(ROWS + 1)}
+    nodes = {
+        node(i, j): np.array([xs[i], ys[j]]) for i in range(COLUMNS + 1) for j in range(ROWS + 1)
+    }
     halls = {int(k) for k in rng.choice(COLUMNS * ROWS, size=HALLS, replace=False)}
 
     rooms: list[Room] = []
@@ -57,19 +59,43 @@ def build_large_floor(rng: np.random.Generator) -> FloorPlan:
         for bj in range(ROWS):
             box = (xs[bi] + cw / 2, ys[bj] + cw / 2, xs[bi + 1] - cw / 2, ys[bj + 1] - cw / 2)
             if bi * ROWS + bj in halls:
-                hall = _corridor_room(box, "S", box[0], box[2], box[3] - box[1], float(ys[bj]),
-                                      [node(bi, bj), node(bi + 1, bj)], nodes, rng)
+                hall = _corridor_room(
+                    box,
+                    "S",
+                    box[0],
+                    box[2],
+                    box[3] - box[1],
+                    float(ys[bj]),
+                    [node(bi, bj), node(bi + 1, bj)],
+                    nodes,
+                    rng,
+                )
                 rooms.append(hall)
                 columns += _hall_columns(box)
             else:
                 rooms += _office_block(box, bi, bj, xs, ys, nodes, rng)
 
-    outline = np.array([[0.0, 0.0, width, 0.0], [width, 0.0, width, height],
-                        [width, height, 0.0, height], [0.0, height, 0.0, 0.0]])
+    outline = np.array(
+        [
+            [0.0, 0.0, width, 0.0],
+            [width, 0.0, width, height],
+            [width, height, 0.0, height],
+            [0.0, height, 0.0, 0.0],
+        ]
+    )
     edges = [(node(i, j), node(i + 1, j)) for j in range(ROWS + 1) for i in range(COLUMNS)]
     edges += [(node(i, j), node(i, j + 1)) for i in range(COLUMNS + 1) for j in range(ROWS)]
-    return FloorPlan(width, height, float(cw), np.vstack([_walls(rooms), outline]), rooms, nodes,
-                     obstacles=columns, corridor_edges=edges, pillar_edges=edges)
+    return FloorPlan(
+        width,
+        height,
+        float(cw),
+        np.vstack([_walls(rooms), outline]),
+        rooms,
+        nodes,
+        obstacles=columns,
+        corridor_edges=edges,
+        pillar_edges=edges,
+    )
 
 
 def outer_ring() -> list[str]:
@@ -81,29 +107,64 @@ def outer_ring() -> list[str]:
     return south + east + north + west
 
 
-def _office_block(box: tuple[float, float, float, float], bi: int, bj: int, xs: np.ndarray,
-                  ys: np.ndarray, nodes: dict[str, np.ndarray],
-                  rng: np.random.Generator) -> list[Room]:
+def _office_block(
+    box: tuple[float, float, float, float],
+    bi: int,
+    bj: int,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    nodes: dict[str, np.ndarray],
+    rng: np.random.Generator,
+) -> list[Room]:
     """Rooms along the block's four sides, doors onto the corridor beside them."""
     x0, y0, x1, y1 = box
     d_s, d_n, d_w, d_e = rng.uniform(5.0, 6.5, size=4)
     out: list[Room] = []
 
-    def strip(lo: float, hi: float, fixed: tuple[float, float], along_x: bool, side: str,
-              corridor: float, keys: list[str]) -> None:
+    def strip(
+        lo: float,
+        hi: float,
+        fixed: tuple[float, float],
+        along_x: bool,
+        side: str,
+        corridor: float,
+        keys: list[str],
+    ) -> None:
         cuts = _partition(lo, hi, ROOM_TARGET, ROOM_MIN, rng)
         for a, b in zip(cuts[:-1], cuts[1:]):
             room = (a, fixed[0], b, fixed[1]) if along_x else (fixed[0], a, fixed[1], b)
-            out.append(_corridor_room(room, side, a, b, fixed[1] - fixed[0], corridor, keys,
-                                      nodes, rng))
+            out.append(
+                _corridor_room(room, side, a, b, fixed[1] - fixed[0], corridor, keys, nodes, rng)
+            )
 
     strip(x0, x1, (y0, y0 + d_s), True, "S", float(ys[bj]), [node(bi, bj), node(bi + 1, bj)])
-    strip(x0, x1, (y1 - d_n, y1), True, "N", float(ys[bj + 1]),
-          [node(bi, bj + 1), node(bi + 1, bj + 1)])
-    strip(y0 + d_s, y1 - d_n, (x0, x0 + d_w), False, "W", float(xs[bi]),
-          [node(bi, bj), node(bi, bj + 1)])
-    strip(y0 + d_s, y1 - d_n, (x1 - d_e, x1), False, "E", float(xs[bi + 1]),
-          [node(bi + 1, bj), node(bi + 1, bj + 1)])
+    strip(
+        x0,
+        x1,
+        (y1 - d_n, y1),
+        True,
+        "N",
+        float(ys[bj + 1]),
+        [node(bi, bj + 1), node(bi + 1, bj + 1)],
+    )
+    strip(
+        y0 + d_s,
+        y1 - d_n,
+        (x0, x0 + d_w),
+        False,
+        "W",
+        float(xs[bi]),
+        [node(bi, bj), node(bi, bj + 1)],
+    )
+    strip(
+        y0 + d_s,
+        y1 - d_n,
+        (x1 - d_e, x1),
+        False,
+        "E",
+        float(xs[bi + 1]),
+        [node(bi + 1, bj), node(bi + 1, bj + 1)],
+    )
     return out
 
 
@@ -114,6 +175,7 @@ def _hall_columns(box: tuple[float, float, float, float]) -> list[np.ndarray]:
     m, step, s = HALL_COLUMN_MARGIN, HALL_COLUMN_SPACING, 0.25
     for cx in np.arange(x0 + m, x1 - m + 1e-9, step):
         for cy in np.arange(y0 + m, y1 - m + 1e-9, step):
-            cols.append(np.array([[cx - s, cy - s], [cx + s, cy - s], [cx + s, cy + s],
-                                  [cx - s, cy + s]]))
+            cols.append(
+                np.array([[cx - s, cy - s], [cx + s, cy - s], [cx + s, cy + s], [cx - s, cy + s]])
+            )
     return cols

@@ -10,6 +10,7 @@ straight back): revisits and loop closures of every size. On the way it detours 
 (door, loop inside, same door out) as the office tour does, and into every hall it passes the
 door of. Every turn is 90 degrees or none.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -36,8 +37,11 @@ def plan_large_tour(plan: FloorPlan, length: float, rng: np.random.Generator) ->
     if rng.random() < 0.5:
         ring = ring[::-1]
     ring_edges = {frozenset((ring[k], ring[(k + 1) % len(ring)])) for k in range(len(ring))}
-    starts = [i for i, r in enumerate(plan.rooms)
-              if r.visitable and r.edge in ring_edges and _area(plan, i) < HALL_AREA]
+    starts = [
+        i
+        for i, r in enumerate(plan.rooms)
+        if r.visitable and r.edge in ring_edges and _area(plan, i) < HALL_AREA
+    ]
     start = int(rng.choice(starts))
     room = plan.rooms[start]
     d_out, d_in = room.doors()
@@ -47,8 +51,9 @@ def plan_large_tour(plan: FloorPlan, length: float, rng: np.random.Generator) ->
     _extend(pts, flags, [0.5 * (d_in + loop[3]), *loop, d_in, d_out], True, first_point=True)
 
     assert room.edge is not None
-    k = next(k for k in range(len(ring))
-             if frozenset((ring[k], ring[(k + 1) % len(ring)])) == room.edge)
+    k = next(
+        k for k in range(len(ring)) if frozenset((ring[k], ring[(k + 1) % len(ring)])) == room.edge
+    )
     walk = [ring[k], ring[(k + 1) % len(ring)]]
     _extend(pts, flags, [plan.nodes[walk[-1]]], False)
     lap = [ring[(k + 1 + j) % len(ring)] for j in range(1, len(ring) + 1)]
@@ -86,8 +91,12 @@ def _neighbours(plan: FloorPlan) -> dict[str, list[str]]:
     return out
 
 
-def _next_node(walk: list[str], neighbours: dict[str, list[str]], driven: set[frozenset[str]],
-               rng: np.random.Generator) -> str:
+def _next_node(
+    walk: list[str],
+    neighbours: dict[str, list[str]],
+    driven: set[frozenset[str]],
+    rng: np.random.Generator,
+) -> str:
     """The first step towards the nearest corridor not driven yet (never back along the last
     one); at random once all are driven."""
     here, back = walk[-1], walk[-2]

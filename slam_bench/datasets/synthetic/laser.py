@@ -9,6 +9,7 @@ valid ranges. Scans are instantaneous (the message says time_increment = 0).
 The kernel culls by angle: each segment only tests the beams inside the angular interval it
 subtends, so the cost is ~beams x (segments per beam) rather than beams x all segments.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,15 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _cast(poses: np.ndarray, segs: np.ndarray, angle_min: float, inc: float, n: int,
-          range_min: float, range_max: float) -> np.ndarray:
+def _cast(
+    poses: np.ndarray,
+    segs: np.ndarray,
+    angle_min: float,
+    inc: float,
+    n: int,
+    range_min: float,
+    range_max: float,
+) -> np.ndarray:
     m = poses.shape[0]
     out = np.empty((m, n), dtype=np.float64)
     two_pi = 2.0 * math.pi
@@ -71,19 +79,38 @@ def _cast(poses: np.ndarray, segs: np.ndarray, angle_min: float, inc: float, n: 
     return out
 
 
-def true_ranges(laser_poses: np.ndarray, segments: np.ndarray, angle_min: float,
-                angle_increment: float, beams: int, range_min: float,
-                range_max: float) -> np.ndarray:
+def true_ranges(
+    laser_poses: np.ndarray,
+    segments: np.ndarray,
+    angle_min: float,
+    angle_increment: float,
+    beams: int,
+    range_min: float,
+    range_max: float,
+) -> np.ndarray:
     """(m, beams) float64 exact ranges from laser poses (x, y, yaw); inf beyond range_max."""
     poses = np.ascontiguousarray(laser_poses, dtype=np.float64).reshape(-1, 3)
     segs = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
-    return _cast(poses, segs, float(angle_min), float(angle_increment), int(beams),
-                 float(range_min), float(range_max))
+    return _cast(
+        poses,
+        segs,
+        float(angle_min),
+        float(angle_increment),
+        int(beams),
+        float(range_min),
+        float(range_max),
+    )
 
 
-def add_sensor_effects(ranges: np.ndarray, sigma: float, dropout: float, spurious: float,
-                       range_min: float, range_max: float,
-                       rng: np.random.Generator) -> np.ndarray:
+def add_sensor_effects(
+    ranges: np.ndarray,
+    sigma: float,
+    dropout: float,
+    spurious: float,
+    range_min: float,
+    range_max: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
     """float32 readings: noise on valid returns, dropouts -> inf, spurious -> range_max."""
     r = ranges.copy()
     finite = np.isfinite(r)

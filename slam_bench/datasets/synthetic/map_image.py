@@ -4,6 +4,7 @@ Occupied 0 (walls, and clutter filled solid: the laser cannot see inside it, but
 free), free 254 inside the building, unknown 205 outside. Top image row = highest y. Written
 by hand (P5, fixed YAML text) so identical plans give identical bytes.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,8 +20,9 @@ OCCUPIED, FREE, UNKNOWN = 0, 254, 205
 _SHIFT = 4  # OpenCV sub-pixel bits
 
 
-def render(plan: FloorPlan,
-           resolution: float = RESOLUTION) -> tuple[np.ndarray, tuple[float, float]]:
+def render(
+    plan: FloorPlan, resolution: float = RESOLUTION
+) -> tuple[np.ndarray, tuple[float, float]]:
     """(uint8 image, (origin_x, origin_y)); origin = world pose of the lower-left corner."""
     ox, oy = -MARGIN, -MARGIN
     cols = int(math.ceil((plan.width + 2 * MARGIN) / resolution))
@@ -38,8 +40,9 @@ def render(plan: FloorPlan,
     cv2.fillPoly(img, [px(building)], FREE, lineType=cv2.LINE_8, shift=_SHIFT)
     for x1, y1, x2, y2 in plan.walls:
         a, b = px(np.array([[x1, y1], [x2, y2]]))
-        cv2.line(img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), OCCUPIED, 1,
-                 cv2.LINE_8, _SHIFT)
+        cv2.line(
+            img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), OCCUPIED, 1, cv2.LINE_8, _SHIFT
+        )
     for poly in plan.obstacles:
         cv2.fillPoly(img, [px(poly)], OCCUPIED, lineType=cv2.LINE_8, shift=_SHIFT)
         cv2.polylines(img, [px(poly)], True, OCCUPIED, 1, cv2.LINE_8, _SHIFT)

@@ -5,6 +5,7 @@ Gaussian noise whose *variance* grows with the distance (and angle) moved, so th
 metre does not depend on the odometry rate; the heading also gains a constant bias per second
 of motion (a miscalibrated wheel base / gyro). The odometry frame starts at the true pose.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,9 +13,15 @@ import numpy as np
 from slam_bench.core.geometry import relative, wrap_angle
 
 
-def simulate(truth: np.ndarray, dt: float, scale_error: float, yaw_bias: float,
-             trans_noise: float, rot_noise: float,
-             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def simulate(
+    truth: np.ndarray,
+    dt: float,
+    scale_error: float,
+    yaw_bias: float,
+    trans_noise: float,
+    rot_noise: float,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
     """Odometry poses (m, 3) and body velocities (m, 2: v, omega) for true poses (m, 3).
 
     yaw_bias in rad/s (applied only while moving); trans_noise in m/sqrt(m);

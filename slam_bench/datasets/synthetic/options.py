@@ -4,6 +4,7 @@ The orchestrator config passes them as a plain mapping (`synthetic: {seed: 1, le
 so `from_dict` is strict: an unknown or mistyped key is a ConfigError naming it, never
 silently ignored (a typo would otherwise produce a different dataset than the user asked for).
 """
+
 from __future__ import annotations
 
 import math
@@ -59,7 +60,8 @@ class SyntheticOptions:
             return cls()
         if not isinstance(data, dict):
             raise ConfigError(
-                f"synthetic: expected a mapping of options, got {type(data).__name__}")
+                f"synthetic: expected a mapping of options, got {type(data).__name__}"
+            )
         known = {f.name: f for f in fields(cls)}
         values: dict[str, Any] = {}
         for key, value in data.items():
@@ -84,14 +86,23 @@ class SyntheticOptions:
 # degrees between scans, p95 46 degrees) and per-step odometry error like the raw Intel log's
 # (median 6.5 cm / 3.2 degrees, p95 20 cm / 8.8 degrees; Intel: 5 cm / 2.6, 13 cm / 7).
 LARGE_MOTION: dict[str, float] = {
-    "rate": 0.9, "speed": 2.0, "acceleration": 1.5, "max_turn_rate": 0.72,
-    "weave_amplitude": 0.1, "weave_wavelength": 4.0,
-    "odom_rot_noise": 0.1, "odom_trans_noise": 0.06,
+    "rate": 0.9,
+    "speed": 2.0,
+    "acceleration": 1.5,
+    "max_turn_rate": 0.72,
+    "weave_amplitude": 0.1,
+    "weave_wavelength": 4.0,
+    "odom_rot_noise": 0.1,
+    "odom_trans_noise": 0.06,
 }
 
 # options added after generator version 1, with their defaults (which reproduce version 1)
-LATER_OPTIONS: dict[str, Any] = {"weave_amplitude": 0.0, "weave_wavelength": 4.0,
-                                 "acceleration": 0.3, "floor": "office"}
+LATER_OPTIONS: dict[str, Any] = {
+    "weave_amplitude": 0.0,
+    "weave_wavelength": 4.0,
+    "acceleration": 0.3,
+    "floor": "office",
+}
 FLOORS = ("office", "large")
 
 
@@ -101,8 +112,9 @@ def _coerce(key: str, value: Any, type_name: Any) -> Any:
     wanted = type_name if isinstance(type_name, str) else type_name.__name__
     if wanted == "str":
         if not isinstance(value, str) or value not in FLOORS:
-            raise ConfigError(f"synthetic.{key}: expected one of {', '.join(FLOORS)},"
-                              f" got {value!r}")
+            raise ConfigError(
+                f"synthetic.{key}: expected one of {', '.join(FLOORS)}, got {value!r}"
+            )
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"synthetic.{key}: expected a number, got {value!r}")
@@ -127,8 +139,14 @@ def _validate(o: SyntheticOptions) -> None:
     for key in ("length", "rate", "range_max", "odom_rate", "speed", "max_turn_rate"):
         if getattr(o, key) <= 0:
             raise ConfigError(f"synthetic.{key}: must be > 0, got {getattr(o, key)}")
-    for key in ("range_noise", "range_min", "odom_trans_noise", "odom_rot_noise", "still_time",
-                "start_stamp"):
+    for key in (
+        "range_noise",
+        "range_min",
+        "odom_trans_noise",
+        "odom_rot_noise",
+        "still_time",
+        "start_stamp",
+    ):
         if getattr(o, key) < 0:
             raise ConfigError(f"synthetic.{key}: must be >= 0, got {getattr(o, key)}")
     for key in ("dropout", "spurious_max"):
@@ -146,17 +164,21 @@ def _validate(o: SyntheticOptions) -> None:
         raise ConfigError(f"synthetic.laser_x: must be within 0.35 m of base_link, got {o.laser_x}")
     if abs(o.odom_scale_error) >= 0.5:
         raise ConfigError(
-            f"synthetic.odom_scale_error: must be in (-0.5, 0.5), got {o.odom_scale_error}")
+            f"synthetic.odom_scale_error: must be in (-0.5, 0.5), got {o.odom_scale_error}"
+        )
     if not 1.0 <= o.length <= 5000.0:
         raise ConfigError(f"synthetic.length: must be in [1, 5000] m, got {o.length}")
     if not 0.0 <= o.weave_amplitude <= 0.3:
         raise ConfigError(
-            f"synthetic.weave_amplitude: must be in [0, 0.3] m, got {o.weave_amplitude}")
+            f"synthetic.weave_amplitude: must be in [0, 0.3] m, got {o.weave_amplitude}"
+        )
     if not 0.05 <= o.acceleration <= 3.0:
         raise ConfigError(
-            f"synthetic.acceleration: must be in [0.05, 3] m/s^2, got {o.acceleration}")
+            f"synthetic.acceleration: must be in [0.05, 3] m/s^2, got {o.acceleration}"
+        )
     if not 1.0 <= o.weave_wavelength <= 100.0:
         raise ConfigError(
-            f"synthetic.weave_wavelength: must be in [1, 100] m, got {o.weave_wavelength}")
+            f"synthetic.weave_wavelength: must be in [1, 100] m, got {o.weave_wavelength}"
+        )
     if o.rate > 1000 or o.odom_rate > 1000:
         raise ConfigError("synthetic.rate/odom_rate: at most 1000 Hz")

@@ -6,6 +6,7 @@ corridor loop back past that door (loop closure), then alternates the outer ring
 loop, all in one rotational sense so no junction ever needs a U-turn. On some corridor edges
 it detours into a room: door, loop inside, same door out. Every turn is 90 degrees or none.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,16 +32,19 @@ class Tour:
 def plan_tour(plan: FloorPlan, length: float, rng: np.random.Generator) -> Tour:
     """Waypoints for at least `length` metres (plus a margin the caller truncates)."""
     clockwise = bool(rng.random() < 0.5)
-    cycles = {name: (seq[::-1] if clockwise else seq) for name, seq in
-              (("west", _WEST), ("east", _EAST), ("ring", _RING))}
+    cycles = {
+        name: (seq[::-1] if clockwise else seq)
+        for name, seq in (("west", _WEST), ("east", _EAST), ("ring", _RING))
+    }
     first = "west" if rng.random() < 0.5 else "east"
     other = "east" if first == "west" else "west"
 
     candidates = [i for i, r in enumerate(plan.rooms) if r.visitable and _edge_in(r, cycles[first])]
     if not candidates:
         first, other = other, first
-        candidates = [i for i, r in enumerate(plan.rooms)
-                      if r.visitable and _edge_in(r, cycles[first])]
+        candidates = [
+            i for i, r in enumerate(plan.rooms) if r.visitable and _edge_in(r, cycles[first])
+        ]
     if not candidates:
         raise RuntimeError("synthetic floor plan has no visitable room on a corridor loop")
     start = int(rng.choice(candidates))
@@ -77,8 +81,15 @@ def plan_tour(plan: FloorPlan, length: float, rng: np.random.Generator) -> Tour:
     return Tour(np.array(pts), np.array(flags[1:], dtype=bool), visited)
 
 
-def _arrive(plan: FloorPlan, pts: list[np.ndarray], flags: list[bool], node: str,
-            room_idx: int | None, visited: list[int], rng: np.random.Generator) -> None:
+def _arrive(
+    plan: FloorPlan,
+    pts: list[np.ndarray],
+    flags: list[bool],
+    node: str,
+    room_idx: int | None,
+    visited: list[int],
+    rng: np.random.Generator,
+) -> None:
     """Drive on to corridor junction `node`, through room `room_idx` on the way if one is given
     (door, its in-room loop, the same door out)."""
     if room_idx is not None:
@@ -115,12 +126,16 @@ def _lap(walk: list[str], cycle: list[str], ring: list[str]) -> list[str]:
     return out
 
 
-def _maybe_visit(plan: FloorPlan, u: str, v: str, visited: list[int],
-                 rng: np.random.Generator) -> int | None:
+def _maybe_visit(
+    plan: FloorPlan, u: str, v: str, visited: list[int], rng: np.random.Generator
+) -> int | None:
     """Perhaps one room whose door lies on edge u -> v (not one of the last two visited)."""
     edge = frozenset((u, v))
-    options = [i for i, r in enumerate(plan.rooms)
-               if r.visitable and r.edge == edge and i not in visited[-2:]]
+    options = [
+        i
+        for i, r in enumerate(plan.rooms)
+        if r.visitable and r.edge == edge and i not in visited[-2:]
+    ]
     if not options or rng.random() >= VISIT_PROBABILITY:
         return None
     return int(rng.choice(options))
@@ -140,8 +155,13 @@ def _room_loop(room: Room, rng: np.random.Generator) -> list[np.ndarray]:
     return [q[i] for i in order]
 
 
-def _extend(pts: list[np.ndarray], flags: list[bool], new: list[np.ndarray], in_room: bool,
-            first_point: bool = False) -> None:
+def _extend(
+    pts: list[np.ndarray],
+    flags: list[bool],
+    new: list[np.ndarray],
+    in_room: bool,
+    first_point: bool = False,
+) -> None:
     """Append waypoints; flags[i] describes the segment that ends at pts[i]."""
     for p in new:
         p = np.asarray(p, dtype=np.float64)

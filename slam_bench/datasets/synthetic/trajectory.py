@@ -10,6 +10,7 @@ turns the robot on straight stretches too: old logs recorded at ~1 Hz by a hand-
 have a median heading change of ~17 degrees between scans, which 90-degree corners alone do not
 give. The weave's curvature limits the speed like an arc does (v <= omega_max * curvature^-1).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -40,20 +41,35 @@ class GroundTruthPath:
     def poses(self, t: np.ndarray) -> np.ndarray:
         """(m, 3) x, y, yaw at times t (clamped to the path's ends)."""
         t = np.asarray(t, dtype=np.float64)
-        return np.stack([np.interp(t, self.t, self.x), np.interp(t, self.t, self.y),
-                         wrap_angle(np.interp(t, self.t, self.heading))], axis=-1)
+        return np.stack(
+            [
+                np.interp(t, self.t, self.x),
+                np.interp(t, self.t, self.y),
+                wrap_angle(np.interp(t, self.t, self.heading)),
+            ],
+            axis=-1,
+        )
 
 
-def build_path(points: np.ndarray, in_room: np.ndarray, length: float, cruise: float,
-               room_speed: float, max_turn_rate: float, still_time: float,
-               weave_amplitude: float = 0.0, weave_wavelength: float = 4.0,
-               acceleration: float = ACCELERATION) -> GroundTruthPath:
+def build_path(
+    points: np.ndarray,
+    in_room: np.ndarray,
+    length: float,
+    cruise: float,
+    room_speed: float,
+    max_turn_rate: float,
+    still_time: float,
+    weave_amplitude: float = 0.0,
+    weave_wavelength: float = 4.0,
+    acceleration: float = ACCELERATION,
+) -> GroundTruthPath:
     """Smooth the waypoint polyline, weave it (if asked), cut it at `length` metres and give it
     a timing."""
     xy, heading, vlim = _fillet(points, in_room, cruise, room_speed, max_turn_rate)
     if weave_amplitude > 0.0:
-        xy, heading, vlim = _weave(xy, heading, vlim, weave_amplitude, weave_wavelength,
-                                   max_turn_rate)
+        xy, heading, vlim = _weave(
+            xy, heading, vlim, weave_amplitude, weave_wavelength, max_turn_rate
+        )
     ds = np.hypot(*np.diff(xy, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(ds)])
     n = int(np.searchsorted(s, length, side="right"))
@@ -69,8 +85,9 @@ def build_path(points: np.ndarray, in_room: np.ndarray, length: float, cruise: f
     return GroundTruthPath(t[keep], xy[keep, 0], xy[keep, 1], heading[keep], float(s[-1]))
 
 
-def _fillet(points: np.ndarray, in_room: np.ndarray, cruise: float, room_speed: float,
-            max_turn_rate: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _fillet(
+    points: np.ndarray, in_room: np.ndarray, cruise: float, room_speed: float, max_turn_rate: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense (xy, unwrapped heading, speed limit) along the polyline with arcs at corners."""
     p = np.asarray(points, dtype=np.float64)
     seg = np.diff(p, axis=0)
@@ -107,8 +124,14 @@ def _fillet(points: np.ndarray, in_room: np.ndarray, cruise: float, room_speed: 
     return np.vstack(xs), np.unwrap(np.concatenate(hs)), np.concatenate(vs)
 
 
-def _weave(xy: np.ndarray, heading: np.ndarray, vlim: np.ndarray, amplitude: float,
-           wavelength: float, max_turn_rate: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _weave(
+    xy: np.ndarray,
+    heading: np.ndarray,
+    vlim: np.ndarray,
+    amplitude: float,
+    wavelength: float,
+    max_turn_rate: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shift each dense sample sideways by amplitude * sin(2 pi s / wavelength) (s: distance
     along the unwoven path, so the weave starts at zero offset), face along the new path and
     cap the speed where its curvature needs more than max_turn_rate."""
@@ -122,14 +145,14 @@ def _weave(xy: np.ndarray, heading: np.ndarray, vlim: np.ndarray, amplitude: flo
     ds = np.maximum(np.hypot(*d.T), 1e-9)
     curvature = np.abs(np.diff(h)) / ds
     # a sample's limit is its worse neighbouring step's (the steps on both sides of it)
-    kappa = np.concatenate([curvature[:1], np.maximum(curvature[:-1], curvature[1:]),
-                            curvature[-1:]])
+    kappa = np.concatenate(
+        [curvature[:1], np.maximum(curvature[:-1], curvature[1:]), curvature[-1:]]
+    )
     v = np.minimum(vlim, max_turn_rate / np.maximum(kappa, 1e-9))
     return woven, h, v
 
 
-def _line(xs: list, hs: list, vs: list, a: np.ndarray, b: np.ndarray, h: float,
-          v: float) -> None:
+def _line(xs: list, hs: list, vs: list, a: np.ndarray, b: np.ndarray, h: float, v: float) -> None:
     d = float(np.hypot(*(b - a)))
     if d < 1e-9:
         return
@@ -140,8 +163,9 @@ def _line(xs: list, hs: list, vs: list, a: np.ndarray, b: np.ndarray, h: float,
     vs.append(np.full(n, v))
 
 
-def _speed_profile(vlim: np.ndarray, ds: np.ndarray,
-                   acceleration: float = ACCELERATION) -> np.ndarray:
+def _speed_profile(
+    vlim: np.ndarray, ds: np.ndarray, acceleration: float = ACCELERATION
+) -> np.ndarray:
     """Fastest speeds within the limits and +-acceleration, at rest at both ends."""
     v = vlim.astype(np.float64).copy()
     v[0] = 0.0

@@ -4,6 +4,7 @@ Public API: load_map, write_map, map_image, compute_map_metrics, occupied_propor
 count_corners, count_enclosed_areas, and the parameter dataclasses OccupiedParams,
 CornerParams, EnclosedParams (defaults documented in params.py).
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -24,17 +25,27 @@ from slam_bench.metrics.maps.params import (
 )
 from slam_bench.metrics.maps.render import map_image
 
-__all__ = ["load_map", "write_map", "map_image", "compute_map_metrics", "occupied_proportion",
-           "count_corners", "count_enclosed_areas", "OccupiedParams", "CornerParams",
-           "EnclosedParams"]
+__all__ = [
+    "load_map",
+    "write_map",
+    "map_image",
+    "compute_map_metrics",
+    "occupied_proportion",
+    "count_corners",
+    "count_enclosed_areas",
+    "OccupiedParams",
+    "CornerParams",
+    "EnclosedParams",
+]
 
 
 # Maps up to this many cells (a 7,000 x 7,000 grid) compute corners and enclosed areas at once.
 PARALLEL_MAX_CELLS = 50_000_000
 
 
-def compute_map_metrics(grid: OccupancyGrid,
-                        params: Mapping[str, Mapping[str, Any]] | None = None) -> dict:
+def compute_map_metrics(
+    grid: OccupancyGrid, params: Mapping[str, Mapping[str, Any]] | None = None
+) -> dict:
     """All three metrics with the parameters used and notes on degenerate maps.
 
     `params` has the same shape as the returned "parameters": {"occupied_proportion": {...},
@@ -44,8 +55,9 @@ def compute_map_metrics(grid: OccupancyGrid,
         raise ConfigError(f"map metric parameters: expected a mapping, got {params!r}")
     for key in params or {}:
         if key not in SECTIONS:
-            raise ConfigError(f"map metric parameters: unknown metric '{key}'"
-                              f" (known: {', '.join(SECTIONS)})")
+            raise ConfigError(
+                f"map metric parameters: unknown metric '{key}' (known: {', '.join(SECTIONS)})"
+            )
     from slam_bench.metrics.maps.corners import count_corners
     from slam_bench.metrics.maps.enclosed import count_enclosed_areas
 
@@ -76,8 +88,11 @@ def compute_map_metrics(grid: OccupancyGrid,
         "occupied_proportion": occupied,
         "corners": n_corners,
         "enclosed_areas": enclosed,
-        "parameters": {"occupied_proportion": as_dict(occ_p), "corners": as_dict(cor_p),
-                       "enclosed_areas": as_dict(enc_p)},
+        "parameters": {
+            "occupied_proportion": as_dict(occ_p),
+            "corners": as_dict(cor_p),
+            "enclosed_areas": as_dict(enc_p),
+        },
         "notes": notes + corner_notes + enclosed_notes,
     }
 
@@ -87,8 +102,10 @@ def __getattr__(name: str) -> Any:
     the recorder, which imports this package for write_map, never pays for them."""
     if name == "count_corners":
         from slam_bench.metrics.maps.corners import count_corners
+
         return count_corners
     if name == "count_enclosed_areas":
         from slam_bench.metrics.maps.enclosed import count_enclosed_areas
+
         return count_enclosed_areas
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -8,6 +8,7 @@ from the current sources). It needs a C compiler; where the build fails, the map
 on numba's JIT as before, so the failure is reported and setup goes on. numba marks pycc as
 pending deprecation: should a numba release drop it, the same holds.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,8 +27,11 @@ MODULE_NAME = AOT_MODULE.rpartition(".")[2]
 
 def built_files() -> list[Path]:
     """The AOT module's files in the package (any ABI suffix)."""
-    return [p for suffix in importlib.machinery.EXTENSION_SUFFIXES
-            for p in PACKAGE_DIR.glob(MODULE_NAME + suffix)]
+    return [
+        p
+        for suffix in importlib.machinery.EXTENSION_SUFFIXES
+        for p in PACKAGE_DIR.glob(MODULE_NAME + suffix)
+    ]
 
 
 def build() -> Path:
@@ -83,16 +87,20 @@ def build() -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="build_kernels", description=__doc__.splitlines()[0])
-    p.add_argument("--if-stale", action="store_true",
-                   help="do nothing when the installed module is current")
+    p.add_argument(
+        "--if-stale", action="store_true", help="do nothing when the installed module is current"
+    )
     args = p.parse_args(argv)
     if args.if_stale and aot_current():
         return 0
     try:
         target = build()
     except Exception as exc:  # a missing compiler, a numba without pycc: JIT remains
-        print(f"build_kernels: the map kernels were not compiled ahead of time ({exc}); "
-              "the map metrics use numba's JIT", file=sys.stderr)
+        print(
+            f"build_kernels: the map kernels were not compiled ahead of time ({exc}); "
+            "the map metrics use numba's JIT",
+            file=sys.stderr,
+        )
         return 1
     print(f"build_kernels: {target}")
     return 0

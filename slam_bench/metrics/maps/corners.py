@@ -12,6 +12,7 @@ bright and walls and unknown alike are dark; the structure is the boundary of fr
 Beyond the grid everything is unknown (0). The work is cropped to the free cells' bounding box
 and zero-padded by the operators' reach, which is exact: all-zero input gives zero response.
 """
+
 from __future__ import annotations
 
 import math
@@ -42,8 +43,15 @@ STRIP_CELLS = 24_000_000
 
 
 def _margin(p: CornerParams) -> int:
-    return (int(math.ceil(4 * p.gaussian_sigma)) + 1 + p.laplacian_ksize // 2
-            + p.harris_block_size + p.harris_ksize // 2 + p.merge_distance // 2 + 3)
+    return (
+        int(math.ceil(4 * p.gaussian_sigma))
+        + 1
+        + p.laplacian_ksize // 2
+        + p.harris_block_size
+        + p.harris_ksize // 2
+        + p.merge_distance // 2
+        + 3
+    )
 
 
 def _log_magnitude(f: np.ndarray, p: CornerParams) -> np.ndarray:
@@ -55,8 +63,9 @@ def _log_magnitude(f: np.ndarray, p: CornerParams) -> np.ndarray:
     return np.abs(lap, out=lap)
 
 
-def _structure_groups(s: np.ndarray, threshold: float,
-                      min_area: int) -> tuple[np.ndarray, np.ndarray]:
+def _structure_groups(
+    s: np.ndarray, threshold: float, min_area: int
+) -> tuple[np.ndarray, np.ndarray]:
     """(labels, keep): the 8-connected groups of cells > threshold, and per label whether it is
     kept (at least min_area cells; label 0, the rest, never). The cleaned structure is s where
     keep[labels], which harris_response reads without making it."""
@@ -84,7 +93,7 @@ def _references(p: CornerParams) -> tuple[float, float]:
     side = 40 + int(12 * p.gaussian_sigma)
     m = _margin(p) + 4
     square = np.zeros((side + 2 * m, side + 2 * m), dtype=np.float32)
-    square[m:m + side, m:m + side] = AMPLITUDE
+    square[m : m + side, m : m + side] = AMPLITUDE
     s = _log_magnitude(square, p)
     edge_peak = float(s[m + side // 2].max())
     if edge_peak <= 0:
@@ -93,20 +102,21 @@ def _references(p: CornerParams) -> tuple[float, float]:
     return edge_peak, corner_peak if corner_peak > 0 else 1.0
 
 
-def _corner_like(f: np.ndarray, p: CornerParams, edge_peak: float,
-                 corner_peak: float) -> np.ndarray:
+def _corner_like(
+    f: np.ndarray, p: CornerParams, edge_peak: float, corner_peak: float
+) -> np.ndarray:
     """uint8 mask of the corner-like cells of a zero-padded freeness image, dilated by the
     merge distance: what step 4 counts the blobs of."""
     s = _log_magnitude(f, p)
     response = _harris(s, p, p.structure_threshold * edge_peak)
     del s
     # float32 response against the threshold as float32, as numpy compared them before
-    corner_like: np.ndarray = (
-        response > np.float32(p.harris_threshold * corner_peak)).view(np.uint8)
+    corner_like: np.ndarray = (response > np.float32(p.harris_threshold * corner_peak)).view(
+        np.uint8
+    )
     if p.merge_distance > 0:
         d = p.merge_distance + 1
-        corner_like = cv2.dilate(corner_like,
-                                 cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d)))
+        corner_like = cv2.dilate(corner_like, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d)))
     return corner_like
 
 
@@ -118,8 +128,14 @@ def _strip_reach(p: CornerParams) -> int:
     return _margin(p) + max(p.min_component_area, 1) + 1
 
 
-def _count_blobs_by_strips(data: np.ndarray, box: tuple[int, int, int, int], p: CornerParams,
-                           edge_peak: float, corner_peak: float, strip_rows: int) -> int:
+def _count_blobs_by_strips(
+    data: np.ndarray,
+    box: tuple[int, int, int, int],
+    p: CornerParams,
+    edge_peak: float,
+    corner_peak: float,
+    strip_rows: int,
+) -> int:
     """Step 4's blob count over the padded freeness image, a strip of rows at a time, without
     the whole image or its float copies: each strip is computed with `_strip_reach` rows of
     context either side (so its mask is the whole image's, cell for cell), its blobs are
@@ -142,19 +158,19 @@ def _count_blobs_by_strips(data: np.ndarray, box: tuple[int, int, int, int], p: 
         r1 = min(r0 + strip_rows, height)
         a0, a1 = max(r0 - reach, 0), min(r1 + reach, height)
         d0, d1 = max(y - m + a0, y), min(y - m + a1, y + h)  # data rows inside the crop
-        f = freeness_image(data[d0:d1, x:x + w]) if d1 > d0 else np.zeros((0, w), np.uint8)
+        f = freeness_image(data[d0:d1, x : x + w]) if d1 > d0 else np.zeros((0, w), np.uint8)
         top = (d0 - (y - m)) - a0 if d1 > d0 else a1 - a0
         bottom = (a1 - a0) - top - f.shape[0]
         f = cv2.copyMakeBorder(f, top, bottom, m, m, cv2.BORDER_CONSTANT, value=0)
-        core = np.ascontiguousarray(_corner_like(f, p, edge_peak, corner_peak)[r0 - a0:r1 - a0])
+        core = np.ascontiguousarray(_corner_like(f, p, edge_peak, corner_peak)[r0 - a0 : r1 - a0])
         del f
         n, labels = cv2.connectedComponents(core, connectivity=8, ltype=cv2.CV_32S)
         n_blobs += n - 1
         first = np.where(labels[0] > 0, labels[0] + offset, 0)
         if last_row is not None:  # join blobs across the boundary (8-neighbours)
             for shift in (-1, 0, 1):
-                up = last_row[max(shift, 0):len(last_row) + min(shift, 0)]
-                dn = first[max(-shift, 0):len(first) + min(-shift, 0)]
+                up = last_row[max(shift, 0) : len(last_row) + min(shift, 0)]
+                dn = first[max(-shift, 0) : len(first) + min(-shift, 0)]
                 both = (up > 0) & (dn > 0)
                 for a, b in set(zip(up[both].tolist(), dn[both].tolist())):
                     ra, rb = find(a), find(b)
@@ -166,9 +182,14 @@ def _count_blobs_by_strips(data: np.ndarray, box: tuple[int, int, int, int], p: 
     return n_blobs
 
 
-def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None,
-                  notes: list[str] | None = None, *, strip_rows: int | None = None,
-                  summary: MapSummary | None = None) -> int:
+def count_corners(
+    grid: OccupancyGrid,
+    params: CornerParams | dict | None = None,
+    notes: list[str] | None = None,
+    *,
+    strip_rows: int | None = None,
+    summary: MapSummary | None = None,
+) -> int:
     """Structural corners of the free space. More = doubled or bent walls, lower quality.
 
     A map of more than STRIP_MIN_CELLS cells (or any, with `strip_rows`) is worked a strip of
@@ -188,15 +209,19 @@ def count_corners(grid: OccupancyGrid, params: CornerParams | dict | None = None
     if strip_rows is None and (h + 2 * m) * (w + 2 * m) > STRIP_MIN_CELLS:
         strip_rows = max(256, STRIP_CELLS // (w + 2 * m))
     if strip_rows is not None:
-        n = _count_blobs_by_strips(data, (x, y, w, h), p, edge_peak, corner_peak,
-                                   max(1, int(strip_rows)))
+        n = _count_blobs_by_strips(
+            data, (x, y, w, h), p, edge_peak, corner_peak, max(1, int(strip_rows))
+        )
     else:
-        f = cv2.copyMakeBorder(freeness_image(data[y:y + h, x:x + w]), m, m, m, m,
-                               cv2.BORDER_CONSTANT, value=0)
+        f = cv2.copyMakeBorder(
+            freeness_image(data[y : y + h, x : x + w]), m, m, m, m, cv2.BORDER_CONSTANT, value=0
+        )
         corner_like = _corner_like(f, p, edge_peak, corner_peak)
         del f
         n = int(cv2.connectedComponents(corner_like, connectivity=8, ltype=cv2.CV_32S)[0]) - 1
     if summary.all_free:
-        notes.append(f"corners: every cell is free; the only structure is the grid's own"
-                     f" outline (beyond it is unknown): reported {n}")
+        notes.append(
+            f"corners: every cell is free; the only structure is the grid's own"
+            f" outline (beyond it is unknown): reported {n}"
+        )
     return n

@@ -20,6 +20,7 @@ those components directly, because then the work can be shared between levels:
 at every level. The work is cropped to the known cells' bounding box plus one unknown cell, which
 is exact: everything outside is unknown and connected to the frame.
 """
+
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
@@ -68,8 +69,9 @@ def unknown_levels(steps: int) -> np.ndarray:
     return np.unique(np.rint(np.linspace(0.0, 255.0, steps)).astype(np.int64))
 
 
-def binarisations(grid: OccupancyGrid, params: EnclosedParams, *,
-                  histogram: tuple[np.ndarray, int] | None = None) -> list[tuple[int, bool, int]]:
+def binarisations(
+    grid: OccupancyGrid, params: EnclosedParams, *, histogram: tuple[np.ndarray, int] | None = None
+) -> list[tuple[int, bool, int]]:
     """Distinct (cutoff K, unknown_free, first u) of the sweep: known cells with percent < K
     are free, unknown cells are free when unknown_free. In order of u. `histogram`: the
     grid's occupancy_histogram, when the caller has it already."""
@@ -119,8 +121,9 @@ def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return xy[:, 1].astype(np.int64), xy[:, 0].astype(np.int64)
 
 
-def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
-                min_area: int) -> list[int]:
+def _sweep_side(
+    percent: np.ndarray, cutoffs: list[int], unknown_free: bool, min_area: int
+) -> list[int]:
     """Closed-region counts for ascending cutoffs with unknown on one side."""
     k0, k1 = cutoffs[0], cutoffs[-1]
     lut = np.zeros(256, dtype=np.uint8)  # 1 = free in the smallest free set
@@ -141,13 +144,24 @@ def _sweep_side(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
     area[:n] = base_area
     is_open = np.zeros(total, dtype=np.bool_)
     is_open[:n] = edges != 0
-    counts = kernels().sweep(labels, parent, area, is_open, n, _int64(rows), _int64(cols),
-                             _int64(pct), _int64(cutoffs), int(min_area))
+    counts = kernels().sweep(
+        labels,
+        parent,
+        area,
+        is_open,
+        n,
+        _int64(rows),
+        _int64(cols),
+        _int64(pct),
+        _int64(cutoffs),
+        int(min_area),
+    )
     return counts.tolist()
 
 
-def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bool,
-                       min_area: int, strip_rows: int) -> list[int]:
+def _sweep_side_strips(
+    percent: np.ndarray, cutoffs: list[int], unknown_free: bool, min_area: int, strip_rows: int
+) -> list[int]:
     """_sweep_side with the base components labelled a strip of rows at a time, so that no
     map-sized label image exists (4 bytes a cell): each strip's components get global node
     numbers, components that touch across a strip boundary are joined in the sweep, and each
@@ -167,8 +181,7 @@ def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bo
     for r0 in range(0, h, strip_rows):
         r1 = min(r0 + strip_rows, h)
         strip = np.ascontiguousarray(percent[r0:r1])
-        n, labels = cv2.connectedComponents(cv2.LUT(strip, lut), connectivity=4,
-                                            ltype=cv2.CV_32S)
+        n, labels = cv2.connectedComponents(cv2.LUT(strip, lut), connectivity=4, ltype=cv2.CV_32S)
         strip_area, edges = label_stats(labels, n)
         areas.append(strip_area[1:])
         sides = (LEFT | RIGHT) | (TOP if r0 == 0 else 0) | (BOTTOM if r1 == h else 0)
@@ -227,11 +240,22 @@ def _sweep_side_strips(percent: np.ndarray, cutoffs: list[int], unknown_free: bo
     area = np.concatenate([area, np.zeros(rows.size, dtype=np.int64)])
     is_open = np.concatenate([np.concatenate(opens), np.zeros(rows.size, dtype=np.bool_)])
     parent = np.arange(total, dtype=np.int64)
-    pair_array = (np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)).astype(
-        np.int64)
-    counts = kernels().sweep_graph(parent, area, is_open, n_base, _int64(pair_array),
-                                   _int64(rows), _int64(cols), h, w, _int64(pct), _int64(nbs),
-                                   _int64(cutoffs), int(min_area))
+    pair_array = (np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)).astype(np.int64)
+    counts = kernels().sweep_graph(
+        parent,
+        area,
+        is_open,
+        n_base,
+        _int64(pair_array),
+        _int64(rows),
+        _int64(cols),
+        h,
+        w,
+        _int64(pct),
+        _int64(nbs),
+        _int64(cutoffs),
+        int(min_area),
+    )
     return counts.tolist()
 
 
@@ -246,9 +270,13 @@ def _crop(data: np.ndarray, known_box: tuple[int, int, int, int]) -> np.ndarray:
     return data[r0:r1, c0:c1]
 
 
-def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
-                    summary: MapSummary | None = None,
-                    strip_rows: int | None = None) -> dict[int, int]:
+def enclosed_counts(
+    grid: OccupancyGrid,
+    params: EnclosedParams,
+    *,
+    summary: MapSummary | None = None,
+    strip_rows: int | None = None,
+) -> dict[int, int]:
     """Closed-region count at each unknown grey level that starts a distinct binarisation.
 
     The two sides of the unknown (occupied, free) are independent sweeps: the second runs in
@@ -268,9 +296,13 @@ def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
 
     def side_counts(side: bool, group: list[tuple[int, int]]) -> dict[int, int]:
         cutoffs = [k for k, _ in group]
-        counts = (_sweep_side(percent, cutoffs, side, params.min_area) if strip_rows is None
-                  else _sweep_side_strips(percent, cutoffs, side, params.min_area,
-                                          max(1, int(strip_rows))))
+        counts = (
+            _sweep_side(percent, cutoffs, side, params.min_area)
+            if strip_rows is None
+            else _sweep_side_strips(
+                percent, cutoffs, side, params.min_area, max(1, int(strip_rows))
+            )
+        )
         return {u: c for (_, u), c in zip(group, counts)}
 
     result: dict[int, int] = {}
@@ -285,9 +317,13 @@ def enclosed_counts(grid: OccupancyGrid, params: EnclosedParams, *,
     return dict(sorted(result.items()))
 
 
-def count_enclosed_areas(grid: OccupancyGrid, params: EnclosedParams | dict | None = None,
-                         notes: list[str] | None = None, *,
-                         summary: MapSummary | None = None) -> int:
+def count_enclosed_areas(
+    grid: OccupancyGrid,
+    params: EnclosedParams | dict | None = None,
+    notes: list[str] | None = None,
+    *,
+    summary: MapSummary | None = None,
+) -> int:
     """Max number of free regions bounded by occupied/unknown cells. More = lower quality.
     `summary`: the grid's map_summary, when the caller has it already."""
     p = resolve(EnclosedParams, params, "enclosed_areas")
@@ -298,6 +334,5 @@ def count_enclosed_areas(grid: OccupancyGrid, params: EnclosedParams | dict | No
         return 0
     best = max(enclosed_counts(grid, p, summary=summary).values())
     if best == 0 and summary.all_free:
-        notes.append("enclosed_areas: every cell is free, nothing can enclose an area:"
-                     " reported 0")
+        notes.append("enclosed_areas: every cell is free, nothing can enclose an area: reported 0")
     return best

@@ -14,6 +14,7 @@ OpenCV pipeline on random maps and parameter sets). On the 4000 x 4000 benchmark
 about half the CPU of cv2.cornerHarris plus the masking it needed, and its rows are
 independent, so chunks of rows run in one thread a core (the kernels release the GIL).
 """
+
 from __future__ import annotations
 
 import cv2
@@ -34,9 +35,14 @@ def _sobel_taps(ksize: int) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(deriv.ravel()), np.ascontiguousarray(smooth.ravel())
 
 
-def harris_response(s: np.ndarray, block_size: int, ksize: int, k: float,
-                    labels: np.ndarray | None = None,
-                    keep: np.ndarray | None = None) -> np.ndarray:
+def harris_response(
+    s: np.ndarray,
+    block_size: int,
+    ksize: int,
+    k: float,
+    labels: np.ndarray | None = None,
+    keep: np.ndarray | None = None,
+) -> np.ndarray:
     """float32 R of cv2.cornerHarris(s', block_size, ksize, k), where s' is s with the cells
     whose label is not kept set to 0 (labels int32 as s, keep uint8 per label; no labels:
     all of s)."""
@@ -49,12 +55,14 @@ def harris_response(s: np.ndarray, block_size: int, ksize: int, k: float,
     out = np.zeros(s.shape, dtype=np.float32)
     n_chunks = max(1, min(MAX_CHUNKS, s.shape[0] // CHUNK_ROWS))
     run = kernels().harris_chunks
-    in_parts(lambda a, b: run(s, kd, ks, int(block_size), scale, float(k), out, a, b, n_chunks),
-             n_chunks)
+    in_parts(
+        lambda a, b: run(s, kd, ks, int(block_size), scale, float(k), out, a, b, n_chunks), n_chunks
+    )
     return out
 
 
 def drop_unkept(s: np.ndarray, labels: np.ndarray, keep: np.ndarray) -> None:
     """Set the cells of s whose label is not kept to 0, in place (s float32, C order)."""
-    kernels().drop_unkept(s, np.ascontiguousarray(labels, dtype=np.int32),
-                          np.ascontiguousarray(keep, dtype=np.uint8))
+    kernels().drop_unkept(
+        s, np.ascontiguousarray(labels, dtype=np.int32), np.ascontiguousarray(keep, dtype=np.uint8)
+    )

@@ -11,6 +11,7 @@ files written here add `unknown_value: 205` to the YAML, and `load_map` honours 
 of exactly that value are unknown (map_server ignores the key and reads them as about free).
 Images have the highest y in their top row; OccupancyGrid row 0 is the lowest y (rows flipped).
 """
+
 from __future__ import annotations
 
 import math
@@ -41,8 +42,9 @@ PNG_LEVEL = 1
 _SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
-def load_map(path: str | Path, *, unknown_value: int = UNKNOWN_PIXEL,
-             resolution: float = DEFAULT_RESOLUTION) -> OccupancyGrid:
+def load_map(
+    path: str | Path, *, unknown_value: int = UNKNOWN_PIXEL, resolution: float = DEFAULT_RESOLUTION
+) -> OccupancyGrid:
     """Read a map_server YAML (and its image) or a bare PGM/PNG.
 
     A bare image is read as continuous grey (occupancy = 1 - shade, negate 0) with pixels equal
@@ -75,8 +77,11 @@ def _load_yaml(path: Path) -> OccupancyGrid:
     if not res > 0:
         raise InputError(f"{path}: 'resolution' must be positive, got {res}")
     origin = meta["origin"]
-    if (not isinstance(origin, (list, tuple)) or len(origin) not in (2, 3)
-            or not all(_is_number(v) for v in origin)):
+    if (
+        not isinstance(origin, (list, tuple))
+        or len(origin) not in (2, 3)
+        or not all(_is_number(v) for v in origin)
+    ):
         raise InputError(f"{path}: 'origin' must be [x, y, yaw], got {origin!r}")
     negate = meta.get("negate", 0)
     if negate not in (0, 1, True, False):
@@ -84,14 +89,17 @@ def _load_yaml(path: Path) -> OccupancyGrid:
     occ_th = _number(meta, "occupied_thresh", path, OCCUPIED_THRESH)
     free_th = _number(meta, "free_thresh", path, FREE_THRESH)
     if not 0.0 <= free_th <= occ_th <= 1.0:
-        raise InputError(f"{path}: thresholds must satisfy 0 <= free_thresh <= occupied_thresh"
-                         f" <= 1, got {free_th} and {occ_th}")
+        raise InputError(
+            f"{path}: thresholds must satisfy 0 <= free_thresh <= occupied_thresh"
+            f" <= 1, got {free_th} and {occ_th}"
+        )
     mode = meta.get("mode", "trinary")
     if mode not in MODES:
         raise InputError(f"{path}: 'mode' must be one of {', '.join(MODES)}, got {mode!r}")
     unknown_value = meta.get("unknown_value")
-    if unknown_value is not None and not (isinstance(unknown_value, int)
-                                          and 0 <= unknown_value <= 65535):
+    if unknown_value is not None and not (
+        isinstance(unknown_value, int) and 0 <= unknown_value <= 65535
+    ):
         raise InputError(f"{path}: 'unknown_value' must be a pixel value, got {unknown_value!r}")
     stamp = _number(meta, "stamp", path, 0.0)
 
@@ -107,9 +115,14 @@ def _load_yaml(path: Path) -> OccupancyGrid:
         img = img.mean(axis=2)
     data = _apply_mode(img, maxval, alpha, mode, bool(negate), occ_th, free_th, unknown_value)
     yaw = float(origin[2]) if len(origin) == 3 else 0.0
-    return OccupancyGrid(data=_flip_rows(data), resolution=res,
-                         origin_x=float(origin[0]), origin_y=float(origin[1]),
-                         origin_yaw=yaw, stamp=stamp)
+    return OccupancyGrid(
+        data=_flip_rows(data),
+        resolution=res,
+        origin_x=float(origin[0]),
+        origin_y=float(origin[1]),
+        origin_yaw=yaw,
+        stamp=stamp,
+    )
 
 
 def _is_number(v: Any) -> TypeGuard[float]:
@@ -156,7 +169,7 @@ def _look_up(lut: np.ndarray, img: np.ndarray) -> np.ndarray:
     entries: read_pgm has already refused pixels above maxval)."""
     if img.dtype == np.uint8 and img.ndim == 2 and img.size and lut.dtype.itemsize == 1:
         full = np.zeros(256, dtype=lut.dtype)
-        full[:len(lut)] = lut[:256]
+        full[: len(lut)] = lut[:256]
         return cv2.LUT(img, full)
     return lut[img]
 
@@ -170,9 +183,16 @@ def _grey_to_occupancy(img: np.ndarray, maxval: int, unknown_value: int) -> np.n
     return _look_up(lut, img)
 
 
-def _apply_mode(img: np.ndarray, maxval: int, alpha: np.ndarray | None, mode: str,
-                negate: bool, occ_th: float, free_th: float,
-                unknown_value: int | None) -> np.ndarray:
+def _apply_mode(
+    img: np.ndarray,
+    maxval: int,
+    alpha: np.ndarray | None,
+    mode: str,
+    negate: bool,
+    occ_th: float,
+    free_th: float,
+    unknown_value: int | None,
+) -> np.ndarray:
     integral = img.dtype.kind in "ui"
     if integral:  # one look-up table per level: fast and exact for 8/16-bit images
         shade = np.arange(maxval + 1, dtype=np.float64) / maxval
@@ -219,9 +239,15 @@ def _encode_lut(mode: str) -> np.ndarray:
 _LUTS = {m: _encode_lut(m) for m in ("trinary", "scale")}
 
 
-def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinary",
-              extra: dict | None = None, image_format: str = "pgm",
-              durable: bool = True) -> list[Path]:
+def write_map(
+    grid: OccupancyGrid,
+    yaml_path: str | Path,
+    *,
+    mode: str = "trinary",
+    extra: dict | None = None,
+    image_format: str = "pgm",
+    durable: bool = True,
+) -> list[Path]:
     """Write <name>.pgm (or .png) and <name>.yaml (map_server format), each atomically, image
     first; returns both paths (image, YAML). durable=False skips the fsyncs (atomic.write_bytes):
     for a run's intermediate maps, written every few seconds while the SLAM waits.
@@ -242,8 +268,9 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinar
         raise ValueError(f"write_map: grid.data must be a 2-D int8 array, got {data.dtype}")
     image_path = yaml_path.with_suffix(f".{image_format}")
     img = flipped_lut(data, _LUTS[mode])
-    write_bytes(image_path, encode_pgm(img) if image_format == "pgm" else encode_png(img),
-                durable=durable)
+    write_bytes(
+        image_path, encode_pgm(img) if image_format == "pgm" else encode_png(img), durable=durable
+    )
     meta: dict[str, Any] = {
         "image": image_path.name,
         "mode": mode,
@@ -261,8 +288,11 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path, *, mode: str = "trinar
             raise ValueError(f"write_map: extra key '{key}' would overwrite a map_server key")
         meta[str(key)] = value.item() if isinstance(value, np.generic) else value
     # libyaml's emitter where PyYAML has it (the same text, ~4x less CPU than the Python one)
-    write_text(yaml_path, yaml.dump(meta, Dumper=_SAFE_DUMPER, sort_keys=False,
-                                    default_flow_style=None), durable=durable)
+    write_text(
+        yaml_path,
+        yaml.dump(meta, Dumper=_SAFE_DUMPER, sort_keys=False, default_flow_style=None),
+        durable=durable,
+    )
     return [image_path, yaml_path]
 
 
@@ -277,9 +307,18 @@ def encode_png(img: np.ndarray) -> bytes:
     with the filters, but maps/ holds what a SLAM published, not plans."""
     if img.ndim != 2 or img.dtype != np.uint8:
         raise ValueError("encode_png needs a 2-D uint8 array")
-    ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, PNG_LEVEL,
-                                         cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE,
-                                         cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE])
+    ok, buf = cv2.imencode(
+        ".png",
+        img,
+        [
+            cv2.IMWRITE_PNG_COMPRESSION,
+            PNG_LEVEL,
+            cv2.IMWRITE_PNG_STRATEGY,
+            cv2.IMWRITE_PNG_STRATEGY_RLE,
+            cv2.IMWRITE_PNG_FILTER,
+            cv2.IMWRITE_PNG_FILTER_NONE,
+        ],
+    )
     if not ok:
         raise ValueError("encode_png: OpenCV could not encode the image")
     return buf.tobytes()

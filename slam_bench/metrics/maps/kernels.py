@@ -10,6 +10,7 @@ absent, stale (its digest of the sources and the CPU's features differs: the sou
 edited since, or the package moved to another CPU, e.g. in a container image) or forced with
 SLAM_BENCH_MAP_KERNELS=jit; both builds compute the same (test/test_map_kernels.py).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -20,8 +21,17 @@ from functools import cache
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["AOT_MODULE", "KERNELS_ENV", "STALE_MESSAGE", "aot_current", "aot_kernels",
-           "cpu_features", "jit_kernels", "kernels", "source_digest"]
+__all__ = [
+    "AOT_MODULE",
+    "KERNELS_ENV",
+    "STALE_MESSAGE",
+    "aot_current",
+    "aot_kernels",
+    "cpu_features",
+    "jit_kernels",
+    "kernels",
+    "source_digest",
+]
 
 AOT_MODULE = "slam_bench.metrics.maps._map_kernels_aot"
 KERNELS_ENV = "SLAM_BENCH_MAP_KERNELS"  # "jit": never the AOT module (tests, comparisons)
@@ -56,9 +66,11 @@ def source_digest() -> int:
     return int.from_bytes(h.digest(), "little") >> 2
 
 
-STALE_MESSAGE = ("the compiled map kernels are stale (their sources or this CPU changed since"
-                 " they were built): numba's JIT serves, ~1.5 s slower to start a process;"
-                 " `python -m slam_bench.metrics.maps.build_kernels --if-stale` rebuilds them")
+STALE_MESSAGE = (
+    "the compiled map kernels are stale (their sources or this CPU changed since"
+    " they were built): numba's JIT serves, ~1.5 s slower to start a process;"
+    " `python -m slam_bench.metrics.maps.build_kernels --if-stale` rebuilds them"
+)
 
 
 @cache

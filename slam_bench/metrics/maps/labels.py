@@ -4,6 +4,7 @@ Why: cv2.connectedComponentsWithStats costs three times cv2.connectedComponents 
 benchmark maps (its bounding boxes and centroids), and the map metrics need only each
 component's area and whether it touches the image's edge; this pass gives both exactly (the
 same area as CC_STAT_AREA, touching an edge as left == 0, top == 0, right == w, bottom == h)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -10,6 +10,7 @@ threads share the work: harris.py runs harris_chunks and summary.py summary_rows
 a core, and the corners and the enclosed areas run side by side. pycc compiles no `parallel`,
 so only the JIT also shares drop_unkept's rows.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,8 +18,15 @@ from numba import njit, prange
 
 from slam_bench.metrics.maps.labels import BOTTOM, LEFT, RIGHT, TOP
 
-__all__ = ["SIGNATURES", "drop_unkept", "harris_chunks", "label_stats", "summary_rows", "sweep",
-           "sweep_graph"]
+__all__ = [
+    "SIGNATURES",
+    "drop_unkept",
+    "harris_chunks",
+    "label_stats",
+    "summary_rows",
+    "sweep",
+    "sweep_graph",
+]
 
 SIGNATURES = {
     "summary_rows": "i8[::1](u1[:, ::1], i8, i8)",
@@ -26,9 +34,9 @@ SIGNATURES = {
     "drop_unkept": "void(f4[:, ::1], i4[:, ::1], u1[::1])",
     "harris_chunks": "void(f4[:, ::1], f8[::1], f8[::1], i8, f8, f8, f4[:, ::1], i8, i8, i8)",
     "sweep": "i8[::1](i4[:, ::1], i8[::1], i8[::1], b1[::1], i8, i8[::1], i8[::1], i8[::1],"
-             " i8[::1], i8)",
+    " i8[::1], i8)",
     "sweep_graph": "i8[::1](i8[::1], i8[::1], b1[::1], i8, i8[:, ::1], i8[::1], i8[::1], i8, i8,"
-                   " i8[::1], i8[:, ::1], i8[::1], i8)",
+    " i8[::1], i8[:, ::1], i8[::1], i8)",
 }
 
 
@@ -74,7 +82,7 @@ def summary_rows(cells: np.ndarray, r0: int, r1: int) -> np.ndarray:
             continue
         last = _first(row, 101, w - 1, first - 1, -1)
         # only the known span is counted by value: the cells either side of it are unknown
-        _add_runs(row[first:last + 1], hist)
+        _add_runs(row[first : last + 1], hist)
         unknown += w - (last + 1 - first)
         box[0] = min(box[0], first)
         box[1] = min(box[1], y)
@@ -111,7 +119,6 @@ def label_stats(labels: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     return area, edges
 
 
-
 @njit(cache=True, nogil=True, parallel=True)
 def drop_unkept(s: np.ndarray, labels: np.ndarray, keep: np.ndarray) -> None:
     """s[~keep[labels]] = 0, in place (one pass; only the dropped cells are written)."""
@@ -122,10 +129,20 @@ def drop_unkept(s: np.ndarray, labels: np.ndarray, keep: np.ndarray) -> None:
                 s[y, x] = 0.0
 
 
-
 @njit(cache=True, nogil=True)
-def _box_row(dx: np.ndarray, dy: np.ndarray, block: int, ab: int, pad: int, w: int, k: float,
-             col_a: np.ndarray, col_b: np.ndarray, col_c: np.ndarray, orow: np.ndarray) -> None:
+def _box_row(
+    dx: np.ndarray,
+    dy: np.ndarray,
+    block: int,
+    ab: int,
+    pad: int,
+    w: int,
+    k: float,
+    col_a: np.ndarray,
+    col_b: np.ndarray,
+    col_c: np.ndarray,
+    orow: np.ndarray,
+) -> None:
     """One output row: window sums of Dx², DxDy, Dy² (column sums, then along x), then R."""
     col_a[:] = 0.0
     col_b[:] = 0.0
@@ -151,11 +168,19 @@ def _box_row(dx: np.ndarray, dy: np.ndarray, block: int, ab: int, pad: int, w: i
         orow[x] = a * c - b * b - k * (a + c) * (a + c)
 
 
-
 @njit(cache=True, nogil=True)
-def harris_chunks(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, scale: float,
-                  k: float, out: np.ndarray, first_chunk: int, last_chunk: int,
-                  n_chunks: int) -> None:
+def harris_chunks(
+    s: np.ndarray,
+    kd: np.ndarray,
+    ks: np.ndarray,
+    block: int,
+    scale: float,
+    k: float,
+    out: np.ndarray,
+    first_chunk: int,
+    last_chunk: int,
+    n_chunks: int,
+) -> None:
     """The response rows of chunks first_chunk..last_chunk-1 of n_chunks into out (harris.py
     runs the chunks in threads: the rows of one chunk need no other's)."""
     h, w = s.shape
@@ -164,8 +189,16 @@ def harris_chunks(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, sca
     av = max(ad, as_)  # vertical reach of the two Sobel passes
     ab = block // 2
     pad = av + block  # zero columns either side: no bounds test in the x loops
-    sobel3 = nd == 3 and ns == 3 and kd[0] == -1.0 and kd[1] == 0.0 and kd[2] == 1.0 \
-        and ks[0] == 1.0 and ks[1] == 2.0 and ks[2] == 1.0
+    sobel3 = (
+        nd == 3
+        and ns == 3
+        and kd[0] == -1.0
+        and kd[1] == 0.0
+        and kd[2] == 1.0
+        and ks[0] == 1.0
+        and ks[1] == 2.0
+        and ks[2] == 1.0
+    )
     for chunk in range(first_chunk, last_chunk):
         y0 = h * chunk // n_chunks
         y1 = h * (chunk + 1) // n_chunks
@@ -188,10 +221,14 @@ def harris_chunks(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, sca
                 mid = s[yy] if 0 <= yy < h else zero[:w]
                 dn = s[yy + 1] if 0 <= yy + 1 < h else zero[:w]
                 for x in range(1, w - 1):
-                    dxs[pad + x] = ((up[x + 1] - up[x - 1]) + 2.0 * (mid[x + 1] - mid[x - 1])
-                                    + (dn[x + 1] - dn[x - 1])) * scale
-                    dys[pad + x] = ((dn[x - 1] - up[x - 1]) + 2.0 * (dn[x] - up[x])
-                                    + (dn[x + 1] - up[x + 1])) * scale
+                    dxs[pad + x] = (
+                        (up[x + 1] - up[x - 1])
+                        + 2.0 * (mid[x + 1] - mid[x - 1])
+                        + (dn[x + 1] - dn[x - 1])
+                    ) * scale
+                    dys[pad + x] = (
+                        (dn[x - 1] - up[x - 1]) + 2.0 * (dn[x] - up[x]) + (dn[x + 1] - up[x + 1])
+                    ) * scale
                 for x in (0, w - 1):  # the edge columns, with zeros beyond
                     ul = up[x - 1] if x >= 1 else 0.0
                     ur = up[x + 1] if x + 1 < w else 0.0
@@ -248,7 +285,6 @@ def harris_chunks(s: np.ndarray, kd: np.ndarray, ks: np.ndarray, block: int, sca
                 _box_row(dx, dy, block, ab, pad, w, k, col_a, col_b, col_c, out[y])
 
 
-
 @njit(cache=True, nogil=True)
 def _find(parent: np.ndarray, a: int) -> int:
     while parent[a] != a:
@@ -258,8 +294,9 @@ def _find(parent: np.ndarray, a: int) -> int:
 
 
 @njit(cache=True, nogil=True)
-def _union(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b: int,
-           min_area: int) -> int:
+def _union(
+    parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b: int, min_area: int
+) -> int:
     """Join the sets of a and b; the change in the count of closed sets of min_area cells."""
     a = _find(parent, a)
     b = _find(parent, b)
@@ -281,8 +318,9 @@ def _union(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, a: int, b:
 
 
 @njit(cache=True, nogil=True)
-def _add_cell(area: np.ndarray, is_open: np.ndarray, node: int, y: int, x: int, h: int, w: int,
-              min_area: int) -> int:
+def _add_cell(
+    area: np.ndarray, is_open: np.ndarray, node: int, y: int, x: int, h: int, w: int, min_area: int
+) -> int:
     """A free cell as a set of its own (open where it touches the image's edge); the change in
     the count of closed sets of min_area cells."""
     area[node] = 1
@@ -291,9 +329,18 @@ def _add_cell(area: np.ndarray, is_open: np.ndarray, node: int, y: int, x: int, 
 
 
 @njit(cache=True, nogil=True)
-def sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np.ndarray,
-           n_base: int, rows: np.ndarray, cols: np.ndarray, pct: np.ndarray,
-           cutoffs: np.ndarray, min_area: int) -> np.ndarray:
+def sweep(
+    labels: np.ndarray,
+    parent: np.ndarray,
+    area: np.ndarray,
+    is_open: np.ndarray,
+    n_base: int,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    pct: np.ndarray,
+    cutoffs: np.ndarray,
+    min_area: int,
+) -> np.ndarray:
     """Closed-region count after adding, in cutoff order, the cells with pct < each cutoff.
 
     labels: 4-connected labels of the smallest free set (0 = occupied), updated in place;
@@ -323,12 +370,22 @@ def sweep(labels: np.ndarray, parent: np.ndarray, area: np.ndarray, is_open: np.
     return out
 
 
-
 @njit(cache=True, nogil=True)
-def sweep_graph(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, n_base: int,
-                 pairs: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: int, w: int,
-                 pct: np.ndarray, neighbours: np.ndarray, cutoffs: np.ndarray,
-                 min_area: int) -> np.ndarray:
+def sweep_graph(
+    parent: np.ndarray,
+    area: np.ndarray,
+    is_open: np.ndarray,
+    n_base: int,
+    pairs: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    h: int,
+    w: int,
+    pct: np.ndarray,
+    neighbours: np.ndarray,
+    cutoffs: np.ndarray,
+    min_area: int,
+) -> np.ndarray:
     """_sweep on a graph instead of a label image, for maps worked in strips: nodes 1..n_base-1
     are the strips' base components (joined first along `pairs`, the strip boundaries), then
     the added cells in cutoff order; neighbours[i] holds cell i's four neighbours as a base
@@ -362,4 +419,3 @@ def sweep_graph(parent: np.ndarray, area: np.ndarray, is_open: np.ndarray, n_bas
             i += 1
         out[j] = closed
     return out
-

@@ -4,6 +4,7 @@ Computed from a 101-bin histogram of the percent values, so a 4000x4000 map cost
 histogram pass. Values are compared in integer percent: t = mean percent, a cell is free when its
 percent is strictly below t.
 """
+
 from __future__ import annotations
 
 import cv2
@@ -19,15 +20,20 @@ def occupancy_histogram(grid: OccupancyGrid) -> tuple[np.ndarray, int]:
     counts = np.zeros(256, dtype=np.int64)
     step = max(1, (1 << 23) // max(cells.shape[1], 1))  # float32 bins are exact below 2**24
     for r in range(0, cells.shape[0], step):
-        block = np.ascontiguousarray(cells[r:r + step])
+        block = np.ascontiguousarray(cells[r : r + step])
         counts += np.rint(cv2.calcHist([block], [0], None, [256], [0, 256]).ravel()).astype(
-            np.int64)
+            np.int64
+        )
     return counts[:101], int(counts[101:].sum())
 
 
-def occupied_proportion(grid: OccupancyGrid, params: OccupiedParams | dict | None = None,
-                        notes: list[str] | None = None, *,
-                        histogram: tuple[np.ndarray, int] | None = None) -> float:
+def occupied_proportion(
+    grid: OccupancyGrid,
+    params: OccupiedParams | dict | None = None,
+    notes: list[str] | None = None,
+    *,
+    histogram: tuple[np.ndarray, int] | None = None,
+) -> float:
     """Occupied cells / all cells, cells >= mean occupied. Higher = blurrier or doubled walls.
     `histogram`: the grid's occupancy_histogram, when the caller has it already."""
     p = resolve(OccupiedParams, params, "occupied_proportion")
@@ -37,8 +43,10 @@ def occupied_proportion(grid: OccupancyGrid, params: OccupiedParams | dict | Non
     n_known = int(known.sum())
     n = n_known + (n_unknown if p.include_unknown else 0)
     if n == 0:
-        notes.append("occupied_proportion: no cells to measure (map is empty or all unknown"
-                     " with include_unknown false): reported 0")
+        notes.append(
+            "occupied_proportion: no cells to measure (map is empty or all unknown"
+            " with include_unknown false): reported 0"
+        )
         return 0.0
     unknown_pct = 100.0 * p.unknown_as
     total = float(levels @ known) + (unknown_pct * n_unknown if p.include_unknown else 0.0)
@@ -52,6 +60,8 @@ def occupied_proportion(grid: OccupancyGrid, params: OccupiedParams | dict | Non
         lo, hi = min(lo, unknown_pct), max(hi, unknown_pct)
     if lo == hi:  # one value everywhere: the mean separates nothing
         occupied = n if lo > 50.0 else 0
-        notes.append(f"occupied_proportion: every cell has the same value ({lo / 100:.2f}), so"
-                     f" the mean threshold is degenerate; reported {occupied / n:g}")
+        notes.append(
+            f"occupied_proportion: every cell has the same value ({lo / 100:.2f}), so"
+            f" the mean threshold is degenerate; reported {occupied / n:g}"
+        )
     return occupied / n

@@ -1,5 +1,6 @@
 """Split a range of rows (or chunks of rows) between one thread a core, for the kernels that
 release the GIL (map_kernels.py): the calling thread takes the first part itself."""
+
 from __future__ import annotations
 
 import os

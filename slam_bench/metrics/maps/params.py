@@ -5,6 +5,7 @@ one map resolution, and a cell is what the image operators see. The defaults wer
 whose answer is known by construction (test/test_map_metrics.py): a clean rectangular room of
 any size and rotation gives 4 corners, an L-shaped room 6, isolated 1-3 cell specks are ignored.
 """
+
 from __future__ import annotations
 
 import math
@@ -69,7 +70,8 @@ P = TypeVar("P", OccupiedParams, CornerParams, EnclosedParams)
 
 # Keyed by the protocol's metric names, in their order (a rename there breaks here at import).
 SECTIONS: dict[str, type] = dict(
-    zip(MAP_METRICS, (OccupiedParams, CornerParams, EnclosedParams), strict=True))
+    zip(MAP_METRICS, (OccupiedParams, CornerParams, EnclosedParams), strict=True)
+)
 
 
 def build(cls: type[P], values: Mapping[str, Any] | None, where: str) -> P:

@@ -3,6 +3,7 @@
 Kept separate from io.py so map loading can report exactly which part of a header is wrong;
 cv2.imread only returns None on a malformed file.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -58,7 +59,8 @@ def read_pgm(path: Path) -> tuple[np.ndarray, int]:
         nbytes = width * height * np.dtype(dtype).itemsize
         if len(buf) - start < nbytes:
             raise InputError(
-                f"{path}: PGM raster is truncated ({len(buf) - start} of {nbytes} bytes)")
+                f"{path}: PGM raster is truncated ({len(buf) - start} of {nbytes} bytes)"
+            )
         img = np.frombuffer(buf, dtype=dtype, count=width * height, offset=start)
     else:
         try:
@@ -67,7 +69,8 @@ def read_pgm(path: Path) -> tuple[np.ndarray, int]:
             raise InputError(f"{path}: P2 raster contains a value that is not a pixel") from None
         if values.size < width * height:
             raise InputError(
-                f"{path}: P2 raster is truncated ({values.size} of {width * height} values)")
+                f"{path}: P2 raster is truncated ({values.size} of {width * height} values)"
+            )
         values = values[: width * height]
         if values.min() < 0 or values.max() > maxval:
             raise InputError(f"{path}: P2 raster has values outside 0..{maxval}")

@@ -4,6 +4,7 @@ Free is white and the more likely occupied the darker (grey = rint(255 * (1 - p)
 white by default (docs/metrics.md §2): a map that lost data or grew artefacts shows against white,
 where map_saver's mid-grey would hide it. The top row is the highest y (image order).
 """
+
 from __future__ import annotations
 
 import cv2
@@ -26,8 +27,9 @@ _GREY_LUT = _lut(UNKNOWN_GREY)
 
 def map_image(grid: OccupancyGrid, unknown_white: bool = True) -> np.ndarray:
     """uint8 (height, width) image, top row = highest y."""
-    return flipped_lut(np.asarray(grid.data, dtype=np.int8),
-                       _WHITE_LUT if unknown_white else _GREY_LUT)
+    return flipped_lut(
+        np.asarray(grid.data, dtype=np.int8), _WHITE_LUT if unknown_white else _GREY_LUT
+    )
 
 
 def flipped_lut(data: np.ndarray, lut: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ cells outside it as unknown and only the span value by value, by runs, since a m
 runs of one value (1.7-2 ns a cell on the benchmark maps, against 3.1 with four interleaved
 counters per value and 3 for calcHist). Rows are split between one thread a core.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -50,8 +51,11 @@ def map_summary(grid: OccupancyGrid) -> MapSummary:
     if cells.ndim != 2:
         cells = cells.reshape(0, 0)
     run = kernels().summary_rows
-    results = in_parts(lambda a, b: run(cells, a, b), cells.shape[0],
-                       1 if cells.size < PARALLEL_MIN_CELLS else MAX_THREADS)
+    results = in_parts(
+        lambda a, b: run(cells, a, b),
+        cells.shape[0],
+        1 if cells.size < PARALLEL_MIN_CELLS else MAX_THREADS,
+    )
     counts = np.sum([r[:102] for r in results], axis=0)  # percent 0..100, then unknown
     boxes = np.array([r[256:] for r in results])
     lo, hi = boxes.min(axis=0), boxes.max(axis=0)

@@ -3,6 +3,7 @@
 All three first associate the estimate with the reference stamps by interpolation
 (association.py); only ATE needs a global alignment (alignment.py).
 """
+
 from slam_bench.metrics.trajectory.alignment import ALIGNMENTS, align, fit_se2
 from slam_bench.metrics.trajectory.association import (
     DEFAULT_MAX_GAP_S,

@@ -5,6 +5,7 @@ overlays the estimate on the reference. In 2D the least-squares rotation has a c
 (the 2D case of Horn / Umeyama without scale): with both point sets centred,
 theta = atan2(sum(a × b), sum(a · b)), then t = mean_ref - R(theta) mean_est.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,9 +31,9 @@ def fit_se2(source_xy: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
     return np.array([t[0], t[1], theta])
 
 
-def align(estimate: np.ndarray, reference: np.ndarray, method: str = "se2") -> tuple[
-    np.ndarray, np.ndarray
-]:
+def align(
+    estimate: np.ndarray, reference: np.ndarray, method: str = "se2"
+) -> tuple[np.ndarray, np.ndarray]:
     """(aligned estimate poses (n, 3), transform (x, y, yaw)) for `method` in ALIGNMENTS."""
     est = np.asarray(estimate, dtype=np.float64).reshape(-1, 3)
     if method == "none":

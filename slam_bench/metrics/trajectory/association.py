@@ -6,6 +6,7 @@ arc (so +179° → -179° passes through 180°, not through 0°). A stamp outsid
 span, or between two estimate poses further apart than `max_gap_s`, is left unmatched rather
 than extrapolated: inventing poses over a gap would hide exactly the failures we measure.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

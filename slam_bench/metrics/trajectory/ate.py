@@ -4,6 +4,7 @@ This is the paper's "trajectory RMSE" (docs/metrics.md §1.3). One pose's error 
 distance between the aligned estimated position and the reference position; orientation is
 left to RPE and the relation error, as the TUM benchmark does.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -12,6 +12,7 @@ absolute means and stds (metres, radians and degrees) and the squared means and 
 (m², rad²). A relation whose endpoint is outside the estimate's span (or in a gap longer than
 max_gap_s) cannot be evaluated; it is counted in n_outside, never silently dropped.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence

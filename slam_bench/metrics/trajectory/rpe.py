@@ -8,6 +8,7 @@ results comparable across sensors with different scan rates.
 With all_pairs every pose starts a pair (overlapping windows); otherwise the pairs are
 consecutive, non-overlapping stretches.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -3,6 +3,7 @@
 std is the population standard deviation (ddof=0), as evo and the TUM tools report it, so our
 figures can be compared with theirs directly.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass

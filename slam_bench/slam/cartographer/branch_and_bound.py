@@ -9,6 +9,7 @@ the best complete score found so far (initially the minimum score), which is exa
 returns the best pixel-accurate candidate above min_score, as exhaustive search would.
 Scores are on cartographer's scale: values quantised to 0..255 over [0.1, 0.9].
 """
+
 from __future__ import annotations
 
 import math
@@ -43,7 +44,7 @@ class PrecomputationStack:
         # room for blocks starting up to pad cells before the grid and reading up to 2^(d-1)
         # cells past its end
         base = np.zeros((h + 2 * p + 1, w + 2 * p + 1), dtype=np.uint8)
-        base[p:p + h, p:p + w] = quantize(prob)
+        base[p : p + h, p : p + w] = quantize(prob)
         grids = np.zeros((self.depth,) + base.shape, dtype=np.uint8)
         grids[0] = base
         for k in range(1, self.depth):
@@ -58,8 +59,7 @@ class PrecomputationStack:
 
 
 @njit(cache=True, nogil=True)
-def _score(grid: np.ndarray, cols: np.ndarray, rows: np.ndarray, dx: int, dy: int,
-           pad: int) -> int:
+def _score(grid: np.ndarray, cols: np.ndarray, rows: np.ndarray, dx: int, dy: int, pad: int) -> int:
     h, w = grid.shape
     total = 0
     for i in range(cols.shape[0]):
@@ -71,8 +71,15 @@ def _score(grid: np.ndarray, cols: np.ndarray, rows: np.ndarray, dx: int, dy: in
 
 
 @njit(cache=True, nogil=True)
-def branch_and_bound(grids: np.ndarray, pad: int, cols: np.ndarray, rows: np.ndarray,
-                     wx: int, wy: int, min_total: int) -> tuple[int, int, int, int]:
+def branch_and_bound(
+    grids: np.ndarray,
+    pad: int,
+    cols: np.ndarray,
+    rows: np.ndarray,
+    wx: int,
+    wy: int,
+    min_total: int,
+) -> tuple[int, int, int, int]:
     """Best (rotation index, dx, dy) over offsets |dx| <= wx, |dy| <= wy of the discretised
     scans `cols/rows` (n_rot, n_pts), with total score > min_total; (-1, 0, 0, -1) if none.
     Returns (rotation, dx, dy, total of quantised cell values)."""
@@ -141,8 +148,9 @@ def branch_and_bound(grids: np.ndarray, pad: int, cols: np.ndarray, rows: np.nda
 
 
 @njit(cache=True, nogil=True)
-def exhaustive(grid0: np.ndarray, pad: int, cols: np.ndarray, rows: np.ndarray,
-               wx: int, wy: int) -> tuple[int, int, int, int]:
+def exhaustive(
+    grid0: np.ndarray, pad: int, cols: np.ndarray, rows: np.ndarray, wx: int, wy: int
+) -> tuple[int, int, int, int]:
     """Every pixel-accurate candidate scored on the full-resolution grid (the reference the
     branch-and-bound must equal)."""
     best_s, best_r, best_x, best_y = -1, -1, 0, 0
@@ -155,9 +163,13 @@ def exhaustive(grid0: np.ndarray, pad: int, cols: np.ndarray, rows: np.ndarray,
     return best_r, best_x, best_y, best_s
 
 
-def discretize_scans(points: np.ndarray, pose: np.ndarray, origin: tuple[float, float],
-                     resolution: float, angular_window: float
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def discretize_scans(
+    points: np.ndarray,
+    pose: np.ndarray,
+    origin: tuple[float, float],
+    resolution: float,
+    angular_window: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cells (n_rot, n_pts) of the points under every rotation pose.yaw + k * step around
     the initial pose, and the rotation offsets (n_rot,)."""
     step = angular_step(resolution, float(np.max(np.hypot(points[:, 0], points[:, 1]))))
@@ -182,17 +194,25 @@ def total_of_score(score: float, n_points: int) -> int:
     return int(math.ceil((score - P_MIN) / (P_MAX - P_MIN) * 255.0 * n_points)) - 1
 
 
-def match_full(stack: PrecomputationStack, origin: tuple[float, float], resolution: float,
-               points: np.ndarray, pose: np.ndarray, linear_window: float,
-               angular_window: float, min_score: float) -> tuple[np.ndarray, float] | None:
+def match_full(
+    stack: PrecomputationStack,
+    origin: tuple[float, float],
+    resolution: float,
+    points: np.ndarray,
+    pose: np.ndarray,
+    linear_window: float,
+    angular_window: float,
+    min_score: float,
+) -> tuple[np.ndarray, float] | None:
     """Best pose (local frame of the submap's grid) within the windows around `pose`, and its
     score, or None when nothing reaches min_score."""
     if len(points) == 0:
         return None
     cols, rows, dth = discretize_scans(points, pose, origin, resolution, angular_window)
     w = int(math.ceil(linear_window / resolution))
-    r, dx, dy, total = branch_and_bound(stack.grids, stack.pad, cols, rows, w, w,
-                                        total_of_score(min_score, len(points)))
+    r, dx, dy, total = branch_and_bound(
+        stack.grids, stack.pad, cols, rows, w, w, total_of_score(min_score, len(points))
+    )
     if r < 0:
         return None
     best = np.array([pose[0] + dx * resolution, pose[1] + dy * resolution, pose[2] + dth[r]])

@@ -2,6 +2,7 @@
 ConstraintBuilder2D): only within max_constraint_distance of the current estimate, only a
 sampled fraction per submap, branch-and-bound within the search window, accepted at or
 above min_score, then refined by the least-squares matcher with the loop-closure weights."""
+
 from __future__ import annotations
 
 import time
@@ -67,8 +68,14 @@ class ConstraintBuilder:
             self.stacks[submap.id] = st
         return st
 
-    def maybe_constraint(self, submap: Submap, submap_global: np.ndarray, node_id: int,
-                         points: np.ndarray, node_global: np.ndarray) -> Constraint | None:
+    def maybe_constraint(
+        self,
+        submap: Submap,
+        submap_global: np.ndarray,
+        node_id: int,
+        points: np.ndarray,
+        node_global: np.ndarray,
+    ) -> Constraint | None:
         """A loop-closure constraint, or None when out of range, not sampled or no match."""
         initial_rel = relative(submap_global, node_global)
         max_distance = float(self.p["max_constraint_distance"])
@@ -79,26 +86,44 @@ class ConstraintBuilder:
             return None
         return self.compute(submap, node_id, points, compose(submap.local_pose, initial_rel))
 
-    def compute(self, submap: Submap, node_id: int, points: np.ndarray,
-                initial_local: np.ndarray) -> Constraint | None:
+    def compute(
+        self, submap: Submap, node_id: int, points: np.ndarray, initial_local: np.ndarray
+    ) -> Constraint | None:
         """Search around `initial_local` (the node's pose guess in the submap's local frame)."""
         t0 = time.perf_counter()
-        found = match_full(self.stack(submap), submap.origin, submap.resolution, points,
-                           initial_local, float(self.p["bb_linear_search_window"]),
-                           float(self.p["bb_angular_search_window"]), float(self.p["min_score"]))
+        found = match_full(
+            self.stack(submap),
+            submap.origin,
+            submap.resolution,
+            points,
+            initial_local,
+            float(self.p["bb_linear_search_window"]),
+            float(self.p["bb_angular_search_window"]),
+            float(self.p["min_score"]),
+        )
         pose = None
         if found is not None:
             best, _ = found
-            pose = refine(submap, points, best[:2], best,
-                          float(self.p["lc_ceres_occupied_space_weight"]),
-                          float(self.p["lc_ceres_translation_weight"]),
-                          float(self.p["lc_ceres_rotation_weight"]),
-                          int(self.p["lc_ceres_max_iterations"]))
+            pose = refine(
+                submap,
+                points,
+                best[:2],
+                best,
+                float(self.p["lc_ceres_occupied_space_weight"]),
+                float(self.p["lc_ceres_translation_weight"]),
+                float(self.p["lc_ceres_rotation_weight"]),
+                int(self.p["lc_ceres_max_iterations"]),
+            )
         self.stats.seconds.append(time.perf_counter() - t0)
         if pose is None:
             return None
         self.stats.accepted += 1
         z = compose(inverse(submap.local_pose), pose)
-        return Constraint(submap=submap.id, node=node_id, z=z,
-                          w_t=float(self.p["loop_closure_translation_weight"]),
-                          w_r=float(self.p["loop_closure_rotation_weight"]), loop=True)
+        return Constraint(
+            submap=submap.id,
+            node=node_id,
+            z=z,
+            w_t=float(self.p["loop_closure_translation_weight"]),
+            w_r=float(self.p["loop_closure_rotation_weight"]),
+            loop=True,
+        )

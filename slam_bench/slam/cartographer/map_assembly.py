@@ -2,6 +2,7 @@
 its /map from submap slices the same way). Submaps are combined by adding their log-odds,
 each warped (bilinear) into its own window of the global grid; a cell is known when any
 submap observed it. Each range data is in two submaps, so the sum weighs all alike."""
+
 from __future__ import annotations
 
 import math
@@ -47,24 +48,42 @@ def assemble(submaps: list[tuple[Submap, np.ndarray]], resolution: float) -> Occ
         c1 = min(width, int((box[2] - gox) / resolution) + 2)
         r1 = min(height, int((box[3] - goy) / resolution) + 2)
         # destination cell (C, R) of the window -> global point -> submap local -> source cell
-        dst_to_global = np.array([[resolution, 0.0, gox + (c0 + 0.5) * resolution],
-                                  [0.0, resolution, goy + (r0 + 0.5) * resolution],
-                                  [0.0, 0.0, 1.0]])
+        dst_to_global = np.array(
+            [
+                [resolution, 0.0, gox + (c0 + 0.5) * resolution],
+                [0.0, resolution, goy + (r0 + 0.5) * resolution],
+                [0.0, 0.0, 1.0],
+            ]
+        )
         c, sn = math.cos(g[2]), math.sin(g[2])
-        global_to_local = np.array([[c, sn, -(c * g[0] + sn * g[1])],
-                                    [-sn, c, sn * g[0] - c * g[1]],
-                                    [0.0, 0.0, 1.0]])
+        global_to_local = np.array(
+            [[c, sn, -(c * g[0] + sn * g[1])], [-sn, c, sn * g[0] - c * g[1]], [0.0, 0.0, 1.0]]
+        )
         ox, oy = s.origin
-        local_to_src = np.array([[1.0 / s.resolution, 0.0, -ox / s.resolution - 0.5],
-                                 [0.0, 1.0 / s.resolution, -oy / s.resolution - 0.5],
-                                 [0.0, 0.0, 1.0]])
+        local_to_src = np.array(
+            [
+                [1.0 / s.resolution, 0.0, -ox / s.resolution - 0.5],
+                [0.0, 1.0 / s.resolution, -oy / s.resolution - 0.5],
+                [0.0, 0.0, 1.0],
+            ]
+        )
         m = (local_to_src @ global_to_local @ dst_to_global)[:2]
         size = (c1 - c0, r1 - r0)
         kn = s.known_mask()
-        lo = cv2.warpAffine(_logodds(s.prob, kn), m, size,
-                            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderValue=0.0)
-        kw = cv2.warpAffine(kn.astype(np.float32), m, size,
-                            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderValue=0.0)
+        lo = cv2.warpAffine(
+            _logodds(s.prob, kn),
+            m,
+            size,
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderValue=0.0,
+        )
+        kw = cv2.warpAffine(
+            kn.astype(np.float32),
+            m,
+            size,
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderValue=0.0,
+        )
         total[r0:r1, c0:c1] += lo
         known[r0:r1, c0:c1] |= kw > 0.5
     p = 1.0 / (1.0 + np.exp(-total))

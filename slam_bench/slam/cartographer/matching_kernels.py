@@ -6,6 +6,7 @@ interpolation the samples sit at cell centres. Outside the grid a cell scores 0.
 unknown cell does (cartographer pads its grid with the maximum correspondence cost).
 All kernels release the GIL so the pose-graph thread runs beside them.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,8 +47,13 @@ def bicubic(prob: np.ndarray, u: float, v: float) -> tuple[float, float, float]:
     dr = np.empty(4)
     for k in range(4):
         r = r1 - 1 + k
-        f, d = _cubic(_cell(prob, r, c1 - 1), _cell(prob, r, c1), _cell(prob, r, c1 + 1),
-                      _cell(prob, r, c1 + 2), tu)
+        f, d = _cubic(
+            _cell(prob, r, c1 - 1),
+            _cell(prob, r, c1),
+            _cell(prob, r, c1 + 1),
+            _cell(prob, r, c1 + 2),
+            tu,
+        )
         fr[k] = f
         dr[k] = d
     f, dv = _cubic(fr[0], fr[1], fr[2], fr[3], tv)
@@ -56,9 +62,24 @@ def bicubic(prob: np.ndarray, u: float, v: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True, nogil=True)
-def _cost(prob: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
-          x: float, y: float, th: float, tx: float, ty: float, t0: float,
-          w_occ: float, w_t: float, w_r: float, jtj: np.ndarray, jtr: np.ndarray) -> float:
+def _cost(
+    prob: np.ndarray,
+    ox: float,
+    oy: float,
+    res: float,
+    pts: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    tx: float,
+    ty: float,
+    t0: float,
+    w_occ: float,
+    w_t: float,
+    w_r: float,
+    jtj: np.ndarray,
+    jtr: np.ndarray,
+) -> float:
     """Sum of squared residuals at (x, y, th); fills J^T J and J^T r (3 x 3, 3)."""
     n = pts.shape[0]
     s_occ = w_occ / math.sqrt(max(n, 1))
@@ -96,10 +117,22 @@ def _cost(prob: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
 
 
 @njit(cache=True, nogil=True)
-def least_squares_match(prob: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
-                        x0: float, y0: float, th0: float, tx: float, ty: float,
-                        w_occ: float, w_t: float, w_r: float,
-                        max_iter: int) -> tuple[float, float, float, float]:
+def least_squares_match(
+    prob: np.ndarray,
+    ox: float,
+    oy: float,
+    res: float,
+    pts: np.ndarray,
+    x0: float,
+    y0: float,
+    th0: float,
+    tx: float,
+    ty: float,
+    w_occ: float,
+    w_t: float,
+    w_r: float,
+    max_iter: int,
+) -> tuple[float, float, float, float]:
     """Levenberg-Marquardt on cartographer's CeresScanMatcher2D cost: occupied-space residuals
     w_occ / sqrt(n) * (1 - P(T p_i)), a translation residual w_t * (t - t_target) and a
     rotation residual w_r * (theta - theta_initial). Returns the pose and the final cost."""
@@ -133,9 +166,21 @@ def least_squares_match(prob: np.ndarray, ox: float, oy: float, res: float, pts:
 
 
 @njit(cache=True, nogil=True)
-def correlative_search(prob: np.ndarray, ox: float, oy: float, res: float, pts: np.ndarray,
-                       x0: float, y0: float, th0: float, angle_step: float, n_angles: int,
-                       n_lin: int, w_t: float, w_r: float) -> tuple[float, float, float, float]:
+def correlative_search(
+    prob: np.ndarray,
+    ox: float,
+    oy: float,
+    res: float,
+    pts: np.ndarray,
+    x0: float,
+    y0: float,
+    th0: float,
+    angle_step: float,
+    n_angles: int,
+    n_lin: int,
+    w_t: float,
+    w_r: float,
+) -> tuple[float, float, float, float]:
     """RealTimeCorrelativeScanMatcher2D: every rotation (th0 + k * angle_step, |k| <= n_angles)
     and every cell offset (|dx|, |dy| <= n_lin) scored by the mean probability of the cells
     the points fall in, times exp(-(w_t * |offset| + w_r * |angle|)^2). Returns the best pose
@@ -177,4 +222,4 @@ def angular_step(resolution: float, max_scan_range: float) -> float:
     """Cartographer's SearchParameters: the rotation that moves the farthest point by about
     one cell (with its 1e-3 safety margin)."""
     r = max(max_scan_range, 3.0 * resolution)
-    return float((1.0 - 1e-3) * math.acos(1.0 - resolution ** 2 / (2.0 * r ** 2)))
+    return float((1.0 - 1e-3) * math.acos(1.0 - resolution**2 / (2.0 * r**2)))

@@ -18,6 +18,7 @@ the size of intel-raw-part's (benchmarks/bench_pose_graph_solve.py: 0.16 s again
 solve of 7,584 unknowns), the same answer. Whatever is not such a graph (or not positive
 definite) goes to SuperLU as before.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -61,13 +62,15 @@ def _errors(x: np.ndarray, res: Residuals) -> tuple[np.ndarray, np.ndarray, np.n
     c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
     h0 = c * dx + s * dy
     h1 = -s * dx + c * dy
-    e = np.stack([res.z[:, 0] - h0, res.z[:, 1] - h1,
-                  _wrap(res.z[:, 2] - (b[:, 2] - a[:, 2]))], axis=1)
+    e = np.stack(
+        [res.z[:, 0] - h0, res.z[:, 1] - h1, _wrap(res.z[:, 2] - (b[:, 2] - a[:, 2]))], axis=1
+    )
     return e, np.stack([h0, h1], axis=1), np.stack([c, s], axis=1)
 
 
-def _robust_weights(r: np.ndarray, robust: np.ndarray, delta: float) -> tuple[np.ndarray,
-                                                                            np.ndarray]:
+def _robust_weights(
+    r: np.ndarray, robust: np.ndarray, delta: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Per-block IRLS weight rho'(s) and the cost rho(s) of squared norms s (Huber)."""
     s = np.sum(r * r, axis=1)
     big = robust & (s > delta * delta)
@@ -93,12 +96,22 @@ def _jacobian(x: np.ndarray, res: Residuals, sw: np.ndarray, n: int) -> sp.csr_m
     k = len(res.i)
     z = np.zeros(k)
     # blocks of d e / d pose_i and d e / d pose_j (rows: e0, e1, e2; cols: x, y, th)
-    da = np.stack([np.stack([c * wt, s * wt, -h[:, 1] * wt], axis=1),
-                   np.stack([-s * wt, c * wt, h[:, 0] * wt], axis=1),
-                   np.stack([z, z, wr], axis=1)], axis=1)
-    db = np.stack([np.stack([-c * wt, -s * wt, z], axis=1),
-                   np.stack([s * wt, -c * wt, z], axis=1),
-                   np.stack([z, z, -wr], axis=1)], axis=1)
+    da = np.stack(
+        [
+            np.stack([c * wt, s * wt, -h[:, 1] * wt], axis=1),
+            np.stack([-s * wt, c * wt, h[:, 0] * wt], axis=1),
+            np.stack([z, z, wr], axis=1),
+        ],
+        axis=1,
+    )
+    db = np.stack(
+        [
+            np.stack([-c * wt, -s * wt, z], axis=1),
+            np.stack([s * wt, -c * wt, z], axis=1),
+            np.stack([z, z, -wr], axis=1),
+        ],
+        axis=1,
+    )
     rows = np.repeat(np.arange(3 * k).reshape(k, 3, 1), 3, axis=2)
     cols_a = (3 * res.i)[:, None, None] + np.arange(3)[None, None, :] + 0 * rows
     cols_b = (3 * res.j)[:, None, None] + np.arange(3)[None, None, :] + 0 * rows
@@ -132,8 +145,14 @@ def solve_arrowhead(a: sp.spmatrix, g: np.ndarray, nc: int) -> np.ndarray | None
     return np.concatenate([ag - ay @ xb, xb])
 
 
-def optimize(poses: np.ndarray, res: Residuals, huber_scale: float, max_iterations: int,
-             fixed: int = 0, chain: int = 0) -> tuple[np.ndarray, Summary]:
+def optimize(
+    poses: np.ndarray,
+    res: Residuals,
+    huber_scale: float,
+    max_iterations: int,
+    fixed: int = 0,
+    chain: int = 0,
+) -> tuple[np.ndarray, Summary]:
     """Poses (n, 3) minimising the SPA cost, pose `fixed` held constant; the first `chain`
     poses (none fixed) may share blocks only with their neighbours and the poses after them
     (the arrowhead above; 0: no such structure assumed)."""
@@ -142,7 +161,7 @@ def optimize(poses: np.ndarray, res: Residuals, huber_scale: float, max_iteratio
     if len(res.i) == 0 or n < 2:
         return x, Summary(0, 0.0, 0.0)
     free = np.ones(3 * n, dtype=bool)
-    free[3 * fixed:3 * fixed + 3] = False
+    free[3 * fixed : 3 * fixed + 3] = False
     nc = 3 * chain if fixed >= chain else 0  # chain unknowns: the first, all free
     lam = 1e-4
     current = cost(x, res, huber_scale)

@@ -4,6 +4,7 @@ Sources: cartographer's configuration_files/trajectory_builder_2d.lua (local SLA
 pose_graph.lua (global SLAM) at the reference commit; the keys are flat because ROS 2
 parameters files are. Departures from those files are marked "here:" with the reason.
 """
+
 from __future__ import annotations
 
 import math

@@ -21,6 +21,7 @@ before the final optimisation, for at most its budget (the node passes finish_se
 a harness run waits only so long for the final map, and an unpaced run of a long, often
 revisited log can leave minutes of searches queued), and drops the rest, counted.
 """
+
 from __future__ import annotations
 
 import functools
@@ -98,31 +99,51 @@ class PoseGraph:
             self._worker.start()
 
     # --- scan thread ---------------------------------------------------------------------
-    def add_node(self, stamp: float, local_pose: np.ndarray, points: np.ndarray,
-                 odom: np.ndarray | None, inserted: list[Submap],
-                 finished: Submap | None) -> None:
+    def add_node(
+        self,
+        stamp: float,
+        local_pose: np.ndarray,
+        points: np.ndarray,
+        odom: np.ndarray | None,
+        inserted: list[Submap],
+        finished: Submap | None,
+    ) -> None:
         if self._error is not None:
             raise RuntimeError("pose-graph thread failed") from self._error
         with self.lock:
-            node = Node(len(self.nodes), stamp, local_pose.copy(),
-                        compose(self.local_to_global, local_pose), points, odom,
-                        [s.id for s in inserted])
+            node = Node(
+                len(self.nodes),
+                stamp,
+                local_pose.copy(),
+                compose(self.local_to_global, local_pose),
+                points,
+                odom,
+                [s.id for s in inserted],
+            )
             self.nodes.append(node)
             for s in inserted:
                 if s.id not in self.submaps:
                     self.submaps[s.id] = s
                     self.submap_global[s.id] = compose(self.local_to_global, s.local_pose)
                 s.node_ids.append(node.id)
-                self.constraints.append(Constraint(
-                    submap=s.id, node=node.id, z=relative(s.local_pose, local_pose),
-                    w_t=float(self.p["matcher_translation_weight"]),
-                    w_r=float(self.p["matcher_rotation_weight"]), loop=False))
+                self.constraints.append(
+                    Constraint(
+                        submap=s.id,
+                        node=node.id,
+                        z=relative(s.local_pose, local_pose),
+                        w_t=float(self.p["matcher_translation_weight"]),
+                        w_r=float(self.p["matcher_rotation_weight"]),
+                        loop=False,
+                    )
+                )
         self._submit(lambda: self._constraints_for_node(node))
         if finished is not None:
             self._submit(lambda: self._constraints_for_submap(finished))
         self._since_optimization += 1
-        if (self._since_optimization >= int(self.p["optimize_every_n_nodes"])
-                and not self._optimization_queued.is_set()):
+        if (
+            self._since_optimization >= int(self.p["optimize_every_n_nodes"])
+            and not self._optimization_queued.is_set()
+        ):
             # one queued optimisation at a time: when the searches fall behind, the next
             # one covers every node added meanwhile (a second would redo the same work)
             self._since_optimization = 0
@@ -176,8 +197,10 @@ class PoseGraph:
         """Each submap with its global pose (of its local frame's origin: G = global ⊕
         local⁻¹, so a local point q is at G ⊕ q)."""
         with self.lock:
-            return [(s, compose(self.submap_global[i], inverse(s.local_pose)))
-                    for i, s in sorted(self.submaps.items())]
+            return [
+                (s, compose(self.submap_global[i], inverse(s.local_pose)))
+                for i, s in sorted(self.submaps.items())
+            ]
 
     # --- worker ---------------------------------------------------------------------------
     def _submit(self, task: Callable[[], None], urgent: bool = True) -> None:
@@ -217,8 +240,11 @@ class PoseGraph:
 
     def _search_node(self, node: Node) -> None:
         with self.lock:
-            targets = [(s, self.submap_global[s.id].copy()) for s in self.submaps.values()
-                       if s.finished and node.id not in s.node_ids]
+            targets = [
+                (s, self.submap_global[s.id].copy())
+                for s in self.submaps.values()
+                if s.finished and node.id not in s.node_ids
+            ]
             node_global = node.global_pose.copy()
         self._search(node, node_global, targets)
 
@@ -229,9 +255,10 @@ class PoseGraph:
             members = set(submap.node_ids)
             older = [n for n in self.nodes if n.id not in members]
         for k in range(0, len(older), OLD_NODE_CHUNK):
-            self._submit(functools.partial(self._search_old_nodes, submap,
-                                           older[k:k + OLD_NODE_CHUNK]),
-                         urgent=not self._background)
+            self._submit(
+                functools.partial(self._search_old_nodes, submap, older[k : k + OLD_NODE_CHUNK]),
+                urgent=not self._background,
+            )
 
     def _search_old_nodes(self, submap: Submap, nodes: list[Node]) -> None:
         with self.lock:
@@ -240,8 +267,9 @@ class PoseGraph:
         for n, ng in zip(nodes, poses):
             self._search(n, ng, [(submap, sg)])
 
-    def _search(self, node: Node, node_global: np.ndarray,
-                targets: list[tuple[Submap, np.ndarray]]) -> None:
+    def _search(
+        self, node: Node, node_global: np.ndarray, targets: list[tuple[Submap, np.ndarray]]
+    ) -> None:
         for s, sg in targets:
             c = self.builder.maybe_constraint(s, sg, node.id, node.points, node_global)
             if c is not None:
@@ -262,16 +290,21 @@ class PoseGraph:
             # nodes first, submaps last: the normal equations are then an arrowhead (a
             # block-tridiagonal chain bordered by the few submaps), factorised with no fill
             # beyond the border in natural order
-            x0 = np.array([n.global_pose for n in nodes]
-                          + [self.submap_global[i] for i in sub_ids])
+            x0 = np.array([n.global_pose for n in nodes] + [self.submap_global[i] for i in sub_ids])
         if not sub_ids or not nodes:
             return
         self.optimizing.set()
         t0 = time.perf_counter()
         try:
             res = self._residuals(sub_ids, nodes, constraints)
-            x, summary = optimize(x0, res, float(self.p["huber_scale"]), max_iterations,
-                                  fixed=len(nodes), chain=len(nodes))
+            x, summary = optimize(
+                x0,
+                res,
+                float(self.p["huber_scale"]),
+                max_iterations,
+                fixed=len(nodes),
+                chain=len(nodes),
+            )
         finally:
             self.optimizing.clear()
         seconds = time.perf_counter() - t0
@@ -283,16 +316,18 @@ class PoseGraph:
                 n.global_pose = x[k]
             last = self.submaps[sub_ids[-1]]
             self.local_to_global = compose(x[nn + ns - 1], inverse(last.local_pose))
-            for n in self.nodes[len(nodes):]:
+            for n in self.nodes[len(nodes) :]:
                 n.global_pose = compose(self.local_to_global, n.local_pose)
             for i, s in self.submaps.items():
                 if i not in sub_ids:
                     self.submap_global[i] = compose(self.local_to_global, s.local_pose)
-            self.stats.optimizations.append(OptimizationRecord(
-                len(nodes), ns, len(constraints), summary.iterations, seconds))
+            self.stats.optimizations.append(
+                OptimizationRecord(len(nodes), ns, len(constraints), summary.iterations, seconds)
+            )
 
-    def _residuals(self, sub_ids: list[int], nodes: list[Node],
-                   constraints: list[Constraint]) -> Residuals:
+    def _residuals(
+        self, sub_ids: list[int], nodes: list[Node], constraints: list[Constraint]
+    ) -> Residuals:
         nn = len(nodes)
         sub_index = {s: nn + k for k, s in enumerate(sub_ids)}
         node_index = {n.id: k for k, n in enumerate(nodes)}
@@ -310,25 +345,43 @@ class PoseGraph:
         ids = np.array([n.id for n in nodes])
         consecutive = np.flatnonzero(ids[1:] == ids[:-1] + 1)
         local = np.array([n.local_pose for n in nodes])
-        blocks = [(consecutive, relative(local[consecutive], local[consecutive + 1]),
-                   float(self.p["local_slam_pose_translation_weight"]),
-                   float(self.p["local_slam_pose_rotation_weight"]))]
+        blocks = [
+            (
+                consecutive,
+                relative(local[consecutive], local[consecutive + 1]),
+                float(self.p["local_slam_pose_translation_weight"]),
+                float(self.p["local_slam_pose_rotation_weight"]),
+            )
+        ]
         if bool(self.p["odometry_constraints"]):
-            with_odom = [k for k in consecutive
-                         if nodes[k].odom is not None and nodes[k + 1].odom is not None]
+            with_odom = [
+                k
+                for k in consecutive
+                if nodes[k].odom is not None and nodes[k + 1].odom is not None
+            ]
             if with_odom:
                 k = np.array(with_odom)
                 odom = np.array([nodes[int(i)].odom for i in k])
                 odom_next = np.array([nodes[int(i) + 1].odom for i in k])
-                blocks.append((k, relative(odom, odom_next),
-                               float(self.p["odometry_translation_weight"]),
-                               float(self.p["odometry_rotation_weight"])))
+                blocks.append(
+                    (
+                        k,
+                        relative(odom, odom_next),
+                        float(self.p["odometry_translation_weight"]),
+                        float(self.p["odometry_rotation_weight"]),
+                    )
+                )
         i_all = [np.array(ii, dtype=np.int64)] + [k for k, _, _, _ in blocks]
         j_all = [np.array(jj, dtype=np.int64)] + [k + 1 for k, _, _, _ in blocks]
         z_all = [np.array(zz, dtype=np.float64).reshape(-1, 3)] + [z for _, z, _, _ in blocks]
         wt_all = [np.array(wt, dtype=np.float64)] + [np.full(len(k), w) for k, _, w, _ in blocks]
         wr_all = [np.array(wr, dtype=np.float64)] + [np.full(len(k), w) for k, _, _, w in blocks]
         rob_all = [np.array(rob, dtype=bool)] + [np.zeros(len(k), dtype=bool) for k, *_ in blocks]
-        return Residuals(i=np.concatenate(i_all), j=np.concatenate(j_all),
-                         z=np.concatenate(z_all), w_t=np.concatenate(wt_all),
-                         w_r=np.concatenate(wr_all), robust=np.concatenate(rob_all))
+        return Residuals(
+            i=np.concatenate(i_all),
+            j=np.concatenate(j_all),
+            z=np.concatenate(z_all),
+            w_t=np.concatenate(wt_all),
+            w_r=np.concatenate(wr_all),
+            robust=np.concatenate(rob_all),
+        )

@@ -6,6 +6,7 @@ but mark nothing), both thinned by a voxel filter. The scan matchers see fewer p
 adaptive voxel filter picks the largest voxel (up to max_length) that still leaves
 min_num_points, so matching cost is bounded whatever the beam count.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -51,7 +52,7 @@ def _first_in_each_voxel(points: np.ndarray, size: float) -> np.ndarray:  # prag
         cy[i] = np.int64(np.floor(points[i, 1] / size))
     cx -= cx.min()
     cy -= cy.min()
-    if (cx.max() + 1.0) * (cy.max() + 1.0) * n >= 2.0 ** 62:
+    if (cx.max() + 1.0) * (cy.max() + 1.0) * n >= 2.0**62:
         return np.empty(0, dtype=np.int64)  # no room for the keys below: the caller falls back
     # voxel (row-major index into the bounding box, exact) and point index in one int64, so
     # one plain sort orders by voxel and, within a voxel, by scan order
@@ -64,8 +65,9 @@ def _first_in_each_voxel(points: np.ndarray, size: float) -> np.ndarray:  # prag
     return np.flatnonzero(keep)
 
 
-def adaptive_voxel_filter(points: np.ndarray, max_length: float, min_num_points: int,
-                          max_range: float) -> np.ndarray:
+def adaptive_voxel_filter(
+    points: np.ndarray, max_length: float, min_num_points: int, max_range: float
+) -> np.ndarray:
     """Cartographer's AdaptiveVoxelFilter: the coarsest voxel edge <= max_length that keeps at
     least min_num_points (binary search until the bounds are within 10 %)."""
     pts = points[np.hypot(points[:, 0], points[:, 1]) <= max_range] if len(points) else points
@@ -91,12 +93,18 @@ def adaptive_voxel_filter(points: np.ndarray, max_length: float, min_num_points:
     return result
 
 
-def range_data_from_scan(scan: LaserScan, min_range: float, max_range: float,
-                         missing_data_ray_length: float, voxel_size: float) -> RangeData:
+def range_data_from_scan(
+    scan: LaserScan,
+    min_range: float,
+    max_range: float,
+    missing_data_ray_length: float,
+    voxel_size: float,
+) -> RangeData:
     beams = split_beams(scan, min_range, max_range)
     misses = beams.no_return_dirs * missing_data_ray_length
-    return RangeData(returns=voxel_filter(beams.hits, voxel_size),
-                     misses=voxel_filter(misses, voxel_size))
+    return RangeData(
+        returns=voxel_filter(beams.hits, voxel_size), misses=voxel_filter(misses, voxel_size)
+    )
 
 
 def to_frame(pose: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -71,6 +71,7 @@ and 0.010 m final, but intel-raw-part (5 Hz, abrupt turns) loses track entirely 
 against 0.026 / 0.0093 m): use_odometry stays true, and a user whose odometry has a scale
 error and whose scans come fast can set it false.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -101,11 +102,14 @@ class CartographerSlam:
         p = merge_params("cartographer_slam", DEFAULTS, params, kwargs)
         self.params = p
         self.laser_pose = as_array(p["laser_pose"])
-        self.submaps = ActiveSubmaps(p["num_range_data"], p["resolution"],
-                                     p["hit_probability"], p["miss_probability"])
-        self.motion_filter = MotionFilter(p["motion_filter_max_time_s"],
-                                          p["motion_filter_max_distance_m"],
-                                          p["motion_filter_max_angle_rad"])
+        self.submaps = ActiveSubmaps(
+            p["num_range_data"], p["resolution"], p["hit_probability"], p["miss_probability"]
+        )
+        self.motion_filter = MotionFilter(
+            p["motion_filter_max_time_s"],
+            p["motion_filter_max_distance_m"],
+            p["motion_filter_max_angle_rad"],
+        )
         self.graph = PoseGraph(p)
         self.local_pose: np.ndarray | None = None
         self.odom_local: np.ndarray | None = None  # odom at local_pose's scan
@@ -121,12 +125,22 @@ class CartographerSlam:
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
         p = self.params
         odom_a = as_array(odom) if odom is not None else None
-        rd = range_data_from_scan(scan, float(p["min_range"]), float(p["max_range"]),
-                                  float(p["missing_data_ray_length"]),
-                                  float(p["voxel_filter_size"]))
-        pts = to_frame(self.laser_pose, adaptive_voxel_filter(
-            rd.returns, float(p["adaptive_voxel_max_length"]),
-            int(p["adaptive_voxel_min_num_points"]), float(p["adaptive_voxel_max_range"])))
+        rd = range_data_from_scan(
+            scan,
+            float(p["min_range"]),
+            float(p["max_range"]),
+            float(p["missing_data_ray_length"]),
+            float(p["voxel_filter_size"]),
+        )
+        pts = to_frame(
+            self.laser_pose,
+            adaptive_voxel_filter(
+                rd.returns,
+                float(p["adaptive_voxel_max_length"]),
+                int(p["adaptive_voxel_min_num_points"]),
+                float(p["adaptive_voxel_max_range"]),
+            ),
+        )
         pred = self._predict(scan.stamp, odom_a)
         pose = pred
         target = self.submaps.matching()
@@ -134,21 +148,38 @@ class CartographerSlam:
             initial = pred
             if bool(p["use_online_correlative_scan_matching"]):
                 initial, _ = real_time_correlative(
-                    target, pts, pred, float(p["rt_linear_search_window"]),
+                    target,
+                    pts,
+                    pred,
+                    float(p["rt_linear_search_window"]),
                     float(p["rt_angular_search_window"]),
                     float(p["rt_translation_delta_cost_weight"]),
-                    float(p["rt_rotation_delta_cost_weight"]))
-            pose = refine(target, pts, pred[:2], initial, float(p["ceres_occupied_space_weight"]),
-                          float(p["ceres_translation_weight"]), float(p["ceres_rotation_weight"]),
-                          int(p["ceres_max_iterations"]))
+                    float(p["rt_rotation_delta_cost_weight"]),
+                )
+            pose = refine(
+                target,
+                pts,
+                pred[:2],
+                initial,
+                float(p["ceres_occupied_space_weight"]),
+                float(p["ceres_translation_weight"]),
+                float(p["ceres_rotation_weight"]),
+                int(p["ceres_max_iterations"]),
+            )
             pose[2] = float((pose[2] + np.pi) % (2 * np.pi) - np.pi)
         self._remember(scan.stamp, pose, odom_a)
         if not self.motion_filter.is_similar(scan.stamp, pose) and len(rd.returns):
             laser = compose(pose, self.laser_pose)
             inserted, finished, _ = self.submaps.insert(laser, rd.returns, rd.misses)
-            lc_pts = to_frame(self.laser_pose, adaptive_voxel_filter(
-                rd.returns, float(p["loop_closure_voxel_max_length"]),
-                int(p["loop_closure_voxel_min_num_points"]), float(p["adaptive_voxel_max_range"])))
+            lc_pts = to_frame(
+                self.laser_pose,
+                adaptive_voxel_filter(
+                    rd.returns,
+                    float(p["loop_closure_voxel_max_length"]),
+                    int(p["loop_closure_voxel_min_num_points"]),
+                    float(p["adaptive_voxel_max_range"]),
+                ),
+            )
             self.graph.add_node(scan.stamp, pose, lc_pts, odom_a, inserted, finished)
         self.scans += 1
         self.anchor_node.append(len(self.graph.nodes) - 1)

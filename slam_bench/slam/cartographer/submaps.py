@@ -8,6 +8,7 @@ Two submaps are active at a time (ActiveSubmaps2D): every range data goes into b
 submap starts when the newer one holds num_range_data, and the older is finished when it
 holds 2 x num_range_data, so matching always sees a well-filled submap.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,9 @@ def _logit(p: float) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _refresh(logodds: np.ndarray, observed: np.ndarray, prob: np.ndarray,
-             r0: int, r1: int, c0: int, c1: int) -> None:
+def _refresh(
+    logodds: np.ndarray, observed: np.ndarray, prob: np.ndarray, r0: int, r1: int, c0: int, c1: int
+) -> None:
     for i in range(r0, r1):
         for j in range(c0, c1):
             if observed[i, j] >= 0:
@@ -44,14 +46,20 @@ class Submap:
     never observed; it is refreshed over the area each insertion touched.
     """
 
-    def __init__(self, origin_xy: np.ndarray, resolution: float, hit: float, miss: float,
-                 submap_id: int) -> None:
+    def __init__(
+        self, origin_xy: np.ndarray, resolution: float, hit: float, miss: float, submap_id: int
+    ) -> None:
         self.id = submap_id
         self.local_pose = np.array([float(origin_xy[0]), float(origin_xy[1]), 0.0])
         self.grid = LogOddsMapper(
-            resolution=resolution, l_occ=_logit(hit), l_free=_logit(miss),
-            l_min=_logit(MIN_PROBABILITY), l_max=_logit(MAX_PROBABILITY), max_range=None,
-            initial_size_m=20.0, grow_margin_m=5.0,
+            resolution=resolution,
+            l_occ=_logit(hit),
+            l_free=_logit(miss),
+            l_min=_logit(MIN_PROBABILITY),
+            l_max=_logit(MAX_PROBABILITY),
+            max_range=None,
+            initial_size_m=20.0,
+            grow_margin_m=5.0,
         )
         self.grid.origin_x += float(origin_xy[0])
         self.grid.origin_y += float(origin_xy[1])
@@ -72,8 +80,9 @@ class Submap:
     def insert(self, laser_pose: np.ndarray, returns: np.ndarray, misses: np.ndarray) -> None:
         """Range data (laser frame) taken from `laser_pose` (local frame)."""
         ends = np.concatenate([returns, misses], axis=0)
-        is_hit = np.concatenate([np.ones(len(returns), dtype=np.bool_),
-                                 np.zeros(len(misses), dtype=np.bool_)])
+        is_hit = np.concatenate(
+            [np.ones(len(returns), dtype=np.bool_), np.zeros(len(misses), dtype=np.bool_)]
+        )
         old_shape, old_origin = self.grid.shape, self.origin
         self.grid.integrate_points(laser_pose, ends, is_hit)
         self.num_range_data += 1
@@ -83,7 +92,7 @@ class Submap:
             new = np.full(g.shape, MIN_PROBABILITY, dtype=np.float32)
             dc = int(round((old_origin[0] - g.origin_x) / g.resolution))
             dr = int(round((old_origin[1] - g.origin_y) / g.resolution))
-            new[dr:dr + old_shape[0], dc:dc + old_shape[1]] = self.prob
+            new[dr : dr + old_shape[0], dc : dc + old_shape[1]] = self.prob
             self.prob = new
         c, s = math.cos(laser_pose[2]), math.sin(laser_pose[2])
         wx = laser_pose[0] + c * ends[:, 0] - s * ends[:, 1]
@@ -117,8 +126,9 @@ class ActiveSubmaps:
     def matching(self) -> Submap | None:
         return self.submaps[0] if self.submaps else None
 
-    def insert(self, laser_pose: np.ndarray, returns: np.ndarray,
-               misses: np.ndarray) -> tuple[list[Submap], Submap | None, list[Submap]]:
+    def insert(
+        self, laser_pose: np.ndarray, returns: np.ndarray, misses: np.ndarray
+    ) -> tuple[list[Submap], Submap | None, list[Submap]]:
         """Insert into both; return (the submaps inserted into, a submap finished by this
         insertion or None, submaps started by it)."""
         started: list[Submap] = []
