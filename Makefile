@@ -15,10 +15,12 @@ setup:
 benchmark: setup
 	$(VENV)/bin/slam-bench orchestrate config/default.yaml --output $(OUTPUT)
 
-# ruff (rules and why: ruff.toml) and mypy (mypy.ini) must be clean before any test runs.
+# Every check of .pre-commit-config.yaml (merge-conflict markers, end of file, trailing
+# whitespace, ruff check and ruff format (rules and why: ruff.toml), mypy (mypy.ini)) must pass on
+# the whole tree before any test runs. A hook that fixes files (the formatters) fails here and
+# shows its diff, so CI never passes on a tree that differs from what the hooks make of it.
 lint: setup
-	$(VENV)/bin/ruff check .
-	$(VENV)/bin/mypy
+	$(VENV)/bin/pre-commit run --all-files --show-diff-on-failure
 
 # What CI runs (.ci/run): lint, then every test; the 30 slowest are listed (where CI time goes).
 test: lint

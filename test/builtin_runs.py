@@ -15,7 +15,7 @@ from slam_bench.orchestration.config import BenchmarkConfig, parse_config
 from slam_bench.orchestration.prepare import PreparedSequence, prepare_sequence
 
 SYNTH = {"seed": 2, "length": 25}  # ~35 s at 40 Hz with one room, enough for drift to show
-LIMITS = {
+LIMITS: dict[str, float] = {
     "startup_timeout_s": 60,
     "stall_timeout_sim_s": 20,
     "wall_timeout_s": 240,

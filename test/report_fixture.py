@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image
@@ -185,7 +186,7 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
     occ = float(np.mean(final > 50) + 0.01 * rng.random())
     corners = int(12 + 40 * drift + rng.integers(0, 5))
     enclosed = int(2 + 10 * drift + rng.integers(0, 2))
-    metrics = {
+    metrics: dict[str, Any] = {
         "ate_rmse": rmse,
         "ate": (
             {
@@ -237,8 +238,8 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
     if alg == FINAL_ALGORITHM and has_ref:  # a SLAM that publishes a final trajectory
         _write_tum(d / layout.FINAL_TRAJECTORY, t, (est_xy + xy) / 2, yaw)
         metrics["final_trajectory"] = {
-            "ate_rmse": rmse / 2,
-            "ate": {**metrics["ate"], "rmse": rmse / 2},
+            "ate_rmse": rmse / 2 if rmse is not None else None,
+            "ate": {**metrics["ate"], "rmse": metrics["ate"]["rmse"] / 2},
             "rpe": {
                 **metrics["rpe"],
                 "translation": {"rmse": metrics["rpe"]["translation"]["rmse"] / 2},

@@ -18,7 +18,12 @@ def test_write_json_durable_or_not(
 ) -> None:
     calls: list[int] = []
     real_fsync = os.fsync
-    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(fd), real_fsync(fd))[1])
+
+    def counting_fsync(fd: int) -> None:
+        calls.append(fd)
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", counting_fsync)
     path = tmp_path / "logs" / "state.json"
     atomic.write_json(path, {"poses": 3}, durable=durable)
     atomic.write_json(path, {"poses": 4, "x": float("nan")}, durable=durable)  # replaced whole

@@ -20,7 +20,7 @@ from slam_bench.results import layout
 pytestmark = pytest.mark.e2e
 
 DOMAIN = 72  # this file's ROS_DOMAIN_ID (72..75 are cartographer's)
-LIMITS = {
+LIMITS: dict[str, float] = {
     "startup_timeout_s": 90,
     "stall_timeout_sim_s": 30,
     "wall_timeout_s": 300,

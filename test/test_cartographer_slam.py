@@ -113,12 +113,12 @@ def test_no_loop_closure_below_min_score(submap: Submap) -> None:
 
 def _square_graph(rng: np.random.Generator):
     """Ground truth: 4 submaps and 40 nodes around a 10 m square loop."""
-    nodes = []
+    rows = []
     for k in range(40):
         side, t = divmod(k, 10)
         x, y = [(t, 0.0), (10.0, t), (10.0 - t, 10.0), (0.0, 10.0 - t)][side]
-        nodes.append([x, y, wrap_angle(side * math.pi / 2)])
-    nodes = np.array(nodes, dtype=float)
+        rows.append([x, y, wrap_angle(side * math.pi / 2)])
+    nodes = np.array(rows, dtype=float)
     subs = nodes[::10] + np.array([0.3, -0.2, 0.0])
     subs[:, 2] = 0.0
     return subs, nodes
@@ -127,16 +127,22 @@ def _square_graph(rng: np.random.Generator):
 def _residuals(subs, nodes, extra=()):
     ii, jj, zz, wt, wr, rob = [], [], [], [], [], []
     ns = len(subs)
+
+    def add(i: int, j: int, z: np.ndarray, w_t: float, w_r: float, robust: bool) -> None:
+        ii.append(i)
+        jj.append(j)
+        zz.append(z)
+        wt.append(w_t)
+        wr.append(w_r)
+        rob.append(robust)
+
     for k in range(len(nodes)):
         for s in {k // 10, (k // 10 + 1) % 4 if k % 10 >= 5 else k // 10}:
-            ii.append(s), jj.append(ns + k), zz.append(relative(subs[s], nodes[k]))
-            wt.append(5e2), wr.append(1.6e3), rob.append(False)
+            add(s, ns + k, relative(subs[s], nodes[k]), 5e2, 1.6e3, False)
     for k in range(len(nodes) - 1):
-        ii.append(ns + k), jj.append(ns + k + 1), zz.append(relative(nodes[k], nodes[k + 1]))
-        wt.append(1e5), wr.append(1e5), rob.append(False)
+        add(ns + k, ns + k + 1, relative(nodes[k], nodes[k + 1]), 1e5, 1e5, False)
     for s, k, z in extra:
-        ii.append(s), jj.append(ns + k), zz.append(z)
-        wt.append(1.1e4), wr.append(1e5), rob.append(True)
+        add(s, ns + k, z, 1.1e4, 1e5, True)
     return Residuals(
         np.array(ii),
         np.array(jj),
@@ -176,7 +182,8 @@ def test_arrowhead_solve_equals_the_sparse_solver() -> None:
     upper = sp.bmat([[band, border], [None, sp.random(nb, nb, density=0.5, random_state=5)]])
     a = (upper + upper.T + sp.identity(nc + nb) * 40.0).tocsc()
     g = rng.normal(size=nc + nb)
-    assert np.allclose(solve_arrowhead(a, g, nc), spsolve(a, g), atol=1e-12)
+    x = solve_arrowhead(a, g, nc)
+    assert x is not None and np.allclose(x, spsolve(a, g), atol=1e-12)
     assert (
         solve_arrowhead(a + sp.csc_matrix(([1.0, 1.0], ([0, 30], [30, 0])), shape=a.shape), g, nc)
         is None
@@ -257,7 +264,11 @@ def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
 
     graph = PoseGraph({**DEFAULTS, "background_optimization": True})
     gate, order = threading.Event(), []
-    graph._submit(gate.wait)  # keeps the worker busy while the others queue up
+
+    def hold() -> None:  # the worker waits here until the gate opens
+        gate.wait()
+
+    graph._submit(hold)  # keeps the worker busy while the others queue up
     while graph.backlog():  # until the worker has taken it
         time.sleep(0.001)
     graph._submit(lambda: order.append("older nodes"), urgent=False)
@@ -268,7 +279,7 @@ def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
     graph.wait()
     assert order == ["new node", "optimisation", "older nodes"]
     gate.clear()  # a budget: what has not started within it is dropped, the running ends
-    graph._submit(gate.wait)
+    graph._submit(hold)
     graph._submit(lambda: order.append("past the budget"), urgent=False)
     while graph.backlog() > 1:  # until the worker has taken the gate
         time.sleep(0.001)
@@ -276,7 +287,7 @@ def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
     graph.wait(budget_s=0.05)
     assert graph.stats.dropped_tasks == 1 and gate.is_set() and graph.backlog() == 0
     gate.clear()
-    graph._submit(gate.wait)
+    graph._submit(hold)
     graph._submit(lambda: order.append("dropped"), urgent=False)
     threading.Timer(0.2, gate.set).start()
     graph.close()

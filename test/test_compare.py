@@ -5,6 +5,7 @@ are written with chosen numbers (compare_folders.py); real runs: test_compare_e2
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 from compare_folders import ok, write_folder
@@ -71,12 +72,13 @@ def test_few_runs_use_the_exact_rank_test_and_say_its_smallest_p() -> None:
     assert s.p_value == pytest.approx(0.1) and s.min_p == pytest.approx(0.1)
     assert s.significant is False  # 3 + 3 runs cannot reach p < 0.05
     tied = significance([1.0, 1.0, 1.2], [1.0, 2.1, 2.2])  # ties: exact permutation
-    assert tied.test == MANN_WHITNEY and 0 < tied.p_value <= 1
+    assert tied.test == MANN_WHITNEY and tied.p_value is not None and 0 < tied.p_value <= 1
 
 
 def test_five_runs_a_side_use_welch() -> None:
     s = significance([1.0, 1.1, 1.2, 1.05, 1.15], [2.0, 2.1, 2.2, 2.05, 2.15, 2.1])
-    assert s.test == WELCH and s.significant is True and s.p_value < 1e-6
+    assert s.test == WELCH and s.significant is True
+    assert s.p_value is not None and s.p_value < 1e-6
 
 
 # --- keys ----------------------------------------------------------------------------------
@@ -211,9 +213,15 @@ def test_the_most_specific_entry_applies() -> None:
             ]
         }
     )
-    assert t.for_check("s", "tiny_slam", "cpu_seconds").relative == 0.9
-    assert t.for_check("other", "tiny_slam", "cpu_seconds").relative == 0.5
-    assert t.for_check("s", "hector_slam", "cpu_seconds").relative == 0.1
+    relative = {
+        (seq, alg): getattr(t.for_check(seq, alg, "cpu_seconds"), "relative", None)
+        for seq, alg in [("s", "tiny_slam"), ("other", "tiny_slam"), ("s", "hector_slam")]
+    }
+    assert relative == {
+        ("s", "tiny_slam"): 0.9,
+        ("other", "tiny_slam"): 0.5,
+        ("s", "hector_slam"): 0.1,
+    }
     assert t.for_check("s", "hector_slam", "ate_rmse") is None
 
 
@@ -292,8 +300,8 @@ def test_missing_values_and_cells(tmp_path: Path) -> None:
 
 
 def test_changed_metric_parameters_are_said(tmp_path: Path) -> None:
-    se2 = {"parameters": {"ate": {"alignment": "se2", "max_gap_s": 0.5}}}
-    none = {"parameters": {"ate": {"alignment": "none", "max_gap_s": 0.5}}}
+    se2: dict[str, Any] = {"parameters": {"ate": {"alignment": "se2", "max_gap_s": 0.5}}}
+    none: dict[str, Any] = {"parameters": {"ate": {"alignment": "none", "max_gap_s": 0.5}}}
     b = write_folder(tmp_path / "base", {CELL: [ok(0.1, **se2)]})
     c = write_folder(tmp_path / "cand", {CELL: [ok(0.1, **none)]})
     comparison, out = compare_folders(b, c, None)
@@ -303,7 +311,7 @@ def test_changed_metric_parameters_are_said(tmp_path: Path) -> None:
 
 
 def test_a_metric_only_one_run_set_has_is_compared_when_both_have_it(tmp_path: Path) -> None:
-    extra = {"final_trajectory": {"ate": {"rmse": 0.05}}}
+    extra: dict[str, Any] = {"final_trajectory": {"ate": {"rmse": 0.05}}}
     c = _compare(
         tmp_path,
         {CELL: [ok(0.1, **extra), ok(0.1, **extra)]},

@@ -41,7 +41,7 @@ def test_shipped_configs_parse() -> None:
     assert cfg.sequences[0].synthetic == {"length": 100, "seed": 1}
     assert cfg.algorithms[1].command[1:] == ["-m", "slam_bench.nodes.tiny_slam_node"]
     long_tour = load_config(REPO / "config" / "long-tour.yaml")
-    assert long_tour.sequences[0].synthetic["length"] == 400
+    assert (long_tour.sequences[0].synthetic or {}).get("length") == 400
     assert [a.name for a in long_tour.algorithms][-1] == "cartographer_slam"
 
 

@@ -22,11 +22,13 @@ def assert_same_events(a: Sequence, b: Sequence) -> None:
         assert type(x) is type(y)
         assert x.stamp == pytest.approx(y.stamp, rel=0, abs=1e-6)
         if isinstance(x, LaserScan):
+            assert isinstance(y, LaserScan)
             np.testing.assert_array_equal(x.ranges, y.ranges)
             assert (y.angle_min, y.angle_increment, y.range_min, y.range_max) == pytest.approx(
                 (x.angle_min, x.angle_increment, x.range_min, x.range_max), rel=1e-6
             )
         else:
+            assert isinstance(x, OdomSample) and isinstance(y, OdomSample)
             assert (y.x, y.y) == pytest.approx((x.x, x.y), rel=0, abs=1e-12)
             assert math.isclose(x.yaw, y.yaw, abs_tol=1e-12)
 

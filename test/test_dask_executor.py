@@ -75,7 +75,7 @@ def runs_of(out: Path) -> dict[tuple[str, int], dict]:
 def test_cluster_listens_on_loopback_only(cluster) -> None:
     pids = [psutil.Process().pid] + [p.pid for p in psutil.Process().children(recursive=True)]
     listening = [
-        c.laddr.ip
+        getattr(c.laddr, "ip", None)
         for c in psutil.net_connections(kind="inet")
         if c.status == psutil.CONN_LISTEN and c.pid in pids
     ]

@@ -36,6 +36,7 @@ def test_domain_pool_never_hands_out_an_id_twice() -> None:
         t.join()
     assert not clashes and set(held) == {50, 51, 52}
     d = pool.acquire()
+    assert d is not None
     assert pool.acquire(timeout=0) is not None and pool.acquire(timeout=0) is not None
     assert pool.acquire(timeout=0.01) is None
     with pytest.raises(ValueError):

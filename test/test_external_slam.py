@@ -113,7 +113,7 @@ def test_crash_is_recorded_with_exit_code_and_stderr(datasets_dir: Path, tmp_pat
         )
     )
     assert res.status == layout.STATUS_FAILED
-    assert "exited with code 3" in res.reason and "simulated crash" in res.reason
+    assert "exited with code 3" in (res.reason or "") and "simulated crash" in (res.reason or "")
     assert res.exit_codes["slam"] == 3
     # what the SLAM had published before dying is kept
     assert len((tmp_path / layout.TRAJECTORY).read_text().splitlines()) == 5
@@ -134,7 +134,7 @@ def test_slam_that_never_subscribes_is_a_startup_timeout(
         )
     )
     assert res.status == layout.STATUS_FAILED
-    assert res.reason.startswith("startup timeout")
+    assert (res.reason or "").startswith("startup timeout")
     _no_survivors(tmp_path)
 
 
@@ -152,7 +152,7 @@ def test_slam_that_stops_answering_is_a_stall(datasets_dir: Path, tmp_path: Path
         )
     )
     assert res.status == layout.STATUS_TIMEOUT
-    assert res.reason.startswith("stalled")
+    assert (res.reason or "").startswith("stalled")
     assert len((tmp_path / layout.TRAJECTORY).read_text().splitlines()) == 5
     _no_survivors(tmp_path)
 
@@ -169,7 +169,7 @@ def test_wall_clock_limit_is_a_timeout(datasets_dir: Path, tmp_path: Path) -> No
     spec = RunSpec(**{**spec.__dict__, "rate": 1.0})  # real time: 120 s of data > 8 s limit
     res = execute_run(spec)
     assert res.status == layout.STATUS_TIMEOUT
-    assert "wall-clock limit" in res.reason
+    assert "wall-clock limit" in (res.reason or "")
     _no_survivors(tmp_path)
 
 
@@ -205,5 +205,5 @@ def test_unreadable_sequence_is_a_failed_run_not_an_exception(tmp_path: Path) ->
             sequence=seq, algorithm=alg, iteration=1, output_dir=str(tmp_path / "run"), domain_id=27
         )
     )
-    assert res.status == layout.STATUS_FAILED and "nope.bag" in res.reason
+    assert res.status == layout.STATUS_FAILED and "nope.bag" in (res.reason or "")
     assert (tmp_path / "run" / layout.RUN_JSON).is_file()

@@ -108,8 +108,8 @@ def _tf_bytes(store, rng: np.random.Generator, msgtype: str, count: int) -> byte
             int(rng.integers(0, MAX_NS)),
             frames[i % 5],
             frames[(i + 1) % 5],
-            *rng.uniform(-50, 50, 2),
-            rng.uniform(-3.1, 3.1),
+            *(float(v) for v in rng.uniform(-50, 50, 2)),  # type: ignore[call-arg]
+            float(rng.uniform(-3.1, 3.1)),
         )
         for i in range(count)
     ]
@@ -190,6 +190,7 @@ def test_a_replay_reads_the_same_events_as_through_rosbags(
     for a, b in zip(fast, slow):
         assert type(a) is type(b)
         if isinstance(a, LaserScan):
+            assert isinstance(b, LaserScan)
             np.testing.assert_array_equal(a.ranges, b.ranges)
             assert (
                 a.stamp,

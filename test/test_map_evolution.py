@@ -30,10 +30,10 @@ def test_frames_stay_few_and_even_and_the_gif_holds_the_final_map(tmp_path: Path
     assert sorted(evo.frames) == list(range(0, 100, evo.stride)) and evo.stride == 16
     assert evo.write(tmp_path / "evo.gif", _grid(99), 99)
     with Image.open(tmp_path / "evo.gif") as gif:
-        assert gif.n_frames == len(evo.frames) + 1 and max(gif.size) <= 120
+        assert getattr(gif, "n_frames", 1) == len(evo.frames) + 1 and max(gif.size) <= 120
         # the canvas is what the maps knew (119 x 20 cells), one pixel per cell (never upscaled)
         assert gif.size == (119, 20)
-        gif.seek(gif.n_frames - 1)
+        gif.seek(getattr(gif, "n_frames", 1) - 1)
         last = np.array(gif.convert("L"))
     assert last.min() < 60  # the final map's wall is drawn
 

@@ -64,6 +64,7 @@ def test_png_round_trip_is_lossless_and_map_server_shaped(tmp_path: Path, mode: 
     assert [f.name for f in pgm] == ["p.pgm", "p.yaml"]
     pgm_pixels, _ = read_pgm(tmp_path / "p.pgm")
     png_pixels = cv2.imread(str(tmp_path / "n.png"), cv2.IMREAD_UNCHANGED)
+    assert png_pixels is not None
     assert png_pixels.dtype == np.uint8 and png_pixels.ndim == 2  # 8-bit grey
     np.testing.assert_array_equal(png_pixels, pgm_pixels)
     np.testing.assert_array_equal(

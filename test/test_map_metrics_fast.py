@@ -59,7 +59,7 @@ def _reference_corners(grid: OccupancyGrid, p: CornerParams) -> int:
 
 def _random_map(rng: np.random.Generator, size: int) -> OccupancyGrid:
     """Rooms of random size and angle, blurred walls, noise, specks and unknown patches."""
-    occ = np.zeros((size, size), dtype=np.float32)
+    occ: np.ndarray = np.zeros((size, size), dtype=np.float32)
     known = np.zeros((size, size), dtype=np.uint8)
     for _ in range(int(rng.integers(2, 7))):
         c = tuple(float(v) for v in rng.uniform(size * 0.2, size * 0.8, 2))
@@ -68,7 +68,7 @@ def _random_map(rng: np.random.Generator, size: int) -> OccupancyGrid:
         cv2.fillPoly(known, [box], 1)
         cv2.polylines(occ, [box], True, 1.0, int(rng.integers(1, 4)))
     occ = cv2.GaussianBlur(occ, (0, 0), float(rng.uniform(0.3, 1.2)))
-    occ += rng.random(occ.shape, dtype=np.float32) * float(rng.uniform(0, 0.1))
+    occ = occ + rng.random(occ.shape, dtype=np.float32) * float(rng.uniform(0, 0.1))
     specks = rng.integers(0, size, (size, 2))
     occ[specks[:, 0], specks[:, 1]] = 1.0
     data = np.rint(np.clip(occ, 0, 1) * 100).astype(np.int8)

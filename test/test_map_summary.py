@@ -21,7 +21,8 @@ def _grid(data: np.ndarray) -> OccupancyGrid:
 
 
 def _known_box(data: np.ndarray) -> tuple[int, int, int, int]:
-    return cv2.boundingRect(((data >= 0) & (data <= 100)).astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(((data >= 0) & (data <= 100)).astype(np.uint8))
+    return x, y, w, h
 
 
 def _random_data(rng: np.random.Generator) -> np.ndarray:

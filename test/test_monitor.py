@@ -85,7 +85,8 @@ def test_monitor_shows_live_metrics_that_change(monitored_run) -> None:
         if " | " in line and (part := line.split(" | ", 1)[1]) != "metrics -"
     ]
     assert metric_lines, f"no metric lines; stdout={stdout!r} stderr={stderr!r}"
-    scans = [int(re.match(r"scans\s+(\d+)", line).group(1)) for line in metric_lines]
+    matches = [re.match(r"scans\s+(\d+)", line) for line in metric_lines]
+    scans = [int(m.group(1)) if m else -1 for m in matches]
     assert len(set(scans)) >= 2, f"the scan count never changed: {scans}"
     assert max(scans) > 100
     ates = [

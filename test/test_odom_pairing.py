@@ -17,7 +17,8 @@ def _buffer_pairs(events: list, arrival_seed: int) -> list:
     """Feed OdomBuffer as the node sees a lockstep replay: the odometry sent so far arrives in
     order but at random points relative to the scans (another topic)."""
     rnd = np.random.default_rng(arrival_seed)
-    buf, queue, out = OdomBuffer(), [], []
+    buf, out = OdomBuffer(), []
+    queue: list[tuple[float, Pose2D]] = []
 
     def arrive(n: int) -> None:
         for t, pose in queue[:n]:
@@ -48,7 +49,9 @@ def test_buffer_pairs_each_scan_with_its_own_odom_line_whatever_the_arrival() ->
 
 def test_buffer_interpolates_at_the_scan_stamp_on_monotonic_logs() -> None:
     """Odometry at 100 Hz, scans at 40 Hz between the samples: interpolation as before."""
-    events = [("odom", 0.01 * k, Pose2D(0.01 * k, 0.0, 0.0)) for k in range(3)]
+    events: list[tuple[str, float, Pose2D | None]] = [
+        ("odom", 0.01 * k, Pose2D(0.01 * k, 0.0, 0.0)) for k in range(3)
+    ]
     for k in range(3, 200):
         events.append(("odom", 0.01 * k, Pose2D(0.01 * k, 0.0, 0.0)))
         if k % 5 == 0:  # the scan between two odometry samples, sent after the one before it
@@ -64,16 +67,16 @@ def test_buffer_late_scan_is_interpolated_by_stamp() -> None:
     buf = OdomBuffer()
     for k in range(10):
         buf.add(0.1 * k, Pose2D(float(k), 0.0, 0.0))
-    assert buf.pair(0.55).x == pytest.approx(5.5)
-    assert buf.pair(0.25).x == pytest.approx(2.5)  # late: by stamp, the cursor stays
-    assert buf.pair(0.65).x == pytest.approx(6.5)
+    xs = [getattr(buf.pair(t), "x", None) for t in (0.55, 0.25, 0.65)]  # 0.25 is late:
+    assert xs == pytest.approx([5.5, 2.5, 6.5])  # paired by stamp, the cursor stays
 
 
 def test_offline_pairing_is_the_buffer_fed_in_log_order() -> None:
     """pair_in_log_order (benchmarks, offline checks) gives each scan the same odometry as the
     node's buffer whatever the arrival order; a scan after all odometry gets the buffer's
     fallback."""
-    events, seq_events = [], []
+    events: list[tuple[str, float, Pose2D | None]] = []
+    seq_events: list[LaserScan | OdomSample] = []
     for k, t in enumerate(_stamps()):
         events += [("odom", t, Pose2D(0.1 * k, 0.0, 0.0)), ("scan", t, None)]
         seq_events += [
@@ -85,8 +88,9 @@ def test_offline_pairing_is_the_buffer_fed_in_log_order() -> None:
     seq_events.append(LaserScan(tail, np.ones(4, np.float32), 0.0, 0.1, 0.1, 10.0))
     pairs = list(pair_in_log_order(seq_events))
     assert [s.stamp for s, _ in pairs] == [e.stamp for e in seq_events if isinstance(e, LaserScan)]
-    assert [o.x for _, o in pairs[:-1]] == [p.x for p in _buffer_pairs(events, 0)]
-    assert pairs[-1][1].x == pytest.approx(0.1 * stamps.index(max(stamps)))
+    xs = [getattr(o, "x", None) for _, o in pairs]
+    assert xs[:-1] == [p.x for p in _buffer_pairs(events, 0)]
+    assert xs[-1] == pytest.approx(0.1 * stamps.index(max(stamps)))
 
 
 def test_offline_pairing_without_odometry_gives_none() -> None:

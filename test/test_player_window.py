@@ -66,7 +66,8 @@ def played(tmp_path_factory: pytest.TempPathFactory):
 def _window(events: list) -> tuple[list, OdomSample | None]:
     """The events the window holds, in log order, and the odometry just before it opens."""
     start = events[0].stamp + START_OFFSET_S
-    inside, before = [], None
+    inside: list = []
+    before = None
     for ev in events:
         if not inside and ev.stamp < start:
             before = ev if isinstance(ev, OdomSample) else before

@@ -80,13 +80,13 @@ class _Probe:
             self.node.create_subscription(
                 String,
                 protocol.ready_topic(role),
-                lambda _m, role=role: self.ready.add(role),
+                lambda _m, role=role: self.ready.add(role),  # type: ignore[misc]
                 qos.latched_qos(),
             )
         self.node.create_subscription(
             Int64,
             "/slam_bench/scans_processed",
-            lambda m: self.scans.append(m.data),
+            lambda m: self.scans.append(m.data),  # type: ignore[attr-defined]
             qos.latched_qos(),
         )
         self.pub = self.node.create_publisher(PoseStamped, "/pose", 100)
@@ -206,7 +206,10 @@ def test_recorder_on_a_stream_is_ready_once_the_slams_map_is_matched(tmp_path: P
     written: list[int] = []
     try:
         probe.node.create_subscription(
-            Int64, protocol.MAPS_WRITTEN_TOPIC, lambda m: written.append(m.data), qos.latched_qos()
+            Int64,
+            protocol.MAPS_WRITTEN_TOPIC,
+            lambda m: written.append(m.data),  # type: ignore[attr-defined]
+            qos.latched_qos(),
         )
         assert not probe.spin_until(lambda: "recorder" in probe.ready, timeout_s=3.0), (
             "ready before any SLAM is up"

@@ -13,8 +13,8 @@ def test_prepare_recorded_dataset_folder(tmp_path: Path, datasets_dir: Path) -> 
     prep = prepare_sequence(SequenceConfig(name="intel", path=datasets_dir / "intel"), tmp_path)
     assert prep.error is None and prep.spec is not None
     assert prep.has_reference and prep.has_relations
-    assert prep.spec.reference.endswith("intel-reference.tum")
-    assert prep.spec.relations.endswith("intel.relations")
+    assert (prep.spec.reference or "").endswith("intel-reference.tum")
+    assert (prep.spec.relations or "").endswith("intel.relations")
     names = {Path(s["path"]).name: s["sha256"] for s in prep.sources}
     assert {"intel-odom.clf", "intel-reference.tum", "intel.relations"} <= set(names)
     sums = (datasets_dir / "SHA256SUMS").read_text()

@@ -42,7 +42,7 @@ def test_exit_code_and_cpu_time_are_the_commands_own(tmp_path: Path) -> None:
     ).start()
     while p.poll() is None:
         time.sleep(0.02)
-    assert p.returncode == 7 and p.cpu_seconds >= 0.3
+    assert p.returncode == 7 and p.cpu_seconds is not None and p.cpu_seconds >= 0.3
     assert p.argv[0] == sys.executable  # recorded as given, without the setpriv prefix
 
 
@@ -85,6 +85,7 @@ def test_child_dies_when_its_parent_is_killed_outright(tmp_path: Path) -> None:
         env={**os.environ, "PYTHONPATH": str(REPO)},
         start_new_session=True,
     )
+    assert proc.stdout is not None
     child = int(proc.stdout.readline())
     try:
         # setpriv sets the signal, then execs the command: wait for the exec, or a parent killed

@@ -8,6 +8,7 @@ import hashlib
 import math
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -58,8 +59,8 @@ def test_stata_layout_reads_with_preset_and_auto_detection(stata_bag: Path) -> N
     expected = stata_events()
     want_scans = [e for e in expected if isinstance(e, LaserScan)]
     want_odom = [e for e in expected if isinstance(e, OdomSample)]
-    for kwargs in ({"preset": "mit_stata"}, {}):
-        seq = open_sequence(stata_bag, **kwargs)
+    for preset in ("mit_stata", None):  # the preset named, then found by auto-detection
+        seq = open_sequence(stata_bag, preset=preset)
         assert seq.meta.format == "ros1bag"
         scans = list(seq.scans())
         odom = list(seq.odometry())
@@ -68,11 +69,11 @@ def test_stata_layout_reads_with_preset_and_auto_detection(stata_bag: Path) -> N
             assert got.stamp == pytest.approx(want.stamp, abs=1e-6)
             np.testing.assert_array_equal(got.ranges, want.ranges)
             assert got.frame_id == "base_laser_link"
-        for got, want in zip(odom, want_odom):
-            assert (got.stamp, got.x, got.y) == pytest.approx(
-                (want.stamp, want.x, want.y), abs=1e-6
+        for got_odom, want_sample in zip(odom, want_odom):
+            assert (got_odom.stamp, got_odom.x, got_odom.y) == pytest.approx(
+                (want_sample.stamp, want_sample.x, want_sample.y), abs=1e-6
             )
-            assert math.isclose(got.yaw, want.yaw, abs_tol=1e-9)
+            assert math.isclose(got_odom.yaw, want_sample.yaw, abs_tol=1e-9)
         assert (seq.laser_pose.x, seq.laser_pose.y, seq.laser_pose.yaw) == pytest.approx(
             (LASER.x, LASER.y, LASER.yaw), abs=1e-9
         )
@@ -196,9 +197,12 @@ def test_intel_folder_reads_log_reference_and_relations(datasets_dir: Path) -> N
     assert len(list(seq.odometry())) == 910
     assert seq.reference is not None and len(seq.reference) == 910
     assert seq.relations is not None and len(seq.relations) == 2984
-    sums = dict(
-        reversed(line.split()) for line in (datasets_dir / "SHA256SUMS").read_text().splitlines()
-    )
+    sums = {
+        name: digest
+        for digest, name in (
+            line.split() for line in (datasets_dir / "SHA256SUMS").read_text().splitlines()
+        )
+    }
     used = {Path(s.path).relative_to(datasets_dir).as_posix(): s.sha256 for s in seq.meta.sources}
     assert used == {k: v for k, v in sums.items() if k.startswith("intel/")}
     # 81.83 is no return (>= 50 m range_max); the largest real reading is 25.38 m
@@ -276,7 +280,7 @@ def test_deutsches_museum_multi_echo_keeps_the_first_echo(datasets_dir: Path) ->
     got = list(seq.scans())
     assert len(got) == len(raws) == 222
     for scan, raw in zip(got[::20], raws[::20]):
-        msg = store.deserialize_ros1(raw, conn.msgtype)
+        msg: Any = store.deserialize_ros1(raw, conn.msgtype)
         want = np.array(
             [b.echoes[0] if len(b.echoes) else np.nan for b in msg.ranges], dtype=np.float32
         )

@@ -200,6 +200,7 @@ def test_trajectory_figures_draw_the_final_trajectory_where_a_run_wrote_one(tmp_
         lambda lines, _bg, _title, path, note=None: drawn.update({path.name: lines}),
     )
     reference, _ = trajectories.read_reference(results.sequences[fx.SEQ_REF])
+    assert reference is not None
     run = next(
         r
         for r in results.runs
@@ -273,6 +274,7 @@ def test_maps_share_one_scale_per_row(built):
             img = f"img/maps/{seq}/{alg}.png"
             m = re.search(re.escape(img) + r'" width="(\d+)"', html)
             assert m, img
+            assert run is not None
             grid = crop_known(load_map(run.dir / layout.FINAL_MAP_YAML))
             scales.append(grid.width * grid.resolution / int(m.group(1)))
         assert max(scales) / min(scales) < 1.01, scales

@@ -22,7 +22,7 @@ def _state(server: ServiceProcess, job_id: int) -> dict:
     return server.get(f"/api/jobs/{job_id}")
 
 
-def _wait(what, timeout_s: float, poll_s: float = 0.3):  # type: ignore[no-untyped-def]
+def _wait(what, timeout_s: float, poll_s: float = 0.3):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         value = what()

@@ -115,7 +115,7 @@ def test_maps_and_gif(run) -> None:
     final = yaml.safe_load((out / layout.FINAL_MAP_YAML).read_text())
     assert final["resolution"] == pytest.approx(0.05) and (out / layout.FINAL_MAP_PGM).is_file()
     with Image.open(out / layout.MAP_GIF) as gif:
-        assert gif.n_frames >= 2 and max(gif.size) <= 480
+        assert getattr(gif, "n_frames", 1) >= 2 and max(gif.size) <= 480
 
 
 def test_metrics(run) -> None:

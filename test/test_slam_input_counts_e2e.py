@@ -13,6 +13,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from slam_bench import protocol
@@ -62,7 +63,7 @@ def test_counts_and_shortfall_are_published(tmp_path: Path) -> None:
     node.create_subscription(
         String,
         protocol.SLAM_INPUT_TOPIC,
-        lambda m: got.append(json.loads(m.data)),
+        lambda m: got.append(json.loads(m.data)),  # type: ignore[attr-defined]
         qos.latched_qos(),
     )
     executor = SingleThreadedExecutor(context=ctx)
@@ -94,7 +95,7 @@ def test_counts_and_shortfall_are_published(tmp_path: Path) -> None:
                     0.5,
                     0.1,
                     10.0,
-                    [1.0, 2.0, 3.0, 4.0, 5.0],
+                    np.array([1.0, 2.0, 3.0, 4.0, 5.0], np.float32),
                 )
             )
         _spin_until(executor, lambda: False, 0.5)

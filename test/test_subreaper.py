@@ -55,7 +55,8 @@ def test_run_processes_of_another_pid_namespace_are_not_taken_for_orphans() -> N
             inside = _wait_for_child(psutil.Process(outer.pid))
         except AssertionError:
             if outer.poll() is not None:
-                pytest.skip(f"unshare --pid refused here: {outer.stderr.read().decode().strip()}")
+                why = outer.stderr.read().decode().strip() if outer.stderr else ""
+                pytest.skip(f"unshare --pid refused here: {why}")
             raise
         assert os.readlink(f"/proc/{inside.pid}/ns/pid") != os.readlink("/proc/self/ns/pid")
         killed = end_orphans_of_dead_supervisors()

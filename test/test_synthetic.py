@@ -101,6 +101,7 @@ def test_ground_truth_in_free_space_of_floor_plan(short) -> None:
     assert yaml["occupied_thresh"] == "0.65" and yaml["free_thresh"] == "0.196"
     ox, oy, _ = (float(v) for v in yaml["origin"].strip("[]").split(","))
     img = cv2.imread(str(short.floorplan_pgm), cv2.IMREAD_UNCHANGED)
+    assert img is not None
     assert set(np.unique(img)) == {0, 205, 254}
     gt = _read_tum(short.ground_truth_tum)
     rows = img.shape[0]
@@ -208,6 +209,7 @@ def test_noise_free_ranges_match_floor_plan(tmp_path: Path) -> None:
     bag = _read_bag(out.bag)
     gt = _read_tum(out.ground_truth_tum)
     img = cv2.imread(str(out.floorplan_pgm), cv2.IMREAD_UNCHANGED)
+    assert img is not None
     origin = (-1.0, -1.0)
     diffs = []
     for k in range(0, len(gt), 25):
@@ -251,15 +253,16 @@ def test_sensor_noise_statistics(short, short_bag) -> None:
 
 def test_odometry_drifts_but_stays_bounded(short, short_bag) -> None:
     gt = _read_tum(short.ground_truth_tum)
-    odom = [
-        (
-            m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
-            m.pose.pose.position.x,
-            m.pose.pose.position.y,
-        )
-        for _, m in short_bag["/base_odometry/odom"]
-    ]
-    odom = np.array(odom)
+    odom = np.array(
+        [
+            (
+                m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                m.pose.pose.position.x,
+                m.pose.pose.position.y,
+            )
+            for _, m in short_bag["/base_odometry/odom"]
+        ]
+    )
     assert np.hypot(odom[0, 1] - gt[0, 1], odom[0, 2] - gt[0, 2]) < 1e-3  # starts at the truth
     ox = np.interp(gt[:, 0], odom[:, 0], odom[:, 1])
     oy = np.interp(gt[:, 0], odom[:, 0], odom[:, 2])

@@ -26,6 +26,7 @@ S = 1_000_000_000
 
 def _fixture_module():
     spec = importlib.util.spec_from_file_location("external_slam_fixture", FIXTURE)
+    assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod

@@ -329,7 +329,11 @@ def test_intel_odometry_on_real_data_matches_readme_and_evo(datasets_dir):
 
     folder = datasets_dir / "intel"
     odom = list(CarmenLog(folder / "intel-odom.clf").odometry())
-    est = Trajectory([o.stamp for o in odom], [(o.x, o.y) for o in odom], [o.yaw for o in odom])
+    est = Trajectory(
+        np.array([o.stamp for o in odom]),
+        np.array([(o.x, o.y) for o in odom]),
+        np.array([o.yaw for o in odom]),
+    )
     ref = read_tum(folder / "intel-reference.tum")
     rel = relation_errors(est, read_relations(folder / "intel.relations"), max_gap_s=0.0)
     # README: raw odometry has mean relation residual 3.31 m / 0.30 rad on the 90 relations

@@ -12,6 +12,10 @@ import numpy as np
 from slam_bench.core.types import Pose2D
 
 
+@overload
+def wrap_angle(a: float) -> float: ...
+@overload
+def wrap_angle(a: np.ndarray) -> np.ndarray: ...
 def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
     """Angle(s) into [-pi, pi)."""
     return (
