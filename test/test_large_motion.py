@@ -1,6 +1,9 @@
 """Large motion between scans (an old ~1 Hz log): the synthetic LARGE_MOTION variant has the
-asked motion statistics, is deterministic per seed and leaves the default untouched; every
-built-in core, run offline on it as the SLAM node feeds it, ends no worse than odometry."""
+asked motion statistics, is deterministic per seed and leaves the default untouched; the two scan
+matchers with the large-motion sweep (tiny_slam, hector_slam), run offline on it as the SLAM node
+feeds them, end well below odometry's error. gmapping_slam, viny_slam and cartographer_slam are
+not held to that here: no test checks them on this variant yet (issue 27 compares them with their
+originals on it)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
-"""Every built-in SLAM end to end through the harness (player, recorder, evaluator, real ROS
-processes) on the large-motion synthetic variant (an old ~1 Hz log): each run finishes ok and
-ends no worse than dead reckoning on the same sequence."""
+"""Three built-in SLAMs (odom_slam and the scan matchers tiny_slam and hector_slam) end to end
+through the harness (player, recorder, evaluator, real ROS processes) on the large-motion
+synthetic variant (an old ~1 Hz log): each run finishes ok and ends no worse than dead reckoning
+on the same sequence. gmapping_slam, viny_slam and cartographer_slam are not run on it here (see
+test_large_motion.py)."""
 
 from __future__ import annotations
 

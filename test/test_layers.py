@@ -74,10 +74,12 @@ def _part(path: Path) -> str:
     return rel[0] if len(rel) > 1 else rel[0].removesuffix(".py")
 
 
-def _imports(path: Path) -> list[tuple[int, str]]:
-    """(line, absolute module name) of every import in the file, at any depth."""
+def _imports(path: Path, package: str | None = None) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import in the file, at any depth; relative imports
+    are resolved against `package` (by default the file's own package)."""
     out: list[tuple[int, str]] = []
-    package = ".".join(("slam_bench", *path.relative_to(PACKAGE).parent.parts))
+    if package is None:
+        package = ".".join(("slam_bench", *path.relative_to(PACKAGE).parent.parts))
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
         if isinstance(node, ast.Import):
             out += [(node.lineno, a.name) for a in node.names]
@@ -95,21 +97,26 @@ def _imports(path: Path) -> list[tuple[int, str]]:
 def _violations() -> list[str]:
     found = []
     for path in _modules():
-        part, rel = _part(path), path.relative_to(PACKAGE).as_posix()
-        for line, name in _imports(path):
-            top = name.split(".")[0]
-            if top in ROS_PACKAGES and part != "nodes":
-                found.append(f"{rel}:{line}: imports {name} (ROS only in nodes/)")
-            if top != "slam_bench" or name == "slam_bench":
-                continue
-            target = name.split(".")[1]
-            if target == part or target == "__version__":
-                continue
-            inner = name.removeprefix("slam_bench.")
-            if (rel, inner) in ALLOWED_MODULES:
-                continue
-            if target not in ALLOWED.get(part, set()):
-                found.append(f"{rel}:{line}: {part} imports {name}")
+        found += _file_violations(path, _part(path), path.relative_to(PACKAGE).as_posix())
+    return found
+
+
+def _file_violations(path: Path, part: str, rel: str, package: str | None = None) -> list[str]:
+    found = []
+    for line, name in _imports(path, package):
+        top = name.split(".")[0]
+        if top in ROS_PACKAGES and part != "nodes":
+            found.append(f"{rel}:{line}: imports {name} (ROS only in nodes/)")
+        if top != "slam_bench" or name == "slam_bench":
+            continue
+        target = name.split(".")[1]
+        if target == part or target == "__version__":
+            continue
+        inner = name.removeprefix("slam_bench.")
+        if (rel, inner) in ALLOWED_MODULES:
+            continue
+        if target not in ALLOWED.get(part, set()):
+            found.append(f"{rel}:{line}: {part} imports {name}")
     return found
 
 
@@ -123,15 +130,29 @@ def test_imports_follow_the_layers() -> None:
 
 
 def test_the_checker_sees_function_level_and_relative_imports(tmp_path: Path) -> None:
-    """A lazy import inside a function is found (it is a dependency all the same)."""
-    imports = _imports(PACKAGE / "cli" / "monitor_cmd.py")
-    assert any(name == "slam_bench.nodes.monitor" for _, name in imports)
-    nested = [
-        n
-        for n in ast.walk(ast.parse((PACKAGE / "cli" / "monitor_cmd.py").read_text()))
-        if isinstance(n, ast.FunctionDef)
+    """A lazy import inside a function and a relative import are found and judged like any
+    other (the package itself has no relative imports, so only this test runs that branch)."""
+    module = tmp_path / "lazy.py"
+    module.write_text(
+        "def f():\n"
+        "    from ..orchestration import run\n"
+        "    from . import sibling\n"
+        "    from .. import protocol\n"
+        "    import rclpy\n"
+    )
+    names = [name for _, name in _imports(module, package="slam_bench.slam")]
+    assert names == [
+        "slam_bench.orchestration",
+        "slam_bench.slam",
+        "slam_bench",
+        "slam_bench.protocol",
+        "rclpy",
     ]
-    assert nested, "monitor_cmd.run imports the node lazily; the checker must walk functions"
+    found = _file_violations(module, "slam", "slam/lazy.py", package="slam_bench.slam")
+    assert found == [
+        "slam/lazy.py:2: slam imports slam_bench.orchestration",
+        "slam/lazy.py:5: imports rclpy (ROS only in nodes/)",
+    ]
 
 
 def test_the_layer_rules_are_the_ones_documented() -> None:

@@ -14,6 +14,8 @@ import yaml
 from PIL import Image
 
 from slam_bench.datasets.synthetic import SyntheticOptions, generate
+from slam_bench.metrics.maps import compute_map_metrics
+from slam_bench.metrics.maps.io import load_map
 from slam_bench.orchestration.builtins import builtin_command
 from slam_bench.orchestration.run import execute_run
 from slam_bench.orchestration.run_spec import AlgorithmSpec, Limits, RunSpec, SequenceSpec
@@ -136,8 +138,13 @@ def test_metrics(run) -> None:
     rmse = float((out / layout.RMSE_TXT).read_text())
     assert 0.0 < rmse < 2.0 and rmse == pytest.approx(m["ate_rmse"])  # odometry drift over 15 m
     assert 0.0 < float((out / layout.OCCUPIED_TXT).read_text()) < 1.0
-    assert int((out / layout.CORNERS_TXT).read_text()) >= 0
-    assert int((out / layout.ENCLOSED_TXT).read_text()) >= 0
+    # The text files hold the metrics of the final map as stored (map.pgm + map.yaml), computed
+    # again here from that file; a floor of rooms has corners.
+    again = compute_map_metrics(load_map(out / layout.FINAL_MAP_YAML))
+    corners = int((out / layout.CORNERS_TXT).read_text())
+    assert corners == m["corners"] == again["corners"] and corners > 0
+    assert int((out / layout.ENCLOSED_TXT).read_text()) == m["enclosed_areas"]
+    assert m["enclosed_areas"] == again["enclosed_areas"]
     assert result.metrics["ate_rmse"] == m["ate_rmse"]
 
 

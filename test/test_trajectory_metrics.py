@@ -5,6 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+# evo is pinned in requirements-test.txt: without it the cross-checks fail (an install error),
+# rather than a module-level importorskip skipping every test of this file.
+from evo.core import metrics as evo_metrics
+from evo.core import sync as evo_sync
+from evo.core import trajectory as evo_traj
+
 from slam_bench.core.geometry import compose, relative, wrap_angle
 from slam_bench.core.types import Relation, Trajectory
 from slam_bench.errors import InputError
@@ -234,11 +240,6 @@ def test_relations_all_outside_is_an_input_error():
 
 
 # --- evo cross-checks (evo is GPL: imported here, in tests, only) ----------------------------
-
-
-evo_traj = pytest.importorskip("evo.core.trajectory")
-evo_metrics = pytest.importorskip("evo.core.metrics")
-evo_sync = pytest.importorskip("evo.core.sync")
 
 
 def _to_evo(t: Trajectory):
