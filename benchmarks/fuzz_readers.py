@@ -3,11 +3,11 @@
     .venv/bin/python benchmarks/fuzz_readers.py [--cases 10000] [--only tum carmen ...]
         [--seed N] [--show 5]
 
-The same targets, seeds and mutations as test/test_fuzz_readers.py (test/fuzz_targets.py),
-but random rather than derandomised, and every case runs: a failure is counted and
-classified instead of stopping the run, so one defect does not hide the next. A failure is
-any exception other than slam_bench's own one-line SlamBenchError naming the file. Prints,
-per reader, the cases run, the failures, the time and the slowest case, then the most
+The same targets, seeds and mutations as test/datasets/test_fuzz_readers.py
+(test/support/fuzz_targets.py), but random rather than derandomised, and every case runs: a failure
+is counted and classified instead of stopping the run, so one defect does not hide the next. A
+failure is any exception other than slam_bench's own one-line SlamBenchError naming the file.
+Prints, per reader, the cases run, the failures, the time and the slowest case, then the most
 frequent failure kinds with one reproducing input each (saved under --keep when given).
 Exit code 1 if any reader failed.
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a checkout, no install
-sys.path.insert(0, str(ROOT / "test"))  # the fuzz targets live with the tests
+sys.path.insert(0, str(ROOT / "test" / "support"))  # the fuzz targets live with the tests
 
 from fuzz_targets import TARGETS, Case  # noqa: E402
 from hypothesis import HealthCheck, Phase, given, seed, settings  # noqa: E402

@@ -1,7 +1,7 @@
 """slam_bench: benchmark 2D laser SLAM the way Filatov et al. (2017) describe.
 
 Package layout, bottom to top. Each folder may import only the ones listed after it (and the
-standard library and third-party packages); test/test_layers.py enforces it on every import,
+standard library and third-party packages); test/project/test_layers.py enforces it on every import,
 function-level ones included:
 - errors.py      the one exception family (caught in one place, cli/main.py).
 - protocol.py    the inter-process protocol: exit codes, states, topics, file names, metric

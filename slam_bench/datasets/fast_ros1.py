@@ -12,7 +12,7 @@ needs the whole ROS 1 typestore for that, ~85 ms of CPU to build in every player
 is used only when the connection's md5sum is the standard one (so the layout is known);
 anything else goes through rosbags. A payload that does not fit the layout, or has bytes left
 over, raises struct.error or ValueError, as rosbags does (bag_source.py turns either into an
-InputError). test/test_fast_ros1.py checks them against rosbags' decoding.
+InputError). test/datasets/test_fast_ros1.py checks them against rosbags' decoding.
 """
 
 from __future__ import annotations

@@ -10,11 +10,12 @@ tabs and newlines only; eight fields a line; finite; no zero quaternion; no repe
 parsed whole: by numpy.loadtxt, 8x faster on 100,000 poses than line by line, or from 256 kB on
 by pandas' C reader, 3-4x faster again (loadtxt's correctly rounded conversion takes a
 big-integer slow path on every number of 16 or more digits; pandas' is correctly rounded too,
-test/test_tum_large.py checks it against float() on random and near-halfway spellings).
+test/datasets/test_tum_large.py checks it against float() on random and near-halfway spellings).
 Anything else goes the line-by-line way, which names the file and line of every problem and
 merges repeated poses.
 All parse with a correctly rounded decimal-to-float conversion and take yaw with the C
-library's atan2 (math.atan2), so they give the same floats (test/test_tum_fast.py checks it).
+library's atan2 (math.atan2), so they give the same floats
+(test/datasets/test_tum_fast.py checks it).
 """
 
 from __future__ import annotations

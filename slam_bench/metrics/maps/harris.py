@@ -9,7 +9,7 @@ same, with the image taken as 0 beyond its edge (the corners metric pads its ima
 wider than every operator reaches, so OpenCV's reflected border sees zeros as well) and the
 sums in float64 (OpenCV sums in float64 too and rounds the products to float32 first; the
 last-bit differences this leaves cannot move a count unless a response sits within float32
-rounding of the threshold; test/test_map_metrics_fast.py compares the counts with the plain
+rounding of the threshold; test/metrics/test_map_metrics_fast.py compares the counts with the plain
 OpenCV pipeline on random maps and parameter sets). On the 4000 x 4000 benchmark map it takes
 about half the CPU of cv2.cornerHarris plus the masking it needed, and its rows are
 independent, so chunks of rows run in one thread a core (the kernels release the GIL).

@@ -8,7 +8,7 @@ registry set-up (0.9 s, which imports scipy.linalg for BLAS). The AOT module (bu
 build_kernels.py, which scripts/setup-env.sh runs) needs numpy only. The JIT serves where it is
 absent, stale (its digest of the sources and the CPU's features differs: the sources were
 edited since, or the package moved to another CPU, e.g. in a container image) or forced with
-SLAM_BENCH_MAP_KERNELS=jit; both builds compute the same (test/test_map_kernels.py).
+SLAM_BENCH_MAP_KERNELS=jit; both builds compute the same (test/metrics/test_map_kernels.py).
 """
 
 from __future__ import annotations

@@ -2,8 +2,9 @@
 
 Lengths and areas are in cells (not metres): the paper compares algorithms on one sequence at
 one map resolution, and a cell is what the image operators see. The defaults were chosen on maps
-whose answer is known by construction (test/test_map_metrics.py): a clean rectangular room of
-any size and rotation gives 4 corners, an L-shaped room 6, isolated 1-3 cell specks are ignored.
+whose answer is known by construction (test/metrics/test_map_metrics.py): a clean rectangular
+room of any size and rotation gives 4 corners, an L-shaped room 6, isolated 1-3 cell specks are
+ignored.
 """
 
 from __future__ import annotations

@@ -1,0 +1,138 @@
+"""Which harness processes a run starts (run.build_commands): in lockstep the recorder is a
+node of the player's process (its options in --recorder-args, checked by the recorder's own
+parser); at a rate it is a process of its own, started first. Marked e2e: the recorder's
+module imports rclpy, and the player is run as a process for its one-line errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from slam_bench.nodes import recorder
+from slam_bench.orchestration.builtins import builtin_command
+from slam_bench.orchestration.run import build_commands
+from slam_bench.orchestration.run_spec import AlgorithmSpec, RunSpec, SequenceSpec
+
+pytestmark = pytest.mark.e2e
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _spec(tmp_path: Path, rate: float) -> RunSpec:
+    return RunSpec(
+        sequence=SequenceSpec(
+            name="s", path=str(tmp_path / "s.bag"), reference=str(tmp_path / "gt.tum")
+        ),
+        algorithm=AlgorithmSpec(name="odom_slam", command=builtin_command("odom_slam")),
+        iteration=1,
+        output_dir=str(tmp_path / "run"),
+        domain_id=1,
+        rate=rate,
+    )
+
+
+def test_lockstep_records_in_the_player(tmp_path: Path) -> None:
+    cmds = build_commands(_spec(tmp_path, 0.0), tmp_path / "run", tmp_path / "p.yaml")
+    assert list(cmds) == ["slam", "player"]
+    player = cmds["player"]
+    args = recorder.parse_args(json.loads(player[player.index("--recorder-args") + 1]))
+    assert args.output_dir == str(tmp_path / "run") and args.evaluate
+    assert args.reference == str(tmp_path / "gt.tum")
+    assert args.poses_from == player[player.index("--poses-out") + 1]
+
+
+def test_at_a_rate_the_recorder_is_its_own_process(tmp_path: Path) -> None:
+    cmds = build_commands(_spec(tmp_path, 1.0), tmp_path / "run", tmp_path / "p.yaml")
+    assert list(cmds) == ["recorder", "slam", "player"]
+    assert "--recorder-args" not in cmds["player"]
+    assert cmds["recorder"][2] == "slam_bench.nodes.recorder"
+    args = recorder.parse_args(cmds["recorder"][3:])
+    assert args.evaluate and args.output_dir == str(tmp_path / "run")
+
+
+@pytest.mark.parametrize(
+    "value, said",
+    [
+        ("{oops", "--recorder-args is not valid JSON"),
+        ('{"output_dir": "x"}', "--recorder-args must be a JSON list of strings"),
+        (
+            '["--map-budget-bytes", "-1", "--output-dir", "x"]',
+            "--recorder-args: --map-budget-bytes",
+        ),
+        (
+            '["--output-dir", "x", "--no-such-option"]',
+            "--recorder-args: unrecognized arguments: --no-such-option",
+        ),
+        ('["--pose-type", "Pose"]', "--recorder-args: the following arguments are required"),
+    ],
+)
+def test_bad_recorder_args_are_one_line(tmp_path: Path, value: str, said: str) -> None:
+    env = {**os.environ, "PYTHONPATH": str(REPO), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "slam_bench.nodes.player",
+            "--sequence",
+            str(tmp_path / "none.bag"),
+            "--recorder-args",
+            value,
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"player: error: {said}"), proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_recorder_that_cannot_start_fails_the_player_in_one_line(tmp_path: Path) -> None:
+    """An unreadable --reference inside --recorder-args: exit 5 (the recorder failed), its
+    reason in the stats file and one recorder: line on stderr, no traceback."""
+    from slam_bench.datasets.synthetic import SyntheticOptions, generate
+
+    seq = generate(tmp_path / "seq", SyntheticOptions(length=1.0, beams=90))
+    stats = tmp_path / "stats.json"
+    rec = [
+        "--output-dir",
+        str(tmp_path / "run"),
+        "--evaluate",
+        "--reference",
+        str(tmp_path / "missing.tum"),
+    ]
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(REPO),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_DOMAIN_ID": "174",
+    }  # this test's
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "slam_bench.nodes.player",
+            "--sequence",
+            str(seq.bag),
+            "--stats-out",
+            str(stats),
+            "--recorder-args",
+            json.dumps(rec),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 5, proc.stderr
+    assert "Traceback" not in proc.stderr
+    said = [ln for ln in proc.stderr.splitlines() if ln.startswith("recorder: error:")]
+    assert len(said) == 1 and "missing.tum" in said[0], proc.stderr
+    st = json.loads(stats.read_text())
+    assert st["state"] == "failed" and st["reason"].startswith("recorder: ")
