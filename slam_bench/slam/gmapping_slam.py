@@ -31,42 +31,28 @@ What it follows:
   the odometry since.
 - Deterministic for a seed: every random draw comes from numpy's Generator seeded by `seed`.
 
-Departures (each a parameter or a measured reason):
+Departures (each a parameter or a measured reason; the figures: docs/slam/gmapping.md):
 - `lsigma` is 2 * 0.075^2 = 0.01125: slam_gmapping documents 0.075 as a standard deviation
   and it is used as one here, -d^2 / (2 lsigma_doc^2); openslam_gmapping's code divides d^2
-  by 0.075 itself, which leaves the weights of particles a few cm apart nearly equal (the
-  best particle was often 10-17 cm off while another was within 1-3 cm; resampling in 12 of
-  128 updates). Measured, seed 0: default synthetic ATE 0.066 -> 0.038 m, intel-raw-part
-  relation error 0.088 -> 0.074 m. `sigma` (the matcher's score) stays the code's 0.05: read
-  as a standard deviation too it narrows the matcher's basin (intel-raw-part 0.074 -> 0.152 m,
-  synthetic no better beyond the seed spread).
+  by 0.075 itself, which leaves the weights of particles a few cm apart nearly equal, so the
+  best particle was often not the closest one. `sigma` (the matcher's score) stays the code's
+  0.05: read as a standard deviation too it narrows the matcher's basin.
 - The matcher's free-cell test (a fitted cell must have a free cell delta * sqrt(2) before it
   along the beam) is `free_check`, on: openslam_gmapping converts that offset to cells with
   world2map as if it were a point, so its lookup lands about half the map away, on unknown
-  cells, and the test passes in practice; here it is done as described. Measured: off is
-  better on intel-raw-part (relation error, seeds 0 / 1 / 3: 0.074 / 0.060 / 0.052 m with the
-  test, 0.050 / 0.047 / 0.048 m without: grazing beams lose their fit on the wall cells next
-  to their end), but without it the loop test's ring corridor with box pillars (beams fit the
-  far side of a pillar) drifts 0.73 m before closing and large motion ends at 0.49 m against
-  odometry's 1.41 m, so the test stays on. Score and likelihood use the same free point.
+  cells, and the test passes in practice; here it is done as described. Off is better on
+  intel-raw-part (grazing beams lose their fit on the wall cells next to their end), but
+  without it beams fit the far side of pillars and large motion drifts, so the test stays on.
+  Score and likelihood use the same free point.
 - Particles are base poses (GMapping's are laser poses); the laser pose is applied to the
   beams, which changes nothing but the frame in which motion noise is drawn.
 - The proposal's motion Gaussian accumulates the per-scan noise variances of the draws since
   the last update, plus GMapping's conditioning floors (0.01 m^2, 0.001 rad^2).
 - `lskip` (GMapping: matching uses every (lskip+1)-th beam) defaults to -1 = auto, beams
   about 1 deg apart (lskip 3 on the synthetic 1,040-beam laser, 0 on a 180-beam SICK, where
-  slam_gmapping's default 0 was made): all 1,040 beams cost about 4x the matching time
-  (default synthetic sequence, wall time per update, median: 117 ms at lskip 3 under load 4,
-  540 ms at lskip 0 under load 8), far over the 150 ms budget, for ATE 0.066 vs 0.037 m with
-  the code's sigmas. Registration always uses every beam.
+  slam_gmapping's default 0 was made): every beam of a dense laser costs several times the
+  matching time, past the per-update budget. Registration always uses every beam.
 - Without odometry (sequences that have none) every scan is a filter update with zero motion.
-
-Measured with these defaults (benchmarks/bench_slam.py, seeds 0-2 / 0-4): default synthetic
-sequence ATE 0.032-0.038 m (hector_slam 0.019 m): the matcher's score is nearly flat within
-its 3 x 3-cell kernel, so each update's mode is good to 1-2 cm and the online best particle is
-worse than the trajectory that survives (0.026-0.029 m); intel-raw-part Kümmerle relations
-0.059 m mean over 5 seeds (0.048-0.074). CPU time per filter update (30 particles) 63-66 ms
-median on the synthetic sequence, 42-44 ms on intel-raw-part.
 """
 
 from __future__ import annotations

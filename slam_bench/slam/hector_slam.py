@@ -8,27 +8,15 @@ since the last update. Defaults are hector_mapping's: 3 levels, update factors 0
 update thresholds 0.4 m / 0.9 rad, laser range 0.4-30 m, 3 iterations on coarse levels and 5
 on the finest; resolution 5 cm is the benchmark's common value (hector's default is 2.5 cm).
 
-Large motion between scans (an addition; `motion_sweep`). Gauss-Newton converges only from a
-pose within its basin: a heading error of 10 deg moves a hit 8 m away by 1.4 m, seven cells of
-the coarsest level. At 40 Hz the odometry prior is far inside it; on the synthetic variant that
-mimics an old ~1 Hz log (README, "large motion"; 45 deg turns between scans with odometry
-10-11 deg off there) the per-scan traces showed Gauss-Newton ending 4-7 deg off at exactly
-those turns although the true increment's residual was far lower (scan 56: mean 1 - M 0.12 at
-the truth, 0.73 where it ended), and the map, updated at every such scan, took the error in;
-ATE 0.36-0.81 m on three of four seeds. A fourth level (40 cm coarsest cells, a wider basin)
-alone confirmed the cause and was not enough (on a noisier variant: 0.015, 0.95, 0.029 m
-against odometry's 2.4, 2.4, 4.2 m); 10 iterations per level were not either (1.25, 1.35,
-0.18 m), nor a larger max_dtheta (unchanged). A sanity check that keeps the prior when the match
-ends with a higher residual would not have fired (in none of those scans did the prior score
-better). The fix: the odometry increment bounds its own error
+Large motion between scans (an addition; `motion_sweep`; why and the figures:
+docs/slam/hector.md). Gauss-Newton converges only from a pose within its basin, and an old
+~1 Hz log's odometry prior can lie outside it at sharp turns, where the map, updated at every
+such scan, takes the error in; more levels or iterations did not fix it, and a check that keeps
+the prior would not have fired. So the odometry increment bounds its own error
 (motion_window.OdometryErrorModel, 0.15 m/m; 0.25 rad/rad + 0.1 rad/m), and the pose with the
 lowest residual on the coarsest level in that window (0.1 m, 1.4 deg steps) starts
-Gauss-Newton. At 40 Hz the window is narrower than one step and nothing changes (the default
-synthetic sequence gives the same poses). Variant, seeds 1-4: ATE 0.013-0.015 m against
-odometry's 2.0-3.5 m (before 0.62, 0.81, 0.36, 0.014 m). On the real `intel` log (910 scans
-over 2650 s, median 0.67 m and 23 deg between scans) ATE 0.11 m against the GMapping poses
-(before 11.3 m, odometry 24.0 m); a heading-only sweep reached 4.3 m there, hence the
-position sweep too.
+Gauss-Newton; position is swept as well as heading, as a heading-only sweep was not enough. At
+40 Hz the window is narrower than one step and nothing changes.
 """
 
 from __future__ import annotations

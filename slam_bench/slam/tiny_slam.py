@@ -9,39 +9,19 @@ the benchmark's common resolution (the original used 1 cm cells). Deliberate dep
 a parameter: map quality 20 instead of 50 (see DEFAULTS), bilinear map lookup in the
 distance, and an early end of the search once the sigmas are sub-millimetre.
 
-Large motion between scans (additions; `motion_sweep`, `trust_region`). Old logs record at ~1
-Hz (median 1 m and 17 deg between scans, p95 46 deg) with odometry that errs by several degrees
-per step. On the synthetic variant that mimics them (README, "large motion"; per-step odometry
-error 6.5 cm / 3.2 deg median, 20 cm / 8.8 deg p95, as the raw Intel log's 5 cm / 2.6 deg, 13
-cm / 7 deg) the plain search ended at ATE 4.9 m against odometry's 2.0 m (seed 1). Per-scan
-traces (match vs prior vs true increment) showed three causes: (1) the hill climbing from the
-prior does not reach the true pose when the prior is off by more than the hole's basin (a 4 deg
-heading error moves a hit 10 m away by 0.7 m; with 50 failures per halving it samples ~50 poses
-per scale, too few for a 3-D window that wide): where it diverged the distance at the true
-increment was far lower than at the match (scan 53: 1.3e4 against 4.3e4, then 27 and 64 deg
-off). More budget did not help (on a noisier variant, odometry 2.4 m: 5000 mutations, 150
-failures per halving or sigma_xy 0.3 m all ended at 4.5-14 m). (2) With quality 20, a cell seen
-by the few scans of a 1 Hz log stays faint (one scan moves it 8 % from unknown towards the
-wall), so a scan sliding 0.2-0.4 m along a corridor scores as well as the truth (7 of the 10
-worse-than-prior steps). (3) The distance rewards hits over unknown cells (32768) over hits on
-known free ones (65500): on the real `intel` log (seed 1) a 23 deg turn in place climbed from a
-prior 5 deg off to a pose 170 deg off that put the scan over unknown space. A sanity check
-against the prior under the method's own score cannot catch any of these (hill climbing never
-ends worse than its start). The fix keeps the method's cost and hill climbing and gives it the
-start, the map and the region it assumes: the odometry increment bounds its own error
-(motion_window.OdometryErrorModel, about 3 sigma: 0.15 m/m, 0.25 rad/rad + 0.1 rad/m); a window
-wider than 0.1 m or 5 deg is swept exhaustively (0.1 m, 1 deg steps) for the lowest distance
-and the hill climbing starts there; such a scan is blended with CoreSLAM's own quality 50; and
-a mutation leaving that window (or 3 initial sigmas, 0.3 m / 60 deg, where wider) around the
-start fails. At 40 Hz no window is swept and the region never binds: the default synthetic
-sequence gives the same poses. Narrower windows are not swept because it hurt at 5 Hz
-(intel-raw-part, seed 0: relation error 0.074 -> 0.14-0.26 m when 1-2 deg windows were swept).
-Measured (benchmarks/bench_slam.py, core seed 0): variant seeds 1-4 ATE 0.018-0.042 m
-against odometry's 2.0-3.5 m (before 4.9, 2.7, 0.25, 0.14 m); real `intel` log (910 scans
-over 2650 s, median 0.67 m and 23 deg between scans), core seeds 0-2, ATE 0.19-0.27 m against
-the GMapping poses (before 19.3, 10.9, 17.1 m; odometry 24.0 m); intel-raw-part (5 Hz, no
-window swept; the region binds now and then) relation error 0.080, 0.030, 0.055 m for core
-seeds 0-2 (before 0.074, 0.028, 0.055 m).
+Large motion between scans (additions; `motion_sweep`, `trust_region`; why and the figures:
+docs/slam/tiny.md). From a prior off by more than the hole's basin, as an old ~1 Hz log's
+odometry is, the hill climbing does not reach the true pose, faint cells of a sparsely seen map
+let a scan slide along a corridor, and hits over unknown cells score better than hits on known
+free ones; a sanity check under the method's own score cannot catch any of these. So the method
+keeps its cost and hill climbing and gets the start, the map and the region it assumes: the
+odometry increment bounds its own error (motion_window.OdometryErrorModel, about 3 sigma:
+0.15 m/m, 0.25 rad/rad + 0.1 rad/m); a window wider than 0.1 m or 5 deg is swept exhaustively
+(0.1 m, 1 deg steps) for the lowest distance and the hill climbing starts there; such a scan is
+blended with CoreSLAM's own quality 50; and a mutation leaving that window (or 3 initial
+sigmas, 0.3 m / 60 deg, where wider) around the start fails. At 40 Hz no window is swept and
+the region never binds, so the default synthetic sequence gives the same poses; narrower
+windows are not swept (it hurt at 5 Hz).
 """
 
 from __future__ import annotations
@@ -64,8 +44,8 @@ DEFAULTS: dict[str, Any] = {
     "resolution": 0.05,  # m per cell (benchmark-wide; CoreSLAM used 1 cm)
     "hole_width": 0.6,  # m, CoreSLAM TS_HOLE_WIDTH 600 mm
     # blend weight out of 256. CoreSLAM's TS_MAP_QUALITY is 50; with scans at
-    # 40 Hz x 1040 beams it lets the map follow each scan's error (measured on the default
-    # synthetic sequence: 0.5 rad heading drift in 1000 scans, ATE 2.6 m); 20 does not.
+    # 40 Hz x 1040 beams it lets the map follow each scan's error; 20 does not
+    # (docs/slam/tiny.md, "Map quality").
     "quality": 20,
     "sigma_xy": 0.1,  # m, CoreSLAM / BreezySLAM 100 mm
     "sigma_theta": math.radians(20.0),  # rad, CoreSLAM / BreezySLAM 20 deg

@@ -30,46 +30,28 @@ paper for vinySLAM), read, not copied. Followed, with its defaults
 - the published map: the probability of occupied among the known mass, o / (o + e) (the
   original's "tbm_consistent" cells); never-observed cells are unknown (-1).
 
-Departures, each a parameter (figures: benchmarks/bench_slam.py, ATE RMSE on the default
-synthetic sequence, Kümmerle relation error (translation, 1030 relations) on intel-raw-part,
-seeds 0-3 unless said; the figures of the first three measured with no-return clearing on):
-- matcher sigmas 0.02 m / 0.01 rad, a tenth of the original's 0.2 / 0.1. With 0.2 / 0.1 a
-  sample beat the prediction in 0.9 % of the scans (first 3000 synthetic scans; median 20
-  samples tried, i.e. the search ends at the failure limit having found nothing): at 40 Hz the
-  prediction is mm off, a sample 0.2 m away is almost never better, and the sigmas only shrink
-  after an improvement, so the matcher is nearly idle and the map follows the odometry. ATE
-  0.062 / 0.118 / 0.086 / 0.077 m (0.2 / 0.1), 0.068 / 0.067 / 0.053 / 0.068 (0.1 / 0.05),
-  0.017 / 0.018 / 0.016 / 0.022 (0.05 / 0.025), 0.013 / 0.012 / 0.012 / 0.017 (0.02 / 0.01);
-  intel-raw-part 1.78 / 3.52 m (0.2 / 0.1, seeds 0-1) against 0.035 / 0.025 / 0.148 / 0.039 /
-  0.122 m (0.02 / 0.01, seeds 0-4). The price: one scan's search reaches only a few cm, so a
-  jump between scans larger than that is followed over several scans, or not at all;
+Departures, each a parameter (the figures: docs/slam/viny.md):
+- matcher sigmas 0.02 m / 0.01 rad, a tenth of the original's 0.2 / 0.1: at 40 Hz the
+  prediction is mm off, a sample 0.2 m away is almost never better and the sigmas shrink only
+  after an improvement, so with the original's the matcher is nearly idle and the map follows
+  the odometry. The price: one scan's search reaches only a few cm, so a jump between scans
+  larger than that is followed over several scans, or not at all;
 - `bilinear`: the score of a hit is interpolated between the four nearest cell centres (as
-  tiny_slam does) instead of read from the one cell (the original). On intel-raw-part it
-  roughly halves the relation error: 0.023 / 0.024 / 0.023 / 0.028 / 0.082 m (seeds 0-4)
-  against the nearest-cell figures above; on the synthetic sequence it costs a little
-  (0.019 / 0.015 / 0.016 / 0.016 m) and 1 ms a scan (CPU median 2.4 against 1.4 ms). On a map
-  seen from a single pose (test_viny_slam.py) the interpolated score peaks 3.5-4.7 cm from
-  the truth where the nearest-cell one is within its 2.5 cm plateau: a bias of the
-  interpolation on a one-sided view, cause not pinned down; a run's many views hide it;
+  tiny_slam does) instead of read from the one cell (the original); better on a real 5 Hz log,
+  a little worse and slower on the synthetic sequence; on a map seen from a single pose the
+  interpolated score is biased by a few cm (cause not pinned down; a run's many views hide it);
 - `no_return_clears` off: beams with no return clear nothing, as in the other built-ins (the
-  original clears them to range_max: ros/skip_exceeding_lsr_vals false). The synthetic
-  sequence's 1 % dropouts are no-returns in the middle of the building: cleared to 30 m they
-  cross walls, so the known area grew 7.6x (1.93 M against 0.25 M cells, mostly a 30 m disc
-  at 1 % occupancy), 23 % of the wall cells were eroded (17 386 against 22 541 at >= 65 %)
-  and the occupied proportion fell from 0.089 to 0.009, for the same ATE (0.0192 / 0.0194 m);
+  original clears them to range_max: ros/skip_exceeding_lsr_vals false). Dropouts in the middle
+  of a building, cleared to the maximum range, cross walls and erode them;
 - resolution 5 cm, the benchmark's common resolution (slam-constructor's viny default is
-  10 cm: ATE 0.021 m for all four seeds on the synthetic sequence, intel-raw-part 0.028 /
-  0.170 / 0.029 / 0.064 m, with the sigmas above and the nearest-cell score);
+  10 cm);
 - the odometry increment is composed in SE(2) (the original adds x/y/theta differences,
   which is the same only while the map and odometry frames are aligned; not measured);
 - the seed is a parameter (the original seeds from std::random_device), so a run is
   repeatable and the harness's iterations differ by their seeds.
 
-At these defaults (benchmarks/bench_slam.py, seeds 0-4): synthetic ATE 0.019 / 0.013 /
-0.016 / 0.014 / 0.016 m (tiny_slam 0.027), 1.9 ms CPU a scan (median); intel-raw-part
-relation error 0.098 / 0.024 / 0.025 / 0.028 / 0.024 m (tiny_slam 0.028-0.095, hector_slam
-0.036). No loop closure and a single hypothesis: a seed whose search misses one hard scan
-(seed 0 here) keeps the error it made, as tiny_slam's runs do.
+No loop closure and a single hypothesis: a seed whose search misses one hard scan keeps the
+error it made, as tiny_slam's runs do.
 """
 
 from __future__ import annotations

@@ -49,10 +49,8 @@ DEFAULTS: dict[str, Any] = {
     "min_score": 0.55,
     "loop_closure_translation_weight": 1.1e4,
     "loop_closure_rotation_weight": 1e5,
-    # here: 2 m (cartographer: 7 m). Measured on the default synthetic sequence: with 7 m,
-    # 98 of 387 loop closures up to node 560 were corridor aliases 2-9 m off (score up to
-    # 0.74 where the true pose scored 0.1-0.66: the node saw little of that submap), and the
-    # scan-by-scan ATE was 0.72 m; with 2 m, 0.023 m (final graph 0.009 m)
+    # here: 2 m (cartographer: 7 m): on the default synthetic sequence the 7 m window accepted
+    # corridor aliases metres off (docs/slam/cartographer.md)
     "bb_linear_search_window": 2.0,  # m
     "bb_angular_search_window": math.radians(30.0),  # rad
     "branch_and_bound_depth": 7,
@@ -71,8 +69,8 @@ DEFAULTS: dict[str, Any] = {
     "max_num_final_iterations": 200,
     # --- slam_bench ---
     # odometry as the pose extrapolator's motion between scans (cartographer_ros use_odometry);
-    # false: constant velocity, better where odometry has a scale error and scans come fast
-    # (long tour: final ATE 0.010 against 0.049 m), lost on intel-raw-part (slam.py)
+    # false: constant velocity, better where odometry has a scale error and scans come fast,
+    # lost on a 5 Hz log with abrupt turns (docs/slam/cartographer.md, "Long tour")
     "use_odometry": True,
     # odometry as residuals between consecutive nodes (cartographer: when use_odometry)
     "odometry_constraints": False,

@@ -15,11 +15,10 @@ Follows the paper and cartographer's trajectory builder and pose graph:
   local-to-global transform (map_to_odom() gives map -> odom for the TF), and the map is the
   submaps assembled at their optimised poses.
 
-Departures, each with its reason:
-- the loop-closure linear search window is 2 m, not cartographer's 7 m: measured on the
-  default synthetic sequence, the 7 m window accepted corridor aliases (98 of 387 loop
-  closures 2-9 m off, scoring up to 0.74 where the true pose scored 0.1-0.66) and the
-  scan-by-scan ATE was 0.72 m; with 2 m it is 0.023 m (params.py);
+Departures, each with its reason (the figures: docs/slam/cartographer.md):
+- the loop-closure linear search window is 2 m, not cartographer's 7 m: on the default
+  synthetic sequence the 7 m window accepted corridor aliases (loop closures metres off that
+  scored above the true pose) and the scan-by-scan ATE rose thirtyfold (params.py);
 - the real-time correlative search is on (cartographer: off), the sequences having no IMU;
 - the pose extrapolator is odometry when the sequence has it (cartographer_ros use_odometry),
   else constant velocity; odometry residuals in the graph are optional and off by default;
@@ -39,37 +38,15 @@ Departures, each with its reason:
 What the published poses are: each scan's pose as known when it was processed, so a loop
 closure corrects the scans after it, never those before. The final trajectory
 (final_trajectory(), published once at the end: docs/slam-contract.md §4.3) is every scan
-re-expressed in the final graph; benchmarks/bench_slam.py reports both (default synthetic
-sequence, unpaced, machine load 20-38: per-scan ATE 0.027 m with a FIFO worker, 0.025 m with
-the ordering above and the arrowhead solve (optimizer.py), 0.023 m with no worker lag at all,
-final 0.0095 m; intel-raw-part Kuemmerle translation error per-scan 0.096 +- 0.135 m with the
-FIFO worker, 0.069 +- 0.110 m with the ordering, final 0.019 +- 0.013 m). The per-scan error
-left is the drift before a loop closure is found and the wait for the next optimisation
-(every 90 nodes), which the published past never sheds. Measured where it comes from
-(intel-raw-part, unpaced, load 5-8; benchmarks/bench_slam.py --trajectories, each relation's
-error against time): the 650 relations spanning under 5 s have 0.017 m scan by scan and 0.016 m
-final, the 357 spanning over 60 s (the robot back at a place) 0.174 m against 0.025 m, and 86 %
-of the summed per-scan error is in relations across which a new local-to-global transform was
-taken up: the earlier scan was published with the drift of before the loop closed. The
-transform is taken up as cartographer's ComputeLocalToGlobalTransform does (the newest
-optimised submap's global pose ⊕ its local pose⁻¹), so that part is Cartographer's as published,
-not a defect here; an unpaced run on a loaded machine adds worker lag (878 deferred node
-searches, 228 s of backlog after the last scan), which a real-time run does not have.
+re-expressed in the final graph. The per-scan error left is the drift before a loop closure is
+found and the wait for the next optimisation (every 90 nodes), which the published past never
+sheds; a new local-to-global transform is taken up as cartographer's
+ComputeLocalToGlobalTransform does, so that part is Cartographer's as published.
 
-Long tour (config/long-tour.yaml: 400 m, 10 Hz, odometry 5 % scale error, 6 deg/min heading
-drift; unpaced, load 5-9): ATE per-scan 0.088 m, final 0.0485 m (hector_slam 10.99 m, tiny_slam
-0.028 m, odometry 3.28 m); the final map's corridors are single. The final error is nearly
-constant along the tour because the map is 0.37 % too large (a Sim(2) fit gives scale 0.9963
-and 0.025 m): the least-squares matcher pulls each scan's translation to the pose prediction
-(ceres translation_weight 10, as CeresScanMatcher2D with pose_prediction.translation()), and
-with use_odometry the prediction's motion is odometry's, 5 % long here, so local SLAM inherits
-a fraction of odometry's scale error, which loop closures between equally scaled submaps do
-not remove. With use_odometry false (the constant-velocity extrapolator of cartographer_ros's
-stock 2D configurations, backpack_2d.lua and revo_lds.lua) the same tour gives 0.054 m per-scan
-and 0.010 m final, but intel-raw-part (5 Hz, abrupt turns) loses track entirely (relations
-50.6 +- 63.1 m) and the default synthetic sequence is a little worse (0.030 / 0.0098 m
-against 0.026 / 0.0093 m): use_odometry stays true, and a user whose odometry has a scale
-error and whose scans come fast can set it false.
+use_odometry stays true although, with a scale error in the odometry, local SLAM inherits a
+fraction of it (the matcher pulls each translation to the odometry's prediction): without it
+a 5 Hz log with abrupt turns loses track. A user whose odometry has a scale error and whose
+scans come fast can set it false (docs/slam/cartographer.md, "Long tour").
 """
 
 from __future__ import annotations
