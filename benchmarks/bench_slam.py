@@ -392,8 +392,10 @@ def main() -> None:
             {} if args.seed is None or name not in ("tiny", "gmapping") else {"seed": args.seed}
         )
         for s in args.set:
-            key, value = s.split("=", 1)
-            algo, k = key.split(".", 1)
+            key, eq, value = s.partition("=")
+            algo, dot, k = key.partition(".")
+            if not (eq and dot and k):
+                raise SystemExit(f"--set {s!r}: expected ALGO.KEY=VALUE (e.g. tiny.quality=50)")
             if algo == name:
                 overrides[k] = json.loads(value)
         res = run(seq, name, args.limit, overrides, max(1, args.keep_every), args.pace)

@@ -140,6 +140,13 @@ def ready_topic(node: str) -> str:
 
 # Files the harness nodes hand the supervisor inside a run's logs folder (written by the nodes,
 # read by orchestration/run.py).
+# A run's limits by default (orchestration/run_spec.Limits; the player's own options, for a
+# player started by hand, default to the same): stated once, here, where both layers read them.
+DEFAULT_STARTUP_TIMEOUT_S = 30.0  # the SLAM must subscribe to /scan within this
+DEFAULT_STALL_TIMEOUT_SIM_S = 30.0  # no map or pose for this much sim time = stalled
+DEFAULT_WALL_TIMEOUT_S = 1800.0
+DEFAULT_FINAL_MAP_GRACE_S = 10.0  # after the last scan, wait this long for the final map
+
 PLAYER_STATS = "player.stats.json"
 RECORDER_STATE = "recorder.state.json"
 RECORDER_PARTIAL_TRAJECTORY = "recorder.trajectory.partial.tum"  # a recorder subscribing itself

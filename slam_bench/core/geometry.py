@@ -43,6 +43,32 @@ def inverse(a: np.ndarray) -> np.ndarray:
     return np.stack([x, y, wrap_angle(-a[..., 2])], axis=-1)
 
 
+def transform_points(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (n, 2) given in the frame `pose` (x, y, yaw), expressed in its parent frame
+    (pose ⊕ point). One pose for all points, so its cos and sin are taken once, as floats."""
+    c, s = math.cos(float(pose[2])), math.sin(float(pose[2]))
+    out = np.empty((len(points), 2), dtype=np.float64)
+    out[:, 0] = pose[0] + c * points[:, 0] - s * points[:, 1]
+    out[:, 1] = pose[1] + s * points[:, 0] + c * points[:, 1]
+    return out
+
+
+PoseTuple = tuple[float, float, float]
+
+
+def compose_tuple(a: PoseTuple, b: PoseTuple) -> PoseTuple:
+    """compose() for one pose as a plain tuple: per-message paths (a TF chain) where building
+    arrays would cost more than the arithmetic."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap_angle(a[2] + b[2]))
+
+
+def inverse_tuple(a: PoseTuple) -> PoseTuple:
+    """inverse() for one pose as a plain tuple."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], wrap_angle(-a[2]))
+
+
 def relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """b expressed in the frame of a: a⁻¹ ⊕ b (the Kümmerle relation convention)."""
     return compose(inverse(a), b)

@@ -20,37 +20,21 @@ the composition convention is the one of core/geometry.py (compose(a, b) = a ⊕
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from slam_bench.core.geometry import quaternion_to_yaw
+from slam_bench.core.geometry import PoseTuple, compose_tuple, inverse_tuple, quaternion_to_yaw
 from slam_bench.core.types import OdomSample
 from slam_bench.core.wire import stamp_from_parts
 
-Pose = tuple[float, float, float]
+Pose = PoseTuple
 _IDENTITY: Pose = (0.0, 0.0, 0.0)
 
 
 def norm_frame(name: str) -> str:
     """ROS 1 frames may carry a leading '/' (tf_prefix era); tf2 names never do."""
     return name.lstrip("/")
-
-
-def _compose(a: Pose, b: Pose) -> Pose:
-    c, s = math.cos(a[2]), math.sin(a[2])
-    yaw = (a[2] + b[2] + math.pi) % (2.0 * math.pi) - math.pi
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], yaw)
-
-
-def _inverse(a: Pose) -> Pose:
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (
-        -c * a[0] - s * a[1],
-        s * a[0] - c * a[1],
-        (-a[2] + math.pi) % (2.0 * math.pi) - math.pi,
-    )
 
 
 def planar(transform: Any) -> Pose:
@@ -123,7 +107,7 @@ class TfTree:
     def _down(self, children: list[str]) -> Pose:
         pose = _IDENTITY
         for child in reversed(children):  # from the ancestor down
-            pose = _compose(pose, self.links[child].pose)
+            pose = compose_tuple(pose, self.links[child].pose)
         return pose
 
     def lookup(self, source: str, target: str) -> Pose | None:
@@ -132,7 +116,7 @@ class TfTree:
         if c is None:
             return None
         to_source, to_target = c
-        return _compose(_inverse(self._down(to_source)), self._down(to_target))
+        return compose_tuple(inverse_tuple(self._down(to_source)), self._down(to_target))
 
 
 class TfOdometry:

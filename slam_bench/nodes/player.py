@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--startup-timeout",
         type=float,
-        default=30.0,
+        default=protocol.DEFAULT_STARTUP_TIMEOUT_S,
         help="wall s for the SLAM to subscribe to /scan (and for its first pose)",
     )
     p.add_argument(
@@ -145,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--stall-timeout-sim",
         type=float,
-        default=30.0,
+        default=protocol.DEFAULT_STALL_TIMEOUT_SIM_S,
         help="no pose or map for this long (sim s; wall s in lockstep) = stalled",
     )
     p.add_argument(

@@ -34,6 +34,7 @@ from slam_bench.orchestration.run_index import RunIndex
 from slam_bench.orchestration.run_spec import RunResult
 from slam_bench.orchestration.signals import StopOnSignals
 from slam_bench.orchestration.subreaper import end_orphans_of_dead_supervisors
+from slam_bench.report.stats import summarize
 from slam_bench.results import atomic, layout
 
 MIN_FREE_BYTES = 100 * 1024 * 1024  # below this before a run starts, stop launching
@@ -517,15 +518,12 @@ def print_summary(book: ResultsBook, out: TextIO) -> None:
 
 
 def _mean_std(runs: list[dict[str, Any]], key: str, digits: int, top: bool = False) -> str:
-    vals = []
-    for r in runs:
-        v = r.get(key) if top else (r.get("metrics") or {}).get(key)
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            vals.append(float(v))
-    if not vals:
+    """The cell's mean ± sample std as the report computes it (report/stats.py)."""
+    values = [r.get(key) if top else (r.get("metrics") or {}).get(key) for r in runs]
+    numbers = [v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    summary = summarize(numbers)
+    if summary.mean is None:
         return "-"
-    mean = sum(vals) / len(vals)
-    if len(vals) == 1:
-        return f"{mean:.{digits}f}"
-    std = (sum((v - mean) ** 2 for v in vals) / (len(vals) - 1)) ** 0.5
-    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+    if summary.std is None:
+        return f"{summary.mean:.{digits}f}"
+    return f"{summary.mean:.{digits}f} ± {summary.std:.{digits}f}"

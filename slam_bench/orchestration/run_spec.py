@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from slam_bench import protocol
 from slam_bench.protocol import POSE_TYPES, Topics
 from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES
 
@@ -46,10 +47,12 @@ class SequenceSpec:
 
 @dataclass(frozen=True)
 class Limits:
-    startup_timeout_s: float = 30.0  # SLAM must subscribe to /scan within this
-    stall_timeout_sim_s: float = 30.0  # no map or pose for this much sim time = stalled
-    wall_timeout_s: float = 1800.0
-    final_map_grace_s: float = 10.0  # after the last scan, wait this long for the final map
+    """A run's limits; the defaults and what each means: protocol.DEFAULT_*."""
+
+    startup_timeout_s: float = protocol.DEFAULT_STARTUP_TIMEOUT_S
+    stall_timeout_sim_s: float = protocol.DEFAULT_STALL_TIMEOUT_SIM_S
+    wall_timeout_s: float = protocol.DEFAULT_WALL_TIMEOUT_S
+    final_map_grace_s: float = protocol.DEFAULT_FINAL_MAP_GRACE_S
 
 
 @dataclass(frozen=True)

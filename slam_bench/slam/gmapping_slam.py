@@ -63,13 +63,14 @@ from typing import Any
 
 import numpy as np
 
-from slam_bench.core.geometry import as_array, as_pose, compose, relative
+from slam_bench.core.geometry import as_array, as_pose, compose, relative, transform_points
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.errors import ConfigError
 from slam_bench.slam import gmapping_kernels as gk
 from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.grid_growth import growth_padding
+from slam_bench.slam.scan_points import beam_directions
 from slam_bench.slam.shared_tiles import SharedTileMaps
 
 DEFAULTS: dict[str, Any] = {
@@ -215,7 +216,7 @@ class GmappingSlam:
         self.poses[:] = pose0
         beams = self._beams(scan)
         # every particle starts from the same map: register once, share it N ways
-        self.tiles_made_last = self.maps.add_hits(0, _to_world(pose0, beams.register))
+        self.tiles_made_last = self.maps.add_hits(0, transform_points(pose0, beams.register))
         self.maps.resample(np.zeros(self.n, dtype=np.int64))
         # one throw-away match on the first scan: compiles the matcher's kernels here (the
         # node's warm-up scans move too little for a filter update), not in a later update
@@ -264,7 +265,7 @@ class GmappingSlam:
         self.resample_if_needed()
         made = 0
         for i in range(self.n):
-            made += maps.add_hits(i, _to_world(self.poses[i], beams.register))
+            made += maps.add_hits(i, transform_points(self.poses[i], beams.register))
         self.tiles_made_last = made
         self._add_nodes(beams, scan.stamp)
         self._finish_update(scan, odom_a)
@@ -398,7 +399,6 @@ class GmappingSlam:
         max_range = float(p["maxRange"]) or float(scan.range_max) - 0.01
         usable = float(p["maxUrange"]) or max_range
         r = np.asarray(scan.ranges, dtype=np.float64)
-        a = scan.angles().astype(np.float64)
         with np.errstate(invalid="ignore"):
             valid = (
                 np.isfinite(r)
@@ -412,16 +412,11 @@ class GmappingSlam:
         if step <= 0:  # auto: about one beam per degree, as the 180-beam lasers gmapping knew
             step = max(1, round(math.radians(1.0) / max(abs(scan.angle_increment), 1e-9)))
         sel = hit & (np.arange(len(r)) % step == step - 1)
-        dirs = np.stack([np.cos(a), np.sin(a)], axis=1)
+        dirs = beam_directions(scan)
         lp = self.laser_pose
 
         def base(pts: np.ndarray) -> np.ndarray:
-            c, s = math.cos(lp[2]), math.sin(lp[2])
-            return np.ascontiguousarray(
-                np.column_stack(
-                    [lp[0] + c * pts[:, 0] - s * pts[:, 1], lp[1] + s * pts[:, 0] + c * pts[:, 1]]
-                )
-            )
+            return transform_points(lp, pts)
 
         free_back = self.delta * math.sqrt(2.0)
         cast = np.minimum(r[valid], usable)
@@ -441,13 +436,6 @@ class _Beams:
     register: np.ndarray  # every usable hit
     cast_ends: np.ndarray  # every valid beam, cut at maxUrange
     cast_hit: np.ndarray
-
-
-def _to_world(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return np.column_stack(
-        [pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]]
-    )
 
 
 def _cholesky(cov: np.ndarray) -> np.ndarray:
@@ -489,7 +477,7 @@ class _PublishedMap:
         for node in chain[k:]:
             pose = poses[node]
             rd = readings[reading_of[node]]
-            ends = _to_world(pose, rd.ends.astype(np.float64))
+            ends = transform_points(pose, rd.ends.astype(np.float64))
             sensor = compose(pose, laser_pose)
             self._ensure(np.vstack([ends, sensor[None, :2]]))
             gk.cast_counts(

@@ -45,12 +45,19 @@ class Rays:
     is_hit: np.ndarray
 
 
+def beam_directions(scan: LaserScan) -> np.ndarray:
+    """(n, 2) unit direction of every beam in the laser frame, in scan order: for a core with
+    range rules of its own (gmapping's maxRange / maxUrange) that still wants the beams'
+    geometry from here."""
+    a = scan.angles().astype(np.float64)
+    return np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
 def split_beams(scan: LaserScan, min_range: float = 0.0, max_range: float | None = None) -> Beams:
     """Valid returns within [max(range_min, min_range), min(range_max, max_range)) as hits;
     no-return beams as directions. A valid return beyond `max_range` counts as no return
     (the core clears up to its cap but does not trust the far hit)."""
     r = np.asarray(scan.ranges, dtype=np.float64)
-    a = scan.angles().astype(np.float64)
     with np.errstate(invalid="ignore"):
         valid = np.isfinite(r) & (r >= scan.range_min) & (r < scan.range_max) & (r > 0.0)
         no_return = (np.isposinf(r)) | (np.isfinite(r) & (r >= scan.range_max))
@@ -59,7 +66,8 @@ def split_beams(scan: LaserScan, min_range: float = 0.0, max_range: float | None
             valid &= ~far
             no_return |= far
         valid &= r >= min_range
-    c, s = np.cos(a), np.sin(a)
+    dirs_all = beam_directions(scan)
+    c, s = dirs_all[:, 0], dirs_all[:, 1]
     hits = np.stack([r[valid] * c[valid], r[valid] * s[valid]], axis=1)
     dirs = np.stack([c[no_return], s[no_return]], axis=1)
     return Beams(hits=hits, hit_ranges=r[valid], no_return_dirs=dirs)

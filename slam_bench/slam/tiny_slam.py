@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative
+from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative, transform_points
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam import tiny_kernels as tk
@@ -218,10 +218,7 @@ class TinySlam:
             return
         # the ray of a hit runs half a hole beyond it: that end must fit in the grid too
         ext = ends_a * ((ranges_a + 0.5 * float(self.params["hole_width"])) / ranges_a)[:, None]
-        c, s = math.cos(laser[2]), math.sin(laser[2])
-        world = np.column_stack(
-            [laser[0] + c * ext[:, 0] - s * ext[:, 1], laser[1] + s * ext[:, 0] + c * ext[:, 1]]
-        )
+        world = transform_points(laser, ext)
         self._ensure_contains(np.vstack([world, laser[None, :2]]))
         tk.update_map(
             self.grid,

@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative
+from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative, transform_points
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam import viny_kernels as vk
@@ -194,13 +194,7 @@ class VinySlam:
             return
         is_hit = np.zeros(len(ends_a), dtype=np.bool_)
         is_hit[: len(hits)] = True
-        c, s = math.cos(laser[2]), math.sin(laser[2])
-        world = np.column_stack(
-            [
-                laser[0] + c * ends_a[:, 0] - s * ends_a[:, 1],
-                laser[1] + s * ends_a[:, 0] + c * ends_a[:, 1],
-            ]
-        )
+        world = transform_points(laser, ends_a)
         self._ensure_contains(np.vstack([world, laser[None, :2]]))
         p = self.params
         vk.update_map(

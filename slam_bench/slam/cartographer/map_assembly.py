@@ -10,6 +10,7 @@ import math
 import cv2
 import numpy as np
 
+from slam_bench.core.geometry import transform_points
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.slam.cartographer.submaps import MAX_PROBABILITY, MIN_PROBABILITY, Submap
 
@@ -29,9 +30,8 @@ def assemble(submaps: list[tuple[Submap, np.ndarray]], resolution: float) -> Occ
         ox, oy = s.origin
         ex, ey = ox + w * s.resolution, oy + h * s.resolution
         corners = np.array([[ox, oy], [ex, oy], [ox, ey], [ex, ey]])
-        c, sn = math.cos(g[2]), math.sin(g[2])
-        gx = g[0] + c * corners[:, 0] - sn * corners[:, 1]
-        gy = g[1] + sn * corners[:, 0] + c * corners[:, 1]
+        world = transform_points(g, corners)
+        gx, gy = world[:, 0], world[:, 1]
         boxes.append((gx.min(), gy.min(), gx.max(), gy.max()))
     if not boxes:
         return OccupancyGrid(data=np.full((1, 1), -1, dtype=np.int8), resolution=resolution)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from slam_bench.core.geometry import transform_points
 from slam_bench.core.types import LaserScan
 from slam_bench.slam.scan_points import split_beams
 
@@ -109,8 +110,4 @@ def range_data_from_scan(
 
 def to_frame(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Points (n, 2) given in frame `pose` (x, y, yaw), expressed in the parent frame."""
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    out = np.empty_like(points)
-    out[:, 0] = pose[0] + c * points[:, 0] - s * points[:, 1]
-    out[:, 1] = pose[1] + s * points[:, 0] + c * points[:, 1]
-    return out
+    return transform_points(pose, points)

@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from slam_bench.core.geometry import transform_points
 from slam_bench.slam.mapper import LogOddsMapper
 
 MIN_PROBABILITY = 0.1  # cartographer kMinProbability: also what unknown cells score
@@ -94,9 +95,8 @@ class Submap:
             dr = int(round((old_origin[1] - g.origin_y) / g.resolution))
             new[dr : dr + old_shape[0], dc : dc + old_shape[1]] = self.prob
             self.prob = new
-        c, s = math.cos(laser_pose[2]), math.sin(laser_pose[2])
-        wx = laser_pose[0] + c * ends[:, 0] - s * ends[:, 1]
-        wy = laser_pose[1] + s * ends[:, 0] + c * ends[:, 1]
+        world = transform_points(laser_pose, ends)
+        wx, wy = world[:, 0], world[:, 1]
         c0 = max(0, int((min(wx.min(), laser_pose[0]) - g.origin_x) / g.resolution) - 1)
         c1 = min(g.shape[1], int((max(wx.max(), laser_pose[0]) - g.origin_x) / g.resolution) + 2)
         r0 = max(0, int((min(wy.min(), laser_pose[1]) - g.origin_y) / g.resolution) - 1)
