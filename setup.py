@@ -13,13 +13,17 @@ NODE_EXECUTABLES = {
     "recorder": "slam_bench.nodes.recorder:main",
     "evaluator": "slam_bench.nodes.evaluator:main",
     "monitor": "slam_bench.cli.main:monitor_main",
-    "odom_slam": "slam_bench.nodes.odom_slam_node:main",
-    "tiny_slam": "slam_bench.nodes.tiny_slam_node:main",
-    "hector_slam": "slam_bench.nodes.hector_slam_node:main",
-    "gmapping_slam": "slam_bench.nodes.gmapping_slam_node:main",
-    "viny_slam": "slam_bench.nodes.viny_slam_node:main",
-    "cartographer_slam": "slam_bench.nodes.cartographer_slam_node:main",
 }
+
+
+def _builtin_slams() -> list[str]:
+    """The built-in SLAMs' names from slam/registry.py, read as text (setup imports nothing
+    of the package): each gets a console script of its name, the one parameterised node."""
+    text = Path(__file__).with_name(PACKAGE).joinpath("slam", "registry.py").read_text()
+    return re.findall(r'BuiltinSlam\(\s*"(\w+)"', text)
+
+
+NODE_EXECUTABLES.update(dict.fromkeys(_builtin_slams(), "slam_bench.nodes.slam_node:main"))
 
 
 def _version() -> str:

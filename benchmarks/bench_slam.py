@@ -57,34 +57,15 @@ sys.path.insert(0, str(REPO))
 from slam_bench.core.types import Pose2D, Sequence, Trajectory  # noqa: E402
 from slam_bench.core.wire import as_received  # noqa: E402
 from slam_bench.slam.odom_pairing import pair_in_log_order  # noqa: E402
+from slam_bench.slam.registry import BUILTINS  # noqa: E402
 
 
 def make_core(name: str, laser_pose: Pose2D, overrides: dict):
-    if name == "tiny":
-        from slam_bench.slam.tiny_slam import TinySlam
-
-        return TinySlam(laser_pose=laser_pose, **overrides)
-    if name == "hector":
-        from slam_bench.slam.hector_slam import HectorSlam
-
-        return HectorSlam(laser_pose=laser_pose, **overrides)
-    if name == "gmapping":
-        from slam_bench.slam.gmapping_slam import GmappingSlam
-
-        return GmappingSlam(laser_pose=laser_pose, **overrides)
-    if name == "viny":
-        from slam_bench.slam.viny_slam import VinySlam
-
-        return VinySlam(laser_pose=laser_pose, **overrides)
-    if name == "cartographer":
-        from slam_bench.slam.cartographer import CartographerSlam
-
-        return CartographerSlam(laser_pose=laser_pose, **overrides)
-    if name == "odom":
-        from slam_bench.slam.odom_slam import OdomSlam
-
-        return OdomSlam(laser_pose=laser_pose, **overrides)
-    raise SystemExit(f"unknown algorithm {name!r}")
+    """The core of a built-in by its short name (tiny, cartographer, ...; slam/registry.py)."""
+    by_short = {b.short_name: b for b in BUILTINS.values()}
+    if name not in by_short:
+        raise SystemExit(f"unknown algorithm {name!r} (known: {', '.join(by_short)})")
+    return by_short[name].make_core(laser_pose=laser_pose, **overrides)
 
 
 def run(

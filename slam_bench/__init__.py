@@ -24,7 +24,8 @@ function-level ones included:
                  message packages: core, datasets, metrics, slam, results, errors, protocol
                  (and monitor.py the orchestrator's registry of running benchmarks).
 - orchestration/ config, run supervision, executors; starts node processes, never imports
-                 nodes/ or rclpy: core, datasets, metrics, report, results, errors, protocol.
+                 nodes/ or rclpy: core, datasets, metrics, report, results, errors, protocol
+                 (and builtins.py the registry of built-in SLAMs, which imports no SLAM core).
 - service/       `slam-bench serve`, the web service; it runs each job as an orchestrate child
                  process and reads live metrics from a monitor child, so it imports no ROS:
                  core, datasets, report, results, orchestration, errors, protocol.

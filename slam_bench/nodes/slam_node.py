@@ -24,12 +24,12 @@ core offers `map_to_odom()` and tf2_msgs exists, also publish map -> odom on /tf
 scan), final_trajectory_topic (/slam/final_trajectory), use_sim_time (accepted, then turned off:
 the built-ins take their time from the scan stamps, and the final map's stamp from the player's
 last clock in its "finished" status, so they do not subscribe to /clock: one message per scan
-fewer for the player to send and for them to handle). A core may also offer
-`finish()` (run when the player announces the end, before the final map: a graph SLAM's final
-optimisation), `final_trajectory()` (after finish(): one pose per processed scan, in the order
-processed, as the core sees them at the end; published once as a nav_msgs/Path, reliable and
-transient local, with the scans' own stamps, before the final map: docs/slam-contract.md
-§4.3) and `close()` (at shutdown).
+fewer for the player to send and for them to handle). What a core offers besides (its
+registry entry's Offers, slam/registry.py): `finish()` (run when the player announces the end,
+before the final map: a graph SLAM's final optimisation), `final_trajectory()` (after finish():
+one pose per processed scan, in the order processed, as the core sees them at the end;
+published once as a nav_msgs/Path, reliable and transient local, with the scans' own stamps,
+before the final map: docs/slam-contract.md §4.3) and `close()` (at shutdown).
 
 Input reliability: with "best_effort" the node subscribes only once the graph shows the /scan
 and /odom publishers (a best-effort reader created after it knows the writer is matched to it
@@ -42,8 +42,11 @@ counts (latched, protocol.SLAM_INPUT_TOPIC) at the player's "finished" and for e
 after it, for the recorder, so the supervisor fails a run in which the SLAM got fewer scans or
 odometry messages than the player sent (a reliable KEEP_LAST queue drops too, when a SLAM falls
 1,000 messages behind at a rate): docs/slam-contract.md §5.4.
-`core_factory` receives a dict with every parameter (core defaults overridden by the
-parameters file, plus the common ones above; laser_pose as a list of three floats).
+The core gets its own parameters (its defaults overridden by the parameters file; laser_pose
+as a list of three floats), the node keeps the common ones above.
+
+One node for every built-in: `python -m slam_bench.nodes.slam_node NAME`, or the console script
+of that name (`ros2 run slam_bench tiny_slam`).
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped
@@ -80,6 +84,7 @@ from slam_bench.nodes.ros_conversions import (
 )
 from slam_bench.slam.base import SlamCore
 from slam_bench.slam.odom_pairing import MAX_PENDING_SCANS, OdomBuffer
+from slam_bench.slam.registry import BUILTINS, BuiltinSlam
 
 try:  # tf2_msgs is not on PyPI (setup generates it): map -> odom only where it imports.
     from tf2_msgs.msg import TFMessage
@@ -107,7 +112,7 @@ INPUT_RELIABILITIES = ("reliable", "best_effort")
 WARMUP_BEAMS = 360
 
 
-def _warm_up(core_factory: Callable[[dict], SlamCore], params: dict[str, Any]) -> None:
+def _warm_up(core_factory: Callable[[dict[str, Any]], SlamCore], params: dict[str, Any]) -> None:
     """Run a throw-away core on two fake scans before subscribing, so just-in-time compilation
     (numba kernels: seconds) happens before the first real scan, not inside its latency."""
     import numpy as np
@@ -130,9 +135,7 @@ def _warm_up(core_factory: Callable[[dict], SlamCore], params: dict[str, Any]) -
             odom,
         )
     core.occupancy_grid()
-    close = getattr(core, "close", None)
-    if close is not None:
-        close()  # a background thread the throw-away core started
+    core.close()  # a background thread the throw-away core started
 
 
 def _coerce(name: str, value: Any, default: Any) -> Any:
@@ -161,10 +164,16 @@ def _coerce(name: str, value: Any, default: Any) -> Any:
 class SlamNode(Node):
     """Wraps a SlamCore: scans + interpolated odometry in, pose per scan and periodic map out."""
 
-    def __init__(
-        self, node_name: str, core_factory: Callable[[dict], SlamCore], defaults: dict[str, Any]
-    ) -> None:
+    def __init__(self, slam: BuiltinSlam) -> None:
+        node_name = slam.name
         super().__init__(node_name)
+        self.offers = slam.offers
+        defaults = {**slam.defaults(), **slam.node_defaults}
+        core_keys = set(slam.defaults())
+
+        def core_factory(params: dict[str, Any]) -> SlamCore:
+            return slam.make_core({k: v for k, v in params.items() if k in core_keys})
+
         # No /clock subscription (see the module docstring): time comes from the stamps.
         self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
         self.final_clock = 0.0  # the player's last clock, from its "finished" status
@@ -211,7 +220,7 @@ class SlamNode(Node):
         # a core with a final trajectory: the header stamp of every scan processed, in order
         self.final_pub = None
         self.scan_stamps: list[Any] = []
-        if hasattr(self.core, "final_trajectory"):
+        if self.offers.final_trajectory:
             self.final_pub = self.create_publisher(
                 PathMsg, self.params["final_trajectory_topic"], qos.map_qos(1)
             )
@@ -219,7 +228,7 @@ class SlamNode(Node):
         if (
             bool(self.params["publish_map_to_odom"])
             and TFMessage is not None
-            and hasattr(self.core, "map_to_odom")
+            and self.offers.map_to_odom
         ):
             self.tf_pub = self.create_publisher(TFMessage, protocol.Topics.TF, qos.sensor_qos(100))
         self._wait_for_pose_subscribers(int(self.params["wait_for_pose_subscribers"]))
@@ -374,9 +383,7 @@ class SlamNode(Node):
             while self.pending:
                 self._process_head(fallback=True)
             self.publish_input_counts(status)
-            finish = getattr(self.core, "finish", None)
-            if finish is not None:
-                finish()
+            self.core.finish()
             self.publish_final_trajectory()
             self.publish_map(final=True)
 
@@ -397,7 +404,7 @@ class SlamNode(Node):
         if self.final_pub is not None:
             self.scan_stamps.append(msg.header.stamp)
         if self.tf_pub is not None:
-            m2o = self.core.map_to_odom()  # type: ignore[attr-defined]
+            m2o = self.core.map_to_odom()
             if m2o is not None:
                 ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
                 self.tf_pub.publish(
@@ -414,7 +421,7 @@ class SlamNode(Node):
         """The core's trajectory as it sees it at the end, once (latched)."""
         if self.final_pub is None or not self.scan_stamps:
             return
-        poses = self.core.final_trajectory()  # type: ignore[attr-defined]
+        poses = self.core.final_trajectory()
         if len(poses) != len(self.scan_stamps):
             self.get_logger().error(
                 f"final trajectory: {len(poses)} poses for {len(self.scan_stamps)} scans; "
@@ -434,21 +441,37 @@ class SlamNode(Node):
         self.last_map_stamp = self.last_scan_stamp
 
 
-def run_slam_node(
-    node_name: str, core_factory: Callable[[dict], SlamCore], defaults: dict[str, Any]
-) -> None:
-    """main() of a built-in SLAM node: spin until SIGINT/SIGTERM, then exit 0."""
-    stop = lifecycle.init_ros(sys.argv)
+def run_slam_node(slam: BuiltinSlam, argv: list[str]) -> None:
+    """Spin the node of one built-in SLAM until SIGINT/SIGTERM, then exit 0."""
+    stop = lifecycle.init_ros(argv)
     node = None
     try:
-        node = SlamNode(node_name, core_factory, defaults)
+        node = SlamNode(slam)
         lifecycle.spin_until(node, stop)
         node.get_logger().info(
             f"{node.scans_processed} scans processed, {node.process_time_s:.2f} s in the core, "
             f"{node.odom_fallbacks} without odometry after their stamp"
         )
-        close = getattr(node.core, "close", None)
-        if close is not None:
-            close()
+        node.core.close()
     finally:
         lifecycle.shutdown(node)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """`python -m slam_bench.nodes.slam_node NAME [--ros-args ...]`, or a console script named
+    after the SLAM (`ros2 run slam_bench tiny_slam`: setup.py points every built-in's script
+    here, so the name is the script's own)."""
+    args = list(sys.argv if argv is None else argv)
+    name = Path(args[0]).name
+    if name not in BUILTINS:
+        if len(args) < 2 or args[1] not in BUILTINS:
+            raise SystemExit(
+                f"usage: python -m slam_bench.nodes.slam_node NAME [--ros-args ...], NAME one "
+                f"of {', '.join(BUILTINS)}"
+            )
+        name = args.pop(1)
+    run_slam_node(BUILTINS[name], args)
+
+
+if __name__ == "__main__":
+    main()

@@ -68,6 +68,7 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.errors import ConfigError
 from slam_bench.slam import gmapping_kernels as gk
+from slam_bench.slam.base import SlamCore
 from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.grid_growth import growth_padding
 from slam_bench.slam.scan_points import beam_directions
@@ -129,7 +130,7 @@ class _Reading:
     stamp: float
 
 
-class GmappingSlam:
+class GmappingSlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:

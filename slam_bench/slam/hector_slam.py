@@ -29,6 +29,7 @@ import numpy as np
 from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative, wrap_angle
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.base import SlamCore
 from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.hector_kernels import gauss_newton, pose_sweep
 from slam_bench.slam.mapper import LogOddsMapper
@@ -67,7 +68,7 @@ def _logit(p: float) -> float:
     return math.log(p / (1.0 - p))
 
 
-class HectorSlam:
+class HectorSlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:

@@ -13,6 +13,7 @@ from typing import Any
 from slam_bench.core.geometry import as_array, as_pose, compose
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.base import SlamCore
 from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.mapper import LogOddsMapper
 
@@ -23,7 +24,7 @@ DEFAULTS: dict[str, Any] = {
 }
 
 
-class OdomSlam:
+class OdomSlam(SlamCore):
     """SlamCore: pose = odometry pose, map = log-odds mapping along it."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:

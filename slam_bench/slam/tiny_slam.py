@@ -35,6 +35,7 @@ from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relati
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam import tiny_kernels as tk
+from slam_bench.slam.base import SlamCore
 from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.grid_growth import growth_padding
 from slam_bench.slam.motion_window import OdometryErrorModel, sweep_offsets
@@ -88,7 +89,7 @@ DEFAULTS: dict[str, Any] = {
 }
 
 
-class TinySlam:
+class TinySlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:

@@ -65,6 +65,7 @@ from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relati
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam import viny_kernels as vk
+from slam_bench.slam.base import SlamCore
 from slam_bench.slam.core_params import merge_params
 from slam_bench.slam.grid_growth import growth_padding
 from slam_bench.slam.scan_points import split_beams
@@ -105,7 +106,7 @@ def point_weights(hits: np.ndarray, ranges: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(w * np.sqrt(ranges), dtype=np.float64)
 
 
-class VinySlam:
+class VinySlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:

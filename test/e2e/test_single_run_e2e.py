@@ -60,7 +60,7 @@ def test_run_is_ok(run) -> None:
     assert rj["status"] == "ok" and set(rj["exit_codes"]) == {"slam", "player"}
     assert "--recorder-args" in rj["commands"]["player"]
     assert all(code == 0 for code in rj["exit_codes"].values()), rj["exit_codes"]
-    assert rj["commands"]["slam"][:3] == builtin_command("odom_slam")
+    assert rj["commands"]["slam"][:4] == builtin_command("odom_slam")
     for proc in rj["processes"].values():
         with pytest.raises(ProcessLookupError):
             os.killpg(proc["pid"], 0)  # no process group outlives the run

@@ -39,7 +39,7 @@ def test_shipped_configs_parse() -> None:
         "cartographer_slam": 1,
     }
     assert cfg.sequences[0].synthetic == {"length": 100, "seed": 1}
-    assert cfg.algorithms[1].command[1:] == ["-m", "slam_bench.nodes.tiny_slam_node"]
+    assert cfg.algorithms[1].command[1:] == ["-m", "slam_bench.nodes.slam_node", "tiny_slam"]
     long_tour = load_config(REPO / "config" / "long-tour.yaml")
     assert (long_tour.sequences[0].synthetic or {}).get("length") == 400
     assert [a.name for a in long_tour.algorithms][-1] == "cartographer_slam"

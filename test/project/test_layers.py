@@ -47,10 +47,12 @@ ALLOWED: dict[str, set[str]] = {
 }
 # The exceptions, each for a reason: `slam-bench monitor` runs the monitor node, and the monitor
 # node reads the registry of running benchmarks that the orchestrator writes (a ROS-free file
-# format both sides must agree on).
+# format both sides must agree on); the orchestrator's built-in commands read the registry of
+# built-in SLAMs (names and capabilities only: it imports no SLAM core).
 ALLOWED_MODULES = {
     ("cli/monitor_cmd.py", "nodes.monitor"),
     ("nodes/monitor.py", "orchestration.live_registry"),
+    ("orchestration/builtins.py", "slam.registry"),
 }
 # ROS client library and message packages: only nodes/ may import them.
 ROS_PACKAGES = {

@@ -299,17 +299,3 @@ def test_unknown_parameter_is_an_error() -> None:
 
     with pytest.raises(ConfigError, match="num_range_datas"):
         CartographerSlam(num_range_datas=3)
-
-
-def test_config_file_states_the_core_defaults() -> None:
-    """config/cartographer_slam.yaml documents the defaults: it must say what the core uses."""
-    from pathlib import Path
-
-    import yaml
-
-    path = Path(__file__).resolve().parents[2] / "config" / "cartographer_slam.yaml"
-    values = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
-    for key, default in DEFAULTS.items():
-        assert key in values, key
-        assert type(values[key]) is type(default), key
-        assert values[key] == pytest.approx(default), key

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,10 +26,10 @@ from slam_bench.metrics.trajectory.ate import ate
 from slam_bench.slam.hector_slam import HectorSlam
 from slam_bench.slam.motion_window import OdometryErrorModel, sweep_offsets
 from slam_bench.slam.odom_pairing import pair_in_log_order
-from slam_bench.slam.odom_slam import OdomSlam
+from slam_bench.slam.registry import builtin
 from slam_bench.slam.tiny_slam import TinySlam
 
-CORES = {"odom_slam": OdomSlam, "tiny_slam": TinySlam, "hector_slam": HectorSlam}
+CORES = ("odom_slam", "tiny_slam", "hector_slam")
 
 
 def _read_tum(path: Path) -> np.ndarray:
@@ -90,12 +91,12 @@ def _run(core, seq) -> Trajectory:
 
 
 @pytest.fixture(scope="module")
-def variant_ate(variant) -> dict[str, tuple[float, object]]:
+def variant_ate(variant) -> dict[str, tuple[float, Any]]:
     seq = open_sequence(variant.bag, reference=variant.ground_truth_tum)
     assert seq.reference is not None
-    out = {}
-    for name, cls in CORES.items():
-        core = cls(laser_pose=seq.laser_pose)
+    out: dict[str, tuple[float, Any]] = {}
+    for name in CORES:
+        core = builtin(name).make_core(laser_pose=seq.laser_pose)
         out[name] = (ate(_run(core, seq), seq.reference, alignment="se2").rmse, core)
     return out
 

@@ -5,7 +5,6 @@ handles laser_pose, and publishes unknown where it never looked."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,17 +131,3 @@ def test_unknown_parameter_is_an_error():
         VinySlam(sigma_xyz=0.1)
     with pytest.raises(ConfigError, match="laser_pose"):
         VinySlam(laser_pose=[0.0, 1.0])
-
-
-def test_config_file_holds_the_defaults():
-    """config/viny_slam.yaml documents the defaults with their sources: it must say what the
-    core does (every key, the same value)."""
-    import yaml
-
-    from slam_bench.slam.viny_slam import DEFAULTS
-
-    path = Path(__file__).resolve().parents[2] / "config" / "viny_slam.yaml"
-    params = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
-    assert set(params) == set(DEFAULTS)
-    for key, value in DEFAULTS.items():
-        assert params[key] == value, key

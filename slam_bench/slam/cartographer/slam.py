@@ -58,6 +58,7 @@ import numpy as np
 from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relative
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
+from slam_bench.slam.base import SlamCore
 from slam_bench.slam.cartographer.map_assembly import assemble
 from slam_bench.slam.cartographer.motion_filter import MotionFilter
 from slam_bench.slam.cartographer.params import DEFAULTS
@@ -72,7 +73,7 @@ from slam_bench.slam.cartographer.submaps import ActiveSubmaps
 from slam_bench.slam.core_params import merge_params
 
 
-class CartographerSlam:
+class CartographerSlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
