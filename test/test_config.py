@@ -204,3 +204,36 @@ def test_storage_map_budget(tmp_path: Path) -> None:
     assert "did you mean 'map_budget_mb'" in config_error(
         tmp_path, {**doc, "storage": {"map_budget": 10}}
     )
+
+
+def test_the_matrix_is_counted_against_max_runs_before_anything_is_expanded(
+    tmp_path: Path,
+) -> None:
+    """A few zeros too many must be one line, not a billion run specs (machine-wide OOM)."""
+    doc = {**base_doc(tmp_path), "iterations": 1_000_000_000}
+    message = config_error(tmp_path, doc)
+    assert message == (
+        f"{tmp_path / 'bench.yaml'}: the matrix has 2,000,000,000 runs (1 sequences x"
+        " 2 algorithms x 1,000,000,000 iterations), more than max_runs 10,000"
+    )
+    assert "max_runs 3" in config_error(tmp_path, {**base_doc(tmp_path), "max_runs": 3})
+    assert "max_runs must be a positive integer" in config_error(
+        tmp_path, {**base_doc(tmp_path), "max_runs": 0}
+    )
+    cfg = load_config(write(tmp_path, {**base_doc(tmp_path), "max_runs": 4}))
+    assert (cfg.run_count(), cfg.max_runs) == (4, 4)
+    with pytest.raises(ConfigError, match=r"\(command line\): the matrix has 10,000,000 runs"):
+        cfg.with_overrides(iterations=5_000_000)  # --iterations is counted too
+
+
+def test_orchestrate_refuses_a_huge_matrix_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from slam_bench.cli.main import main as cli_main
+
+    path = write(tmp_path, {**base_doc(tmp_path), "iterations": 1_000_000_000})
+    out = tmp_path / "out"
+    assert cli_main(["orchestrate", str(path), "--output", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith("more than max_runs 10,000"), err
+    assert not out.exists()

@@ -40,8 +40,13 @@ SCHEDULER_RE = re.compile(
     r"|\[[0-9A-Fa-f:.]+\]):(?P<port>[0-9]{1,5})\Z"
 )
 
+# The most runs one config may expand to (sequences x algorithms x iterations), checked before
+# anything is expanded: a typo of a few zeros must not build a billion run specs.
+DEFAULT_MAX_RUNS = 10_000
+
 TOP_KEYS = (
     "iterations",
+    "max_runs",
     "jobs",
     "rate",
     "executor",
@@ -134,6 +139,7 @@ class BenchmarkConfig:
     metrics: dict[str, dict[str, Any]] = field(default_factory=dict)
     # bytes each run's intermediate maps may take (results/map_budget.py); 0 = no limit
     map_budget_bytes: int = DEFAULT_BUDGET_BYTES
+    max_runs: int = DEFAULT_MAX_RUNS
 
     def label(self) -> str:
         return str(self.source) if self.source else "config"
@@ -165,6 +171,7 @@ class BenchmarkConfig:
             changes["domain_base"] = domain_base
         new = replace(self, **changes)
         _check_domains(new, where)
+        _check_run_count(new, where)
         return new
 
     def iterations_of(self, alg: AlgorithmSpec) -> int:
@@ -179,6 +186,7 @@ class BenchmarkConfig:
         return {
             "source": str(self.source) if self.source else None,
             "iterations": self.iterations,
+            "max_runs": self.max_runs,
             "jobs": self.jobs,
             "rate": self.rate,
             "executor": self.executor,
@@ -253,8 +261,10 @@ def parse_config(
         map_budget_bytes=_map_budget(top.get("storage"), label),
         sequences=_sequences(top["sequences"], base_dir, label),
         algorithms=_algorithms(top["algorithms"], base_dir, label, network),
+        max_runs=_positive_int(top.get("max_runs", DEFAULT_MAX_RUNS), label, "max_runs"),
     )
     _check_domains(cfg, label)
+    _check_run_count(cfg, label)
     return cfg
 
 
@@ -277,6 +287,19 @@ def _check_domains(cfg: BenchmarkConfig, label: str) -> None:
         raise ConfigError(
             f"{label}: domain_base {cfg.domain_base} + jobs {cfg.jobs} exceeds the highest safe"
             f" ROS_DOMAIN_ID {DOMAIN_ID_MAX}"
+        )
+
+
+def _check_run_count(cfg: BenchmarkConfig, label: str) -> None:
+    """Counted, not expanded: the product is arithmetic however large the iterations are."""
+    runs = cfg.run_count()
+    if runs > cfg.max_runs:
+        iterations = sorted({cfg.iterations_of(a) for a in cfg.algorithms})
+        per_alg = "/".join(f"{i:,}" for i in iterations)
+        raise ConfigError(
+            f"{label}: the matrix has {runs:,} runs ({len(cfg.sequences)} sequences x"
+            f" {len(cfg.algorithms)} algorithms x {per_alg} iterations), more than max_runs"
+            f" {cfg.max_runs:,}"
         )
 
 
