@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import sqlite3
 import time
 from pathlib import Path
 
@@ -370,7 +371,15 @@ def test_event_stream_sends_snapshots_and_ends_with_the_job(data: Path) -> None:
     assert [e.split("\n")[0] for e in events] == ["event: snapshot", "event: end"]
     snap = json.loads(events[0].split("data: ", 1)[1])
     assert snap["job"]["state"] == "cancelled" and snap["total_runs"] == 4
-    assert [r["state"] for r in snap["runs"]] == ["pending"] * 4
+    # Runs of a cancelled job that never started end cancelled, not pending forever: in the
+    # job store (the API's job record), in the snapshot the page draws.
+    assert [r["state"] for r in snap["runs"]] == ["cancelled"] * 4
+    assert (snap["finished_runs"], snap["not_run"], snap["job"]["not_run"]) == (0, 4, 4)
+    with sqlite3.connect(data / "jobs.sqlite") as db:
+        (not_run,) = db.execute("SELECT not_run FROM jobs WHERE id=?", (job["id"],)).fetchone()
+    assert json.loads(not_run) == [
+        f"straight/{a}/run-{k}" for a in JOB["algorithms"] for k in (1, 2)
+    ]
 
 
 def test_download_streams_the_results_folder(data: Path) -> None:

@@ -5,6 +5,7 @@ runs, the job's monitor). ROS_DOMAIN_IDs from 88 (this file's)."""
 
 from __future__ import annotations
 
+import json
 import os
 import sqlite3
 import time
@@ -76,5 +77,14 @@ def test_queue_and_cancel_by_process_group(tmp_path: Path) -> None:
         assert not (data / "jobs" / str(second) / "results").exists()  # never started
         listed = {j["id"]: j["state"] for j in server.get("/api/jobs")["jobs"]}
         assert listed == {first: "cancelled", second: "cancelled"}
+        # Runs that never started end cancelled (API, page and job store), none stays pending.
+        runs = {r["run"]: r["state"] for r in _state(server, first)["runs"]}
+        never = [run for run, state in runs.items() if state == "cancelled"]
+        assert "office/odom_slam/run-3" in never and "pending" not in runs.values(), runs
+        assert [r["state"] for r in _state(server, second)["runs"]] == ["cancelled"] * 3
+        with sqlite3.connect(data / "jobs.sqlite") as db:
+            stored = dict(db.execute("SELECT id, not_run FROM jobs").fetchall())
+        assert json.loads(stored[first]) == never
+        assert len(json.loads(stored[second])) == 3
     finally:
         server.stop()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import json
 import mimetypes
+import re
 import shutil
 import time
 from collections.abc import AsyncIterator
@@ -48,7 +49,13 @@ from slam_bench.service.live import snapshot
 from slam_bench.service.paths import contained
 from slam_bench.service.runner import JobFolder, Runner
 from slam_bench.service.settings import ServiceSettings
-from slam_bench.service.uploads import StreamingForm, accept_upload, check_free_space, new_staging
+from slam_bench.service.uploads import (
+    StreamingForm,
+    accept_upload,
+    check_free_space,
+    clear_staging,
+    new_staging,
+)
 
 __all__ = ["create_app"]
 
@@ -57,6 +64,8 @@ SESSION_COOKIE = "slam_bench_session"
 SESSION_AGE_S = 12 * 3600
 MAX_JOB_BODY = 1 << 20  # a job is a config mapping: 1 MiB is plenty
 FORM_SLACK = 1 << 16  # multipart boundaries and the small text fields beside the files
+JOB_ID_MAX = 2**63 - 1  # SQLite's INTEGER: a larger id names no job (and must not reach it)
+DIGITS = re.compile(r"[0-9]+")  # str.isdigit also takes digits such as '²'
 SSE_POLL_S = 0.5
 SSE_KEEPALIVE_S = 15.0
 PAGE_HEADERS = {
@@ -99,6 +108,7 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        clear_staging(settings.uploads_dir)  # left by uploads a killed server never finished
         svc.catalog.entries(None)  # start describing the library in the background
         if run_jobs:
             svc.runner.start()
@@ -192,7 +202,7 @@ def _csrf(request: Request) -> str:
 
 
 def _job_or_404(svc: Service, job_id: int) -> Job:
-    job = svc.store.get(job_id)
+    job = svc.store.get(job_id) if 1 <= job_id <= JOB_ID_MAX else None
     if job is None:
         raise ApiError(404, f"no job {job_id}")
     return job
@@ -254,7 +264,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
     async def upload(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
         length = request.headers.get("content-length")
-        if length is None or not length.isdigit():
+        if length is None or not DIGITS.fullmatch(length):
             raise ApiError(411, "an upload needs a Content-Length")
         limit = settings.upload_limit_bytes
         if int(length) > limit + FORM_SLACK:
@@ -265,14 +275,18 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
             )
         check_free_space(settings.uploads_dir, int(length), settings.min_free_bytes)
         staging = new_staging(settings.uploads_dir)
-        form = StreamingForm(request.headers.get("content-type", ""), staging, limit + FORM_SLACK)
-        try:
+        form = None
+        try:  # the staging folder goes whatever happens, a refused content type included
+            form = StreamingForm(
+                request.headers.get("content-type", ""), staging, limit + FORM_SLACK
+            )
             async for chunk in request.stream():
                 form.feed(chunk)
             staged = form.finish()
             info = await run_in_threadpool(accept_upload, staged, caller.user, svc.catalog, limit)
         finally:
-            form.close()
+            if form is not None:
+                form.close()
             await run_in_threadpool(_remove_tree, staging)
         return info.to_dict()
 
@@ -306,6 +320,10 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
                 mapping = json.loads(body)
             except ValueError as exc:
                 raise ApiError(400, f"body is not JSON ({exc})") from None
+            except RecursionError:
+                raise ApiError(
+                    400, "body is not JSON a config can be (nested too deeply)"
+                ) from None
         data, config = await run_in_threadpool(
             submit.check_job, mapping, caller.user, settings, svc.catalog
         )

@@ -16,7 +16,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.service.paths import PathRefused
-from slam_bench.service.uploads import DiskFull, TooLarge
+from slam_bench.service.uploads import BadForm, DiskFull, TooLarge
 
 __all__ = ["ApiError", "install_error_handlers", "one_line"]
 
@@ -44,7 +44,7 @@ def _status_of(exc: SlamBenchError) -> int:
         return 413
     if isinstance(exc, DiskFull):
         return 507
-    if isinstance(exc, PathRefused):
+    if isinstance(exc, (PathRefused, BadForm)):
         return 400
     if isinstance(exc, ConfigError):
         return 422

@@ -46,9 +46,12 @@ CREATE TABLE IF NOT EXISTS jobs (
     finished      REAL,
     exit_code     INTEGER,
     message       TEXT,
-    attempts      INTEGER NOT NULL DEFAULT 0
+    attempts      INTEGER NOT NULL DEFAULT 0,
+    not_run       TEXT NOT NULL DEFAULT '[]'
 )
 """
+# Columns added after the first release, for a jobs.sqlite made before them.
+_ADDED = {"not_run": "TEXT NOT NULL DEFAULT '[]'"}
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,9 @@ class Job:
     exit_code: int | None
     message: str | None
     attempts: int
+    # runs that never ran (the job was cancelled, or its orchestrator stopped, before them),
+    # set when the job ends
+    not_run: list[str]
 
     def public(self) -> dict[str, Any]:
         """What a client sees (no pid)."""
@@ -76,6 +82,7 @@ class Job:
             "created": self.created,
             "state": self.state,
             "runs": len(self.runs),
+            "not_run": len(self.not_run),
             "started": self.started,
             "finished": self.finished,
             "exit_code": self.exit_code,
@@ -93,6 +100,10 @@ class JobStore:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute(_SCHEMA)
+        have = {row[1] for row in self._db.execute("PRAGMA table_info(jobs)")}
+        for name, decl in _ADDED.items():
+            if name not in have:
+                self._db.execute(f"ALTER TABLE jobs ADD COLUMN {name} {decl}")
 
     def close(self) -> None:
         with self._lock:
@@ -124,6 +135,7 @@ class JobStore:
     def update(self, job_id: int, **changes: Any) -> None:
         if not changes:
             return
+        changes = _encoded(changes)
         cols = ", ".join(f"{k}=?" for k in changes)
         with self._lock, self._db:
             self._db.execute(f"UPDATE jobs SET {cols} WHERE id=?", (*changes.values(), job_id))
@@ -131,6 +143,7 @@ class JobStore:
     def update_if(self, job_id: int, expected: str, /, **changes: Any) -> bool:
         """Change the row only if the job is still in state `expected` (the queue and a
         cancel race for a queued job)."""
+        changes = _encoded(changes)
         cols = ", ".join(f"{k}=?" for k in changes)
         with self._lock, self._db:
             cur = self._db.execute(
@@ -149,6 +162,12 @@ class JobStore:
             rec = dict(zip(names, row))
             rec["config"] = json.loads(rec["config"])
             rec["runs"] = json.loads(rec["runs"])
+            rec["not_run"] = json.loads(rec["not_run"])
             rec["resume"] = bool(rec["resume"])
             out.append(Job(**rec))
         return out
+
+
+def _encoded(changes: dict[str, Any]) -> dict[str, Any]:
+    """List columns (not_run) are stored as JSON."""
+    return {k: json.dumps(v) if isinstance(v, list) else v for k, v in changes.items()}

@@ -23,7 +23,9 @@ from typing import Any
 from slam_bench.orchestration.live_registry import REGISTRY_NAME, live_runs
 from slam_bench.results import layout
 
-__all__ = ["MonitorLog", "parse_monitor_line", "snapshot"]
+__all__ = ["MonitorLog", "NOT_RUN", "never_ran", "parse_monitor_line", "snapshot"]
+
+NOT_RUN = "not_run"  # a run of a job that ended before it (cancelled runs say "cancelled")
 
 _LINE = re.compile(r"^(?P<run>\S+) \[(?P<domain>\d+)\] (?P<player>player .*?) \| (?P<metrics>.*)$")
 _PLAYER = re.compile(r"player (?P<state>\S+)\s+scans sent\s+(?P<sent>\d+)")
@@ -104,6 +106,12 @@ def _results(results_dir: Path) -> dict[str, dict[str, Any]]:
     return out
 
 
+def never_ran(runs: list[str], results_dir: Path) -> list[str]:
+    """The runs with no result once their job has ended: they never ran (or never finished)."""
+    finished = _results(results_dir)
+    return [label for label in runs if label not in finished]
+
+
 def snapshot(
     job: dict[str, Any],
     runs: list[str],
@@ -114,13 +122,15 @@ def snapshot(
     scans: dict[str, int] | None = None,
 ) -> dict[str, Any]:
     """The job and each of its runs: pending, running (with live metrics and, where the
-    sequence's scan count is known, `progress` 0..1 of scans sent) or finished."""
+    sequence's scan count is known, `progress` 0..1 of scans sent) or finished; once the job
+    has ended, a run without a result is `cancelled` (the job was) or `not_run`."""
     finished = _results(results_dir)
     in_flight: dict[str, int] = {}
     if running:
         flying, _ = live_runs(tmp_dir / REGISTRY_NAME)
         in_flight = {r.run: r.domain for r in flying}
     live = monitor.read() if monitor is not None else {}
+    ended = None if running else ("cancelled" if job.get("state") == "cancelled" else NOT_RUN)
     rows = []
     for label in runs:
         row: dict[str, Any] = {"run": label, "state": "pending"}
@@ -144,6 +154,14 @@ def snapshot(
             total = (scans or {}).get(label.split("/")[0])
             if total and isinstance(row.get("scans_sent"), int):
                 row["progress"] = round(min(1.0, row["scans_sent"] / total), 3)
+        elif ended is not None:
+            row["state"] = ended
         rows.append(row)
-    done = sum(r["state"] not in ("pending", "running") for r in rows)
-    return {"job": job, "runs": rows, "finished_runs": done, "total_runs": len(rows)}
+    done = sum(r["run"] in finished for r in rows)
+    return {
+        "job": job,
+        "runs": rows,
+        "finished_runs": done,
+        "not_run": sum(r["state"] in ("cancelled", NOT_RUN) for r in rows),
+        "total_runs": len(rows),
+    }

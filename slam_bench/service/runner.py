@@ -40,7 +40,7 @@ from slam_bench.service.jobs_db import (
     Job,
     JobStore,
 )
-from slam_bench.service.live import MonitorLog
+from slam_bench.service.live import MonitorLog, never_ran
 
 __all__ = ["JobFolder", "Runner"]
 
@@ -127,12 +127,16 @@ class Runner:
         return active.monitor_log if active is not None else None
 
     def cancel(self, job_id: int) -> Job | None:
+        job = self.store.get(job_id)
+        if job is None:
+            return None
         if not self.store.update_if(
             job_id,
             QUEUED,
             state=CANCELLED,
             finished=time.time(),
             message="cancelled before it started",
+            not_run=self._never_ran(job),  # a resumed job may hold runs from before
         ):
             if self.store.update_if(job_id, RUNNING, state=CANCELLING):
                 self._wake.set()  # the queue thread signals its process group
@@ -148,6 +152,7 @@ class Runner:
                     state=CANCELLED,
                     finished=time.time(),
                     message="cancelled (the service restarted meanwhile)",
+                    not_run=self._never_ran(job),
                 )
             else:
                 self.store.update(
@@ -212,7 +217,13 @@ class Runner:
         try:
             proc.start()
         except RunError as exc:
-            self.store.update(job.id, state=FAILED, finished=time.time(), message=str(exc))
+            self.store.update(
+                job.id,
+                state=FAILED,
+                finished=time.time(),
+                message=str(exc),
+                not_run=self._never_ran(job),
+            )
             return
         assert proc.pid is not None
         monitor = None
@@ -259,10 +270,18 @@ class Runner:
                 if code in EXIT_INTERRUPTED:
                     message = "interrupted: " + message
             self.store.update(
-                a.job.id, state=final, exit_code=code, finished=time.time(), message=message
+                a.job.id,
+                state=final,
+                exit_code=code,
+                finished=time.time(),
+                message=message,
+                not_run=self._never_ran(a.job),
             )
             with self._lock:
                 self._active.pop(a.job.id, None)
+
+    def _never_ran(self, job: Job) -> list[str]:
+        return never_ran(job.runs, JobFolder(self.jobs_dir, job.id).results)
 
     def _cancel_running(self, a: _Active) -> None:
         now = time.monotonic()

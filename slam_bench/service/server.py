@@ -21,14 +21,18 @@ def serve(data: Path, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> int
     settings = load_settings(data)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     app = create_app(settings)
-    # proxy_headers with uvicorn's default forwarded_allow_ips (127.0.0.1): a reverse proxy on
-    # this machine may set X-Forwarded-For/-Proto, nobody else can.
+    # X-Forwarded-For/-Proto only from the configured proxies (service.yaml trusted_proxies):
+    # uvicorn's own default would trust them from loopback, where any local user (or a client
+    # of a proxy that passes the header on) could name any address and so dodge the login
+    # throttle, which is keyed on the client address.
+    proxies = list(settings.trusted_proxies)
     uvicorn.run(
         app,
         host=host,
         port=port,
         server_header=False,
-        proxy_headers=True,
+        proxy_headers=bool(proxies),
+        forwarded_allow_ips=proxies or None,
         timeout_graceful_shutdown=GRACEFUL_S,
         log_level="info",
     )

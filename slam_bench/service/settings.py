@@ -8,6 +8,7 @@ an unknown key or a wrong type is one line naming the file and the key.
 from __future__ import annotations
 
 import difflib
+import ipaddress
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +31,7 @@ READS = ("open", "closed")  # open: anyone who reaches the port may read; closed
 KEYS = (
     "max_jobs",
     "max_runs_per_job",
+    "max_runs",
     "reads",
     "upload_limit_mb",
     "min_free_mb",
@@ -37,7 +39,12 @@ KEYS = (
     "library",
     "algorithms",
     "secure_cookies",
+    "trusted_proxies",
 )
+# A job's matrix is counted against this before anything is expanded (labels, the job store,
+# snapshots all grow with it); MAX_RUNS_LIMIT bounds what an administrator may allow.
+DEFAULT_JOB_RUNS = 1000
+MAX_RUNS_LIMIT = 100_000
 ALGORITHM_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
@@ -46,6 +53,7 @@ class ServiceSettings:
     data: Path  # DIR
     max_jobs: int = 1  # jobs running at once; the rest wait in the queue
     max_runs_per_job: int = 2  # a job's `jobs:` (runs at once) is capped to this
+    max_runs: int = DEFAULT_JOB_RUNS  # runs in one job's matrix (sequences x algorithms x it.)
     reads: str = "open"
     upload_limit_mb: float = 2048.0
     min_free_mb: float = 1024.0  # an upload that would leave less free is refused
@@ -55,6 +63,9 @@ class ServiceSettings:
     # administrator can name an executable, a submitted job picks one by name.
     algorithms: list[dict[str, Any]] = field(default_factory=list)
     secure_cookies: bool = False  # true behind a TLS reverse proxy: cookies only over https
+    # Addresses (or networks) of reverse proxies whose X-Forwarded-For/-Proto are believed;
+    # from anyone else they are ignored, so a client cannot pick the address it is throttled by.
+    trusted_proxies: tuple[str, ...] = ()
 
     @property
     def library_dir(self) -> Path:
@@ -101,6 +112,10 @@ def load_settings(data: Path) -> ServiceSettings:
     for key in ("max_jobs", "max_runs_per_job"):
         if key in doc:
             kw[key] = int_in(doc[key], 1, 64, label, key)
+    if "max_runs" in doc:
+        kw["max_runs"] = int_in(doc["max_runs"], 1, MAX_RUNS_LIMIT, label, "max_runs")
+    if "trusted_proxies" in doc:
+        kw["trusted_proxies"] = _proxies(doc["trusted_proxies"], label)
     if "domain_base" in doc:
         kw["domain_base"] = int_in(doc["domain_base"], 0, DOMAIN_ID_MAX, label, "domain_base")
     for key in ("upload_limit_mb", "min_free_mb"):
@@ -150,6 +165,21 @@ def _algorithms(value: Any, label: str, data: Path) -> list[dict[str, Any]]:
         label=label,
     )
     return out
+
+
+def _proxies(value: Any, label: str) -> tuple[str, ...]:
+    if not isinstance(value, list):
+        raise ConfigError(f"{label}: trusted_proxies must be a list of IP addresses or networks")
+    out = []
+    for i, entry in enumerate(value):
+        try:
+            out.append(str(ipaddress.ip_network(str(entry), strict=False)))
+        except ValueError:
+            raise ConfigError(
+                f"{label}: trusted_proxies[{i}] {entry!r} is not an IP address or network"
+                " (such as 127.0.0.1 or 10.0.0.0/8)"
+            ) from None
+    return tuple(out)
 
 
 def _number(value: Any, label: str, key: str) -> float:

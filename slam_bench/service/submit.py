@@ -9,7 +9,11 @@ alone decides, because a job runs on the server with the server's rights:
 - algorithms are built-ins or the administrator's configured commands, by name: a submitted
   `command:` or `env:` could run any program, so they are refused;
 - where runs execute (`executor`, `scheduler`, `dask_results`, `network`) and which ROS
-  domains they lease (`domain_base`) are the service's settings.
+  domains they lease (`domain_base`) are the service's settings;
+- how many runs a job may hold: `max_runs` is the service's (a job may ask for fewer), so the
+  config's own count, made before anything is expanded, refuses a larger matrix;
+- how deep the mapping nests (a config is a few levels; copying, checking and writing a deeper
+  one would recurse without bound).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ __all__ = ["LABEL", "SERVICE_KEYS", "check_job", "run_labels", "scan_totals"]
 LABEL = "job"
 SERVICE_KEYS = ("executor", "scheduler", "dask_results", "network", "domain_base")
 PATH_KEYS = ("path", "reference", "relations", "floorplan")
+MAX_DEPTH = 32  # nesting of a job's mapping; a config file needs about 5
 REFUSED_ALGORITHM_KEYS = ("command", "env")
 
 
@@ -38,6 +43,8 @@ def check_job(
     """(the mapping to write as the job's config file, the checked config)."""
     if not isinstance(submitted, dict):
         raise ConfigError(f"{LABEL}: must be a mapping (the keys of a benchmark config file)")
+    if _depth_over(submitted, MAX_DEPTH):
+        raise ConfigError(f"{LABEL}: nested more than {MAX_DEPTH} levels deep")
     data = copy.deepcopy(submitted)
     for key in SERVICE_KEYS:
         if key in data:
@@ -49,6 +56,13 @@ def check_job(
             f" job ({settings.max_runs_per_job})"
         )
     data.setdefault("jobs", min(2, settings.max_runs_per_job))
+    runs = data.get("max_runs")
+    if isinstance(runs, int) and not isinstance(runs, bool) and runs > settings.max_runs:
+        raise ConfigError(
+            f"{LABEL}: max_runs {runs} is more than this service allows in one job"
+            f" ({settings.max_runs})"
+        )
+    data.setdefault("max_runs", settings.max_runs)
     if isinstance(data.get("sequences"), list):
         data["sequences"] = [
             _sequence(s, i, user, catalog) for i, s in enumerate(data["sequences"])
@@ -61,6 +75,19 @@ def check_job(
     data["domain_base"] = settings.domain_base
     config = parse_config(data, base_dir=settings.data, label=LABEL)
     return data, config
+
+
+def _depth_over(value: Any, limit: int) -> bool:
+    """Walked with a stack of its own: the check must not recurse as deep as the input."""
+    stack = [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, (dict, list)):
+            if depth > limit:
+                return True
+            children = item.values() if isinstance(item, dict) else item
+            stack.extend((child, depth + 1) for child in children)
+    return False
 
 
 def _sequence(entry: Any, i: int, user: str, catalog: Catalog) -> Any:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import IO, Any
 
+from python_multipart.exceptions import FormParserError
 from python_multipart.multipart import MultipartParser, parse_options_header
 
 from slam_bench.datasets.open import sniff
@@ -33,11 +34,13 @@ from slam_bench.service.paths import NAME_RE, PathRefused, check_name, contained
 
 __all__ = [
     "UploadRefused",
+    "BadForm",
     "TooLarge",
     "Staged",
     "StreamingForm",
     "accept_upload",
     "check_free_space",
+    "clear_staging",
 ]
 
 INCOMING = ".incoming"
@@ -49,6 +52,10 @@ LOG_SUFFIX = {"ros1bag": ".bag", "carmen": ".log"}
 
 class UploadRefused(InputError):
     """The upload is not accepted (422): the message says why, in one line."""
+
+
+class BadForm(UploadRefused):
+    """400: the body is no multipart/form-data request that parses."""
 
 
 class TooLarge(UploadRefused):
@@ -82,7 +89,7 @@ class StreamingForm:
     def __init__(self, content_type: str, folder: Path, limit: int) -> None:
         ctype, params = parse_options_header(content_type)
         if ctype != b"multipart/form-data" or b"boundary" not in params:
-            raise UploadRefused("an upload is a multipart/form-data request")
+            raise BadForm("an upload is a multipart/form-data request (with a boundary)")
         self.staged = Staged(folder)
         self.limit = limit
         self.received = 0
@@ -102,18 +109,27 @@ class StreamingForm:
             "on_header_end": self._header_end,
             "on_headers_finished": self._headers_finished,
         }
-        self._parser = MultipartParser(params[b"boundary"], callbacks)
+        try:
+            self._parser = MultipartParser(params[b"boundary"], callbacks)
+        except FormParserError as exc:
+            raise BadForm(f"the multipart boundary is refused ({_words(exc)})") from None
 
     def feed(self, chunk: bytes) -> None:
         self.received += len(chunk)
         if self.received > self.limit:
             raise TooLarge(f"upload larger than the limit of {self.limit / 2**20:.0f} MiB")
-        self._parser.write(chunk)
+        try:
+            self._parser.write(chunk)
+        except FormParserError as exc:
+            raise BadForm(f"the multipart body does not parse ({_words(exc)})") from None
         if self._error is not None:
             raise self._error
 
     def finish(self) -> Staged:
-        self._parser.finalize()
+        try:
+            self._parser.finalize()
+        except FormParserError as exc:
+            raise BadForm(f"the multipart body does not parse ({_words(exc)})") from None
         if self._error is not None:
             raise self._error
         self.close()
@@ -178,6 +194,11 @@ class StreamingForm:
         self._part = None
 
 
+def clear_staging(uploads: Path) -> None:
+    """Staging folders of uploads a killed server never finished: nothing else uses them."""
+    shutil.rmtree(uploads / INCOMING, ignore_errors=True)
+
+
 def new_staging(uploads: Path) -> Path:
     folder = uploads / INCOMING / uuid.uuid4().hex
     folder.mkdir(parents=True)
@@ -220,6 +241,10 @@ def accept_upload(staged: Staged, user: str, catalog: Catalog, limit: int) -> Se
     dataset.rename(stored)
     catalog.remember(stored, info)
     return info
+
+
+def _words(exc: BaseException) -> str:
+    return " ".join(str(exc).split())[:200]
 
 
 def _one_line(exc: BaseException, path: Path, label: str) -> str:

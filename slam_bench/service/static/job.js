@@ -11,7 +11,8 @@ function render(snap) {
   const state = document.getElementById("job-state");
   state.textContent = job.state; state.className = "state " + job.state;
   document.getElementById("job-progress").textContent =
-    snap.finished_runs + " of " + snap.total_runs + " runs finished";
+    snap.finished_runs + " of " + snap.total_runs + " runs finished" +
+    (snap.not_run ? ", " + snap.not_run + " not run" : "");
   document.getElementById("job-message").textContent = job.message || "";
   const report = document.getElementById("report-link");
   if (job.report) { report.href = job.report; report.hidden = false; }
