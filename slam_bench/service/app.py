@@ -22,6 +22,7 @@ from typing import Any
 
 from fastapi import Depends, FastAPI, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, StreamingResponse
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from fastapi.staticfiles import StaticFiles
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 from starlette.concurrency import run_in_threadpool
@@ -42,7 +43,7 @@ from slam_bench.service.auth import (
     same_token,
     session_key,
 )
-from slam_bench.service.errors import ApiError, install_error_handlers
+from slam_bench.service.errors import ApiError, errors, install_error_handlers
 from slam_bench.service.jobs_db import FINAL, Job, JobStore
 from slam_bench.service.library import Catalog
 from slam_bench.service.live import snapshot
@@ -73,6 +74,36 @@ PAGE_HEADERS = {
     "style-src 'self' 'unsafe-inline'; frame-ancestors 'none'",
     "X-Content-Type-Options": "nosniff",
     "Referrer-Policy": "same-origin",
+}
+
+
+# Declares the bearer token in the OpenAPI document (each change lists it); the header itself
+# is read by _caller, which also accepts a browser session.
+BEARER = HTTPBearer(auto_error=False, description="an API token from `serve --add-token`")
+SSE_EVENT = {  # one event of the stream (its `retry:` line sets no event)
+    "type": "object",
+    "required": ["event", "data"],
+    "properties": {
+        "event": {"type": "string", "enum": ["snapshot", "end"]},
+        "data": {"type": "string", "description": "JSON: a snapshot as GET /api/jobs/{id}, or {}"},
+    },
+}
+UPLOAD_BODY = {
+    "required": True,
+    "content": {
+        "multipart/form-data": {
+            "schema": {
+                "type": "object",
+                "required": ["name", "log"],
+                "properties": {
+                    "name": {"type": "string", "description": "the sequence's name"},
+                    "log": {"type": "string", "format": "binary"},
+                    "reference": {"type": "string", "format": "binary"},
+                    "relations": {"type": "string", "format": "binary"},
+                },
+            }
+        }
+    },
 }
 
 
@@ -175,7 +206,9 @@ def reader(request: Request) -> Caller:
     return caller
 
 
-def writer(request: Request) -> Caller:
+def writer(
+    request: Request, _token: HTTPAuthorizationCredentials | None = Depends(BEARER)
+) -> Caller:
     caller = _caller(request)
     if caller.user is None:
         raise ApiError(
@@ -236,7 +269,10 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
     settings = svc.settings
 
     @app.get(
-        "/api/sequences", tags=["library"], summary="The sequence library and your own uploads"
+        "/api/sequences",
+        tags=["library"],
+        summary="The sequence library and your own uploads",
+        responses=errors(401),
     )
     def sequences(caller: Caller = Depends(reader)) -> dict[str, Any]:
         return {"sequences": [e.to_dict() for e in svc.catalog.entries(caller.user)]}
@@ -245,6 +281,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         "/api/algorithms",
         tags=["library"],
         summary="The built-in SLAMs and the configured commands",
+        responses=errors(401),
     )
     def algorithms(caller: Caller = Depends(reader)) -> dict[str, Any]:
         out = [{"name": n, "kind": "builtin"} for n in BUILTINS]
@@ -260,6 +297,8 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         " log (gzip too) or a tar/tar.gz/zip of a ROS 2 bag folder, recognised by content."
         " It is streamed to disk and read through by slam_bench's readers before it is"
         " accepted.",
+        responses=errors(400, 401, 403, 411, 413, 422, 507),
+        openapi_extra={"requestBody": UPLOAD_BODY},
     )
     async def upload(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
@@ -308,6 +347,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
                 "required": True,
             }
         },
+        responses=errors(400, 401, 403, 413, 422),
     )
     async def submit_job(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
@@ -334,12 +374,15 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         svc.runner.wake()
         return job.public()
 
-    @app.get("/api/jobs", tags=["jobs"], summary="Every job, newest first")
+    @app.get("/api/jobs", tags=["jobs"], summary="Every job, newest first", responses=errors(401))
     def jobs(caller: Caller = Depends(reader)) -> dict[str, Any]:
         return {"jobs": [j.public() for j in svc.store.all()]}
 
     @app.get(
-        "/api/jobs/{job_id}", tags=["jobs"], summary="A job and each run's state and live metrics"
+        "/api/jobs/{job_id}",
+        tags=["jobs"],
+        summary="A job and each run's state and live metrics",
+        responses=errors(401, 404, 422),
     )
     def job(job_id: int, caller: Caller = Depends(reader)) -> dict[str, Any]:
         return _job_snapshot(svc, _job_or_404(svc, job_id))
@@ -350,6 +393,10 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         summary="Server-sent events: `snapshot` (as GET /api/jobs/{id}) on every change,"
         " `end` when the job is over",
         response_class=StreamingResponse,
+        responses={
+            200: {"content": {"text/event-stream": {"schema": SSE_EVENT}}},
+            **errors(401, 404, 422),
+        },
     )
     async def events(
         job_id: int, request: Request, caller: Caller = Depends(reader)
@@ -386,6 +433,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         "/api/jobs/{job_id}/cancel",
         tags=["jobs"],
         summary="Cancel a queued or running job (its owner only)",
+        responses=errors(401, 403, 404, 409, 422),
     )
     def cancel(job_id: int, caller: Caller = Depends(writer)) -> dict[str, Any]:
         job = _job_or_404(svc, job_id)
@@ -402,6 +450,12 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         tags=["jobs"],
         summary="The job's results folder as a streamed .tar.gz",
         response_class=StreamingResponse,
+        responses={
+            200: {
+                "content": {"application/gzip": {"schema": {"type": "string", "format": "binary"}}}
+            },
+            **errors(401, 404, 422),
+        },
     )
     def download(job_id: int, caller: Caller = Depends(reader)) -> StreamingResponse:
         job = _job_or_404(svc, job_id)
@@ -419,6 +473,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         "/api/me",
         tags=["session"],
         summary="Who you are, and the CSRF token of the browser session",
+        responses=errors(401),
     )
     def me(request: Request) -> dict[str, Any]:
         caller = _caller(request)

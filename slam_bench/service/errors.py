@@ -8,17 +8,20 @@ traceback and reaches the client as "internal error" only.
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.service.paths import PathRefused
 from slam_bench.service.uploads import BadForm, DiskFull, TooLarge
 
-__all__ = ["ApiError", "install_error_handlers", "one_line"]
+__all__ = ["ApiError", "ErrorBody", "errors", "install_error_handlers", "one_line"]
 
 LOG = logging.getLogger("slam_bench.service")
 
@@ -27,6 +30,32 @@ class ApiError(Exception):
     def __init__(self, status: int, message: str, headers: dict[str, str] | None = None) -> None:
         super().__init__(message)
         self.status, self.message, self.headers = status, message, headers
+
+
+class ErrorBody(BaseModel):
+    """Every 4xx/5xx body: one line saying what is wrong."""
+
+    error: str
+
+
+_MEANING = {
+    400: "The body does not parse, or a path is refused",
+    401: "No caller, or an unknown API token",
+    403: "Not yours, or the session's CSRF token is missing",
+    404: "No such job or file",
+    409: "The job has already ended",
+    411: "An upload needs a Content-Length",
+    413: "Larger than the service allows",
+    422: "Refused: the message says which key or field and why",
+    507: "Not enough free disk",
+}
+
+
+def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """The OpenAPI `responses` of a route's errors (each {"error": "..."}), so that the
+    document names every status the route answers with; 422 replaces FastAPI's own
+    validation-error body, which this service never sends."""
+    return {c: {"model": ErrorBody, "description": _MEANING[c]} for c in codes}
 
 
 def one_line(text: object) -> str:
@@ -51,6 +80,17 @@ def _status_of(exc: SlamBenchError) -> int:
     return 422
 
 
+def _allowed(request: Request) -> str:
+    """Every method of the path: Starlette's 405 names only the first route of it that it
+    found (GET and POST /api/jobs are two routes)."""
+    methods: set[str] = set()
+    for route in request.app.router.routes:
+        match, _ = route.matches(request.scope)
+        if match is not Match.NONE:
+            methods.update(getattr(route, "methods", None) or ())
+    return ", ".join(sorted(methods))
+
+
 def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(ApiError)
     async def _api(request: Request, exc: ApiError) -> JSONResponse:
@@ -65,7 +105,10 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
         detail = exc.detail if isinstance(exc.detail, str) else "request refused"
-        return error_response(exc.status_code, detail, getattr(exc, "headers", None))
+        headers = dict(getattr(exc, "headers", None) or {})
+        if exc.status_code == 405:
+            headers["Allow"] = _allowed(request)
+        return error_response(exc.status_code, detail, headers or None)
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
