@@ -322,6 +322,15 @@ def test_errors_are_one_line_json_never_a_traceback(data: Path) -> None:
         assert bad.status_code == 400 and _one_line_error(bad).startswith("body is not JSON")
 
 
+def test_a_405_names_every_method_of_the_path(data: Path) -> None:
+    """GET and POST /api/jobs are two routes; Starlette's 405 named the first one's only."""
+    with client_for(data) as c:
+        res = c.request("OPTIONS", "/api/jobs")
+        assert res.status_code == 405 and res.headers["allow"] == "GET, POST"
+        assert c.put("/api/jobs/1/cancel").headers["allow"] == "POST"
+        _one_line_error(res)
+
+
 def test_openapi_documents_the_api(data: Path) -> None:
     with client_for(data) as c:
         paths = c.get("/openapi.json").json()["paths"]
