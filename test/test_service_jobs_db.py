@@ -34,3 +34,26 @@ def test_cancel_and_start_race_on_the_state(tmp_path: Path) -> None:
     assert after is not None and after.state == CANCELLING  # the queue thread signals it
     assert [j.id for j in store.in_state(QUEUED)] == []
     store.close()
+
+
+def test_a_database_from_before_not_run_gains_the_column(tmp_path: Path) -> None:
+    """jobs.sqlite of an earlier release (no not_run column): opened, migrated, still read; a
+    job cancelled before it started records every run as not run, results kept or not."""
+    import sqlite3
+
+    from slam_bench.service import jobs_db
+
+    old_schema = jobs_db._SCHEMA.replace(",\n    not_run       TEXT NOT NULL DEFAULT '[]'", "")
+    assert "not_run" not in old_schema
+    with sqlite3.connect(tmp_path / "jobs.sqlite") as db:
+        db.execute(old_schema)
+        db.execute(
+            "INSERT INTO jobs (owner, created, state, config, runs) VALUES"
+            " ('alice', 1.0, 'queued', '{}', '[\"s/a/run-1\", \"s/a/run-2\"]')"
+        )
+    store = JobStore(tmp_path / "jobs.sqlite")
+    old = store.get(1)
+    assert old is not None and old.not_run == [] and old.public()["not_run"] == 0
+    cancelled = Runner(store, tmp_path / "jobs", max_jobs=1).cancel(1)
+    assert cancelled is not None and cancelled.not_run == ["s/a/run-1", "s/a/run-2"]
+    store.close()
