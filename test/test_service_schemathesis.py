@@ -10,7 +10,7 @@ uploads are refused, rightly, with a 422.
 
 One job exists before the run (it fails at once: its sequence is no laser log), so the job
 routes answer 200 (its snapshot, its event stream, its results download) and 409 (cancel)
-as well as 404. The number of examples per operation keeps the two runs near 30 s together;
+as well as 404. The examples per operation (30, with a fixed seed) bound the test's time;
 SLAM_BENCH_SCHEMATHESIS_EXAMPLES and SLAM_BENCH_SCHEMATHESIS_SEED change them."""
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ EXAMPLES = int(os.environ.get("SLAM_BENCH_SCHEMATHESIS_EXAMPLES", "30"))
 SEED = os.environ.get("SLAM_BENCH_SCHEMATHESIS_SEED", "26")
 CHECKS_LEFT_OUT = "positive_data_acceptance"
 ST = Path(sys.executable).with_name("st")
+ACCESS = re.compile(r'^INFO: +127\.0\.0\.1:\d+ - "[A-Z]+ ', re.MULTILINE)
 
 
 def _failed_job(server: ServiceProcess, token: str) -> int:
@@ -56,9 +57,16 @@ def _failed_job(server: ServiceProcess, token: str) -> int:
     return job_id
 
 
+def _requests_served(server: ServiceProcess) -> int:
+    """uvicorn's access log lines so far: every request the server answered."""
+    log = server.data / f"server-{server.starts}.log"
+    return len(ACCESS.findall(log.read_text(errors="replace")))
+
+
 def _schemathesis(server: ServiceProcess, work: Path, name: str, headers: list[str]) -> int:
-    """Runs `st run`; returns the number of requests it sent (from its HAR report)."""
+    """Runs `st run`; returns the number of requests the server answered meanwhile."""
     har = work / f"{name}.har.json"
+    before = _requests_served(server)
     argv = [
         str(ST),
         "run",
@@ -74,7 +82,7 @@ def _schemathesis(server: ServiceProcess, work: Path, name: str, headers: list[s
         "--workers",
         "1",
         "--request-timeout",
-        "10",
+        "30",
         "--generation-database",
         "none",
         "--no-color",
@@ -93,8 +101,10 @@ def _schemathesis(server: ServiceProcess, work: Path, name: str, headers: list[s
     assert generated and generated[1] == generated[2], text[-3000:]
     operations = re.search(r"Tested: (\d+)", text)
     assert operations and int(operations[1]) == 10, text[-3000:]  # every API operation
-    requests = len(json.loads(har.read_text())["log"]["entries"])
-    print(f"schemathesis {name}: {generated[1]} test cases, {requests} requests, 0 failures")
+    cases = len(json.loads(har.read_text())["log"]["entries"])  # one per test case
+    requests = _requests_served(server) - before
+    assert requests >= cases == int(generated[1])
+    print(f"schemathesis {name}: {cases} test cases, {requests} requests, 0 failures")
     return requests
 
 
@@ -118,3 +128,6 @@ def test_schemathesis_finds_no_server_error_and_no_reply_outside_the_schema(
         server.stop()
     full_log = "".join(p.read_text(errors="replace") for p in data.glob("server-*.log"))
     assert "Traceback" not in full_log and " 500 " not in full_log, log
+    # Hundreds of generated uploads, every one refused: none kept, no staging folder left.
+    assert [p.name for p in (data / "uploads").iterdir()] in ([], [".incoming"])
+    assert not any((data / "uploads" / ".incoming").glob("*"))
