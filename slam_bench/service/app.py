@@ -361,9 +361,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
             except ValueError as exc:
                 raise ApiError(400, f"body is not JSON ({exc})") from None
             except RecursionError:
-                raise ApiError(
-                    400, "body is not JSON a config can be (nested too deeply)"
-                ) from None
+                raise ApiError(400, "body is nested too deeply to be a config") from None
         data, config = await run_in_threadpool(
             submit.check_job, mapping, caller.user, settings, svc.catalog
         )
