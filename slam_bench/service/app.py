@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import json
 import mimetypes
+import re
 import shutil
 import time
 from collections.abc import AsyncIterator
@@ -21,6 +22,7 @@ from typing import Any
 
 from fastapi import Depends, FastAPI, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, StreamingResponse
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from fastapi.staticfiles import StaticFiles
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 from starlette.concurrency import run_in_threadpool
@@ -41,14 +43,20 @@ from slam_bench.service.auth import (
     same_token,
     session_key,
 )
-from slam_bench.service.errors import ApiError, install_error_handlers
+from slam_bench.service.errors import ApiError, errors, install_error_handlers
 from slam_bench.service.jobs_db import FINAL, Job, JobStore
 from slam_bench.service.library import Catalog
 from slam_bench.service.live import snapshot
 from slam_bench.service.paths import contained
 from slam_bench.service.runner import JobFolder, Runner
 from slam_bench.service.settings import ServiceSettings
-from slam_bench.service.uploads import StreamingForm, accept_upload, check_free_space, new_staging
+from slam_bench.service.uploads import (
+    StreamingForm,
+    accept_upload,
+    check_free_space,
+    clear_staging,
+    new_staging,
+)
 
 __all__ = ["create_app"]
 
@@ -57,6 +65,8 @@ SESSION_COOKIE = "slam_bench_session"
 SESSION_AGE_S = 12 * 3600
 MAX_JOB_BODY = 1 << 20  # a job is a config mapping: 1 MiB is plenty
 FORM_SLACK = 1 << 16  # multipart boundaries and the small text fields beside the files
+JOB_ID_MAX = 2**63 - 1  # SQLite's INTEGER: a larger id names no job (and must not reach it)
+DIGITS = re.compile(r"[0-9]+")  # str.isdigit also takes digits such as '²'
 SSE_POLL_S = 0.5
 SSE_KEEPALIVE_S = 15.0
 PAGE_HEADERS = {
@@ -64,6 +74,36 @@ PAGE_HEADERS = {
     "style-src 'self' 'unsafe-inline'; frame-ancestors 'none'",
     "X-Content-Type-Options": "nosniff",
     "Referrer-Policy": "same-origin",
+}
+
+
+# Declares the bearer token in the OpenAPI document (each change lists it); the header itself
+# is read by _caller, which also accepts a browser session.
+BEARER = HTTPBearer(auto_error=False, description="an API token from `serve --add-token`")
+SSE_EVENT = {  # one event of the stream (its `retry:` line sets no event)
+    "type": "object",
+    "required": ["event", "data"],
+    "properties": {
+        "event": {"type": "string", "enum": ["snapshot", "end"]},
+        "data": {"type": "string", "description": "JSON: a snapshot as GET /api/jobs/{id}, or {}"},
+    },
+}
+UPLOAD_BODY = {
+    "required": True,
+    "content": {
+        "multipart/form-data": {
+            "schema": {
+                "type": "object",
+                "required": ["name", "log"],
+                "properties": {
+                    "name": {"type": "string", "description": "the sequence's name"},
+                    "log": {"type": "string", "format": "binary"},
+                    "reference": {"type": "string", "format": "binary"},
+                    "relations": {"type": "string", "format": "binary"},
+                },
+            }
+        }
+    },
 }
 
 
@@ -99,6 +139,7 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        clear_staging(settings.uploads_dir)  # left by uploads a killed server never finished
         svc.catalog.entries(None)  # start describing the library in the background
         if run_jobs:
             svc.runner.start()
@@ -165,7 +206,9 @@ def reader(request: Request) -> Caller:
     return caller
 
 
-def writer(request: Request) -> Caller:
+def writer(
+    request: Request, _token: HTTPAuthorizationCredentials | None = Depends(BEARER)
+) -> Caller:
     caller = _caller(request)
     if caller.user is None:
         raise ApiError(
@@ -192,7 +235,7 @@ def _csrf(request: Request) -> str:
 
 
 def _job_or_404(svc: Service, job_id: int) -> Job:
-    job = svc.store.get(job_id)
+    job = svc.store.get(job_id) if 1 <= job_id <= JOB_ID_MAX else None
     if job is None:
         raise ApiError(404, f"no job {job_id}")
     return job
@@ -226,7 +269,10 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
     settings = svc.settings
 
     @app.get(
-        "/api/sequences", tags=["library"], summary="The sequence library and your own uploads"
+        "/api/sequences",
+        tags=["library"],
+        summary="The sequence library and your own uploads",
+        responses=errors(401),
     )
     def sequences(caller: Caller = Depends(reader)) -> dict[str, Any]:
         return {"sequences": [e.to_dict() for e in svc.catalog.entries(caller.user)]}
@@ -235,6 +281,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         "/api/algorithms",
         tags=["library"],
         summary="The built-in SLAMs and the configured commands",
+        responses=errors(401),
     )
     def algorithms(caller: Caller = Depends(reader)) -> dict[str, Any]:
         out = [{"name": n, "kind": "builtin"} for n in BUILTINS]
@@ -250,11 +297,13 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         " log (gzip too) or a tar/tar.gz/zip of a ROS 2 bag folder, recognised by content."
         " It is streamed to disk and read through by slam_bench's readers before it is"
         " accepted.",
+        responses=errors(400, 401, 403, 411, 413, 422, 507),
+        openapi_extra={"requestBody": UPLOAD_BODY},
     )
     async def upload(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
         length = request.headers.get("content-length")
-        if length is None or not length.isdigit():
+        if length is None or not DIGITS.fullmatch(length):
             raise ApiError(411, "an upload needs a Content-Length")
         limit = settings.upload_limit_bytes
         if int(length) > limit + FORM_SLACK:
@@ -265,14 +314,18 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
             )
         check_free_space(settings.uploads_dir, int(length), settings.min_free_bytes)
         staging = new_staging(settings.uploads_dir)
-        form = StreamingForm(request.headers.get("content-type", ""), staging, limit + FORM_SLACK)
-        try:
+        form = None
+        try:  # the staging folder goes whatever happens, a refused content type included
+            form = StreamingForm(
+                request.headers.get("content-type", ""), staging, limit + FORM_SLACK
+            )
             async for chunk in request.stream():
                 form.feed(chunk)
             staged = form.finish()
             info = await run_in_threadpool(accept_upload, staged, caller.user, svc.catalog, limit)
         finally:
-            form.close()
+            if form is not None:
+                form.close()
             await run_in_threadpool(_remove_tree, staging)
         return info.to_dict()
 
@@ -294,6 +347,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
                 "required": True,
             }
         },
+        responses=errors(400, 401, 403, 413, 422),
     )
     async def submit_job(request: Request, caller: Caller = Depends(writer)) -> dict[str, Any]:
         assert caller.user is not None
@@ -306,6 +360,8 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
                 mapping = json.loads(body)
             except ValueError as exc:
                 raise ApiError(400, f"body is not JSON ({exc})") from None
+            except RecursionError:
+                raise ApiError(400, "body is nested too deeply to be a config") from None
         data, config = await run_in_threadpool(
             submit.check_job, mapping, caller.user, settings, svc.catalog
         )
@@ -316,12 +372,15 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         svc.runner.wake()
         return job.public()
 
-    @app.get("/api/jobs", tags=["jobs"], summary="Every job, newest first")
+    @app.get("/api/jobs", tags=["jobs"], summary="Every job, newest first", responses=errors(401))
     def jobs(caller: Caller = Depends(reader)) -> dict[str, Any]:
         return {"jobs": [j.public() for j in svc.store.all()]}
 
     @app.get(
-        "/api/jobs/{job_id}", tags=["jobs"], summary="A job and each run's state and live metrics"
+        "/api/jobs/{job_id}",
+        tags=["jobs"],
+        summary="A job and each run's state and live metrics",
+        responses=errors(401, 404, 422),
     )
     def job(job_id: int, caller: Caller = Depends(reader)) -> dict[str, Any]:
         return _job_snapshot(svc, _job_or_404(svc, job_id))
@@ -332,6 +391,10 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         summary="Server-sent events: `snapshot` (as GET /api/jobs/{id}) on every change,"
         " `end` when the job is over",
         response_class=StreamingResponse,
+        responses={
+            200: {"content": {"text/event-stream": {"schema": SSE_EVENT}}},
+            **errors(401, 404, 422),
+        },
     )
     async def events(
         job_id: int, request: Request, caller: Caller = Depends(reader)
@@ -368,6 +431,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         "/api/jobs/{job_id}/cancel",
         tags=["jobs"],
         summary="Cancel a queued or running job (its owner only)",
+        responses=errors(401, 403, 404, 409, 422),
     )
     def cancel(job_id: int, caller: Caller = Depends(writer)) -> dict[str, Any]:
         job = _job_or_404(svc, job_id)
@@ -384,6 +448,12 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         tags=["jobs"],
         summary="The job's results folder as a streamed .tar.gz",
         response_class=StreamingResponse,
+        responses={
+            200: {
+                "content": {"application/gzip": {"schema": {"type": "string", "format": "binary"}}}
+            },
+            **errors(401, 404, 422),
+        },
     )
     def download(job_id: int, caller: Caller = Depends(reader)) -> StreamingResponse:
         job = _job_or_404(svc, job_id)
@@ -401,6 +471,7 @@ def _api_routes(app: FastAPI, svc: Service) -> None:
         "/api/me",
         tags=["session"],
         summary="Who you are, and the CSRF token of the browser session",
+        responses=errors(401),
     )
     def me(request: Request) -> dict[str, Any]:
         caller = _caller(request)

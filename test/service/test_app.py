@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import json
 import os
+import sqlite3
 import time
+from typing import Any
 from pathlib import Path
 
 import pytest
@@ -38,7 +40,7 @@ def _one_line_error(res: object) -> str:
     return body["error"]
 
 
-JOB = {
+JOB: dict[str, Any] = {
     "iterations": 2,
     "sequences": [{"name": "straight", "path": "library/straight.log"}],
     "algorithms": ["odom_slam", "tiny_slam"],
@@ -321,6 +323,15 @@ def test_errors_are_one_line_json_never_a_traceback(data: Path) -> None:
         assert bad.status_code == 400 and _one_line_error(bad).startswith("body is not JSON")
 
 
+def test_a_405_names_every_method_of_the_path(data: Path) -> None:
+    """GET and POST /api/jobs are two routes; Starlette's 405 named the first one's only."""
+    with client_for(data) as c:
+        res = c.request("OPTIONS", "/api/jobs")
+        assert res.status_code == 405 and res.headers["allow"] == "GET, POST"
+        assert c.put("/api/jobs/1/cancel").headers["allow"] == "POST"
+        _one_line_error(res)
+
+
 def test_openapi_documents_the_api(data: Path) -> None:
     with client_for(data) as c:
         paths = c.get("/openapi.json").json()["paths"]
@@ -370,7 +381,15 @@ def test_event_stream_sends_snapshots_and_ends_with_the_job(data: Path) -> None:
     assert [e.split("\n")[0] for e in events] == ["event: snapshot", "event: end"]
     snap = json.loads(events[0].split("data: ", 1)[1])
     assert snap["job"]["state"] == "cancelled" and snap["total_runs"] == 4
-    assert [r["state"] for r in snap["runs"]] == ["pending"] * 4
+    # Runs of a cancelled job that never started end cancelled, not pending forever: in the
+    # job store (the API's job record), in the snapshot the page draws.
+    assert [r["state"] for r in snap["runs"]] == ["cancelled"] * 4
+    assert (snap["finished_runs"], snap["not_run"], snap["job"]["not_run"]) == (0, 4, 4)
+    with sqlite3.connect(data / "jobs.sqlite") as db:
+        (not_run,) = db.execute("SELECT not_run FROM jobs WHERE id=?", (job["id"],)).fetchone()
+    assert json.loads(not_run) == [
+        f"straight/{a}/run-{k}" for a in JOB["algorithms"] for k in (1, 2)
+    ]
 
 
 def test_download_streams_the_results_folder(data: Path) -> None:
