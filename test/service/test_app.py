@@ -9,8 +9,8 @@ import json
 import os
 import sqlite3
 import time
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 import pytest
 from service_fixture import (
