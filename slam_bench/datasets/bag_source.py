@@ -88,9 +88,8 @@ def build_typestore(typs: dict[str, Any], ros2: bool) -> Any:
 class BagSource:
     """Base: `topics` in connection order, `messages(topics)` re-reads the file each call.
 
-    The typestore is built at its first use, not at open: the distribution's store costs ~85
-    ms of CPU to build (rosbags creates a class per message type; measured on the 2-core test
-    machine), and a ROS 1 bag of the standard LaserScan and Odometry (every benchmark bag the
+    The typestore is built at its first use, not at open: the distribution's store is costly to
+    build (rosbags creates a class per message type; docs/performance.md), and a ROS 1 bag of the standard LaserScan and Odometry (every benchmark bag the
     synthetic generator writes) is decoded by fast_ros1 without it. The bag's own definitions
     are still parsed at open (`_types`), so a damaged one is refused there as before."""
 
@@ -144,9 +143,8 @@ class RosbagsSource(BagSource):
     """ROS 1 or ROS 2 bag read through rosbags' own readers and index.
 
     The reader is opened once and kept until the source is closed or collected: rosbags reads
-    the bag's whole index at each open (0.12-0.2 s for the default benchmark's 100 m synthetic
-    bag on the 2-core test machine), and a Sequence reads its bag four to five times (the
-    probes of BagSequence, then the events), which cost the player ~0.6 s of CPU per run."""
+    the bag's whole index at each open, and a Sequence reads its bag four to five times (the
+    probes of BagSequence, then the events; the cost: docs/performance.md)."""
 
     def __init__(self, path: Path, fmt: str, storage_suffix: str = "") -> None:
         self.path, self.format, self.notes = path, fmt, []

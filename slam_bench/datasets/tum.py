@@ -45,15 +45,11 @@ SAME_POSE_RAD = 1e-6
 # synthetic generator's ground truth writes): anything else (a comment further down, commas,
 # "nan", \r, non-ASCII) takes the line-by-line path.
 _PLAIN_BYTES = b"0123456789.+-eE \t\n"
-# From this size on (about 2,500 poses) a plain file is parsed by pandas, once pandas pays.
-# Measured on the 2-core test machine on files write_tum wrote: numpy.loadtxt 34-50 ms a MB,
-# pandas' reader 16 ms a MB, importing pandas 0.6 s. So pandas parses only in a process that
-# has it already (an earlier large read, or anything else imported it), or once the plain
-# bytes this process has parsed reach PANDAS_PAYS_BYTES, where the import has paid for itself.
-# A run's final evaluation (a fresh process; an estimate of ~0.5 MB, a reference as large)
-# never imports it (it did until the threshold counted the import: 0.5 s of CPU a run); an
-# ATE on 10^5 poses (10 MB each) imports it for the second file, and repeated reads in one
-# process go at pandas' speed from then on (10^6 poses: ~6 s less than loadtxt).
+# From this size on (about 2,500 poses) a plain file is parsed by pandas, once pandas pays: it
+# parses several times faster than numpy.loadtxt but costs a long import, so it parses only in a
+# process that has it already, or once the plain bytes this process has parsed reach
+# PANDAS_PAYS_BYTES, where the import has paid for itself; a run's final evaluation never
+# imports it (the figures: docs/performance.md, "TUM files").
 FAST_PARSE_MIN_BYTES = 256 * 1024
 PANDAS_PAYS_BYTES = 16 * 1024 * 1024
 _parsed_bytes = 0  # plain TUM bytes this process has parsed
@@ -101,8 +97,8 @@ def _read_plain(path: Path) -> Trajectory | None:
     if np.any(ordered[1:] == ordered[:-1]):
         return None  # a repeated stamp: same pose (merged) or an error, line by line
     # Element-wise IEEE operations in quaternion_to_yaw's order, then its math.atan2 (numpy's
-    # vectorised arctan2 may round differently in the last bit). A loop: 0.44 us a pose here,
-    # where a numba kernel cost 1.5 s of import and set-up in every process that read a file.
+    # vectorised arctan2 may round differently in the last bit). A loop: a numba kernel would
+    # cost more to import and set up in every process that reads a file than the loop takes.
     num = 2.0 * (qw * qz + qx * qy)
     den = 1.0 - 2.0 * (qy * qy + qz * qz)
     yaw = np.fromiter(map(math.atan2, num.tolist(), den.tolist()), dtype=np.float64, count=len(num))
@@ -111,8 +107,7 @@ def _read_plain(path: Path) -> Trajectory | None:
 
 def _header_end(data: bytes) -> int:
     """The offset after the file's leading blank and `#` comment lines, which the line path
-    skips too (a header on a 6,000-pose reference sent it all down that path: ~50 ms, twice
-    a run, against ~5 ms plain)."""
+    skips too, so a header does not send the whole file down that slower path."""
     pos = 0
     while pos < len(data):
         end = data.find(b"\n", pos)

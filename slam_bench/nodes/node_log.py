@@ -1,9 +1,8 @@
 """A node's log lines without rclpy's caller lookup, for the harness's own nodes.
 
 rclpy's RcutilsLogger.log finds the calling frame with inspect.getframeinfo, whose first call
-in a process reads and tokenises source files and walks every module in sys.modules: 44 ms of
-CPU in a player with the recorder loaded, measured on the 2-core test machine (later calls
-~0.8 ms). A player logs twice a run, so that first call was ~1 % of the harness's CPU. This
+in a process reads and tokenises source files and walks every module in sys.modules, a
+noticeable share of a player's CPU for the two lines it logs a run (docs/performance.md). This
 hands the same message to the same C function rclpy ends with, naming the caller from
 sys._getframe, so the line, its format and /rosout are what rclpy would have given. Where that
 function is missing (another rclpy), the logger's own method is used.

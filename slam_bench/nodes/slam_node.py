@@ -34,10 +34,9 @@ before the final map: docs/slam-contract.md §4.3) and `close()` (at shutdown).
 Input reliability: with "best_effort" the node subscribes only once the graph shows the /scan
 and /odom publishers (a best-effort reader created after it knows the writer is matched to it
 at once; one created before could miss what the writer sends meanwhile). The harness leaves it
-"reliable": best effort saved the player's DDS a timer restart and an event-thread wake per
-message (~10 % of the harness's CPU per scan, measured), but the burst of odometry between two
-scans of a ~1 Hz log (55 messages) overflowed the SLAM's UDP socket on a loaded machine: 11 of
-4,725 lost in CI. Whatever the reliability, the node counts what it received and publishes the
+"reliable": best effort saved the player's DDS some work per message, but the burst of
+odometry between two scans of a ~1 Hz log overflowed the SLAM's UDP socket on a loaded machine
+(docs/performance.md). Whatever the reliability, the node counts what it received and publishes the
 counts (latched, protocol.SLAM_INPUT_TOPIC) at the player's "finished" and for each message
 after it, for the recorder, so the supervisor fails a run in which the SLAM got fewer scans or
 odometry messages than the player sent (a reliable KEEP_LAST queue drops too, when a SLAM falls

@@ -1,10 +1,9 @@
 """The environment of every process a run starts: what keeps its DDS traffic on this machine.
 
 `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` alone is not enough. Variables a user may have set
-for other work widen discovery again (`ROS_STATIC_PEERS` sent 1,120 DDS packets out of the
-external interface in one benchmark; a discovery server, a DDS profile file or vendor settings
-do the same), and Fast DDS in LOCALHOST mode still binds sockets on every interface (measured:
-0.0.0.0 and the external address). So in the default network mode, `loopback`:
+for other work widen discovery again (`ROS_STATIC_PEERS` sent DDS packets out of the external
+interface; a discovery server, a DDS profile file or vendor settings do the same), and Fast DDS
+in LOCALHOST mode still binds sockets on every interface (docs/performance.md). So in the default network mode, `loopback`:
 
 - every variable that configures discovery or the DDS vendors is removed (DISCOVERY_VARIABLES,
   DISCOVERY_PREFIXES), from the inherited environment and from an algorithm's `env:` (config.py
@@ -14,12 +13,9 @@ do the same), and Fast DDS in LOCALHOST mode still binds sockets on every interf
   the initial peer 127.0.0.1; with ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, because in
   LOCALHOST mode rmw_fastrtps adds its own transports and peers over the profile's. Measured
   here: every UDP socket of the run's processes binds 127.0.0.1, and nothing is put in /dev/shm
-  (no shared-memory transport, so a killed process leaves no segments). Its cost, measured
-  on the 2-core test machine at load 6-10: a 16 MB OccupancyGrid reaches a late subscriber in
-  0.15 s (1.4-1.7 s with the shared-memory transport, whose 512 KB segments fragment it); a
-  20 m synthetic sequence with odom_slam, two runs each: median per-scan latency 3.9 and 4.9 ms
-  (3.2 and 3.6 ms with the default transports), wall time 21.7 and 23.7 s (21.6 and 20.3 s),
-  identical ATE.
+  (no shared-memory transport, so a killed process leaves no segments). It costs a little
+  per-scan latency and makes large maps reach late subscribers faster than shared memory
+  does (docs/performance.md).
 - With another RMW than Fast DDS the profile does not apply and LOCALHOST is kept, which that
   RMW enforces itself.
 

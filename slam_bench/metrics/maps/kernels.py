@@ -3,8 +3,8 @@ module where it is installed and was built from the current sources, else numba'
 
 Why: a process that evaluates one map (the recorder's final evaluation in every run,
 `slam-bench evaluate --map`) spent about half of its time in numba, with every kernel already
-in numba's disk cache: its import (0.6 s here) and, at the first call of any kernel, its
-registry set-up (0.9 s, which imports scipy.linalg for BLAS). The AOT module (built by
+in numba's disk cache: its import and, at the first call of any kernel, its registry set-up
+(which imports scipy.linalg for BLAS; docs/performance.md). The AOT module (built by
 build_kernels.py, which scripts/setup-env.sh runs) needs numpy only. The JIT serves where it is
 absent, stale (its digest of the sources and the CPU's features differs: the sources were
 edited since, or the package moved to another CPU, e.g. in a container image) or forced with
