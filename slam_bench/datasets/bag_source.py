@@ -89,9 +89,10 @@ class BagSource:
     """Base: `topics` in connection order, `messages(topics)` re-reads the file each call.
 
     The typestore is built at its first use, not at open: the distribution's store is costly to
-    build (rosbags creates a class per message type; docs/performance.md), and a ROS 1 bag of the standard LaserScan and Odometry (every benchmark bag the
-    synthetic generator writes) is decoded by fast_ros1 without it. The bag's own definitions
-    are still parsed at open (`_types`), so a damaged one is refused there as before."""
+    build (rosbags creates a class per message type; docs/performance.md), and a ROS 1 bag of the
+    standard LaserScan and Odometry (every benchmark bag the synthetic generator writes) is decoded
+    by fast_ros1 without it. The bag's own definitions are still parsed at open (`_types`), so a
+    damaged one is refused there as before."""
 
     path: Path
     format: str

@@ -3,7 +3,8 @@
 `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` alone is not enough. Variables a user may have set
 for other work widen discovery again (`ROS_STATIC_PEERS` sent DDS packets out of the external
 interface; a discovery server, a DDS profile file or vendor settings do the same), and Fast DDS
-in LOCALHOST mode still binds sockets on every interface (docs/performance.md). So in the default network mode, `loopback`:
+in LOCALHOST mode still binds sockets on every interface (docs/performance.md). So in the default
+network mode, `loopback`:
 
 - every variable that configures discovery or the DDS vendors is removed (DISCOVERY_VARIABLES,
   DISCOVERY_PREFIXES), from the inherited environment and from an algorithm's `env:` (config.py
