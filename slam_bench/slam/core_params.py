@@ -1,10 +1,16 @@
-"""Parameter handling shared by the built-in cores: defaults, kwargs or a ROS params dict,
-and laser_pose in any of the forms a parameters file or a caller gives it."""
+"""Parameter models shared by the built-in cores: each core's parameters are a pydantic model
+(a subclass of CoreParams) whose fields are the original's defaults, so a value is checked and
+converted once, when the core is made, and read as a typed attribute from then on; an unknown
+key (a typo in a parameters file) is a one-line ConfigError naming it, never a silent default.
+"""
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from slam_bench.core.types import Pose2D
 from slam_bench.errors import ConfigError
@@ -28,24 +34,49 @@ def as_pose2d(value: Any, name: str = "laser_pose") -> Pose2D:
     return Pose2D(*vals)
 
 
-def merge_params(
-    name: str,
-    defaults: Mapping[str, Any],
-    params: Mapping[str, Any] | None,
-    kwargs: Mapping[str, Any],
-) -> dict[str, Any]:
-    """defaults <- params <- kwargs; an unknown key is a ConfigError naming it (typos in a
-    parameters file must not silently fall back to a default)."""
-    merged = dict(defaults)
-    for source in (params or {}, kwargs):
-        for key, value in source.items():
-            if key not in defaults:
-                raise ConfigError(f"{name}: unknown parameter {key!r}")
-            merged[key] = value
-    merged["laser_pose"] = as_pose2d(merged["laser_pose"])
-    return merged
+class CoreParams(BaseModel):
+    """What every core has: where the laser sits on the base."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+
+    laser_pose: Pose2D = Pose2D(0.0, 0.0, 0.0)  # base -> laser [x, y, yaw]
+
+    @field_validator("laser_pose", mode="before")
+    @classmethod
+    def _laser_pose(cls, value: Any) -> Pose2D:
+        return as_pose2d(value)
 
 
-def known_only(params: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
-    """The subset of a node's parameters that belong to the core (the node adds its own)."""
-    return {k: v for k, v in params.items() if k in defaults}
+P = TypeVar("P", bound=CoreParams)
+
+
+def build_params(
+    model: type[P], name: str, params: Mapping[str, Any] | None, kwargs: Mapping[str, Any]
+) -> P:
+    """The model from params <- kwargs over its defaults; ConfigError naming the SLAM and the
+    key for an unknown key (with the nearest known one) or a value of the wrong type."""
+    merged = {**(params or {}), **kwargs}
+    for key in merged:
+        if key not in model.model_fields:
+            near = difflib.get_close_matches(key, list(model.model_fields), n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ConfigError(f"{name}: unknown parameter {key!r}{hint}")
+    try:
+        return model(**merged)
+    except ConfigError as e:  # a field's own check (laser_pose)
+        raise ConfigError(f"{name}: {e}") from None
+    except ValidationError as e:
+        first = e.errors()[0]
+        key = ".".join(str(part) for part in first["loc"])
+        raise ConfigError(
+            f"{name}: parameter {key}: {first['msg']}, got {first.get('input')!r}"
+        ) from None
+
+
+def defaults_of(model: type[CoreParams]) -> dict[str, Any]:
+    """The defaults as a ROS parameters file states them (laser_pose as [x, y, yaw])."""
+    out: dict[str, Any] = {}
+    for key, field in model.model_fields.items():
+        value = field.default
+        out[key] = [value.x, value.y, value.yaw] if isinstance(value, Pose2D) else value
+    return out

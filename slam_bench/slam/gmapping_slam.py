@@ -69,52 +69,56 @@ from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.errors import ConfigError
 from slam_bench.slam import gmapping_kernels as gk
 from slam_bench.slam.base import SlamCore
-from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.core_params import CoreParams, build_params, defaults_of
 from slam_bench.slam.grid_growth import growth_padding
 from slam_bench.slam.scan_points import beam_directions
 from slam_bench.slam.shared_tiles import SharedTileMaps
 
-DEFAULTS: dict[str, Any] = {
-    "particles": 30,  # slam_gmapping particles
-    "delta": 0.05,  # m per cell, slam_gmapping delta
-    "maxRange": 0.0,  # m; 0 = the scan's range_max - 0.01 (slam_gmapping)
-    "maxUrange": 0.0,  # m; 0 = maxRange (slam_gmapping)
-    "sigma": 0.05,  # m^2, the matcher's score exp(-d^2 / sigma) (slam_gmapping, as its code)
-    "kernelSize": 1,  # cells searched around each end point (slam_gmapping)
-    "lstep": 0.05,  # m, initial linear step of the matcher (slam_gmapping)
-    "astep": 0.05,  # rad, initial angular step (slam_gmapping)
-    "iterations": 5,  # step halvings of the matcher (slam_gmapping)
-    "lsigma": 0.01125,  # m^2, the likelihood's -d^2 / lsigma: 2 * 0.075^2, likewise
-    "ogain": 3.0,  # likelihood smoothing gain (slam_gmapping)
+
+class GmappingParams(CoreParams):
+    """gmapping_slam's parameters, slam_gmapping's defaults (config/gmapping_slam.yaml)."""
+
+    particles: int = 30  # slam_gmapping particles
+    delta: float = 0.05  # m per cell, slam_gmapping delta
+    maxRange: float = 0.0  # m; 0 = the scan's range_max - 0.01 (slam_gmapping)
+    maxUrange: float = 0.0  # m; 0 = maxRange (slam_gmapping)
+    sigma: float = 0.05  # m^2, the matcher's score exp(-d^2 / sigma) (slam_gmapping, as its code)
+    kernelSize: int = 1  # cells searched around each end point (slam_gmapping)
+    lstep: float = 0.05  # m, initial linear step of the matcher (slam_gmapping)
+    astep: float = 0.05  # rad, initial angular step (slam_gmapping)
+    iterations: int = 5  # step halvings of the matcher (slam_gmapping)
+    lsigma: float = 0.01125  # m^2, the likelihood's -d^2 / lsigma: 2 * 0.075^2, likewise
+    ogain: float = 3.0  # likelihood smoothing gain (slam_gmapping)
     # match every (lskip+1)-th beam; slam_gmapping 0; -1 = beams about 1 deg apart (ours)
-    "lskip": -1,
-    "minimumScore": 0.0,  # a match must score above this (slam_gmapping)
-    "srr": 0.1,  # motion model (slam_gmapping)
-    "srt": 0.2,
-    "str": 0.1,
-    "stt": 0.2,
-    "linearUpdate": 1.0,  # m (slam_gmapping)
-    "angularUpdate": 0.5,  # rad (slam_gmapping)
-    "temporalUpdate": -1.0,  # s, < 0 = off (slam_gmapping)
-    "resampleThreshold": 0.5,  # resample when N_eff < this * N (slam_gmapping)
-    "xmin": -100.0,  # m, initial map extent around the first pose (slam_gmapping)
-    "ymin": -100.0,
-    "xmax": 100.0,
-    "ymax": 100.0,
-    "occ_thresh": 0.25,  # published map: occupied above this hit ratio (slam_gmapping)
-    "llsamplerange": 0.01,  # m, proposal sampling (slam_gmapping)
-    "llsamplestep": 0.01,
-    "lasamplerange": 0.005,  # rad
-    "lasamplestep": 0.005,
+    lskip: int = -1
+    minimumScore: float = 0.0  # a match must score above this (slam_gmapping)
+    srr: float = 0.1  # motion model (slam_gmapping)
+    srt: float = 0.2
+    str: float = 0.1
+    stt: float = 0.2
+    linearUpdate: float = 1.0  # m (slam_gmapping)
+    angularUpdate: float = 0.5  # rad (slam_gmapping)
+    temporalUpdate: float = -1.0  # s, < 0 = off (slam_gmapping)
+    resampleThreshold: float = 0.5  # resample when N_eff < this * N (slam_gmapping)
+    xmin: float = -100.0  # m, initial map extent around the first pose (slam_gmapping)
+    ymin: float = -100.0
+    xmax: float = 100.0
+    ymax: float = 100.0
+    occ_thresh: float = 0.25  # published map: occupied above this hit ratio (slam_gmapping)
+    llsamplerange: float = 0.01  # m, proposal sampling (slam_gmapping)
+    llsamplestep: float = 0.01
+    lasamplerange: float = 0.005  # rad
+    lasamplestep: float = 0.005
     # a fitted cell needs a free cell before it along the beam (the paper's matcher; in
     # effect off in openslam_gmapping, see the docstring)
-    "free_check": True,
-    "proposal_draw": True,  # draw from the proposal's Gaussian (paper); false = its mean
-    "max_rounds": 200,  # guard on matcher rounds (ours; GMapping has none)
-    "min_range": 0.0,  # m, beams shorter than this are ignored
-    "seed": 0,
-    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
-}
+    free_check: bool = True
+    proposal_draw: bool = True  # draw from the proposal's Gaussian (paper); false = its mean
+    max_rounds: int = 200  # guard on matcher rounds (ours; GMapping has none)
+    min_range: float = 0.0  # m, beams shorter than this are ignored
+    seed: int = 0
+
+
+DEFAULTS: dict[str, Any] = defaults_of(GmappingParams)
 
 # GMapping's MotionModelConditioning{Linear,Angular}Covariance
 _VAR_FLOOR = np.array([0.01, 0.01, 0.001])
@@ -134,14 +138,14 @@ class GmappingSlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        p = merge_params("gmapping_slam", DEFAULTS, params, kwargs)
+        p = build_params(GmappingParams, "gmapping_slam", params, kwargs)
         self.params = p
-        self.n = int(p["particles"])
+        self.n = p.particles
         if self.n < 1:
             raise ConfigError(f"gmapping_slam: particles must be >= 1, got {self.n}")
-        self.delta = float(p["delta"])
-        self.laser_pose = as_array(p["laser_pose"])
-        self.rng = np.random.default_rng(int(p["seed"]))
+        self.delta = p.delta
+        self.laser_pose = as_array(p.laser_pose)
+        self.rng = np.random.default_rng(p.seed)
         self.maps: SharedTileMaps | None = None
         self.poses = np.zeros((self.n, 3))
         self.prev_poses = np.zeros((self.n, 3))  # at the last update
@@ -177,11 +181,11 @@ class GmappingSlam(SlamCore):
                 self._move(relative(self.last_odom, odom_a))
             due = (
                 odom_a is None
-                or self.moved_lin >= float(self.params["linearUpdate"])
-                or self.moved_ang >= float(self.params["angularUpdate"])
+                or self.moved_lin >= self.params.linearUpdate
+                or self.moved_ang >= self.params.angularUpdate
                 or (
-                    float(self.params["temporalUpdate"]) >= 0.0
-                    and scan.stamp - self.last_update_t > float(self.params["temporalUpdate"])
+                    self.params.temporalUpdate >= 0.0
+                    and scan.stamp - self.last_update_t > self.params.temporalUpdate
                 )
             )
             if due:
@@ -203,16 +207,16 @@ class GmappingSlam(SlamCore):
             self.node_reading,
             self.readings,
             self.laser_pose,
-            float(self.params["occ_thresh"]),
+            self.params.occ_thresh,
         )
 
     # --- the filter -------------------------------------------------------------------------
     def _start(self, scan: LaserScan, odom_a: np.ndarray | None) -> None:
         p = self.params
         pose0 = odom_a.copy() if odom_a is not None else np.zeros(3)
-        cx = pose0[0] + 0.5 * (float(p["xmin"]) + float(p["xmax"]))
-        cy = pose0[1] + 0.5 * (float(p["ymin"]) + float(p["ymax"]))
-        size = max(float(p["xmax"]) - float(p["xmin"]), float(p["ymax"]) - float(p["ymin"]))
+        cx = pose0[0] + 0.5 * (p.xmin + p.xmax)
+        cy = pose0[1] + 0.5 * (p.ymin + p.ymax)
+        size = max(p.xmax - p.xmin, p.ymax - p.ymin)
         self.maps = SharedTileMaps(self.n, self.delta, cx, cy, size)
         self.poses[:] = pose0
         beams = self._beams(scan)
@@ -229,7 +233,7 @@ class GmappingSlam(SlamCore):
         """Every particle by one draw of the motion model for the odometry increment d
         (openslam_gmapping's drawFromMotion, per odometry reading)."""
         p = self.params
-        srr, srt, s_tr, stt = (float(p[k]) for k in ("srr", "srt", "str", "stt"))
+        srr, srt, s_tr, stt = p.srr, p.srt, p.str, p.stt
         ax, ay, at = abs(d[0]), abs(d[1]), abs(d[2])
         sxy = 0.3 * srr
         sig = np.array(
@@ -259,7 +263,7 @@ class GmappingSlam(SlamCore):
         z = self.rng.standard_normal((self.n, 3))
         gains = np.zeros(self.n)
         for i in range(self.n):
-            pose, gains[i] = self._match(i, beams, odo, var, z[i], bool(p["proposal_draw"]))
+            pose, gains[i] = self._match(i, beams, odo, var, z[i], p.proposal_draw)
             self.poses[i] = pose
         self.log_w += gains
         self.log_w_sum += gains
@@ -291,8 +295,8 @@ class GmappingSlam(SlamCore):
             beams.match_hits,
             beams.match_frees,
         )
-        kernel, sigma, lsigma = int(p["kernelSize"]), float(p["sigma"]), float(p["lsigma"])
-        fc = bool(p["free_check"])
+        kernel, sigma, lsigma = p.kernelSize, p.sigma, p.lsigma
+        fc = p.free_check
         pose = self.poses[i]
         x, y, th, score, _ = gk.hill_climb(
             *grid,
@@ -302,13 +306,13 @@ class GmappingSlam(SlamCore):
             kernel,
             sigma,
             lsigma,
-            float(p["lstep"]),
-            float(p["astep"]),
-            int(p["iterations"]),
-            int(p["max_rounds"]),
+            p.lstep,
+            p.astep,
+            p.iterations,
+            p.max_rounds,
             fc,
         )
-        if score <= float(p["minimumScore"]) or not len(beams.match_hits):
+        if score <= p.minimumScore or not len(beams.match_hits):
             # a failed match keeps the motion model's pose and weighs it as it is
             lik = gk.beam_fit(
                 *grid, float(pose[0]), float(pose[1]), float(pose[2]), kernel, sigma, lsigma, fc
@@ -323,10 +327,10 @@ class GmappingSlam(SlamCore):
             kernel,
             sigma,
             lsigma,
-            float(p["llsamplerange"]),
-            float(p["llsamplestep"]),
-            float(p["lasamplerange"]),
-            float(p["lasamplestep"]),
+            p.llsamplerange,
+            p.llsamplestep,
+            p.lasamplerange,
+            p.lasamplestep,
             fc,
         )
         new = mean + (_cholesky(cov) @ z if draw else 0.0)
@@ -335,7 +339,7 @@ class GmappingSlam(SlamCore):
 
     def normalized_weights(self) -> np.ndarray:
         """GMapping's normalisation: exp((l - l_max) / (ogain * N)), summing to 1."""
-        gain = 1.0 / (float(self.params["ogain"]) * self.n)
+        gain = 1.0 / (self.params.ogain * self.n)
         w = np.exp(gain * (self.log_w - self.log_w.max()))
         return w / w.sum()
 
@@ -344,7 +348,7 @@ class GmappingSlam(SlamCore):
         resampled."""
         w = self.normalized_weights()
         self.neff = float(1.0 / np.sum(w * w))
-        if self.neff >= float(self.params["resampleThreshold"]) * self.n:
+        if self.neff >= self.params.resampleThreshold * self.n:
             return False
         # low-variance resampling: one uniform offset, N equally spaced pointers
         pointers = (self.rng.random() + np.arange(self.n)) / self.n
@@ -397,19 +401,19 @@ class GmappingSlam(SlamCore):
     # --- beams --------------------------------------------------------------------------------
     def _beams(self, scan: LaserScan) -> _Beams:
         p = self.params
-        max_range = float(p["maxRange"]) or float(scan.range_max) - 0.01
-        usable = float(p["maxUrange"]) or max_range
+        max_range = p.maxRange or float(scan.range_max) - 0.01
+        usable = p.maxUrange or max_range
         r = np.asarray(scan.ranges, dtype=np.float64)
         with np.errstate(invalid="ignore"):
             valid = (
                 np.isfinite(r)
                 & (r > 0.0)
                 & (r >= scan.range_min)
-                & (r >= float(p["min_range"]))
+                & (r >= p.min_range)
                 & (r < max_range)
             )
             hit = valid & (r < usable)
-        step = int(p["lskip"]) + 1
+        step = p.lskip + 1
         if step <= 0:  # auto: about one beam per degree, as the 180-beam lasers gmapping knew
             step = max(1, round(math.radians(1.0) / max(abs(scan.angle_increment), 1e-9)))
         sel = hit & (np.arange(len(r)) % step == step - 1)

@@ -30,38 +30,42 @@ from slam_bench.core.geometry import as_array, as_pose, compose, inverse, relati
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam.base import SlamCore
-from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.core_params import CoreParams, build_params, defaults_of
 from slam_bench.slam.hector_kernels import gauss_newton, pose_sweep
 from slam_bench.slam.mapper import LogOddsMapper
 from slam_bench.slam.motion_window import OdometryErrorModel, sweep_offsets
 from slam_bench.slam.scan_points import split_beams
 
-DEFAULTS: dict[str, Any] = {
-    "resolution": 0.05,  # m, finest level (hector_mapping map_resolution 0.025)
-    "levels": 3,  # hector_mapping map_multi_res_levels
-    "update_factor_occupied": 0.9,  # probability, hector_mapping
-    "update_factor_free": 0.4,  # probability, hector_mapping
-    "map_update_distance_thresh": 0.4,  # m, hector_mapping
-    "map_update_angle_thresh": 0.9,  # rad, hector_mapping
-    "laser_min_dist": 0.4,  # m, hector_mapping
-    "laser_max_dist": 30.0,  # m, hector_mapping
-    "iterations_coarse": 3,  # Gauss-Newton iterations on every level but the finest (hector)
-    "iterations_fine": 5,  # on the finest level (hector)
-    "max_dtheta": 0.2,  # rad, clamp of one heading step (hector)
-    "use_odometry": True,  # odometry as the initial guess; false = pure scan matching
+
+class HectorParams(CoreParams):
+    """hector_slam's parameters, hector_mapping's defaults (config/hector_slam.yaml)."""
+
+    resolution: float = 0.05  # m, finest level (hector_mapping map_resolution 0.025)
+    levels: int = 3  # hector_mapping map_multi_res_levels
+    update_factor_occupied: float = 0.9  # probability, hector_mapping
+    update_factor_free: float = 0.4  # probability, hector_mapping
+    map_update_distance_thresh: float = 0.4  # m, hector_mapping
+    map_update_angle_thresh: float = 0.9  # rad, hector_mapping
+    laser_min_dist: float = 0.4  # m, hector_mapping
+    laser_max_dist: float = 30.0  # m, hector_mapping
+    iterations_coarse: int = 3  # Gauss-Newton iterations on every level but the finest (hector)
+    iterations_fine: int = 5  # on the finest level (hector)
+    max_dtheta: float = 0.2  # rad, clamp of one heading step (hector)
+    use_odometry: bool = True  # odometry as the initial guess; false = pure scan matching
     # Large motion between scans (module docstring): the pose that starts Gauss-Newton is
     # the best of a sweep, on the coarsest level, of the window the odometry error of this
     # step spans (motion_window.OdometryErrorModel); skipped when the window is narrower
     # than one step (40 Hz scans). Needs use_odometry (the window comes from its increment).
-    "motion_sweep": True,
-    "odom_error_xy_per_m": 0.15,  # m of prior position error per m driven
-    "odom_error_yaw_per_rad": 0.25,  # rad of prior heading error per rad turned
-    "odom_error_yaw_per_m": 0.1,  # rad of prior heading error per m driven
-    "sweep_step_xy": 0.1,  # m, half a cell of the coarsest level (3 levels at 5 cm)
-    "sweep_step_yaw": 0.025,  # rad (1.4 deg): moves a hit 8 m away by one coarsest cell
-    "initial_size_m": 20.0,
-    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
-}
+    motion_sweep: bool = True
+    odom_error_xy_per_m: float = 0.15  # m of prior position error per m driven
+    odom_error_yaw_per_rad: float = 0.25  # rad of prior heading error per rad turned
+    odom_error_yaw_per_m: float = 0.1  # rad of prior heading error per m driven
+    sweep_step_xy: float = 0.1  # m, half a cell of the coarsest level (3 levels at 5 cm)
+    sweep_step_yaw: float = 0.025  # rad (1.4 deg): moves a hit 8 m away by one coarsest cell
+    initial_size_m: float = 20.0
+
+
+DEFAULTS: dict[str, Any] = defaults_of(HectorParams)
 
 
 def _logit(p: float) -> float:
@@ -72,24 +76,24 @@ class HectorSlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        p = merge_params("hector_slam", DEFAULTS, params, kwargs)
+        p = build_params(HectorParams, "hector_slam", params, kwargs)
         self.params = p
-        self.laser_pose = as_array(p["laser_pose"])
-        l_occ = _logit(float(p["update_factor_occupied"]))
-        l_free = _logit(float(p["update_factor_free"]))
+        self.laser_pose = as_array(p.laser_pose)
+        l_occ = _logit(p.update_factor_occupied)
+        l_free = _logit(p.update_factor_free)
         self.maps = [
             LogOddsMapper(
-                resolution=float(p["resolution"]) * 2**i,
+                resolution=p.resolution * 2**i,
                 l_occ=l_occ,
                 l_free=l_free,
                 # hector bounds only the occupied side, at 50; the free side likewise here
                 l_min=-50.0,
                 l_max=50.0,
                 max_range=None,
-                initial_size_m=float(p["initial_size_m"]),
+                initial_size_m=p.initial_size_m,
                 grow_margin_m=5.0 * 2**i,
             )
-            for i in range(int(p["levels"]))
+            for i in range(p.levels)
         ]
         self.pose: np.ndarray | None = None  # base in map
         self.last_odom: np.ndarray | None = None
@@ -97,16 +101,14 @@ class HectorSlam(SlamCore):
         self.last_residual = float("nan")
         self.map_updates = 0
         self.odom_error = OdometryErrorModel(
-            float(p["odom_error_xy_per_m"]),
-            float(p["odom_error_yaw_per_rad"]),
-            float(p["odom_error_yaw_per_m"]),
+            p.odom_error_xy_per_m,
+            p.odom_error_yaw_per_rad,
+            p.odom_error_yaw_per_m,
         )
         self.swept = 0  # scans whose heading prior came from a sweep (large motion)
 
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
-        beams = split_beams(
-            scan, float(self.params["laser_min_dist"]), float(self.params["laser_max_dist"])
-        )
+        beams = split_beams(scan, self.params.laser_min_dist, self.params.laser_max_dist)
         odom_a = as_array(odom) if odom is not None else None
         if self.pose is None:
             self.pose = odom_a.copy() if odom_a is not None else np.zeros(3)
@@ -115,11 +117,7 @@ class HectorSlam(SlamCore):
         else:
             pred = self.pose
             increment = None
-            if (
-                bool(self.params["use_odometry"])
-                and odom_a is not None
-                and self.last_odom is not None
-            ):
+            if self.params.use_odometry and odom_a is not None and self.last_odom is not None:
                 increment = relative(self.last_odom, odom_a)
                 pred = compose(self.pose, increment)
             laser = compose(pred, self.laser_pose)
@@ -128,9 +126,10 @@ class HectorSlam(SlamCore):
             self.pose = compose(laser, inverse(self.laser_pose))
             assert self.last_update_laser is not None
             moved = relative(self.last_update_laser, laser)
-            if math.hypot(moved[0], moved[1]) > float(
-                self.params["map_update_distance_thresh"]
-            ) or abs(moved[2]) > float(self.params["map_update_angle_thresh"]):
+            if (
+                math.hypot(moved[0], moved[1]) > float(self.params.map_update_distance_thresh)
+                or abs(moved[2]) > self.params.map_update_angle_thresh
+            ):
                 self._update_maps(laser, beams.hits)
         if odom_a is not None:
             self.last_odom = odom_a
@@ -143,10 +142,10 @@ class HectorSlam(SlamCore):
         self, laser: np.ndarray, hits: np.ndarray, increment: np.ndarray | None = None
     ) -> np.ndarray:
         x, y, th = float(laser[0]), float(laser[1]), float(laser[2])
-        if increment is not None and bool(self.params["motion_sweep"]):
+        if increment is not None and self.params.motion_sweep:
             w_xy, w_yaw = self.odom_error.window(increment)
-            dxy = sweep_offsets(w_xy, float(self.params["sweep_step_xy"]))
-            dth = sweep_offsets(w_yaw, float(self.params["sweep_step_yaw"]))
+            dxy = sweep_offsets(w_xy, self.params.sweep_step_xy)
+            dth = sweep_offsets(w_yaw, self.params.sweep_step_yaw)
             if len(dxy) > 1 or len(dth) > 1:
                 m = self.maps[-1]
                 x, y, th, _ = pose_sweep(
@@ -155,7 +154,7 @@ class HectorSlam(SlamCore):
                 self.swept += 1
         for level in range(len(self.maps) - 1, -1, -1):
             m = self.maps[level]
-            iters = int(self.params["iterations_fine" if level == 0 else "iterations_coarse"])
+            iters = self.params.iterations_fine if level == 0 else self.params.iterations_coarse
             x, y, th, self.last_residual = gauss_newton(
                 m.logodds,
                 m.origin_x,
@@ -166,7 +165,7 @@ class HectorSlam(SlamCore):
                 y,
                 th,
                 iters,
-                float(self.params["max_dtheta"]),
+                self.params.max_dtheta,
             )
         return np.array([x, y, float(wrap_angle(th))])
 

@@ -14,27 +14,31 @@ from slam_bench.core.geometry import as_array, as_pose, compose
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam.base import SlamCore
-from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.core_params import CoreParams, build_params, defaults_of
 from slam_bench.slam.mapper import LogOddsMapper
 
-DEFAULTS: dict[str, Any] = {
-    "resolution": 0.05,  # m per cell
-    "max_range": 0.0,  # m; 0 = no-return beams clear nothing (the mapper's None)
-    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
-}
+
+class OdomParams(CoreParams):
+    """odom_slam's parameters (config/odom_slam.yaml)."""
+
+    resolution: float = 0.05  # m per cell
+    max_range: float = 0.0  # m; 0 = no-return beams clear nothing (the mapper's None)
+
+
+DEFAULTS: dict[str, Any] = defaults_of(OdomParams)
 
 
 class OdomSlam(SlamCore):
     """SlamCore: pose = odometry pose, map = log-odds mapping along it."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        p = merge_params("odom_slam", DEFAULTS, params, kwargs)
+        p = build_params(OdomParams, "odom_slam", params, kwargs)
         self.params = p
-        max_range = float(p["max_range"])
+        max_range = p.max_range
         self.mapper = LogOddsMapper(
-            resolution=float(p["resolution"]), max_range=max_range if max_range > 0 else None
+            resolution=p.resolution, max_range=max_range if max_range > 0 else None
         )
-        self.laser_pose = as_array(p["laser_pose"])
+        self.laser_pose = as_array(p.laser_pose)
         self.pose = Pose2D(0.0, 0.0, 0.0)
         self.stamp = 0.0
 

@@ -66,34 +66,39 @@ from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam import viny_kernels as vk
 from slam_bench.slam.base import SlamCore
-from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.core_params import CoreParams, build_params, defaults_of
 from slam_bench.slam.grid_growth import growth_padding
 from slam_bench.slam.scan_points import split_beams
 
-DEFAULTS: dict[str, Any] = {
-    "resolution": 0.05,  # m per cell (benchmark-wide; slam-constructor viny: 0.1)
-    "occupied_prob": 0.95,  # slam/occupancy_estimator/base_occupied/prob
-    "occupied_quality": 0.04,  # slam/occupancy_estimator/base_occupied/qual
-    "empty_prob": 0.01,  # slam/occupancy_estimator/base_empty/prob
-    "empty_quality": 0.003,  # slam/occupancy_estimator/base_empty/qual
-    "corrected_pose_quality": 0.9,  # slam/mapping/corrected_pose_quality
-    "raw_pose_quality": 0.6,  # slam/mapping/raw_pose_quality
-    "blur": 0.3,  # m, slam/mapping/blur
+
+class VinyParams(CoreParams):
+    """viny_slam's parameters, slam-constructor's defaults (config/viny_slam.yaml)."""
+
+    resolution: float = 0.05  # m per cell (benchmark-wide; slam-constructor viny: 0.1)
+    occupied_prob: float = 0.95  # slam/occupancy_estimator/base_occupied/prob
+    occupied_quality: float = 0.04  # slam/occupancy_estimator/base_occupied/qual
+    empty_prob: float = 0.01  # slam/occupancy_estimator/base_empty/prob
+    empty_quality: float = 0.003  # slam/occupancy_estimator/base_empty/qual
+    corrected_pose_quality: float = 0.9  # slam/mapping/corrected_pose_quality
+    raw_pose_quality: float = 0.6  # slam/mapping/raw_pose_quality
+    blur: float = 0.3  # m, slam/mapping/blur
     # m and rad; slam/scmtch/MC/dispersion/translation 0.2 and rotation 0.1 in the original,
     # a tenth here: see the module docstring for what the original's values measure
-    "sigma_xy": 0.02,
-    "sigma_theta": 0.01,
-    "failed_attempts_limit": 20,  # slam/scmtch/MC/dispersion/failed_attempts_limit
-    "attempts_limit": 100,  # slam/scmtch/MC/attempts_limit
-    "bilinear": True,  # interpolate the score between cell centres (ours; see docstring)
-    "no_return_clears": False,  # clear no-return beams to range_max (ours: off; see docstring)
-    "min_range": 0.0,  # m, beams shorter than this are ignored
-    "max_range": 0.0,  # m, cap for trusting returns and clearing (slam/mapping/max_range); 0 = off
-    "initial_size_m": 20.0,
-    "grow_margin_m": 5.0,
-    "seed": 0,  # slam/scmtch/MC/seed (the original: random)
-    "laser_pose": [0.0, 0.0, 0.0],  # base -> laser [x, y, yaw]
-}
+    sigma_xy: float = 0.02
+    sigma_theta: float = 0.01
+    failed_attempts_limit: int = 20  # slam/scmtch/MC/dispersion/failed_attempts_limit
+    attempts_limit: int = 100  # slam/scmtch/MC/attempts_limit
+    bilinear: bool = True  # interpolate the score between cell centres (ours; see docstring)
+    no_return_clears: bool = False  # clear no-return beams to range_max (ours: off; see docstring)
+    min_range: float = 0.0  # m, beams shorter than this are ignored
+    # m, cap for trusting returns and clearing (slam/mapping/max_range); 0 = off
+    max_range: float = 0.0
+    initial_size_m: float = 20.0
+    grow_margin_m: float = 5.0
+    seed: int = 0  # slam/scmtch/MC/seed (the original: random)
+
+
+DEFAULTS: dict[str, Any] = defaults_of(VinyParams)
 
 
 def point_weights(hits: np.ndarray, ranges: np.ndarray) -> np.ndarray:
@@ -110,17 +115,17 @@ class VinySlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        p = merge_params("viny_slam", DEFAULTS, params, kwargs)
+        p = build_params(VinyParams, "viny_slam", params, kwargs)
         self.params = p
-        self.resolution = float(p["resolution"])
+        self.resolution = p.resolution
         self.inv_res = 1.0 / self.resolution
-        self.laser_pose = as_array(p["laser_pose"])
-        self.max_range = float(p["max_range"]) if float(p["max_range"]) > 0 else None
-        n = max(1, int(math.ceil(float(p["initial_size_m"]) * self.inv_res)))
+        self.laser_pose = as_array(p.laser_pose)
+        self.max_range = p.max_range if p.max_range > 0 else None
+        n = max(1, int(math.ceil(p.initial_size_m * self.inv_res)))
         self.grid = np.zeros((n, n, 2), dtype=np.float32)  # (o, e); u = 1 - o - e
         self.origin_x = self.origin_y = -0.5 * n * self.resolution
-        self.margin = max(1, int(math.ceil(float(p["grow_margin_m"]) * self.inv_res)))
-        self.rng = np.random.default_rng(int(p["seed"]))
+        self.margin = max(1, int(math.ceil(p.grow_margin_m * self.inv_res)))
+        self.rng = np.random.default_rng(p.seed)
         self.pose: np.ndarray | None = None  # base in map
         self.last_odom: np.ndarray | None = None
         self.last_score = float("nan")
@@ -129,7 +134,7 @@ class VinySlam(SlamCore):
 
     # --- SlamCore ---------------------------------------------------------------------------
     def process(self, scan: LaserScan, odom: Pose2D | None) -> Pose2D:
-        beams = split_beams(scan, float(self.params["min_range"]), self.max_range)
+        beams = split_beams(scan, self.params.min_range, self.max_range)
         odom_a = as_array(odom) if odom is not None else None
         pred = (
             self.pose
@@ -146,7 +151,7 @@ class VinySlam(SlamCore):
         if odom_a is not None:
             self.last_odom = odom_a
         self.last_quality = float(
-            self.params["corrected_pose_quality" if improved else "raw_pose_quality"]
+            self.params.corrected_pose_quality if improved else self.params.raw_pose_quality
         )
         self._integrate(laser, scan, beams.hits, beams.no_return_dirs)
         return as_pose(self.pose)
@@ -163,7 +168,7 @@ class VinySlam(SlamCore):
     def _search(
         self, laser: np.ndarray, hits: np.ndarray, ranges: np.ndarray
     ) -> tuple[np.ndarray, bool]:
-        noise = self.rng.standard_normal((int(self.params["attempts_limit"]), 3))
+        noise = self.rng.standard_normal((self.params.attempts_limit, 3))
         x, y, th, score, self.last_tried, improved = vk.monte_carlo_search(
             self.grid,
             self.inv_res,
@@ -174,11 +179,11 @@ class VinySlam(SlamCore):
             float(laser[0]),
             float(laser[1]),
             float(laser[2]),
-            float(self.params["sigma_xy"]),
-            float(self.params["sigma_theta"]),
+            self.params.sigma_xy,
+            self.params.sigma_theta,
             noise,
-            int(self.params["failed_attempts_limit"]),
-            bool(self.params["bilinear"]),
+            self.params.failed_attempts_limit,
+            self.params.bilinear,
         )
         self.last_score = score
         return np.array([x, y, math.atan2(math.sin(th), math.cos(th))]), improved
@@ -187,7 +192,7 @@ class VinySlam(SlamCore):
         self, laser: np.ndarray, scan: LaserScan, hits: np.ndarray, no_return_dirs: np.ndarray
     ) -> None:
         ends = [hits]
-        if bool(self.params["no_return_clears"]) and len(no_return_dirs):
+        if self.params.no_return_clears and len(no_return_dirs):
             cap = min(float(scan.range_max), self.max_range or math.inf)
             ends.append(no_return_dirs * cap)
         ends_a = np.ascontiguousarray(np.concatenate(ends, axis=0))
@@ -208,12 +213,12 @@ class VinySlam(SlamCore):
             float(laser[2]),
             ends_a,
             is_hit,
-            float(p["occupied_prob"]),
-            float(p["occupied_quality"]),
-            float(p["empty_prob"]),
-            float(p["empty_quality"]),
+            p.occupied_prob,
+            p.occupied_quality,
+            p.empty_prob,
+            p.empty_quality,
             self.last_quality,
-            float(p["blur"]),
+            p.blur,
         )
 
     def _ensure_contains(self, xy: np.ndarray) -> None:

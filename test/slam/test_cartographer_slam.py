@@ -12,7 +12,7 @@ from room_scans import simulate
 
 from slam_bench.core.geometry import compose, inverse, relative, wrap_angle
 from slam_bench.core.types import Pose2D
-from slam_bench.slam.cartographer import DEFAULTS, CartographerSlam
+from slam_bench.slam.cartographer import CartographerParams, CartographerSlam
 from slam_bench.slam.cartographer.branch_and_bound import (
     PrecomputationStack,
     branch_and_bound,
@@ -94,7 +94,7 @@ def test_known_loop_closes(submap: Submap) -> None:
     search and refined to within a cell of the truth."""
     truth = np.array([1.2, 0.8, 0.4])
     guess = compose(truth, np.array([0.6, -0.7, math.radians(-12.0)]))
-    builder = ConstraintBuilder(dict(DEFAULTS))
+    builder = ConstraintBuilder(CartographerParams())
     c = builder.compute(submap, 7, scan_points(tuple(truth)), guess)
     assert c is not None and c.loop
     found = compose(submap.local_pose, c.z)
@@ -107,7 +107,7 @@ def test_known_loop_closes(submap: Submap) -> None:
 def test_no_loop_closure_below_min_score(submap: Submap) -> None:
     """Points that fit nowhere (a random cloud) give no constraint."""
     pts = np.random.default_rng(3).uniform(-6.0, 6.0, (150, 2))
-    builder = ConstraintBuilder(dict(DEFAULTS))
+    builder = ConstraintBuilder(CartographerParams())
     assert builder.compute(submap, 0, pts, np.array([0.5, 0.5, 0.0])) is None
 
 
@@ -262,7 +262,7 @@ def test_worker_runs_newer_work_first_and_finish_waits_for_all() -> None:
 
     from slam_bench.slam.cartographer.pose_graph import PoseGraph
 
-    graph = PoseGraph({**DEFAULTS, "background_optimization": True})
+    graph = PoseGraph(CartographerParams(background_optimization=True))
     gate, order = threading.Event(), []
 
     def hold() -> None:  # the worker waits here until the gate opens

@@ -91,7 +91,7 @@ def test_resampling_follows_neff() -> None:
     core = GmappingSlam(seed=3, particles=10)
     core.process(room_scan((0.0, 0.0, 0.0)), Pose2D(0.0, 0.0, 0.0))
     n = core.n
-    gain = core.params["ogain"] * n  # GMapping's smoothing of the log weights
+    gain = core.params.ogain * n  # GMapping's smoothing of the log weights
     # equal weights: N_eff = N, no resampling
     core.log_w[:] = 0.0
     assert not core.resample_if_needed()

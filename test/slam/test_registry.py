@@ -63,6 +63,6 @@ def test_setup_gives_every_builtin_a_console_script_of_the_one_node() -> None:
 
 def test_make_core_applies_parameters_and_refuses_unknown_ones() -> None:
     core = builtin("tiny_slam").make_core({"quality": 50})
-    assert vars(core)["params"]["quality"] == 50
+    assert vars(core)["params"].quality == 50
     with pytest.raises(ConfigError, match="qualty"):
         builtin("tiny_slam").make_core({"qualty": 50})

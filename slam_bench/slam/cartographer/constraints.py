@@ -12,6 +12,7 @@ import numpy as np
 
 from slam_bench.core.geometry import compose, inverse, relative
 from slam_bench.slam.cartographer.branch_and_bound import PrecomputationStack, match_full
+from slam_bench.slam.cartographer.params import CartographerParams
 from slam_bench.slam.cartographer.scan_matching import refine
 from slam_bench.slam.cartographer.submaps import Submap
 
@@ -54,7 +55,7 @@ class SearchStats:
 
 
 class ConstraintBuilder:
-    def __init__(self, p: dict) -> None:
+    def __init__(self, p: CartographerParams) -> None:
         self.p = p
         self.samplers: dict[int, FixedRatioSampler] = {}
         self.stacks: dict[int, PrecomputationStack] = {}
@@ -64,7 +65,7 @@ class ConstraintBuilder:
         """The submap's max-grids, computed once, when it is first searched."""
         st = self.stacks.get(submap.id)
         if st is None:
-            st = PrecomputationStack(submap.prob, int(self.p["branch_and_bound_depth"]))
+            st = PrecomputationStack(submap.prob, self.p.branch_and_bound_depth)
             self.stacks[submap.id] = st
         return st
 
@@ -78,10 +79,10 @@ class ConstraintBuilder:
     ) -> Constraint | None:
         """A loop-closure constraint, or None when out of range, not sampled or no match."""
         initial_rel = relative(submap_global, node_global)
-        max_distance = float(self.p["max_constraint_distance"])
+        max_distance = self.p.max_constraint_distance
         if float(np.hypot(initial_rel[0], initial_rel[1])) > max_distance:
             return None
-        sampler = self.samplers.setdefault(submap.id, FixedRatioSampler(self.p["sampling_ratio"]))
+        sampler = self.samplers.setdefault(submap.id, FixedRatioSampler(self.p.sampling_ratio))
         if not sampler.pulse():
             return None
         return self.compute(submap, node_id, points, compose(submap.local_pose, initial_rel))
@@ -97,9 +98,9 @@ class ConstraintBuilder:
             submap.resolution,
             points,
             initial_local,
-            float(self.p["bb_linear_search_window"]),
-            float(self.p["bb_angular_search_window"]),
-            float(self.p["min_score"]),
+            self.p.bb_linear_search_window,
+            self.p.bb_angular_search_window,
+            self.p.min_score,
         )
         pose = None
         if found is not None:
@@ -109,10 +110,10 @@ class ConstraintBuilder:
                 points,
                 best[:2],
                 best,
-                float(self.p["lc_ceres_occupied_space_weight"]),
-                float(self.p["lc_ceres_translation_weight"]),
-                float(self.p["lc_ceres_rotation_weight"]),
-                int(self.p["lc_ceres_max_iterations"]),
+                self.p.lc_ceres_occupied_space_weight,
+                self.p.lc_ceres_translation_weight,
+                self.p.lc_ceres_rotation_weight,
+                self.p.lc_ceres_max_iterations,
             )
         self.stats.seconds.append(time.perf_counter() - t0)
         if pose is None:
@@ -123,7 +124,7 @@ class ConstraintBuilder:
             submap=submap.id,
             node=node_id,
             z=z,
-            w_t=float(self.p["loop_closure_translation_weight"]),
-            w_r=float(self.p["loop_closure_rotation_weight"]),
+            w_t=self.p.loop_closure_translation_weight,
+            w_r=self.p.loop_closure_rotation_weight,
             loop=True,
         )

@@ -36,6 +36,7 @@ import numpy as np
 from slam_bench.core.geometry import compose, inverse, relative
 from slam_bench.slam.cartographer.constraints import Constraint, ConstraintBuilder
 from slam_bench.slam.cartographer.optimizer import Residuals, optimize
+from slam_bench.slam.cartographer.params import CartographerParams
 from slam_bench.slam.cartographer.submaps import Submap
 
 
@@ -72,7 +73,7 @@ OLD_NODE_CHUNK = 16  # older nodes searched per background task (so newer work c
 
 
 class PoseGraph:
-    def __init__(self, p: dict) -> None:
+    def __init__(self, p: CartographerParams) -> None:
         self.p = p
         self.lock = threading.RLock()
         self.nodes: list[Node] = []
@@ -85,8 +86,8 @@ class PoseGraph:
         self.optimizing = threading.Event()  # set while an optimisation runs (benchmarks)
         self._since_optimization = 0
         self._optimization_queued = threading.Event()
-        self._background = bool(p["background_optimization"])
-        self._max_lag = int(p["max_search_lag_nodes"])
+        self._background = p.background_optimization
+        self._max_lag = p.max_search_lag_nodes
         self._cv = threading.Condition()
         self._urgent: deque[Callable[[], None]] = deque()  # new nodes' searches, optimisations
         self._later: deque[Callable[[], None]] = deque()  # older nodes vs new submaps
@@ -131,8 +132,8 @@ class PoseGraph:
                         submap=s.id,
                         node=node.id,
                         z=relative(s.local_pose, local_pose),
-                        w_t=float(self.p["matcher_translation_weight"]),
-                        w_r=float(self.p["matcher_rotation_weight"]),
+                        w_t=self.p.matcher_translation_weight,
+                        w_r=self.p.matcher_rotation_weight,
                         loop=False,
                     )
                 )
@@ -141,7 +142,7 @@ class PoseGraph:
             self._submit(lambda: self._constraints_for_submap(finished))
         self._since_optimization += 1
         if (
-            self._since_optimization >= int(self.p["optimize_every_n_nodes"])
+            self._since_optimization >= self.p.optimize_every_n_nodes
             and not self._optimization_queued.is_set()
         ):
             # one queued optimisation at a time: when the searches fall behind, the next
@@ -158,7 +159,7 @@ class PoseGraph:
         """Wait for the queued work (at most budget_s of wall time; what has not started by
         then is dropped and counted), then the final optimisation (max_num_final_iterations)."""
         self.wait(budget_s)
-        self.run_optimization(int(self.p["max_num_final_iterations"]))
+        self.run_optimization(self.p.max_num_final_iterations)
 
     def wait(self, budget_s: float | None = None) -> None:
         """Until the queues are empty and the worker idle; with budget_s, the tasks not
@@ -278,7 +279,7 @@ class PoseGraph:
 
     def _queued_optimization(self) -> None:
         self._optimization_queued.clear()
-        self.run_optimization(int(self.p["optimizer_max_iterations"]))
+        self.run_optimization(self.p.optimizer_max_iterations)
 
     def run_optimization(self, max_iterations: int) -> None:
         """Sparse pose adjustment over everything in the graph now; nodes and submaps added
@@ -300,7 +301,7 @@ class PoseGraph:
             x, summary = optimize(
                 x0,
                 res,
-                float(self.p["huber_scale"]),
+                self.p.huber_scale,
                 max_iterations,
                 fixed=len(nodes),
                 chain=len(nodes),
@@ -349,11 +350,11 @@ class PoseGraph:
             (
                 consecutive,
                 relative(local[consecutive], local[consecutive + 1]),
-                float(self.p["local_slam_pose_translation_weight"]),
-                float(self.p["local_slam_pose_rotation_weight"]),
+                self.p.local_slam_pose_translation_weight,
+                self.p.local_slam_pose_rotation_weight,
             )
         ]
-        if bool(self.p["odometry_constraints"]):
+        if self.p.odometry_constraints:
             with_odom = [
                 k
                 for k in consecutive
@@ -367,8 +368,8 @@ class PoseGraph:
                     (
                         k,
                         relative(odom, odom_next),
-                        float(self.p["odometry_translation_weight"]),
-                        float(self.p["odometry_rotation_weight"]),
+                        self.p.odometry_translation_weight,
+                        self.p.odometry_rotation_weight,
                     )
                 )
         i_all = [np.array(ii, dtype=np.int64)] + [k for k, _, _, _ in blocks]

@@ -61,7 +61,7 @@ from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.slam.base import SlamCore
 from slam_bench.slam.cartographer.map_assembly import assemble
 from slam_bench.slam.cartographer.motion_filter import MotionFilter
-from slam_bench.slam.cartographer.params import DEFAULTS
+from slam_bench.slam.cartographer.params import CartographerParams
 from slam_bench.slam.cartographer.pose_graph import PoseGraph
 from slam_bench.slam.cartographer.range_data import (
     adaptive_voxel_filter,
@@ -70,23 +70,23 @@ from slam_bench.slam.cartographer.range_data import (
 )
 from slam_bench.slam.cartographer.scan_matching import real_time_correlative, refine
 from slam_bench.slam.cartographer.submaps import ActiveSubmaps
-from slam_bench.slam.core_params import merge_params
+from slam_bench.slam.core_params import build_params
 
 
 class CartographerSlam(SlamCore):
     """SlamCore: process(scan, odom) -> base pose in the map frame."""
 
     def __init__(self, params: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        p = merge_params("cartographer_slam", DEFAULTS, params, kwargs)
+        p = build_params(CartographerParams, "cartographer_slam", params, kwargs)
         self.params = p
-        self.laser_pose = as_array(p["laser_pose"])
+        self.laser_pose = as_array(p.laser_pose)
         self.submaps = ActiveSubmaps(
-            p["num_range_data"], p["resolution"], p["hit_probability"], p["miss_probability"]
+            p.num_range_data, p.resolution, p.hit_probability, p.miss_probability
         )
         self.motion_filter = MotionFilter(
-            p["motion_filter_max_time_s"],
-            p["motion_filter_max_distance_m"],
-            p["motion_filter_max_angle_rad"],
+            p.motion_filter_max_time_s,
+            p.motion_filter_max_distance_m,
+            p.motion_filter_max_angle_rad,
         )
         self.graph = PoseGraph(p)
         self.local_pose: np.ndarray | None = None
@@ -105,18 +105,18 @@ class CartographerSlam(SlamCore):
         odom_a = as_array(odom) if odom is not None else None
         rd = range_data_from_scan(
             scan,
-            float(p["min_range"]),
-            float(p["max_range"]),
-            float(p["missing_data_ray_length"]),
-            float(p["voxel_filter_size"]),
+            p.min_range,
+            p.max_range,
+            p.missing_data_ray_length,
+            p.voxel_filter_size,
         )
         pts = to_frame(
             self.laser_pose,
             adaptive_voxel_filter(
                 rd.returns,
-                float(p["adaptive_voxel_max_length"]),
-                int(p["adaptive_voxel_min_num_points"]),
-                float(p["adaptive_voxel_max_range"]),
+                p.adaptive_voxel_max_length,
+                p.adaptive_voxel_min_num_points,
+                p.adaptive_voxel_max_range,
             ),
         )
         pred = self._predict(scan.stamp, odom_a)
@@ -124,25 +124,25 @@ class CartographerSlam(SlamCore):
         target = self.submaps.matching()
         if target is not None and len(pts) >= 3:
             initial = pred
-            if bool(p["use_online_correlative_scan_matching"]):
+            if p.use_online_correlative_scan_matching:
                 initial, _ = real_time_correlative(
                     target,
                     pts,
                     pred,
-                    float(p["rt_linear_search_window"]),
-                    float(p["rt_angular_search_window"]),
-                    float(p["rt_translation_delta_cost_weight"]),
-                    float(p["rt_rotation_delta_cost_weight"]),
+                    p.rt_linear_search_window,
+                    p.rt_angular_search_window,
+                    p.rt_translation_delta_cost_weight,
+                    p.rt_rotation_delta_cost_weight,
                 )
             pose = refine(
                 target,
                 pts,
                 pred[:2],
                 initial,
-                float(p["ceres_occupied_space_weight"]),
-                float(p["ceres_translation_weight"]),
-                float(p["ceres_rotation_weight"]),
-                int(p["ceres_max_iterations"]),
+                p.ceres_occupied_space_weight,
+                p.ceres_translation_weight,
+                p.ceres_rotation_weight,
+                p.ceres_max_iterations,
             )
             pose[2] = float((pose[2] + np.pi) % (2 * np.pi) - np.pi)
         self._remember(scan.stamp, pose, odom_a)
@@ -153,9 +153,9 @@ class CartographerSlam(SlamCore):
                 self.laser_pose,
                 adaptive_voxel_filter(
                     rd.returns,
-                    float(p["loop_closure_voxel_max_length"]),
-                    int(p["loop_closure_voxel_min_num_points"]),
-                    float(p["adaptive_voxel_max_range"]),
+                    p.loop_closure_voxel_max_length,
+                    p.loop_closure_voxel_min_num_points,
+                    p.adaptive_voxel_max_range,
                 ),
             )
             self.graph.add_node(scan.stamp, pose, lc_pts, odom_a, inserted, finished)
@@ -165,14 +165,14 @@ class CartographerSlam(SlamCore):
         return as_pose(self.graph.global_pose(pose))
 
     def occupancy_grid(self) -> OccupancyGrid:
-        grid = assemble(self.graph.submap_poses(), float(self.params["resolution"]))
+        grid = assemble(self.graph.submap_poses(), self.params.resolution)
         return grid
 
     # --- beyond the SlamCore protocol ---------------------------------------------------------
     def finish(self) -> None:
         """End of the sequence: the queued searches (for at most finish_search_budget_s),
         then the final optimisation."""
-        self.graph.finish(float(self.params["finish_search_budget_s"]))
+        self.graph.finish(self.params.finish_search_budget_s)
 
     def close(self) -> None:
         self.graph.close()
@@ -204,7 +204,7 @@ class CartographerSlam(SlamCore):
     def _predict(self, stamp: float, odom: np.ndarray | None) -> np.ndarray:
         if self.local_pose is None:
             return odom.copy() if odom is not None else np.zeros(3)
-        if bool(self.params["use_odometry"]) and odom is not None and self.odom_local is not None:
+        if self.params.use_odometry and odom is not None and self.odom_local is not None:
             return compose(self.local_pose, relative(self.odom_local, odom))
         assert self.last_stamp is not None
         dt = max(0.0, stamp - self.last_stamp)
