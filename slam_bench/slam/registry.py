@@ -12,10 +12,13 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 from slam_bench.errors import ConfigError
 from slam_bench.slam.base import SlamCore
+
+if TYPE_CHECKING:  # imported when asked for: pydantic's import is most of a cheap lookup's cost
+    from slam_bench.slam.core_params import CoreParams
 
 
 @dataclass(frozen=True)
@@ -32,8 +35,9 @@ class Offers:
 @dataclass(frozen=True)
 class BuiltinSlam:
     name: str  # the algorithm name in configs and the node's name
-    module: str  # where the core class and its DEFAULTS live
+    module: str  # where the core class and its parameter model live
     core_class: str
+    params_class: str  # the pydantic model of its parameters (slam/core_params.py)
     offers: Offers = Offers()
     # node parameters that differ from nodes/slam_node.COMMON_DEFAULTS for this SLAM
     node_defaults: Mapping[str, Any] = field(default_factory=dict)
@@ -49,9 +53,17 @@ class BuiltinSlam:
             Callable[..., SlamCore], getattr(importlib.import_module(self.module), self.core_class)
         )
 
+    def params_model(self) -> type[CoreParams]:
+        """The parameter model (imports the core's module)."""
+        return cast(
+            "type[CoreParams]", getattr(importlib.import_module(self.module), self.params_class)
+        )
+
     def defaults(self) -> dict[str, Any]:
         """The core's parameters with their defaults (what config/<name>.yaml states)."""
-        return dict(importlib.import_module(self.module).DEFAULTS)
+        from slam_bench.slam.core_params import defaults_of
+
+        return defaults_of(self.params_model())
 
     def make_core(self, params: Mapping[str, Any] | None = None, **kwargs: Any) -> SlamCore:
         """A core with `params` over the defaults; a key the core does not have is a
@@ -62,15 +74,18 @@ class BuiltinSlam:
 BUILTINS: dict[str, BuiltinSlam] = {
     b.name: b
     for b in (
-        BuiltinSlam("odom_slam", "slam_bench.slam.odom_slam", "OdomSlam"),
-        BuiltinSlam("tiny_slam", "slam_bench.slam.tiny_slam", "TinySlam"),
-        BuiltinSlam("hector_slam", "slam_bench.slam.hector_slam", "HectorSlam"),
-        BuiltinSlam("gmapping_slam", "slam_bench.slam.gmapping_slam", "GmappingSlam"),
-        BuiltinSlam("viny_slam", "slam_bench.slam.viny_slam", "VinySlam"),
+        BuiltinSlam("odom_slam", "slam_bench.slam.odom_slam", "OdomSlam", "OdomParams"),
+        BuiltinSlam("tiny_slam", "slam_bench.slam.tiny_slam", "TinySlam", "TinyParams"),
+        BuiltinSlam("hector_slam", "slam_bench.slam.hector_slam", "HectorSlam", "HectorParams"),
+        BuiltinSlam(
+            "gmapping_slam", "slam_bench.slam.gmapping_slam", "GmappingSlam", "GmappingParams"
+        ),
+        BuiltinSlam("viny_slam", "slam_bench.slam.viny_slam", "VinySlam", "VinyParams"),
         BuiltinSlam(
             "cartographer_slam",
             "slam_bench.slam.cartographer",
             "CartographerSlam",
+            "CartographerParams",
             Offers(final_trajectory=True, map_to_odom=True, finish=True, close=True),
             {"publish_map_to_odom": True},
         ),
