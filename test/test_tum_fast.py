@@ -128,3 +128,16 @@ def test_not_utf8_and_missing_files_report_as_before(tmp_path: Path) -> None:
         tum.read_tum(path)
     with pytest.raises(InputError, match="TUM file"):
         tum.read_tum(tmp_path / "missing.tum")
+
+
+@pytest.mark.parametrize("header", ["", "# t x y z qx qy qz qw\n"])
+def test_a_utf8_bom_is_read_as_text(tmp_path: Path, header: str) -> None:
+    """Editors on Windows start UTF-8 files with a byte-order mark: it is not a field, both
+    paths read the file as without it (a relations file too, through the same line parser)."""
+    lines = _random_lines(np.random.default_rng(7), 50)
+    plain, bom = tmp_path / "plain.tum", tmp_path / "bom.tum"
+    plain.write_text(header + "\n".join(lines) + "\n", encoding="utf-8")
+    bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    _same(tum.read_tum(bom), tum.read_tum(plain))
+    _same(tum._read_lines(bom), tum.read_tum(plain))
+    assert tum._read_plain(bom) is not None  # and the whole-file path still takes it

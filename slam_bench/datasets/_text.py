@@ -15,7 +15,8 @@ def numeric_rows(path: Path, ncols: int, what: str) -> Iterator[tuple[int, list[
     """(line number, values) for each data line; `#` comments and blank lines are skipped."""
     check_input(path, f"{what} file")  # before open(): a FIFO would block it
     try:
-        fh = open(path, encoding="utf-8", errors="strict")
+        # utf-8-sig: a leading byte-order mark (Windows editors write one) is not a field
+        fh = open(path, encoding="utf-8-sig", errors="strict")
     except OSError as exc:
         raise InputError(f"{path}: cannot open {what} file ({exc.strerror or exc})") from None
     with fh:

@@ -38,6 +38,7 @@ from slam_bench.results.atomic import write_text
 # Two lines with one stamp are "the same pose" within the precision TUM text is written with.
 SAME_POSE_M = 1e-6
 SAME_POSE_RAD = 1e-6
+UTF8_BOM = b"\xef\xbb\xbf"
 
 
 # Bytes a plain TUM file is made of, after its leading comment lines (a header such as the
@@ -80,6 +81,7 @@ def _read_plain(path: Path) -> Trajectory | None:
         data = path.read_bytes()
     except OSError:
         return None  # _read_lines reports it
+    data = data.removeprefix(UTF8_BOM)  # a byte-order mark is not a field (as _read_lines)
     data = data[_header_end(data) :]
     if data.translate(None, _PLAIN_BYTES):
         return None
