@@ -333,7 +333,31 @@ def test_metrics_json_notes_a_non_finite_metric(tmp_path: Path, monkeypatch) -> 
     doc = _strict((tmp_path / "out" / layout.METRICS_JSON).read_text())
     assert doc["occupied_proportion"] is None and m["occupied_proportion"] is None
     assert any("occupied_proportion was not a finite number" in n for n in doc["notes"])
+    assert doc[atomic.NON_FINITE_KEY] == ["occupied_proportion"]
     assert not (tmp_path / "out" / layout.OCCUPIED_TXT).exists()
+
+
+def test_metrics_json_lists_non_finite_values_under_the_promised_key(tmp_path: Path) -> None:
+    """README: a value that is not finite is null and its place listed under
+    `null_because_not_finite` (not only in `notes`). Positions near the float limit make the
+    squared errors overflow: a real trajectory whose ATE and RPE are infinite."""
+    from slam_bench.core.types import Trajectory
+    from slam_bench.datasets.tum import write_tum
+
+    t = np.arange(20) * 0.1
+    write_tum(tmp_path / "ref.tum", Trajectory(t, np.column_stack([t, 0 * t]), 0 * t))
+    far = Trajectory(t, np.column_stack([t * 1e200, 0 * t + 1e200]), 0 * t)
+    write_tum(tmp_path / "est.tum", far)
+    with np.errstate(all="ignore"):
+        m = evaluate_files(
+            None, tmp_path / "out", trajectory=tmp_path / "est.tum", reference=tmp_path / "ref.tum"
+        )
+    doc = _strict((tmp_path / "out" / layout.METRICS_JSON).read_text())
+    listed = doc[atomic.NON_FINITE_KEY]
+    assert "ate_rmse" in listed and "ate.rmse" in listed and "rpe.translation.rmse" in listed
+    assert all(f"{w} was not a finite number: written as null" in doc["notes"] for w in listed)
+    assert doc["ate_rmse"] is None and m[atomic.NON_FINITE_KEY] == listed
+    assert "rpe.rotation.rmse" not in listed and doc["rpe"]["rotation"]["rmse"] == 0.0
 
 
 # --- item 10: a sequence that cannot be read is an input error before any run ---------------

@@ -37,7 +37,13 @@ from slam_bench.metrics.trajectory.alignment import ALIGNMENTS
 from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
 from slam_bench.protocol import FINAL_TRAJECTORY_SECTION, MAP_METRICS
 from slam_bench.results import layout
-from slam_bench.results.atomic import ensure_dir, finite_or_null, write_json, write_text
+from slam_bench.results.atomic import (
+    NON_FINITE_KEY,
+    ensure_dir,
+    finite_or_null,
+    write_json,
+    write_text,
+)
 
 DEFAULT_PARAMS: dict[str, dict[str, Any]] = {
     "ate": {"alignment": "se2", "max_gap_s": DEFAULT_MAX_GAP_S},
@@ -317,6 +323,8 @@ def _compute(
     for where in not_finite:  # JSON has no NaN/inf: say so rather than write a bare token
         notes.append(f"{where} was not a finite number: written as null")
     metrics["notes"] = notes
+    if not_finite:  # the key every strict results file lists them under (results/atomic.py)
+        metrics[NON_FINITE_KEY] = not_finite
     return metrics
 
 
