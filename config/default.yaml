@@ -17,6 +17,8 @@ limits:
   stall_timeout_sim_s: 30    # no map and no pose for this much sequence time = stalled
   wall_timeout_s: 1800
   final_map_grace_s: 10      # after the last scan, wait this long for the final map
+  max_log_mb: 20             # of each process's stdout and stderr, logs keep this much
+  max_map_mb: 200            # a map of more cells (a cell is a byte) fails the run
 
 metrics:
   ate:

@@ -15,3 +15,8 @@ class ConfigError(SlamBenchError):
 
 class RunError(SlamBenchError):
     """A single benchmark run failed (SLAM crashed, hung, never published)."""
+
+
+class SlamOutputError(RunError):
+    """The SLAM under test sent a message the harness cannot use: the run fails, and the
+    message names the SLAM, the topic and the field (core/slam_output.py)."""

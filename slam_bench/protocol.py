@@ -55,6 +55,7 @@ class PlayerExit(IntEnum):
     STALLED = 3  # no pose or map for the stall timeout
     STARTUP = 4  # the SLAM never subscribed to the scan topic (or never answered the first scan)
     RECORDER = 5  # the recorder in the player's process (lockstep) could not write its files
+    SLAM_OUTPUT = 6  # the SLAM sent a malformed pose (stats `slam_fault` names topic and field)
 
 
 class PlayerState:

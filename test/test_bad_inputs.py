@@ -404,6 +404,35 @@ def test_unreadable_sequences_are_input_errors_before_any_run(
     assert not (out / "sequences" / "fine").exists()  # recorded ones are checked first
 
 
+def test_a_window_beyond_the_sequence_is_refused_before_any_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch
+) -> None:
+    """start_offset past the last scan (or a window between two scans) plays nothing: every run
+    would fail blaming the SLAM ("published no pose"). Refused in one line naming the sequence
+    and the key, before any run."""
+    monkeypatch.setenv("SLAM_BENCH_DOMAIN_BASE", "81")  # this file's id, should a run start
+    cfg = tmp_path / "bench.yaml"
+    cfg.write_text(
+        yaml.safe_dump(
+            {
+                "sequences": [
+                    {"name": "fine", "synthetic": {"length": 6}, "start_offset": 1},
+                    {"name": "late", "synthetic": {"length": 6}, "start_offset": 100000},
+                ],
+                "algorithms": ["odom_slam"],
+            },
+            sort_keys=False,
+        )
+    )
+    out = tmp_path / "out"
+    code, err = cli(["orchestrate", str(cfg), "--output", str(out)], capsys)
+    assert code == 2, err
+    assert len(err) == 1, err
+    assert "sequences[1] ('late'): start_offset 100000 s is beyond the sequence" in err[0]
+    assert str(cfg) in err[0] and "its scans span" in err[0]
+    assert not (out / layout.RESULTS_JSON).exists() and not list(out.glob("late*"))
+
+
 # --- item 11: duplicate TUM stamps ----------------------------------------------------------
 
 

@@ -129,3 +129,34 @@ def test_cdr_transforms_match_rclpy() -> None:
     for (sec, nsec, parent, child, x, y, yaw), g in zip(items, got, strict=True):
         assert g[:3] == (sec * S + nsec, parent, child)
         assert g[3:] == pytest.approx((x, y, yaw), abs=1e-12)
+
+
+@pytest.mark.parametrize("frame", ["", "m", "map", "a_longer_map_frame"])
+def test_cdr_grid_header_matches_rclpy(frame: str) -> None:
+    """The recorder reads a map's header from raw CDR (its size is checked before the cells
+    are copied): the same fields and cells rclpy serialized, and the same grid as before."""
+    from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from slam_bench.core.occupancy import OccupancyGrid
+    from slam_bench.nodes import cdr
+    from slam_bench.nodes.ros_conversions import checked_grid, grid_to_msg, msg_to_grid
+
+    cells = np.random.default_rng(len(frame)).integers(-1, 101, size=(7, 13)).astype(np.int8)
+    grid = OccupancyGrid(cells, 0.05, -3.25, 1.5, 0.75, stamp=1304000123.456789)
+    raw = serialize_message(grid_to_msg(grid, frame))
+    head = cdr.GridHeader(raw)
+    assert (head.width, head.height, head.cells, head.frame) == (13, 7, 91, frame)
+    assert head.resolution == pytest.approx(0.05, rel=1e-7)
+    assert head.origin[:2] == (-3.25, 1.5)
+    assert head.data().tobytes() == cells.tobytes()
+    got, ns = checked_grid(raw, "/map", None)
+    want = msg_to_grid(deserialize_message(raw, OccupancyGridMsg))
+    assert ns == cdr.header_stamp_ns(raw)
+    assert (got.resolution, got.origin_x, got.origin_y, got.stamp) == (
+        want.resolution,
+        want.origin_x,
+        want.origin_y,
+        want.stamp,
+    )
+    assert got.origin_yaw == want.origin_yaw and np.array_equal(got.data, want.data)

@@ -406,3 +406,49 @@ def test_disk_full_mid_benchmark_keeps_earlier_results(tmp_path: Path) -> None:
     assert "results saved before this are intact" in error[0]
     runs = json.loads((keep / layout.RESULTS_JSON).read_text())["runs"]
     assert runs[0]["iteration"] == 1 and runs[0]["status"] == "ok"
+
+
+def test_output_folder_deleted_mid_benchmark_stops_with_exit_1(tmp_path: Path) -> None:
+    """The output folder removed while a run plays: the orchestrator must not go on failing
+    the remaining runs into a recreated folder (without runs.sqlite or its lock) and exit 0,
+    but stop with exit 1 and one line saying so, and leave the folder deleted."""
+    import shutil
+
+    doc = {
+        "iterations": 3,
+        "jobs": 1,
+        "rate": 1,  # each run plays for ~6 s: the first is surely still playing at the removal
+        "limits": LIMITS,
+        "sequences": [SYNTH],
+        "algorithms": [{"name": "odom", "builtin": "odom_slam"}],
+    }
+    cfg = write_config(tmp_path / "cfg", doc)
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    cmd = [sys.executable, "-m", "slam_bench", "orchestrate", str(cfg), "--output", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--no-report", "--progress", "plain"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+        cwd=REPO,
+        start_new_session=True,
+    )
+    try:
+        stats = out / "synth" / "odom" / "run-1" / "logs" / protocol.PLAYER_STATS
+        _wait_for(lambda: _playing(stats), 120, "the first run to play")
+        shutil.rmtree(out)
+        stdout, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            _kill_everything_under(proc.pid)
+            proc.wait()
+    assert proc.returncode == 1, stdout
+    errors = [ln for ln in stdout.splitlines() if "error" in ln]
+    assert len(errors) == 1, stdout
+    assert errors[0] == (
+        f"orchestrate: error: the output folder {out} was deleted while the benchmark ran; stopped"
+    ), stdout
+    assert "[start] synth/odom/run-2" not in stdout, stdout  # no run started after it
+    assert not out.exists(), sorted(str(p) for p in out.rglob("*"))

@@ -48,13 +48,6 @@ def _read_string(raw: bytes, off: int, order: str) -> tuple[str, int]:
     return text, off + 4 + n
 
 
-def _planar(raw: bytes, off: int, order: str) -> tuple[float, float, float, int]:
-    """x, y, yaw of a position/translation (3 doubles) + quaternion (4 doubles) at `off`."""
-    off = _align(off, 8)
-    x, y, _z, qx, qy, qz, qw = struct.unpack_from(order + "7d", raw, off)
-    return x, y, quaternion_to_yaw(qx, qy, qz, qw), off + 56
-
-
 def header_stamp_ns(raw: bytes) -> int:
     """Stamp of a message that starts with std_msgs/Header; -1 if the bytes are too short."""
     if len(raw) < 12:
@@ -67,18 +60,35 @@ def header_stamp_ns(raw: bytes) -> int:
 _STRINGS_BEFORE_POSE = {"PoseStamped": 1, "PoseWithCovarianceStamped": 1, "Odometry": 2}
 
 
+Quaternion = tuple[float, float, float, float]  # qx, qy, qz, qw as sent
+
+
 def stamped_pose(raw: bytes, pose_type: str) -> tuple[int, float, float, float]:
     """(stamp ns, x, y, yaw) of a serialized PoseStamped, PoseWithCovarianceStamped or Odometry."""
+    ns, _frame, x, y, q = pose_fields(raw, pose_type)
+    return ns, x, y, quaternion_to_yaw(*q)
+
+
+def pose_fields(raw: bytes, pose_type: str) -> tuple[int, str, float, float, Quaternion]:
+    """(stamp ns, header frame_id, x, y, quaternion) of a serialized pose message: what the
+    checks of core/slam_output.py need before the yaw is taken."""
     order = _order(raw)
-    off = 12
-    for _ in range(_STRINGS_BEFORE_POSE[pose_type]):
+    frame, off = _read_string(raw, 12, order)
+    for _ in range(_STRINGS_BEFORE_POSE[pose_type] - 1):
         off = _skip_string(raw, off, order)
-    x, y, yaw, _ = _planar(raw, off, order)
-    return header_stamp_ns(raw), x, y, yaw
+    off = _align(off, 8)
+    x, y, _z, qx, qy, qz, qw = struct.unpack_from(order + "7d", raw, off)
+    return header_stamp_ns(raw), frame, x, y, (qx, qy, qz, qw)
 
 
 def transforms(raw: bytes) -> Iterator[tuple[int, str, str, float, float, float]]:
     """(stamp ns, parent frame, child frame, x, y, yaw) of each transform of a TFMessage."""
+    for ns, parent, child, x, y, q in transform_fields(raw):
+        yield ns, parent, child, x, y, quaternion_to_yaw(*q)
+
+
+def transform_fields(raw: bytes) -> Iterator[tuple[int, str, str, float, float, Quaternion]]:
+    """(stamp ns, parent frame, child frame, x, y, quaternion) of each transform."""
     order = _order(raw)
     (count,) = struct.unpack_from(order + "I", raw, 4)
     off = 8
@@ -87,8 +97,45 @@ def transforms(raw: bytes) -> Iterator[tuple[int, str, str, float, float, float]
         sec, nsec = struct.unpack_from(order + "iI", raw, off)
         parent, off = _read_string(raw, off + 8, order)
         child, off = _read_string(raw, off, order)
-        x, y, yaw, off = _planar(raw, off, order)
-        yield sec * 1_000_000_000 + nsec, parent, child, x, y, yaw
+        off = _align(off, 8)
+        x, y, _z, qx, qy, qz, qw = struct.unpack_from(order + "7d", raw, off)
+        off += 56
+        yield sec * 1_000_000_000 + nsec, parent, child, x, y, (qx, qy, qz, qw)
+
+
+class GridHeader:
+    """A serialized nav_msgs/OccupancyGrid read up to its data, which stays in the bytes (a
+    map's size is checked before anything copies its cells)."""
+
+    __slots__ = (
+        "stamp_ns",
+        "frame",
+        "resolution",
+        "width",
+        "height",
+        "origin",
+        "cells",
+        "_raw",
+        "_data_at",
+    )
+
+    def __init__(self, raw: bytes) -> None:
+        order = _order(raw)
+        self._raw = raw
+        self.stamp_ns = header_stamp_ns(raw)
+        self.frame, off = _read_string(raw, 12, order)
+        off = _align(off, 4) + 8  # info.map_load_time
+        self.resolution, self.width, self.height = struct.unpack_from(order + "fII", raw, off)
+        off = _align(off + 12, 8)
+        x, y, _z, qx, qy, qz, qw = struct.unpack_from(order + "7d", raw, off)
+        self.origin: tuple[float, float, Quaternion] = (x, y, (qx, qy, qz, qw))
+        off = _align(off + 56, 4)
+        (self.cells,) = struct.unpack_from(order + "I", raw, off)
+        self._data_at = off + 4
+
+    def data(self) -> np.ndarray:
+        """The cells, int8, flat, read-only (a view of the message's bytes)."""
+        return np.frombuffer(self._raw, dtype=np.int8, count=self.cells, offset=self._data_at)
 
 
 @functools.lru_cache(maxsize=64)

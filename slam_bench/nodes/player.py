@@ -79,7 +79,7 @@ from slam_bench import protocol
 from slam_bench.core import wire
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
 from slam_bench.datasets.tum import pose_line
-from slam_bench.errors import SlamBenchError
+from slam_bench.errors import SlamBenchError, SlamOutputError
 from slam_bench.nodes import cdr, lifecycle, node_log, qos
 from slam_bench.nodes.cdr import header_stamp_ns
 from slam_bench.nodes.pose_sources import (
@@ -201,7 +201,9 @@ class PlayerNode(Node):
             on_answer=self._on_answer,
             on_pose=self._on_pose if self.stream is not None else None,
             frames=frames_from_args(args),
+            on_invalid=self._on_invalid,
         )
+        self.slam_fault: str | None = None  # the SLAM's first malformed pose (slam_output.py)
         self.map_sub = self.create_subscription(
             OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(), raw=True
         )
@@ -264,6 +266,10 @@ class PlayerNode(Node):
         self.max_pose_ns_since_publish = max(self.max_pose_ns_since_publish, ns)
         self.poses_received += 1
         self._activity()
+
+    def _on_invalid(self, exc: SlamOutputError) -> None:
+        """The playback ends at the next event (or wait) with the SLAM's fault as its reason."""
+        self.slam_fault = self.slam_fault or str(exc)
 
     def _on_pose(self, ns: int, p: Pose2D) -> None:
         assert self.stream is not None, "on_pose is only set with a stream"
@@ -370,7 +376,7 @@ class PlayerNode(Node):
         deadline = time.monotonic() + timeout_s
         while not (ns in self.answered or self.max_pose_ns_since_publish >= ns):
             left = deadline - time.monotonic()
-            if left <= 0 or stop.is_set():
+            if left <= 0 or stop.is_set() or self.slam_fault is not None:
                 return False
             self.pump(min(left, 0.1))
         self.answered.discard(ns)
@@ -501,6 +507,8 @@ class Playback:
             if not lockstep:
                 target = wall0 + (max(ev.stamp, n.clock) - clock0) / a.rate
                 n.pump_until(target, self.stop)
+            if n.slam_fault is not None:
+                return self._slam_fault()
             if self._stalled(lockstep):
                 return PlayerExit.STALLED
             n.advance_clock(ev.stamp, force=isinstance(ev, LaserScan))
@@ -527,6 +535,8 @@ class Playback:
                 self.scans_timed_out += 1
         elif outstanding is not None:
             self._wait_backlog()
+        if n.slam_fault is not None:
+            return self._slam_fault()
         self.wall_end = time.monotonic()
         if self.scans_published == 0:
             self.state, self.reason = PlayerState.FINISHED, "no scans in the played window"
@@ -534,12 +544,17 @@ class Playback:
             self.state = PlayerState.FINISHED
         return PlayerExit.OK
 
+    def _slam_fault(self) -> int:
+        self.wall_end = time.monotonic()
+        self.state, self.reason = PlayerState.FAILED, self.node.slam_fault
+        return PlayerExit.SLAM_OUTPUT
+
     def _wait_backlog(self) -> None:
         """Rate mode: a SLAM slower than the rate is still working through its queue when the
         last scan goes out; wait for its poses while they keep coming (at most --scan-timeout
         without one), so the statistics cover every scan."""
         n = self.node
-        while n.sent_wall and not self.stop.is_set():
+        while n.sent_wall and not self.stop.is_set() and n.slam_fault is None:
             if time.monotonic() - n.last_activity_wall > self.args.scan_timeout:
                 break
             n.pump(0.1)
@@ -566,6 +581,8 @@ class Playback:
         return {
             "state": self.state,
             "reason": self.reason,
+            # the SLAM's first malformed pose (its topic and field), which failed the run
+            "slam_fault": self.node.slam_fault,
             "scans_published": self.scans_published,
             "odom_published": self.odom_published,
             "first_stamp": self.first_stamp,
@@ -625,8 +642,11 @@ class Playback:
 
     def _write_progress(self) -> None:
         self.node.flush_stream()
-        if self.args.stats_out:  # not durable: rewritten every second, replaced at the end
-            write_json(Path(self.args.stats_out), self.progress(), durable=False)
+        out = Path(self.args.stats_out) if self.args.stats_out else None
+        # not durable: rewritten every second, replaced at the end; not into a folder that was
+        # deleted under the run (writing would recreate it)
+        if out is not None and out.parent.is_dir():
+            write_json(out, self.progress(), durable=False)
 
     def finish(self) -> None:
         self.node.flush_stream()
@@ -645,6 +665,9 @@ class Playback:
             n.advance_clock(base + (time.monotonic() - t0))
             n.pump_until(min(end, time.monotonic() + 0.1), self.stop)
             n.flush_stream()  # poses that still come (rate mode, a SLAM's late answers)
+            if n.slam_fault is not None and self.state != PlayerState.FAILED:
+                self._slam_fault()  # a malformed late pose fails the run too: say so now
+                self._write_stats()
 
 
 def read_ahead(events: Iterable[Any], batch: int = READ_AHEAD_EVENTS) -> Iterator[Any]:

@@ -21,9 +21,11 @@ from collections.abc import Callable
 
 from rclpy.node import Node
 
+from slam_bench.core.geometry import quaternion_to_yaw
 from slam_bench.core.map_odom import MapOdomComposer, PoseCallback, TfFrames
+from slam_bench.core.slam_output import check_pose
 from slam_bench.core.types import Pose2D
-from slam_bench.errors import ConfigError
+from slam_bench.errors import ConfigError, SlamOutputError
 from slam_bench.nodes import cdr, qos
 from slam_bench.nodes.ros_conversions import pose_msg_class
 from slam_bench.protocol import MESSAGE_POSE_TYPES, POSE_TYPES, TF_POSE_TYPE, Topics
@@ -69,11 +71,18 @@ class PoseSource:
         on_pose: PoseCallback | None = None,
         on_answer: Callable[[int], None] | None = None,
         frames: TfFrames = TfFrames(),
+        on_invalid: Callable[[SlamOutputError], None] | None = None,
     ) -> None:
         validate_pose_type(pose_type)
         self.pose_type = pose_type
         self.on_pose, self.on_answer = on_pose, on_answer
         self.frames = frames
+        # a malformed pose (slam_output.py) goes to on_invalid, else is raised; the first one
+        # is kept and every later pose ignored (the run has failed)
+        self.on_invalid = on_invalid
+        self.fault: str | None = None
+        self.wrong_frames = (frames.odom_frame, frames.base_frame)
+        self.pose_field = "pose" if pose_type == "PoseStamped" else "pose.pose"
         self.received = 0  # pose messages / map->odom transforms received
         self.composer: MapOdomComposer | None = None
         if pose_type == TF_POSE_TYPE:
@@ -102,23 +111,50 @@ class PoseSource:
         if self.composer is not None:
             self.composer.flush()
 
+    def _invalid(self, exc: SlamOutputError) -> None:
+        self.fault = str(exc)
+        if self.on_invalid is None:
+            raise exc
+        self.on_invalid(exc)
+
     def _on_msg(self, raw: bytes) -> None:
-        ns, x, y, yaw = cdr.stamped_pose(raw, self.pose_type)
+        if self.fault is not None:
+            return
+        ns, frame, x, y, q = cdr.pose_fields(raw, self.pose_type)
+        try:
+            check_pose(self.topic, self.pose_field, x, y, q, frame, self.wrong_frames)
+        except SlamOutputError as exc:
+            self._invalid(exc)
+            return
         self.received += 1
         if self.on_answer is not None:
             self.on_answer(ns)
         if self.on_pose is not None:
-            self.on_pose(ns, Pose2D(x, y, yaw))
+            self.on_pose(ns, Pose2D(x, y, quaternion_to_yaw(*q)))
 
     def _on_tf(self, raw: bytes) -> None:
         f = self.frames
-        for ns, parent, child, x, y, yaw in cdr.transforms(raw):
+        for i, (ns, parent, child, x, y, q) in enumerate(cdr.transform_fields(raw)):
             parent, child = _strip(parent), _strip(child)
             if parent == f.map_frame and child == f.odom_frame:
+                if self.fault is not None:
+                    return
+                try:  # the SLAM's map -> odom; odom -> base is the player's own
+                    check_pose(
+                        f"{TF_TOPIC} ({f.map_frame} -> {f.odom_frame})",
+                        f"transforms[{i}].transform",
+                        x,
+                        y,
+                        q,
+                        parts=("translation", "rotation"),
+                    )
+                except SlamOutputError as exc:
+                    self._invalid(exc)
+                    return
                 self.received += 1
                 if self.on_answer is not None:
                     self.on_answer(ns)
                 if self.composer is not None:
-                    self.composer.add_map_odom(ns, Pose2D(x, y, yaw))
+                    self.composer.add_map_odom(ns, Pose2D(x, y, quaternion_to_yaw(*q)))
             elif parent == f.odom_frame and child == f.base_frame and self.composer is not None:
-                self.composer.add_odom(ns, Pose2D(x, y, yaw))
+                self.composer.add_odom(ns, Pose2D(x, y, quaternion_to_yaw(*q)))

@@ -62,10 +62,11 @@ from std_msgs.msg import Int64, String
 
 from slam_bench import protocol
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.slam_output import check_input_counts
 from slam_bench.core.types import Pose2D, Trajectory
 from slam_bench.core.wire import ns_to_stamp
 from slam_bench.datasets.tum import pose_line, write_tum
-from slam_bench.errors import ConfigError, SlamBenchError
+from slam_bench.errors import ConfigError, SlamBenchError, SlamOutputError
 from slam_bench.nodes import lifecycle, node_log, qos
 from slam_bench.nodes.evaluator import (
     LiveMetrics,
@@ -75,8 +76,8 @@ from slam_bench.nodes.evaluator import (
 )
 from slam_bench.nodes.map_evolution import MapEvolution
 from slam_bench.nodes.pose_intake import PoseIntake
-from slam_bench.nodes.pose_sources import validate_pose_type
-from slam_bench.nodes.ros_conversions import msg_to_grid, msg_to_ns, path_poses
+from slam_bench.nodes.pose_sources import frames_from_args, validate_pose_type
+from slam_bench.nodes.ros_conversions import checked_grid, checked_path_poses
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 from slam_bench.results.map_budget import DEFAULT_BUDGET_BYTES, MapBudget
@@ -110,6 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=DEFAULT_BUDGET_BYTES,
         help="bytes the intermediate maps may take (0: keep every one)",
     )
+    p.add_argument(
+        "--max-map-cells",
+        type=int,
+        default=0,
+        help="a map of more cells fails the run (0: no limit)",
+    )
     p.add_argument("--gif-max-px", type=int, default=480, help="longest side of the GIF")
     p.add_argument("--gif-max-frames", type=int, default=150)
     p.add_argument("--gif-frame-ms", type=int, default=120)
@@ -135,9 +142,12 @@ class RecorderNode(Node):
         self.dir = Path(args.output_dir)
         (self.dir / layout.MAPS_DIR).mkdir(parents=True, exist_ok=True)
         (self.dir / layout.LOGS_DIR).mkdir(parents=True, exist_ok=True)
+        # raw: a map's header is checked (slam_output.py) before its cells are copied anywhere
         self.map_sub = self.create_subscription(
-            OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5)
+            OccupancyGridMsg, args.map_topic, self._on_map, qos.map_qos(5), raw=True
         )
+        self.slam_fault: str | None = None  # the SLAM's first malformed message: run failed
+        self.frames = frames_from_args(args)
         self.slam_seen: float | None = None  # monotonic s when the SLAM's /scan reader appeared
         # the poses: the player's stream with --poses-from (a benchmark run), else subscribed
         self.intake = PoseIntake(
@@ -217,23 +227,49 @@ class RecorderNode(Node):
         assert self.stream is not None, "own poses are streamed"
         self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
 
+    def _fault(self, exc: SlamOutputError) -> None:
+        """The SLAM sent something unusable: the run has failed (run.py reads it from the state
+        file at once); what was recorded before stays, nothing more of the SLAM's is taken."""
+        if self.slam_fault is None:
+            self.slam_fault = str(exc)
+            node_log.warning(self, self.slam_fault)
+            self.write_state(done=False)
+
     def _on_final(self, msg: PathMsg) -> None:
-        self.final = path_poses(msg)
+        if self.slam_fault is not None:
+            return
+        try:
+            self.final = checked_path_poses(msg, self.args.final_trajectory_topic, self.frames)
+        except SlamOutputError as exc:
+            self._fault(exc)
+            return
         self.finals_received += 1
 
     def _on_slam_input(self, msg: String) -> None:
+        if self.slam_fault is not None:
+            return
         try:
             counts = json.loads(msg.data)
         except ValueError:
             counts = None
-        self.slam_input = counts if isinstance(counts, dict) else {"unreadable": msg.data[:200]}
+        try:
+            self.slam_input = check_input_counts(protocol.SLAM_INPUT_TOPIC, counts)
+        except SlamOutputError as exc:
+            self._fault(exc)
+            return
         self.write_state(done=False)
 
-    def _on_map(self, msg: OccupancyGridMsg) -> None:
+    def _on_map(self, raw: bytes) -> None:
         from slam_bench.metrics.maps import write_map
 
+        if self.slam_fault is not None:
+            return
         t0 = time.perf_counter()
-        grid = msg_to_grid(msg)
+        try:
+            grid, stamp_ns = checked_grid(raw, self.args.map_topic, self.args.max_map_cells or None)
+        except SlamOutputError as exc:
+            self._fault(exc)
+            return
         if grid.width == 0 or grid.height == 0:
             node_log.warning(self, "empty /map message ignored")
             return
@@ -260,10 +296,12 @@ class RecorderNode(Node):
         # the state file follows on the next tick (its counts changed), not here: a rewrite per
         # map cost ~0.4 ms of CPU (create + rename), and nothing waits for it per map (the
         # lockstep player waits for MAPS_WRITTEN_TOPIC below)
-        self.written_pub.publish(Int64(data=msg_to_ns(msg.header.stamp)))
+        self.written_pub.publish(Int64(data=stamp_ns))
 
     def write_state(self, done: bool) -> None:
         self._state_written = self._counts()
+        if not done and not (self.dir / layout.LOGS_DIR).is_dir():
+            return  # the run folder was deleted: writing would recreate it (the run has failed)
         write_json(  # rewritten 4 times a second while poses come: an fsync only at the end
             self.dir / layout.LOGS_DIR / STATE_FILE,
             {
@@ -280,6 +318,9 @@ class RecorderNode(Node):
                 "final_trajectory_poses": None if self.final is None else len(self.final),
                 "map_storage": self.budget.summary(),
                 "slam_input": self.slam_input,
+                # the SLAM's first malformed map, final trajectory or input counts: its topic
+                # and field (the run has failed); null while everything was usable
+                "slam_fault": self.slam_fault,
             },
             durable=done,
         )
@@ -334,6 +375,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     args = parser.parse_args(argv)
     validate_pose_type(args.pose_type)
     check_evaluation_args(args)
+    if args.max_map_cells < 0:
+        raise ConfigError(f"--max-map-cells must be >= 0 (0: no limit), got {args.max_map_cells}")
     if args.map_budget_bytes < 0:
         raise ConfigError(
             f"--map-budget-bytes must be >= 0 (0: no limit), got {args.map_budget_bytes}"

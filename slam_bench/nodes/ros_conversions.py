@@ -19,9 +19,12 @@ from sensor_msgs.msg import LaserScan as LaserScanMsg
 
 from slam_bench.core import wire
 from slam_bench.core.geometry import quaternion_to_yaw, yaw_to_quaternion
+from slam_bench.core.map_odom import TfFrames
 from slam_bench.core.occupancy import OccupancyGrid
+from slam_bench.core.slam_output import check_cells, check_grid, check_pose, fail
 from slam_bench.core.types import LaserScan, Pose2D
 from slam_bench.errors import ConfigError
+from slam_bench.nodes.cdr import GridHeader
 from slam_bench.protocol import MESSAGE_POSE_TYPES
 
 
@@ -145,3 +148,39 @@ def msg_to_grid(msg: OccupancyGridMsg) -> OccupancyGrid:
         origin_yaw=origin.yaw,
         stamp=msg_to_stamp(msg.header.stamp),
     )
+
+
+def checked_grid(raw: bytes, topic: str, max_cells: int | None) -> tuple[OccupancyGrid, int]:
+    """A serialized OccupancyGrid as a grid, and its header stamp (ns), once its header and
+    cells are checked (core/slam_output.py: SlamOutputError naming the topic and field); the
+    size before anything copies the cells, so an oversized map costs no more than its bytes."""
+    head = GridHeader(raw)
+    check_grid(topic, head.width, head.height, head.cells, head.resolution, head.origin, max_cells)
+    data = head.data()
+    check_cells(topic, data)
+    x, y, q = head.origin
+    grid = OccupancyGrid(
+        data=data.reshape(head.height, head.width).copy(),
+        resolution=float(f"{head.resolution:.7g}"),  # float32 on the wire: 0.05, not 0.0500000007
+        origin_x=x,
+        origin_y=y,
+        origin_yaw=quaternion_to_yaw(*q),
+        stamp=wire.ns_to_stamp(head.stamp_ns),
+    )
+    return grid, head.stamp_ns
+
+
+def checked_path_poses(msg: PathMsg, topic: str, frames: TfFrames) -> list[tuple[int, Pose2D]]:
+    """path_poses, each pose checked as a pose message is (finite, a unit quaternion, not in
+    the odometry or base frame)."""
+    wrong = (frames.odom_frame, frames.base_frame)
+    if msg.header.frame_id.lstrip("/") in wrong:
+        raise fail(topic, f"header.frame_id is {msg.header.frame_id!r}, not the map frame")
+    out = []
+    for i, stamped in enumerate(msg.poses):
+        p = stamped.pose
+        q = (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)
+        x, y = float(p.position.x), float(p.position.y)
+        check_pose(topic, f"poses[{i}].pose", x, y, q, stamped.header.frame_id, wrong)
+        out.append((msg_to_ns(stamped.header.stamp), Pose2D(x, y, quaternion_to_yaw(*q))))
+    return out

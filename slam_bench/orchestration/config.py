@@ -56,7 +56,14 @@ TOP_KEYS = (
     "algorithms",
 )
 STORAGE_KEYS = ("map_budget_mb",)
-LIMIT_KEYS = ("startup_timeout_s", "stall_timeout_sim_s", "wall_timeout_s", "final_map_grace_s")
+LIMIT_KEYS = (
+    "startup_timeout_s",
+    "stall_timeout_sim_s",
+    "wall_timeout_s",
+    "final_map_grace_s",
+    "max_log_mb",
+    "max_map_mb",
+)
 SEQUENCE_KEYS = (
     "name",
     "path",

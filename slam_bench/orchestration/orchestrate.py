@@ -55,6 +55,16 @@ class OutputFull(Exception):
     """The results folder stopped accepting writes (disk full, quota, removed)."""
 
 
+class OutputGone(OutputFull):
+    """The results folder was deleted (or replaced) while the benchmark ran: nothing more may
+    be written, or it would be recreated without its run index and lock."""
+
+
+def _check_output_there(root: Path, lock: OutputLock) -> None:
+    if not lock.still_held():
+        raise OutputGone(f"the output folder {root} was deleted while the benchmark ran")
+
+
 def orchestrate(
     config: BenchmarkConfig,
     output_dir: str | Path,
@@ -72,9 +82,9 @@ def orchestrate(
     root = Path(output_dir).resolve()
     check_output_dir(root, runs=config.run_count())
     display = ProgressOptions(progress, progress_period_s)
-    with OutputLock(root):  # a second orchestrate on this folder fails here, at once
+    with OutputLock(root) as lock:  # a second orchestrate on this folder fails here, at once
         return _orchestrate_locked(
-            config, root, resume, stop_event or threading.Event(), out, report, display
+            config, root, resume, stop_event or threading.Event(), out, report, display, lock
         )
 
 
@@ -103,6 +113,7 @@ def _orchestrate_locked(
     out: TextIO,
     report: bool,
     display: ProgressOptions,
+    lock: OutputLock,
 ) -> int:
     _loopback_discovery()
     orphans = end_orphans_of_dead_supervisors()
@@ -124,7 +135,7 @@ def _orchestrate_locked(
     index = RunIndex(root / layout.RUN_INDEX_DB, root=root)
     try:
         with StopOnSignals(stop_event) as signals:
-            code = _benchmark(config, root, index, resume, stop_event, out, display)
+            code = _benchmark(config, root, index, resume, stop_event, out, display, lock)
             if signals.exit_code is not None:
                 print(
                     f"orchestrate: interrupted; finished runs are saved in {root}",
@@ -174,6 +185,7 @@ def _benchmark(
     stop_event: threading.Event,
     out: TextIO,
     display: ProgressOptions,
+    lock: OutputLock,
 ) -> int:
     prepared = _prepare_all(config, root, out)
     entries = expand(config, prepared, root)
@@ -193,6 +205,7 @@ def _benchmark(
         book.write()
 
         def on_start(entry: MatrixEntry, domain: int) -> None:
+            _check_output_there(root, lock)
             _ensure_space(root)
             shutil.rmtree(entry.spec.output_dir, ignore_errors=True)  # no stale files mixed in
             live.run_started(entry.label, domain)
@@ -200,6 +213,7 @@ def _benchmark(
 
         def on_result(entry: MatrixEntry, result: RunResult, started: float, domain: int) -> None:
             live.run_finished(domain)
+            _check_output_there(root, lock)
             try:
                 index.record(
                     result,
@@ -217,6 +231,11 @@ def _benchmark(
         if live_progress is not None:
             live_progress.start()
         _run_matrix(config, root, to_run, on_start, on_result, stop_event, out)
+        _check_output_there(root, lock)
+    except OutputGone as exc:
+        stop_event.set()
+        print(f"orchestrate: error: {exc}; stopped", file=out, flush=True)
+        return 1
     except (OutputFull, OSError, sqlite3.Error) as exc:
         stop_event.set()
         message = str(exc) if isinstance(exc, OutputFull) else _write_failure(root, exc)
@@ -285,7 +304,29 @@ def _prepare_all(config: BenchmarkConfig, root: Path, out: TextIO) -> dict[str, 
         bad = [f"sequence '{name}': {p.error}" for name, p in done.items() if p.error]
         if bad:
             raise InputError("\n".join(bad))
+    label = str(config.source) if config.source else "config"
+    empty = [_empty_window(label, i, s, done[s.name]) for i, s in enumerate(config.sequences)]
+    if any(empty):
+        raise InputError("\n".join(e for e in empty if e))
     return {s.name: done[s.name] for s in config.sequences}
+
+
+def _empty_window(label: str, i: int, seq: Any, prep: PreparedSequence) -> str | None:
+    """Why the window start_offset (+ duration) of a sequence holds no scan, or None: every
+    run of it would play nothing and fail as "the SLAM published no pose"."""
+    scans, _ = prep.window_totals(seq.start_offset, seq.duration)
+    if scans or not prep.scan_stamps:
+        return None
+    span = max(prep.scan_stamps) - prep.scan_stamps[0]
+    where = f"{label}: sequences[{i}] ('{seq.name}')"
+    if seq.start_offset > span:
+        return (
+            f"{where}: start_offset {seq.start_offset:g} s is beyond the sequence"
+            f" (its scans span {span:.3f} s)"
+        )
+    return (
+        f"{where}: start_offset {seq.start_offset:g} s and duration {seq.duration:g} s hold no scan"
+    )
 
 
 def _prepare(seq: Any, root: Path, out: TextIO) -> PreparedSequence:

@@ -51,6 +51,18 @@ class OutputLock:
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
 
+    def still_held(self) -> bool:
+        """The folder and its lock file are still the ones locked: False once the folder was
+        deleted (or the lock file replaced) under the running benchmark, when writing on
+        would only recreate a folder without its run index and lock."""
+        if self._fd is None:
+            return False
+        try:
+            held, there = os.fstat(self._fd), os.stat(self.path)
+        except OSError:
+            return False
+        return (held.st_dev, held.st_ino) == (there.st_dev, there.st_ino)
+
     def release(self) -> None:
         """The file stays: unlinking it would let a third orchestrator lock a new file while
         a second still waits on the old one."""

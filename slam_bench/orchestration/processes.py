@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from slam_bench.errors import RunError
+from slam_bench.orchestration.capped_log import CappedLog
 
 SHM_DIR = Path("/dev/shm")
 SETPRIV = shutil.which("setpriv")  # util-linux (Priority: required on Debian)
@@ -64,6 +65,9 @@ class ManagedProcess:
     peak_rss_bytes: int | None = None  # wait4's ru_maxrss (see the module docstring)
     inherited_rss_bound: int | None = None  # the orchestrator's ru_maxrss after the spawn
     signals_sent: list[str] = field(default_factory=list)
+    # bytes of stdout and of stderr the log files keep (capped_log.py); None: all of it
+    output_limit_bytes: int | None = None
+    captures: dict[str, CappedLog] = field(default_factory=dict)
 
     @property
     def own_peak_rss_bytes(self) -> int | None:
@@ -87,27 +91,49 @@ class ManagedProcess:
 
     def start(self) -> ManagedProcess:
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
-            try:
-                self.popen = subprocess.Popen(
-                    _spawn_argv(self.argv, self.env, self.cwd),
-                    stdin=subprocess.DEVNULL,
-                    stdout=out,
-                    stderr=err,
-                    env=self.env,
-                    cwd=self.cwd,
-                    start_new_session=True,
-                    close_fds=True,
-                )
-            except OSError as exc:
-                raise RunError(
-                    f"cannot start {self.name} ({self.argv[0]}): {exc.strerror}"
-                ) from None
+        if self.output_limit_bytes is not None:
+            self._start_capped(self.output_limit_bytes)
+        else:
+            with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
+                self._spawn(out.fileno(), err.fileno())
         # after Popen returns the child has exec'd: what it inherited is fixed, and the
         # orchestrator's own maxrss only grows, so this bounds it
         self.inherited_rss_bound = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
         self.started_wall = time.monotonic()
         return self
+
+    def _start_capped(self, limit: int) -> None:
+        self.captures = {
+            "stdout": CappedLog(self.stdout_path, limit),
+            "stderr": CappedLog(self.stderr_path, limit),
+        }
+        try:
+            self._spawn(self.captures["stdout"].write_fd, self.captures["stderr"].write_fd)
+        except BaseException:
+            self.close_logs()
+            raise
+        for capture in self.captures.values():
+            capture.close_child_end()
+
+    def _spawn(self, out: int, err: int) -> None:
+        try:
+            self.popen = subprocess.Popen(
+                _spawn_argv(self.argv, self.env, self.cwd),
+                stdin=subprocess.DEVNULL,
+                stdout=out,
+                stderr=err,
+                env=self.env,
+                cwd=self.cwd,
+                start_new_session=True,
+                close_fds=True,
+            )
+        except OSError as exc:
+            raise RunError(f"cannot start {self.name} ({self.argv[0]}): {exc.strerror}") from None
+
+    def close_logs(self) -> None:
+        """The group has ended: capped logs get their tail and their sizes (idempotent)."""
+        for capture in self.captures.values():
+            capture.close()
 
     def poll(self) -> int | None:
         """Exit code once the process has ended (reaps it and records its rusage)."""
@@ -177,10 +203,16 @@ class ManagedProcess:
     def stderr_tail(self, lines: int = 5, max_chars: int = 600, prefix: str = "") -> str:
         """The last lines of stderr, on one line (for a run's reason); only those that start
         with `prefix` where there are any (one node's errors in a process of two nodes)."""
-        try:
-            text = self.stderr_path.read_bytes()[-8192:].decode("utf-8", "replace")
-        except OSError:
-            return ""
+        capture = self.captures.get("stderr")
+        if capture is not None:
+            if self.returncode is not None:
+                capture.settle(0.5)  # what it wrote before exiting is read by now
+            text = capture.recent().decode("utf-8", "replace")
+        else:
+            try:
+                text = self.stderr_path.read_bytes()[-8192:].decode("utf-8", "replace")
+            except OSError:
+                return ""
         kept = [ln.strip() for ln in text.splitlines() if ln.strip()]
         tail = ([ln for ln in kept if ln.startswith(prefix)] or kept)[-lines:]
         return " | ".join(tail)[-max_chars:]
@@ -200,6 +232,8 @@ class ManagedProcess:
             "signals_sent": self.signals_sent,
             "stdout": str(self.stdout_path),
             "stderr": str(self.stderr_path),
+            # {bytes, dropped_bytes} of each capped stream (null: not capped)
+            "output": {k: c.describe() for k, c in self.captures.items()} or None,
         }
 
 

@@ -255,6 +255,8 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
         alg.final_trajectory_topic,
         "--map-budget-bytes",
         str(int(spec.map_budget_bytes)),
+        "--max-map-cells",
+        str(int(lim.max_map_mb * 1e6)),
         "--poses-from",
         str(logs / PLAYER_POSE_STREAM),
         *evaluation,
@@ -299,6 +301,8 @@ class _Supervisor:
         self.shm_removed: list[str] = []
         self.token = new_token()
         self.escaped: list[int] = []
+        self.logs_id: tuple[int, int] | None = None  # the logs folder made at the start
+        self._fault_cache: dict[Path, tuple[tuple[int, int, int], Any]] = {}
         # harness CPU when playback started and when it finished: what the scans cost, apart
         # from start-up and the end's writing and metrics
         self.cpu_at_playback: list[dict[str, float | None]] = []
@@ -313,8 +317,40 @@ class _Supervisor:
     def recorder_state(self) -> dict[str, Any] | None:
         return _read_json(self.logs / RECORDER_STATE)
 
+    def slam_fault(self) -> str | None:
+        """The SLAM's first malformed message (core/slam_output.py), as the player (poses) or
+        the recorder (maps, final trajectory, input counts) said it: the run's reason. Each
+        file is parsed again only once it has changed (this is asked every POLL_S)."""
+        for path in (self.logs / PLAYER_STATS, self.logs / RECORDER_STATE):
+            try:
+                st = os.stat(path)
+            except OSError:
+                continue
+            key = (st.st_mtime_ns, st.st_size, st.st_ino)
+            seen = self._fault_cache.get(path)
+            if seen is None or seen[0] != key:
+                doc = _read_json(path) or {}
+                seen = (key, doc.get("slam_fault") if isinstance(doc, dict) else None)
+                self._fault_cache[path] = seen
+            if seen[1]:
+                return str(seen[1])
+        return None
+
+    def _check_slam_fault(self) -> bool:
+        fault = self.slam_fault()
+        if fault:
+            self.outcome.fail(layout.STATUS_FAILED, fault)
+        return bool(fault)
+
     def _start(self, name: str, argv: list[str], env: dict[str, str]) -> ManagedProcess:
-        proc = ManagedProcess(name, argv, env, self.logs, cwd=self.run_dir).start()
+        proc = ManagedProcess(
+            name,
+            argv,
+            env,
+            self.logs,
+            cwd=self.run_dir,
+            output_limit_bytes=int(self.spec.limits.max_log_mb * 1e6),
+        ).start()
         self.procs[name] = proc
         assert proc.pid is not None, "a started process has a pid"
         self.samplers[name] = ProcessTreeSampler(proc.pid, 0.5).start()
@@ -324,10 +360,25 @@ class _Supervisor:
         """CPU seconds each harness process has used so far (None once it is gone)."""
         return {n: _cpu_seconds(self.procs[n].pid) for n in HARNESS_PROCESSES if n in self.procs}
 
+    def folder_gone(self) -> bool:
+        """The run's folder was deleted under it (with the output folder; a folder of that
+        name made since is not it): nothing it still writes would be kept, and writing would
+        recreate the folder."""
+        if self.logs_id is None:
+            return False
+        try:
+            st = os.stat(self.logs)
+        except OSError:
+            return True
+        return (st.st_dev, st.st_ino) != self.logs_id
+
     def _check_limits(self) -> bool:
         """True (and the outcome set) when the run must end now for an outside reason."""
         if self.stop_event is not None and self.stop_event.is_set():
             self.outcome.fail(layout.STATUS_FAILED, "stopped by the orchestrator")
+            return True
+        if self.folder_gone():
+            self.outcome.fail(layout.STATUS_FAILED, f"the run folder {self.run_dir} was deleted")
             return True
         limit = self.spec.limits.wall_timeout_s
         if self.elapsed() > limit:
@@ -342,6 +393,8 @@ class _Supervisor:
                 continue
             code = proc.poll()
             if code is not None:
+                if self._check_slam_fault():  # what made it exit, if the SLAM's message did
+                    return True
                 who = "the SLAM" if name == "slam" else f"the {name}"
                 tail = proc.stderr_tail()
                 self.outcome.fail(
@@ -356,6 +409,8 @@ class _Supervisor:
         spec = self.spec
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.logs.mkdir(parents=True, exist_ok=True)
+        st = os.stat(self.logs)
+        self.logs_id = (st.st_dev, st.st_ino)
         _clear_previous(self.run_dir)
         # Iterations of a stochastic SLAM (tiny_slam's Monte-Carlo search, an external particle
         # filter) must differ by their random draws, not only by timing; every SLAM gets the
@@ -384,7 +439,7 @@ class _Supervisor:
         started = False
         backstop = lim.startup_timeout_s + 30.0  # the player's own timeout should fire first
         while True:
-            if self._check_limits():
+            if self._check_limits() or self._check_slam_fault():
                 return False
             stats = self.player_stats()
             state = stats.get("state") if stats else None
@@ -415,6 +470,9 @@ class _Supervisor:
         """The outcome of a playback that did not finish (code None: the player has said so in
         its stats but is still finishing the recording in its process)."""
         state, why = stats.get("state"), stats.get("reason")
+        if stats.get("slam_fault") or self._check_slam_fault():
+            self.outcome.fail(layout.STATUS_FAILED, str(stats.get("slam_fault") or why))
+            return False
         if code == PlayerExit.OK and state == PlayerState.FINISHED:
             self.timings["playback_finished_s"] = round(self.elapsed(), 3)
             return True
@@ -449,7 +507,7 @@ class _Supervisor:
         watched = ("slam", "player") if records_in_player(self.spec) else ("slam",)
         deadline = time.monotonic() + self.spec.limits.final_map_grace_s
         while time.monotonic() < deadline:
-            if self._check_limits() or self._check_crashes(watched):
+            if self._check_limits() or self._check_slam_fault() or self._check_crashes(watched):
                 return
             st = self.recorder_state() or {}
             stamp = st.get("last_map_stamp")
@@ -485,16 +543,22 @@ class _Supervisor:
             "recorder": recorder,
             "slam": 5.0,
         }
+        gone = self.folder_gone()  # no flush, no evaluation: their files would recreate it
         for name in ("player", "recorder", "slam"):
             proc = self.procs.get(name)
             if proc is None:
                 continue
-            proc.stop(int_wait_s=waits[name])
+            if gone:
+                proc.kill_group()
+            else:
+                proc.stop(int_wait_s=waits[name])
             self._stop_sampler(name)
         for proc in self.procs.values():
             proc.kill_group()
         self.escaped = end_carriers(self.token)  # daemons that left their process group
         reap(others)  # group members orphaned by the teardown came to us (subreaper)
+        for proc in self.procs.values():  # nothing writes to their logs any more
+            proc.close_logs()
         self.timings["teardown_s"] = round(time.monotonic() - t, 3)
         self.shm_removed = clean_fastdds_shm(self.unix0)
 
@@ -514,7 +578,7 @@ class _Supervisor:
             partial = self.logs / name
             if not traj.is_file() and partial.is_file() and partial.stat().st_size > 0:
                 shutil.copyfile(partial, traj)
-        if self.outcome.failed:
+        if self.outcome.failed or self._check_slam_fault():  # a fault in the last moments too
             return
         if not traj.is_file() or traj.stat().st_size == 0:
             alg = self.spec.algorithm
@@ -637,11 +701,16 @@ def execute_run(spec: RunSpec, stop_event: threading.Event | None = None) -> Run
         sup.outcome.fail(layout.STATUS_FAILED, f"harness error: {type(exc).__name__}: {exc}")
     finally:
         sup.teardown()
-    sup.check_outputs()
+    gone = sup.folder_gone()
+    if gone:  # nothing to check or write: the folder must not be recreated
+        sup.outcome.fail(layout.STATUS_FAILED, f"the run folder {sup.run_dir} was deleted")
+    else:
+        sup.check_outputs()
     status = sup.outcome.status or layout.STATUS_OK
     resources = sup.resources()
-    write_json(sup.run_dir / layout.RESOURCES_JSON, resources)
-    sup.write_run_json(status, sup.outcome.reason, resources)
+    if not gone:
+        write_json(sup.run_dir / layout.RESOURCES_JSON, resources)
+        sup.write_run_json(status, sup.outcome.reason, resources)
     metrics = _read_json(sup.run_dir / layout.METRICS_JSON) or {}
     return RunResult(
         sequence=spec.sequence.name,

@@ -50,6 +50,8 @@ class Limits:
     stall_timeout_sim_s: float = 30.0  # no map or pose for this much sim time = stalled
     wall_timeout_s: float = 1800.0
     final_map_grace_s: float = 10.0  # after the last scan, wait this long for the final map
+    max_log_mb: float = 20.0  # of each process's stdout and of its stderr, logs keep this much
+    max_map_mb: float = 200.0  # a /map message larger than this (its cells) fails the run
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,97 @@
+"""A `command:` SLAM that misbehaves in what it sends (test/fixtures/faulty_slam.py), run
+through the orchestrator with real processes: endless output is capped in its log file, and
+every malformed message (map, pose, final trajectory, input counts) fails its own run with a
+reason that names the SLAM, the topic and the field, not a traceback blaming the harness."""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from orchestrate_helpers import FAULTY, pin_domains, write_config
+
+from slam_bench.orchestration.config import load_config
+from slam_bench.orchestration.orchestrate import orchestrate
+from slam_bench.results import layout
+
+pytestmark = pytest.mark.e2e
+
+DOMAIN_BASE = 46  # this file's ROS_DOMAIN_IDs: 46..47
+LIMITS = {
+    "startup_timeout_s": 60,
+    "stall_timeout_sim_s": 12,
+    "wall_timeout_s": 180,
+    "final_map_grace_s": 2,
+    "max_log_mb": 0.05,  # 50 kB of each stream: 25 kB head, 25 kB tail
+    "max_map_mb": 0.005,  # 5,000 cells: the fixture's 40 x 40 maps pass, 100 x 100 do not
+}
+SYNTH = {"name": "synth", "synthetic": {"length": 4, "seed": 5}}
+PRINT_BYTES = 2000
+EXPECTED = {
+    "badmap": "the SLAM's /map: data has 1599 cells, info.width x info.height = 40 x 40 = 1600",
+    "zerores": "the SLAM's /map: info.resolution is 0.0 (metres per cell: must be > 0)",
+    "nanpose": "the SLAM's /slam/pose: pose.position.x is nan",
+    "badquat": "the SLAM's /slam/pose: pose.orientation (0, 0, 0, 0) is not a unit quaternion",
+    "badframe": "the SLAM's /slam/pose: pose frame_id is 'odom', not the map frame",
+    "badfinal": "the SLAM's /slam/final_trajectory: poses[0].pose.position.y is inf",
+    "badcounts": "the SLAM's /slam_bench/slam/input: scans_received is 'many', not a count",
+    "bigmap": "the SLAM's /map: the map is 100 x 100 = 10000 cells (10000 in data), beyond"
+    " limits.max_map_mb (0.005 MB: a cell is a byte)",
+}
+
+
+@pytest.fixture(autouse=True)
+def _domains(monkeypatch: pytest.MonkeyPatch) -> None:
+    pin_domains(monkeypatch, DOMAIN_BASE)
+
+
+def faulty(mode: str, *extra: str) -> dict:
+    return {"name": mode, "command": [sys.executable, str(FAULTY), mode, *extra]}
+
+
+def test_slam_output_is_capped_and_malformed_messages_fail_their_run(tmp_path: Path) -> None:
+    doc = {
+        "iterations": 1,
+        "jobs": 2,
+        "limits": LIMITS,
+        "sequences": [SYNTH],
+        "algorithms": [
+            faulty("chatty", "--print-bytes", str(PRINT_BYTES)),
+            *(faulty(mode, "--after", "5") for mode in EXPECTED),
+        ],
+    }
+    out = tmp_path / "out"
+    text = io.StringIO()
+    code = orchestrate(load_config(write_config(tmp_path, doc)), out, out=text, report=False)
+    log = text.getvalue()
+    assert code == 0, log
+    runs = {r["algorithm"]: r for r in json.loads((out / layout.RESULTS_JSON).read_text())["runs"]}
+
+    chatty = runs["chatty"]
+    assert chatty["status"] == "ok", chatty["reason"]
+    run_dir = out / "synth" / "chatty" / "run-1"
+    run_json = json.loads((run_dir / layout.RUN_JSON).read_text())
+    scans = run_json["player"]["scans_published"]
+    captured = run_json["processes"]["slam"]["output"]["stdout"]
+    assert captured["bytes"] == scans * PRINT_BYTES > 10 * 50_000
+    kept = (run_dir / "logs" / "slam.stdout.log").read_bytes()
+    head, mark, tail = kept.partition(b"\n[slam_bench: ")
+    assert len(head) == 25_000 and head.startswith(b"scan 000001 xxx")
+    mark_line, _, tail = tail.partition(b"]\n")
+    dropped = captured["dropped_bytes"]
+    assert mark_line == f"{dropped} bytes of output dropped here (limits.max_log_mb)".encode()
+    last = f"scan {scans:06d} ".encode()
+    assert len(tail) == 25_000 and tail.endswith(
+        last + b"x" * (PRINT_BYTES - len(last) - 1) + b"\n"
+    )
+    assert dropped == captured["bytes"] - 50_000
+    assert run_json["processes"]["slam"]["output"]["stderr"]["dropped_bytes"] == 0
+
+    for mode, reason in EXPECTED.items():
+        run = runs[mode]
+        assert (run["status"], run["reason"]) == ("failed", reason), (mode, log)
+        err = (out / "synth" / mode / "run-1" / "logs" / "player.stderr.log").read_text()
+        assert "Traceback" not in err, (mode, err)
