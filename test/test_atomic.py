@@ -20,6 +20,11 @@ def test_write_json_durable_or_not(
     real_fsync = os.fsync
     monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(fd), real_fsync(fd))[1])
     path = tmp_path / "logs" / "state.json"
+    if not durable:  # a file rewritten while a run goes: into the folder made at its start
+        with pytest.raises(FileNotFoundError):
+            atomic.write_json(path, {"poses": 2}, durable=False)
+        assert not path.parent.exists()  # a folder deleted under a run is not recreated
+        path.parent.mkdir()
     atomic.write_json(path, {"poses": 3}, durable=durable)
     atomic.write_json(path, {"poses": 4, "x": float("nan")}, durable=durable)  # replaced whole
     assert json.loads(path.read_text()) == {"poses": 4, "x": None, atomic.NON_FINITE_KEY: ["x"]}

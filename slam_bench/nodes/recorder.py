@@ -262,8 +262,8 @@ class RecorderNode(Node):
     def _on_map(self, raw: bytes) -> None:
         from slam_bench.metrics.maps import write_map
 
-        if self.slam_fault is not None:
-            return
+        if self.slam_fault is not None or not (self.dir / layout.MAPS_DIR).is_dir():
+            return  # the run has failed (a fault, or its folder was deleted under it)
         t0 = time.perf_counter()
         try:
             grid, stamp_ns = checked_grid(raw, self.args.map_topic, self.args.max_map_cells or None)

@@ -60,9 +60,12 @@ def write_bytes(path: Path, data: bytes, mode: int | None = None, *, durable: bo
     for a file only its owner may read: mkstemp creates it so, it is never wider).
     durable=False skips the fsync: still never half written (rename), but possibly lost in a
     power cut; for state files rewritten several times a second (a node's progress), where an
-    fsync each costs more than the write."""
+    fsync each costs more than the write. Those are written into a folder made when the run
+    started, which is not created here: one deleted under the run (with its output folder) is
+    not recreated, the write fails instead."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if durable:
+        path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, 0o666 & ~current_umask() if mode is None else mode)
