@@ -110,3 +110,48 @@ def test_child_dies_when_its_parent_is_killed_outright(tmp_path: Path) -> None:
             os.killpg(child, signal.SIGKILL)
         except ProcessLookupError:
             pass
+
+
+def test_missing_executable_with_capped_logs_leaves_no_thread(tmp_path: Path) -> None:
+    import threading
+
+    before = threading.active_count()
+    with pytest.raises(RunError, match="cannot start slam"):
+        ManagedProcess(
+            "slam", ["no-such-slam-binary"], dict(os.environ), tmp_path, output_limit_bytes=100
+        ).start()
+    assert threading.active_count() == before
+
+
+@pytest.mark.e2e
+def test_capped_logs_keep_head_and_tail_and_the_reason_its_last_lines(tmp_path: Path) -> None:
+    """A child that prints far more than output_limit_bytes: each log keeps the first and last
+    halves with a line saying how much was dropped; the stderr tail (a run's reason) is the
+    child's last lines, and a daemon it leaves holding the pipe does not hold close() up."""
+    script = textwrap.dedent(
+        """
+        import subprocess, sys
+        for i in range(2000):
+            print(f"out {i:04d} " + "o" * 90, flush=True)
+            print(f"err {i:04d} " + "e" * 90, file=sys.stderr, flush=True)
+        print("the last words", file=sys.stderr, flush=True)
+        subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+        sys.exit(3)
+        """
+    )
+    proc = ManagedProcess(
+        "slam", [sys.executable, "-c", script], dict(os.environ), tmp_path, output_limit_bytes=4000
+    ).start()
+    assert proc.wait(30) == 3
+    assert proc.stderr_tail(lines=2) == f"err 1999 {'e' * 90} | the last words"
+    t0 = time.monotonic()
+    proc.kill_group()  # the sleeping daemon, which holds the pipes too
+    proc.close_logs()
+    assert time.monotonic() - t0 < 5
+    out = proc.describe()["output"]
+    assert out["stdout"] == {"bytes": 2000 * 100, "dropped_bytes": 2000 * 100 - 4000}
+    kept = proc.stdout_path.read_bytes()
+    head, _, rest = kept.partition(b"\n[slam_bench: 196000 bytes of output dropped here")
+    assert head == b"".join(f"out {i:04d} {'o' * 90}\n".encode() for i in range(20))
+    assert rest.endswith(b"".join(f"out {i:04d} {'o' * 90}\n".encode() for i in range(1980, 2000)))
+    assert proc.describe()["output"]["stderr"]["bytes"] == 2000 * 100 + len("the last words\n")

@@ -95,3 +95,48 @@ def test_slam_output_is_capped_and_malformed_messages_fail_their_run(tmp_path: P
         assert (run["status"], run["reason"]) == ("failed", reason), (mode, log)
         err = (out / "synth" / mode / "run-1" / "logs" / "player.stderr.log").read_text()
         assert "Traceback" not in err, (mode, err)
+
+
+def test_pose_source_refuses_a_malformed_map_to_odom_and_takes_the_rest() -> None:
+    """pose type "tf": the SLAM's map -> odom is checked as a pose is (here a zero rotation);
+    the player's own odom -> base is not the SLAM's to get wrong. After the first fault every
+    later map -> odom is ignored (the run has failed)."""
+    import rclpy
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import serialize_message
+    from tf2_msgs.msg import TFMessage
+
+    from slam_bench.nodes.pose_sources import PoseSource
+
+    def tf(parent: str, child: str, qw: float) -> bytes:
+        t = TransformStamped()
+        t.header.stamp.sec, t.header.frame_id, t.child_frame_id = 5, parent, child
+        t.transform.translation.x, t.transform.rotation.w = 1.0, qw
+        return serialize_message(TFMessage(transforms=[t]))
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_BASE)  # nothing is published here
+    try:
+        node = rclpy.create_node("pose_source_check", context=ctx)
+        faults: list[str] = []
+        answers: list[int] = []
+        source = PoseSource(
+            node,
+            "tf",
+            "/unused",
+            on_answer=answers.append,
+            on_invalid=lambda exc: faults.append(str(exc)),
+        )
+        source._on_tf(tf("odom", "base_link", 1.0))
+        source._on_tf(tf("map", "odom", 1.0))
+        assert (answers, faults) == ([5 * 10**9], [])
+        source._on_tf(tf("/map", "odom", 0.0))
+        source._on_tf(tf("map", "odom", 0.0))
+        assert faults == [
+            "the SLAM's /tf (map -> odom): transforms[0].transform.rotation (0, 0, 0, 0)"
+            " is not a unit quaternion"
+        ]
+        assert answers == [5 * 10**9] and source.received == 1
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
