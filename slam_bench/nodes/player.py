@@ -51,7 +51,8 @@ finishes once the player's stream is closed, then evaluates; the exit code is th
   last_stamp, ...}; the same JSON plus latencies goes to --stats-out. It then keeps /clock
   advancing at real-time pace for --linger seconds (so sim-time map timers in the SLAM still
   fire), or until SIGINT/SIGTERM, and exits 0 (3 when stalled, 4 on start-up timeout,
-  2 on bad input).
+  2 on bad input, 6 when the SLAM sent a malformed pose: core/slam_output.py, the stats'
+  `slam_fault` names its topic and field).
 """
 
 from __future__ import annotations
