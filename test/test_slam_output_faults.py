@@ -97,6 +97,33 @@ def test_slam_output_is_capped_and_malformed_messages_fail_their_run(tmp_path: P
         assert "Traceback" not in err, (mode, err)
 
 
+def test_at_a_rate_the_recorder_and_player_processes_say_it_too(tmp_path: Path) -> None:
+    """rate > 0: the recorder is a process of its own (its state file carries the map's
+    fault), and the player's paced loop ends at the malformed pose."""
+    doc = {
+        "iterations": 1,
+        "jobs": 2,
+        "rate": 2,
+        "limits": LIMITS,
+        "sequences": [SYNTH],
+        "algorithms": [faulty(mode, "--after", "5") for mode in ("badmap", "nanpose")],
+    }
+    out = tmp_path / "out"
+    text = io.StringIO()
+    code = orchestrate(load_config(write_config(tmp_path, doc)), out, out=text, report=False)
+    assert code == 0, text.getvalue()
+    runs = json.loads((out / layout.RESULTS_JSON).read_text())["runs"]
+    assert {r["algorithm"]: r["reason"] for r in runs} == {
+        m: EXPECTED[m] for m in ("badmap", "nanpose")
+    }
+    assert {r["algorithm"]: r["exit_codes"]["recorder"] for r in runs} == {
+        "badmap": 0,  # it stopped taking maps and wrote what it had
+        "nanpose": 0,
+    }
+    player = {r["algorithm"]: r["exit_codes"]["player"] for r in runs}
+    assert player["nanpose"] == 6 and player["badmap"] in (0, None), player
+
+
 def test_pose_source_refuses_a_malformed_map_to_odom_and_takes_the_rest() -> None:
     """pose type "tf": the SLAM's map -> odom is checked as a pose is (here a zero rotation);
     the player's own odom -> base is not the SLAM's to get wrong. After the first fault every
