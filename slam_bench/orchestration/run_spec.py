@@ -53,6 +53,8 @@ class Limits:
     stall_timeout_sim_s: float = protocol.DEFAULT_STALL_TIMEOUT_SIM_S
     wall_timeout_s: float = protocol.DEFAULT_WALL_TIMEOUT_S
     final_map_grace_s: float = protocol.DEFAULT_FINAL_MAP_GRACE_S
+    max_log_mb: float = 20.0  # of each process's stdout and of its stderr, logs keep this much
+    max_map_mb: float = 200.0  # a /map message larger than this (its cells) fails the run
 
 
 @dataclass(frozen=True)
