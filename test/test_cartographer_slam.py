@@ -294,10 +294,11 @@ def test_config_file_states_the_core_defaults() -> None:
     """config/cartographer_slam.yaml documents the defaults: it must say what the core uses."""
     from pathlib import Path
 
-    import yaml
+    from slam_bench.core.safe_yaml import load_yaml
+    from slam_bench.errors import ConfigError
 
     path = Path(__file__).resolve().parents[1] / "config" / "cartographer_slam.yaml"
-    values = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
+    values = load_yaml(path.read_text(), str(path), ConfigError)["/**"]["ros__parameters"]
     for key, default in DEFAULTS.items():
         assert key in values, key
         assert type(values[key]) is type(default), key

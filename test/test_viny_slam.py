@@ -137,12 +137,12 @@ def test_unknown_parameter_is_an_error():
 def test_config_file_holds_the_defaults():
     """config/viny_slam.yaml documents the defaults with their sources: it must say what the
     core does (every key, the same value)."""
-    import yaml
-
+    from slam_bench.core.safe_yaml import load_yaml
+    from slam_bench.errors import ConfigError
     from slam_bench.slam.viny_slam import DEFAULTS
 
     path = Path(__file__).resolve().parents[1] / "config" / "viny_slam.yaml"
-    params = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
+    params = load_yaml(path.read_text(), str(path), ConfigError)["/**"]["ros__parameters"]
     assert set(params) == set(DEFAULTS)
     for key, value in DEFAULTS.items():
         assert params[key] == value, key

@@ -21,6 +21,7 @@ from slam_bench.core.input_files import check_input
 from slam_bench.core.safe_yaml import load_yaml
 from slam_bench.errors import ConfigError
 from slam_bench.orchestration.child_env import NETWORK_LOOPBACK, NETWORK_MODES, widens_discovery
+from slam_bench.orchestration.params_file import check_parameters
 from slam_bench.orchestration.run_spec import AlgorithmSpec, Limits
 from slam_bench.protocol import METRIC_SECTIONS, POSE_TYPES, Topics
 from slam_bench.results import layout
@@ -34,6 +35,9 @@ DOMAIN_BASE_ENV = "SLAM_BENCH_DOMAIN_BASE"
 DEFAULT_DOMAIN_BASE = 10
 # Used as a folder name. fullmatch, not `$`: `$` also matches before a trailing newline.
 NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+# A name becomes a folder and a part of file names (e.g. `<algorithm>.png` in the report), whose
+# length the file system caps (255 bytes a component); 64 also keeps report tables readable.
+NAME_MAX_LEN = 64
 DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")  # distributed's network schemes
 SCHEDULER_RE = re.compile(
     rf"^(?:(?:{'|'.join(DASK_SCHEMES)})://)?(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?"
@@ -432,8 +436,7 @@ def _algorithms(
         pose = _str_map(entry.get("pose"), POSE_KEYS, label, f"{where}.pose")
         pose_type = pose.get("type", POSE_TYPES[0])
         _choice(pose_type, POSE_TYPES, label, f"{where}.pose.type")
-        params = entry.get("parameters") or {}
-        params = _mapping(params, label, f"{where}.parameters")
+        params = _parameters(entry.get("parameters"), label, f"{where}.parameters")
         out.append(
             AlgorithmSpec(
                 name=name,
@@ -459,6 +462,17 @@ def _algorithms(
         )
     _unique([a.name for a in out], label, "algorithms")
     return out
+
+
+def _parameters(value: Any, label: str, where: str) -> dict[str, Any]:
+    """Checked by the rules the parameters file is written with, so a value ROS cannot take
+    fails now rather than after the runs are prepared."""
+    params = _mapping(value or {}, label, where)
+    try:
+        check_parameters(params)
+    except ConfigError as exc:
+        raise ConfigError(f"{label}: {where}: {exc}") from None
+    return params
 
 
 def _algorithm_env(value: Any, label: str, where: str, network: str) -> dict[str, str]:
@@ -551,6 +565,11 @@ def _name(entry: dict[str, Any], label: str, where: str, top_level: bool = False
     if "name" not in entry:
         raise ConfigError(f"{label}: {where} is missing 'name'")
     name = entry["name"]
+    if isinstance(name, str) and len(name) > NAME_MAX_LEN:
+        raise ConfigError(
+            f"{label}: {where}.name is {len(name)} characters long, more than {NAME_MAX_LEN}"
+            " (it becomes a folder name)"
+        )
     if not isinstance(name, str) or not NAME_RE.fullmatch(name):
         raise ConfigError(
             f"{label}: {where}.name {name!r} must be letters, digits, '_', '-' or"
