@@ -24,8 +24,10 @@ __all__ = [
     "FINAL_TRAJECTORY_SECTION",
     "MAPS_WRITTEN_TOPIC",
     "MAP_METRICS",
+    "MAP_METRIC_VALUES",
     "MESSAGE_POSE_TYPES",
     "METRIC_SECTIONS",
+    "OCCUPIED_ALL_CELLS",
     "PLAYER_STATS",
     "PLAYER_STATUS_TOPIC",
     "POSE_TYPES",
@@ -147,6 +149,10 @@ PLAYER_POSE_STREAM = "player.poses.partial.tum"  # a benchmark run's: the record
 
 # Metric names: the config's `metrics:` sections, the evaluator's parameters, metrics.json keys.
 MAP_METRICS = ("occupied_proportion", "corners", "enclosed_areas")
+# The occupied proportion over every cell, unknown as free (the paper's reading, docs/metrics.md
+# §2.1): a metrics.json key beside occupied_proportion, with that section's parameters.
+OCCUPIED_ALL_CELLS = "occupied_proportion_all_cells"
+MAP_METRIC_VALUES = ("occupied_proportion", OCCUPIED_ALL_CELLS, "corners", "enclosed_areas")
 TRAJECTORY_METRICS = ("ate", "rpe", "relations")
 METRIC_SECTIONS = (*MAP_METRICS, *TRAJECTORY_METRICS)
 # metrics.json key of the TRAJECTORY_METRICS computed on the SLAM's final trajectory

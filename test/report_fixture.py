@@ -225,6 +225,7 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
             else None
         ),
         "occupied_proportion": occ,
+        "occupied_proportion_all_cells": 0.6 * occ,  # unknown cells count as free
         "corners": corners,
         "enclosed_areas": enclosed,
         "parameters": {

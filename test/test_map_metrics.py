@@ -15,6 +15,7 @@ from slam_bench.metrics.maps import (
     count_corners,
     count_enclosed_areas,
     occupied_proportion,
+    occupied_proportion_all_cells,
 )
 from slam_bench.metrics.maps.enclosed import (
     GREY_OF_PERCENT,
@@ -94,11 +95,30 @@ def test_occupied_proportion_exact_values() -> None:
     d[0, :10] = OCC  # 10 of 200 cells at 1.0: mean 0.05, so exactly those are occupied
     assert occupied_proportion(grid(d)) == pytest.approx(10 / 200)
     d2 = np.concatenate([d, np.full((10, 20), UNK, np.int8)])
-    # unknown counts as free (white, as the paper's image shows it) and in the denominator
-    assert occupied_proportion(grid(d2)) == pytest.approx(10 / 400)
-    assert occupied_proportion(grid(d2), {"include_unknown": False}) == pytest.approx(10 / 200)
+    # the headline counts the known cells only
+    assert occupied_proportion(grid(d2)) == pytest.approx(10 / 200)
+    # the paper's reading: unknown counts as free (white, as its image shows it) and in the
+    # denominator; include_unknown makes the headline that reading too
+    assert occupied_proportion_all_cells(grid(d2)) == pytest.approx(10 / 400)
+    assert occupied_proportion(grid(d2), {"include_unknown": True}) == pytest.approx(10 / 400)
     # with unknown at 0.5 the mean is 0.275: unknown cells count as occupied
-    assert occupied_proportion(grid(d2), {"unknown_as": 0.5}) == pytest.approx(210 / 400)
+    assert occupied_proportion_all_cells(grid(d2), {"unknown_as": 0.5}) == pytest.approx(210 / 400)
+    assert occupied_proportion(grid(d2), {"unknown_as": 0.5}) == pytest.approx(10 / 200)
+
+
+def test_the_headline_does_not_depend_on_the_canvas() -> None:
+    """The same map with 200 more cells of unknown on every side: the headline stays, the
+    all-cells variant drops with the canvas's area (what each SLAM sizes its own way)."""
+    clean = office()
+    padded = np.pad(clean, 200, constant_values=UNK)
+    n_occupied, n_known = int((clean == OCC).sum()), int((clean >= 0).sum())
+    for data in (clean, padded):  # walls at 1.0, floor at 0.0: the walls are the occupied cells
+        assert occupied_proportion(grid(data)) == pytest.approx(n_occupied / n_known)
+        assert compute_map_metrics(grid(data))["occupied_proportion"] == pytest.approx(
+            n_occupied / n_known
+        )
+        assert occupied_proportion_all_cells(grid(data)) == pytest.approx(n_occupied / data.size)
+    assert occupied_proportion_all_cells(grid(padded)) < 0.25 * occupied_proportion(grid(padded))
 
 
 def test_blurred_walls_raise_the_occupied_proportion() -> None:
@@ -118,8 +138,15 @@ def test_degenerate_maps_give_a_note_not_a_crash() -> None:
         (np.full((30, 30), OCC), 1.0),
     ):
         notes: list[str] = []
-        assert occupied_proportion(grid(data), notes=notes) == expected
+        assert occupied_proportion_all_cells(grid(data), notes=notes) == expected
         assert len(notes) == 1 and "same value" in notes[0]
+        if (data >= 0).any():
+            notes = []
+            assert occupied_proportion(grid(data), notes=notes) == expected
+            assert len(notes) == 1 and "same value" in notes[0]
+    notes = []
+    assert occupied_proportion(grid(np.full((30, 30), UNK)), notes=notes) == 0.0
+    assert notes == ["occupied_proportion: the map has no known cell: reported 0"]
 
 
 # ---- corners -------------------------------------------------------------------------
@@ -215,7 +242,13 @@ def test_all_unknown_and_all_free_maps() -> None:
         0,
         0,
     )
-    assert len(result["notes"]) == 3
+    assert result["occupied_proportion_all_cells"] == 0.0
+    assert [n.split(":")[0] for n in result["notes"]] == [
+        "occupied_proportion",  # no known cell
+        "occupied_proportion_all_cells",  # one value everywhere
+        "corners",
+        "enclosed_areas",
+    ]
 
 
 def test_otsu_matches_opencv() -> None:
@@ -275,7 +308,7 @@ def test_parameters_are_reported_and_validated() -> None:
     assert result["parameters"]["enclosed_areas"] == {"unknown_steps": 16, "min_area": 3}
     assert result["parameters"]["occupied_proportion"] == {
         "unknown_as": 0.0,
-        "include_unknown": True,
+        "include_unknown": False,
     }
     assert result["notes"] == []
     with pytest.raises(ConfigError, match="sharpness"):

@@ -299,8 +299,15 @@ def test_report_is_self_contained_and_every_link_resolves(built):
 
 
 def test_metric_plots_exist_for_the_four_metrics(built):
+    """The occupied proportion twice: over the known cells and over all cells."""
     _, index = built
-    for key in ("ate_rmse", "occupied_proportion", "corners", "enclosed_areas"):
+    for key in (
+        "ate_rmse",
+        "occupied_proportion",
+        "occupied_proportion_all_cells",
+        "corners",
+        "enclosed_areas",
+    ):
         png = index.parent / "img" / f"metric_{key}.png"
         assert png.stat().st_size > 5000
     assert (index.parent / "img" / "trajectories" / f"{fx.SEQ_REF}.png").is_file()

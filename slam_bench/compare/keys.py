@@ -57,6 +57,7 @@ HEADLINE: tuple[MetricInfo, ...] = tuple(
         ("relations.translation_mean", "relation translation error", "m", LOWER),
         ("relations.rotation_mean_deg", "relation rotation error", "deg", LOWER),
         ("occupied_proportion", "occupied proportion", "", LOWER),  # docs/metrics.md §2: for all
+        ("occupied_proportion_all_cells", "occupied proportion (all cells)", "", LOWER),
         ("corners", "corners", "", LOWER),  # three map metrics, more means lower quality
         ("enclosed_areas", "enclosed areas", "", LOWER),
         ("cpu_seconds", "CPU time", "s", LOWER),

@@ -35,7 +35,12 @@ from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.metrics.trajectory import DEFAULT_MAX_GAP_S, ate, relation_errors, rpe
 from slam_bench.metrics.trajectory.alignment import ALIGNMENTS
 from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
-from slam_bench.protocol import FINAL_TRAJECTORY_SECTION, MAP_METRICS
+from slam_bench.protocol import (
+    FINAL_TRAJECTORY_SECTION,
+    MAP_METRIC_VALUES,
+    MAP_METRICS,
+    OCCUPIED_ALL_CELLS,
+)
 from slam_bench.results import layout
 from slam_bench.results.atomic import ensure_dir, finite_or_null, write_json, write_text
 
@@ -48,6 +53,7 @@ NO_MAP_NOTE = "no map given: no map metric"
 _TEXT_FILES = {
     "ate_rmse": layout.RMSE_TXT,
     "occupied_proportion": layout.OCCUPIED_TXT,
+    OCCUPIED_ALL_CELLS: layout.OCCUPIED_ALL_CELLS_TXT,
     "corners": layout.CORNERS_TXT,
     "enclosed_areas": layout.ENCLOSED_TXT,
 }
@@ -152,7 +158,7 @@ def _trajectory_metrics(
 def _map_metrics(grid: Any, map_params: dict, notes: list[str]) -> tuple[dict[str, Any], dict]:
     from slam_bench.metrics import maps
 
-    values: dict[str, Any] = dict.fromkeys(MAP_METRICS)
+    values: dict[str, Any] = dict.fromkeys(MAP_METRIC_VALUES)
     try:
         res = maps.compute_map_metrics(grid, map_params or None)
     except ConfigError:
@@ -160,7 +166,7 @@ def _map_metrics(grid: Any, map_params: dict, notes: list[str]) -> tuple[dict[st
     except Exception as exc:  # noqa: BLE001 - keep the trajectory metrics; say why in notes
         notes.append(f"map metrics not computed: {type(exc).__name__}: {exc}")
         return values, dict(map_params)
-    for k in MAP_METRICS:
+    for k in MAP_METRIC_VALUES:
         values[k] = res.get(k)
         if values[k] is None:
             notes.append(f"{k} not computed")
@@ -302,7 +308,7 @@ def _compute(
     if grid is not None:
         map_values, map_parameters = _map_metrics(grid, map_params, notes)
     else:
-        map_values, map_parameters = dict.fromkeys(MAP_METRICS), {}
+        map_values, map_parameters = dict.fromkeys(MAP_METRIC_VALUES), {}
         notes.append(NO_MAP_NOTE)
     metrics.update(map_values)
 

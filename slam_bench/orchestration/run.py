@@ -86,6 +86,7 @@ _RESULT_FILES = (
     layout.FINAL_TRAJECTORY,
     layout.RMSE_TXT,
     layout.OCCUPIED_TXT,
+    layout.OCCUPIED_ALL_CELLS_TXT,
     layout.CORNERS_TXT,
     layout.ENCLOSED_TXT,
     layout.METRICS_JSON,

@@ -15,6 +15,7 @@ from matplotlib.ticker import FuncFormatter
 from slam_bench.core.geometry import compose
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.core.types import Trajectory
+from slam_bench.protocol import OCCUPIED_ALL_CELLS
 from slam_bench.report import aggregate as agg
 from slam_bench.report.loading import Results
 from slam_bench.report.map_images import grid_image
@@ -39,6 +40,13 @@ METRIC_PLOTS = (
     MetricPlot(
         "occupied_proportion",
         "Proportion of occupied cells",
+        "occupied cells / known cells [fraction]",
+        False,
+        bounds=(0.0, 1.0),
+    ),
+    MetricPlot(  # the paper's reading, unknown as free: it depends on the canvas (metrics.md)
+        OCCUPIED_ALL_CELLS,
+        "Proportion of occupied cells, over all cells",
         "occupied cells / all cells [fraction]",
         False,
         bounds=(0.0, 1.0),

@@ -8,7 +8,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from slam_bench.protocol import FINAL_TRAJECTORY_SECTION
+from slam_bench.protocol import FINAL_TRAJECTORY_SECTION, OCCUPIED_ALL_CELLS
 from slam_bench.report import file_cache, trajectories
 from slam_bench.report.html import Markup, el, href, page
 from slam_bench.report.loading import Results, RunRecord
@@ -100,6 +100,7 @@ def _metrics(run: RunRecord) -> Markup:
     for key, label in (
         ("ate_rmse", "ATE RMSE [m]"),
         ("occupied_proportion", "occupied proportion"),
+        (OCCUPIED_ALL_CELLS, "occupied proportion (all cells)"),
         ("corners", "corners"),
         ("enclosed_areas", "enclosed areas"),
     ):

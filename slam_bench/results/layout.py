@@ -22,6 +22,8 @@ DIR/
     map_evolution.gif
     rmse.txt                        only where a reference exists (ATE RMSE, metres)
     occupied_proportion.txt, corners.txt, enclosed_areas.txt   (each just the number)
+    occupied_proportion_all_cells.txt   the occupied proportion over every cell, unknown as free
+                                    (the paper's reading; docs/metrics.md §2.1)
     metrics.json                    every metric with its parameters (keys below)
     resources.json                  CPU s, peak RSS, cpu % series, per-scan latency, RTF
     logs/<process>.stdout.log, logs/<process>.stderr.log, logs/fastdds-loopback.xml (the
@@ -29,7 +31,8 @@ DIR/
 
 metrics.json keys: ate_rmse (float|null), ate {rmse, mean, median, std, max, n_matched,
 alignment}, rpe {...}|null, relations {translation_mean, translation_std, rotation_mean,
-rotation_std, n_used, n_outside}|null, occupied_proportion, corners, enclosed_areas,
+rotation_std, n_used, n_outside}|null, occupied_proportion (over the known cells),
+occupied_proportion_all_cells (over every cell, unknown as free), corners, enclosed_areas,
 final_trajectory {ate_rmse, ate, rpe, relations}|null (the same trajectory metrics of
 trajectory_final.tum; null when the SLAM published none), parameters {<metric>: {...}},
 notes [str].
@@ -86,6 +89,7 @@ FINAL_MAP_YAML = "map.yaml"
 MAP_GIF = "map_evolution.gif"
 RMSE_TXT = "rmse.txt"
 OCCUPIED_TXT = "occupied_proportion.txt"
+OCCUPIED_ALL_CELLS_TXT = "occupied_proportion_all_cells.txt"
 CORNERS_TXT = "corners.txt"
 ENCLOSED_TXT = "enclosed_areas.txt"
 METRICS_JSON = "metrics.json"

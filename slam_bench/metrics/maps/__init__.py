@@ -1,8 +1,8 @@
 """The paper's map-quality metrics (docs/metrics.md §2.1-2.3) and map file I/O.
 
 Public API: load_map, write_map, map_image, compute_map_metrics, occupied_proportion,
-count_corners, count_enclosed_areas, and the parameter dataclasses OccupiedParams,
-CornerParams, EnclosedParams (defaults documented in params.py).
+occupied_proportion_all_cells, count_corners, count_enclosed_areas, and the parameter
+dataclasses OccupiedParams, CornerParams, EnclosedParams (defaults documented in params.py).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 from slam_bench.core.occupancy import OccupancyGrid
 from slam_bench.errors import ConfigError
 from slam_bench.metrics.maps.io import load_map, write_map
-from slam_bench.metrics.maps.occupied import occupied_proportion
+from slam_bench.metrics.maps.occupied import occupied_proportion, occupied_proportion_all_cells
 from slam_bench.metrics.maps.params import (
     SECTIONS,
     CornerParams,
@@ -24,6 +24,7 @@ from slam_bench.metrics.maps.params import (
     build,
 )
 from slam_bench.metrics.maps.render import map_image
+from slam_bench.protocol import OCCUPIED_ALL_CELLS
 
 __all__ = [
     "load_map",
@@ -31,6 +32,7 @@ __all__ = [
     "map_image",
     "compute_map_metrics",
     "occupied_proportion",
+    "occupied_proportion_all_cells",
     "count_corners",
     "count_enclosed_areas",
     "OccupiedParams",
@@ -46,7 +48,8 @@ PARALLEL_MAX_CELLS = 50_000_000
 def compute_map_metrics(
     grid: OccupancyGrid, params: Mapping[str, Mapping[str, Any]] | None = None
 ) -> dict:
-    """All three metrics with the parameters used and notes on degenerate maps.
+    """All three metrics (the occupied proportion in its two readings) with the parameters used
+    and notes on degenerate maps.
 
     `params` has the same shape as the returned "parameters": {"occupied_proportion": {...},
     "corners": {...}, "enclosed_areas": {...}}, each section optional, each key optional.
@@ -72,6 +75,7 @@ def compute_map_metrics(
 
     summary = map_summary(grid)  # one pass: the histogram and the boxes all three start from
     occupied = occupied_proportion(grid, occ_p, notes, histogram=summary.histogram)
+    all_cells = occupied_proportion_all_cells(grid, occ_p, notes, histogram=summary.histogram)
     # Corners (OpenCV + numba) and enclosed areas (OpenCV + numba) release the GIL: on a map
     # of usual size one runs in a thread beside the other. A huge map runs them one after the
     # other, as side by side their working images (several bytes a cell each) would add up.
@@ -86,6 +90,7 @@ def compute_map_metrics(
         enclosed = count_enclosed_areas(grid, enc_p, enclosed_notes, summary=summary)
     return {
         "occupied_proportion": occupied,
+        OCCUPIED_ALL_CELLS: all_cells,
         "corners": n_corners,
         "enclosed_areas": enclosed,
         "parameters": {

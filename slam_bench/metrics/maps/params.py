@@ -21,13 +21,14 @@ from slam_bench.protocol import MAP_METRICS
 class OccupiedParams:
     """Proportion of occupied cells (docs/metrics.md §2.1)."""
 
-    # The paper thresholds "all cells of the map image", and in that image unknown is white
-    # like free (docs/metrics.md §2). So unknown cells enter mean and count as occupancy 0.0: this
-    # is why an incomplete map scores deceptively low, as the paper warns. (0.5 would make
-    # unknown land above the mean of a mostly free map and count as occupied.) Set
-    # include_unknown False to measure known cells only.
+    # Known cells only by default: the unknown cells around a map are canvas, sized by each SLAM
+    # its own way, and counting them would rank the canvases (docs/metrics.md §2.1). The
+    # paper's reading, every cell of the image with unknown as free (white), is reported beside
+    # it as occupied_proportion_all_cells, with unknown cells as `unknown_as` (0.5 would put
+    # them above the mean of a mostly free map and count them occupied). include_unknown True
+    # makes the headline that reading too.
     unknown_as: float = 0.0
-    include_unknown: bool = True
+    include_unknown: bool = False
 
 
 @dataclass(frozen=True)
