@@ -24,10 +24,23 @@ RUN apt-get update \
     && apt-get install -y --no-install-recommends python3 python3-venv ca-certificates make \
     && rm -rf /var/lib/apt/lists/*
 
+# What the image leaves out of setup-env.sh by default, to stay small: Debian's chromium (only
+# the report's browser tests use it) and MRPT with its bridge (config/third-party.yaml's
+# adapter). --build-arg SLAM_BENCH_SKIP_APT=0 installs both.
+ARG SLAM_BENCH_SKIP_APT=1
+
 WORKDIR /opt/slam_bench
 COPY . /opt/slam_bench
-# setup-env.sh runs as root here, so its apt steps need no sudo; the apt lists are dropped after.
+# setup-env.sh runs as root here, so its apt steps need no sudo. It compiles the map metrics'
+# kernels ahead of time and fills numba's cache with the SLAMs' kernels (slam/warmup.py), so a
+# new container compiles nothing before playback. The compilers and headers the tf2_msgs build
+# and the kernels needed are dropped after (without MRPT nothing else needs them), then apt's
+# lists and pip's cache, all in this one layer.
 RUN ./scripts/setup-env.sh \
+    && if [ "$SLAM_BENCH_SKIP_APT" = 1 ]; then \
+         apt-get purge -y -qq --auto-remove cmake g++ \
+           "$(python3 -c 'import sys; print("python%d.%d-dev" % sys.version_info[:2])')" \
+           >/dev/null; fi \
     && rm -rf /var/lib/apt/lists/* /root/.cache
 
 # /results: where the benchmark writes (mount a host folder there). Sequences of your own: mount

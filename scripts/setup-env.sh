@@ -25,6 +25,11 @@ fi
 # a map then never imports numba). Nothing to do when current; where it cannot be built, the
 # map metrics use numba's JIT, so setup goes on.
 "$VENV/bin/python" -m slam_bench.metrics.maps.build_kernels --if-stale || true
+# The built-in SLAMs' numba kernels compiled into numba's cache (slam_bench/slam/warmup.py):
+# without it each SLAM's first run compiles them inside the start-up limit. A few seconds when
+# the cache is current; a SLAM that cannot warm up is said here and fails its runs later.
+"$VENV/bin/python" -m slam_bench.slam.warmup \
+  || echo "setup-env: the built-in SLAMs' kernels could not be compiled (message above)" >&2
 
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"

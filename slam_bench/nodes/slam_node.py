@@ -80,6 +80,7 @@ from slam_bench.nodes.ros_conversions import (
 )
 from slam_bench.slam.base import SlamCore
 from slam_bench.slam.odom_pairing import MAX_PENDING_SCANS, OdomBuffer
+from slam_bench.slam.warmup import warm_up
 
 try:  # tf2_msgs is not on PyPI (setup generates it): map -> odom only where it imports.
     from tf2_msgs.msg import TFMessage
@@ -104,35 +105,6 @@ COMMON_DEFAULTS: dict[str, Any] = {
 }
 
 INPUT_RELIABILITIES = ("reliable", "best_effort")
-WARMUP_BEAMS = 360
-
-
-def _warm_up(core_factory: Callable[[dict], SlamCore], params: dict[str, Any]) -> None:
-    """Run a throw-away core on two fake scans before subscribing, so just-in-time compilation
-    (numba kernels: seconds) happens before the first real scan, not inside its latency."""
-    import numpy as np
-
-    from slam_bench.core.types import LaserScan
-
-    core = core_factory(params)
-    angles = np.linspace(-np.pi, np.pi, WARMUP_BEAMS, endpoint=False)
-    ranges = (4.0 + np.cos(3 * angles)).astype(np.float32)  # a closed, non-circular room
-    for i, odom in enumerate((Pose2D(0.0, 0.0, 0.0), Pose2D(0.05, 0.0, 0.01))):
-        core.process(
-            LaserScan(
-                stamp=float(i),
-                ranges=ranges,
-                angle_min=float(angles[0]),
-                angle_increment=float(angles[1] - angles[0]),
-                range_min=0.1,
-                range_max=30.0,
-            ),
-            odom,
-        )
-    core.occupancy_grid()
-    close = getattr(core, "close", None)
-    if close is not None:
-        close()  # a background thread the throw-away core started
 
 
 def _coerce(name: str, value: Any, default: Any) -> Any:
@@ -180,7 +152,7 @@ class SlamNode(Node):
             raise SystemExit(f"{node_name}: parameter laser_pose must be [x, y, yaw], got {lp}")
         self.params["laser_pose"] = [float(v) for v in lp]
         if bool(self.params["warmup"]):
-            _warm_up(core_factory, dict(self.params))
+            warm_up(core_factory, dict(self.params))  # numba's cache: slam/warmup.py
         self.core = core_factory(dict(self.params))
         self.map_period = float(self.params["map_publish_period_s"])
         self.odom_wait_s = float(self.params["odom_wait_s"])
