@@ -11,7 +11,7 @@ from slam_bench.cli.numbers import finite
 from slam_bench.errors import ConfigError
 from slam_bench.metrics.trajectory.alignment import ALIGNMENTS
 from slam_bench.metrics.trajectory.rpe import DELTA_UNITS
-from slam_bench.protocol import FINAL_TRAJECTORY_SECTION
+from slam_bench.protocol import FINAL_TRAJECTORY_SECTION, MAP_METRIC_VALUES
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         params=_params(args),
         final_trajectory=args.final_trajectory,
     )
-    for key in ("ate_rmse", "occupied_proportion", "corners", "enclosed_areas"):
+    for key in ("ate_rmse", *MAP_METRIC_VALUES):
         print(f"{key}: {'n/a' if m[key] is None else m[key]}")
     if m["relations"] is not None:
         r = m["relations"]

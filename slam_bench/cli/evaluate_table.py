@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from slam_bench.protocol import MAP_METRIC_VALUES
 from slam_bench.results.atomic import write_text
 
 __all__ = ["COLUMNS", "TABLE_CSV", "run_several", "table_rows"]
@@ -75,13 +76,7 @@ def run_several(args: argparse.Namespace, params: dict) -> int:
             ).rstrip()
         )
     if map_metrics is not None:
-        print(
-            "map: "
-            + ", ".join(
-                f"{k} {_text(map_metrics[k])}"
-                for k in ("occupied_proportion", "corners", "enclosed_areas")
-            )
-        )
+        print("map: " + ", ".join(f"{k} {_text(map_metrics[k])}" for k in MAP_METRIC_VALUES))
     for name, m in table:
         for note in m["notes"]:
             if note == NO_MAP_NOTE:  # the map, if any, is evaluated once, apart
