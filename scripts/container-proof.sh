@@ -53,7 +53,8 @@ LIMITS=(--ulimit "nofile=$(ulimit -Sn):$(ulimit -Hn)" --ulimit "nproc=$NPROC:$NP
 echo "== 1. Debian 12 root file system (mmdebstrap, minbase)"
 start=$SECONDS
 if [ ! -s "$WORK/rootfs.tar" ]; then
-  mmdebstrap --quiet --variant=minbase bookworm "$WORK/rootfs.tar.part"
+  # --format: the name ends in .part, from which mmdebstrap would guess a directory
+  mmdebstrap --quiet --variant=minbase --format=tar bookworm "$WORK/rootfs.tar.part"
   mv "$WORK/rootfs.tar.part" "$WORK/rootfs.tar"
 fi
 echo "rootfs: $((SECONDS - start)) s, $(du -h "$WORK/rootfs.tar" | cut -f1)"
