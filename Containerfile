@@ -22,11 +22,13 @@ ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
 # README's commands. A bare base image has no CA certificates, which pip needs for HTTPS.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends python3 python3-venv ca-certificates make \
-    && rm -rf /var/lib/apt/lists/*
+    && apt-get clean && rm -rf /var/lib/apt/lists/*
 
-# What the image leaves out of setup-env.sh by default, to stay small: Debian's chromium (only
-# the report's browser tests use it) and MRPT with its bridge (config/third-party.yaml's
-# adapter). --build-arg SLAM_BENCH_SKIP_APT=0 installs both.
+# What the image leaves out of setup-env.sh by default, to stay small: the test and lint tools
+# (requirements-test.txt: --build-arg SLAM_BENCH_REQUIREMENTS=requirements-test.txt adds them),
+# Debian's chromium (only the report's browser tests use it) and MRPT with its bridge
+# (config/third-party.yaml's adapter): --build-arg SLAM_BENCH_SKIP_APT=0 installs both.
+ARG SLAM_BENCH_REQUIREMENTS=requirements.txt
 ARG SLAM_BENCH_SKIP_APT=1
 
 WORKDIR /opt/slam_bench
@@ -35,13 +37,13 @@ COPY . /opt/slam_bench
 # kernels ahead of time and fills numba's cache with the SLAMs' kernels (slam/warmup.py), so a
 # new container compiles nothing before playback. The compilers and headers the tf2_msgs build
 # and the kernels needed are dropped after (without MRPT nothing else needs them), then apt's
-# lists and pip's cache, all in this one layer.
+# lists and downloaded packages and pip's cache, all in this one layer.
 RUN ./scripts/setup-env.sh \
     && if [ "$SLAM_BENCH_SKIP_APT" = 1 ]; then \
          apt-get purge -y -qq --auto-remove cmake g++ \
            "$(python3 -c 'import sys; print("python%d.%d-dev" % sys.version_info[:2])')" \
            >/dev/null; fi \
-    && rm -rf /var/lib/apt/lists/* /root/.cache
+    && apt-get clean && rm -rf /var/lib/apt/lists/* /root/.cache
 
 # /results: where the benchmark writes (mount a host folder there). Sequences of your own: mount
 # a folder with them and its config (e.g. at /data) and name that config instead of the default.

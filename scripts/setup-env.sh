@@ -12,8 +12,11 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 STAMP="$VENV/.slam_bench-installed"
-if [ ! -f "$STAMP" ] || [ "$ROOT/requirements-test.txt" -nt "$STAMP" ] || [ "$ROOT/requirements.txt" -nt "$STAMP" ] || [ "$ROOT/setup.py" -nt "$STAMP" ]; then
-  "$VENV/bin/pip" install -q -r "$ROOT/requirements-test.txt"
+# requirements-test.txt (the default) adds the test and lint tools to what runs the benchmark
+# (requirements.txt, which the container image installs alone).
+REQS="$ROOT/${SLAM_BENCH_REQUIREMENTS:-requirements-test.txt}"
+if [ ! -f "$STAMP" ] || [ "$REQS" -nt "$STAMP" ] || [ "$ROOT/requirements.txt" -nt "$STAMP" ] || [ "$ROOT/setup.py" -nt "$STAMP" ]; then
+  "$VENV/bin/pip" install -q -r "$REQS"
   # --use-pep517: the editable wheel puts the console scripts in the venv's bin/. Without it the pip
   # of Debian 12's python3.11 (23.0.1) runs `setup.py develop`, which follows setup.cfg's ament
   # script_dir and leaves them in .venv/lib/slam_bench/ (no .venv/bin/slam-bench).
