@@ -12,8 +12,11 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 STAMP="$VENV/.slam_bench-installed"
-if [ ! -f "$STAMP" ] || [ "$ROOT/requirements-test.txt" -nt "$STAMP" ] || [ "$ROOT/requirements.txt" -nt "$STAMP" ] || [ "$ROOT/setup.py" -nt "$STAMP" ]; then
-  "$VENV/bin/pip" install -q -r "$ROOT/requirements-test.txt"
+# requirements-test.txt (the default) adds the test and lint tools to what runs the benchmark
+# (requirements.txt, which the container image installs alone).
+REQS="$ROOT/${SLAM_BENCH_REQUIREMENTS:-requirements-test.txt}"
+if [ ! -f "$STAMP" ] || [ "$REQS" -nt "$STAMP" ] || [ "$ROOT/requirements.txt" -nt "$STAMP" ] || [ "$ROOT/setup.py" -nt "$STAMP" ]; then
+  "$VENV/bin/pip" install -q -r "$REQS"
   # --use-pep517: the editable wheel puts the console scripts in the venv's bin/. Without it the pip
   # of Debian 12's python3.11 (23.0.1) runs `setup.py develop`, which follows setup.cfg's ament
   # script_dir and leaves them in .venv/lib/slam_bench/ (no .venv/bin/slam-bench).
@@ -25,6 +28,11 @@ fi
 # a map then never imports numba). Nothing to do when current; where it cannot be built, the
 # map metrics use numba's JIT, so setup goes on.
 "$VENV/bin/python" -m slam_bench.metrics.maps.build_kernels --if-stale || true
+# The built-in SLAMs' numba kernels compiled into numba's cache (slam_bench/slam/warmup.py):
+# without it each SLAM's first run compiles them inside the start-up limit. A few seconds when
+# the cache is current; a SLAM that cannot warm up is said here and fails its runs later.
+"$VENV/bin/python" -m slam_bench.slam.warmup \
+  || echo "setup-env: the built-in SLAMs' kernels could not be compiled (message above)" >&2
 
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! command -v chromium >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
