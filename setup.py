@@ -9,6 +9,7 @@ from setuptools import find_packages, setup
 PACKAGE = "slam_bench"
 NODE_EXECUTABLES = {
     "orchestrate": "slam_bench.cli.main:orchestrate_main",
+    "harness": "slam_bench.nodes.harness:main",
     "player": "slam_bench.nodes.player:main",
     "recorder": "slam_bench.nodes.recorder:main",
     "evaluator": "slam_bench.nodes.evaluator:main",

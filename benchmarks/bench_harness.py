@@ -4,10 +4,11 @@ latency, for this checkout and (with --before TREE) another checkout of slam_ben
 (--repeat runs of each, in interleaved rounds, median).
 
     python benchmarks/bench_harness.py [--algorithms tiny_slam,odom_slam] [--length 100]
-        [--before /tmp/slam_bench-before] [--repeat 1] [--output DIR]
+        [--before /tmp/slam_bench-before] [--repeat 1] [--rate 0] [--output DIR]
 
 Each run is one orchestrate of the default benchmark's synthetic sequence (seed 1, 100 m,
-1,040 beams) with one algorithm, jobs 1, rate 0 (lockstep), in a child process that imports
+1,040 beams) with one algorithm, jobs 1, rate 0 (lockstep; --rate R plays at R times real
+time, where timed sends and map writing share the harness process), in a child process that imports
 slam_bench from the checkout measured (a `git worktree add /tmp/slam_bench-before 9e7330d`
 measures the code before issue 12). CPU figures are each process's own CPU time (wait4's
 rusage: start-up, the per-scan work and the end, all of it) divided by the scans played;
@@ -18,8 +19,8 @@ Where --before is not given, the figures issue 12 quotes for the code before it 
 the default benchmark: player 1.0, recorder 0.6, evaluator 0.25 ms per scan) are printed
 beside this checkout's, labelled as quoted. A checkout that still runs the evaluator as a
 process of its own has it counted in the "recorder + evaluator" row (its own row beside); one
-that runs the recorder inside the player's process in lockstep (this one) has all three in
-the player's row.
+that runs the recorder inside the player's process in lockstep has all three in the player's
+row; this one runs them in the "harness" process in every mode.
 
 Numba caches its compiled kernels next to the sources, per checkout: the first run of a fresh
 checkout compiles the SLAM's and the metrics' kernels (~40 s of CPU in the evaluator alone,
@@ -44,7 +45,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 from benchmarks.bench_common import ROOT as REPO
 from benchmarks.bench_common import rotated_rounds
 
-PROCESSES = ("player", "recorder", "evaluator")  # "evaluator": checkouts where it is its own
+# "harness": the player and the recorder as one process (nodes/harness.py); the others: older
+# checkouts, where they were processes of their own ("evaluator" where it was its own)
+PROCESSES = ("harness", "player", "recorder", "evaluator")
 RECORDER_ROW = "recorder + evaluator"
 QUOTED_BEFORE_MS = {"player": 1.0, "recorder": 0.6, "evaluator": 0.25}  # issue 12
 WARMUP_LENGTH_M = 5.0
@@ -61,14 +64,16 @@ def _sequence(tmp: Path, length: float) -> dict[str, Any]:
     return {"name": "synth", "path": str(gen.bag), "reference": str(gen.ground_truth_tum)}
 
 
-def _one_run(tree: Path, algorithm: str, seq: dict[str, Any], out: Path) -> dict[str, Any]:
+def _one_run(
+    tree: Path, algorithm: str, seq: dict[str, Any], out: Path, rate: float = 0.0
+) -> dict[str, Any]:
     """orchestrate one run with slam_bench imported from `tree` (a child process)."""
     code = (
         "import io, sys, json\n"
         f"sys.path.insert(0, {str(tree)!r})\n"
         "from slam_bench.orchestration.config import parse_config\n"
         "from slam_bench.orchestration.orchestrate import orchestrate\n"
-        f"doc = {{'iterations': 1, 'jobs': 1, 'rate': 0, 'limits': {LIMITS!r},"
+        f"doc = {{'iterations': 1, 'jobs': 1, 'rate': {rate!r}, 'limits': {LIMITS!r},"
         f" 'sequences': [{seq!r}],"
         f" 'algorithms': [{{'name': {algorithm!r}, 'builtin': {algorithm!r}}}]}}\n"
         f"cfg = parse_config(doc, base_dir={str(out)!r}, label='bench_harness')\n"
@@ -133,7 +138,7 @@ def _measure(
     figs: dict[str, list[dict[str, Any]]] = {label: [] for label in trees}
     for k, label in rotated_rounds(list(trees), args.repeat):
         out = tmp / f"{label}-{algorithm}-{k}"
-        figs[label].append(_figures(_one_run(trees[label], algorithm, seq, out)))
+        figs[label].append(_figures(_one_run(trees[label], algorithm, seq, out, args.rate)))
     medians = {label: _median_of(f) for label, f in figs.items()}
     if "before" in figs:  # round k's runs of both checkouts ran next to each other
         medians["after"]["round_ratios"] = [
@@ -162,7 +167,7 @@ def _print(algorithm: str, after: dict[str, Any], before: dict[str, Any] | None)
     }
     in_player = RECORDER_ROW not in after["ms_per_scan"]
     for p in (*PROCESSES, RECORDER_ROW):
-        b = quoted[p] if before is None else before["ms_per_scan"].get(p)
+        b = quoted.get(p) if before is None else before["ms_per_scan"].get(p)
         name = "player (+ recorder, evaluator)" if p == "player" and in_player else p
         row(f"{name} CPU ms/scan", b, after["ms_per_scan"].get(p))
     b_total = sum(QUOTED_BEFORE_MS.values()) if before is None else before["harness_ms_per_scan"]
@@ -217,6 +222,9 @@ def main() -> int:
     parser.add_argument("--before", type=Path, help="another slam_bench checkout to compare")
     parser.add_argument(
         "--repeat", type=int, default=1, help="runs per figure (median), in interleaved rounds"
+    )
+    parser.add_argument(
+        "--rate", type=float, default=0.0, help="playback rate (0: lockstep, the default)"
     )
     parser.add_argument("--output", type=Path, help="keep the results here (default: temp)")
     parser.add_argument(

@@ -13,8 +13,9 @@ orchestrator's sampler's (every 0.5 s, the process and its children), or wait4's
 where larger (a peak in the last half second, which the sampler misses: resources.json
 harness_peak_rss_by_process: whatever harness processes the run had, so a build that merges the
 recorder and the evaluator is measured the same way). Target: the same peak within 20 % at both
-lengths, for every harness process but the player (rate 0 runs the recorder inside the player's
-process since cab5b2a: then for the player, which holds the maps). The final map's size is
+lengths, for the harness process (nodes/harness.py: the player and the recorder in one, in
+every mode; older builds: every harness process but the player, or the player where the
+recorder ran in it). The final map's size is
 printed beside each run, and each peak per million map cells: the recorder and the evaluator
 hold a few copies of the map, memory no harness can avoid, so a peak that grows with the map,
 not with the scans, is still flat in what the run's length adds. `--exact-odometry` generates
@@ -78,8 +79,8 @@ def compare(
         f"cells)"
     )
     names = sorted(set(short["peak_rss"]) | set(long["peak_rss"]), key=lambda n: (n == PLAYER, n))
-    # the player holds no map, unless the recorder runs in its process (lockstep: the only
-    # harness process then), when it is what this measures
+    # a player of its own (older builds) holds no map, unless the recorder ran in its process
+    # (then the only harness process), when it is what this measures
     judged = [n for n in names if n != PLAYER] or names
     worst = 0.0
     growth_by: dict[str, float | None] = {}

@@ -33,6 +33,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--timeout", type=float, default=0.0, help="exit after this many seconds (0 = until Ctrl-C)"
     )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="one JSON object per line and run (protocol.MonitorRecord) instead of the table",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,10 +48,10 @@ def run(args: argparse.Namespace) -> int:
     if args.domain_id is None:
         from slam_bench.nodes.monitor import run_auto_monitor
 
-        return run_auto_monitor(updates=args.updates, timeout_s=args.timeout)
+        return run_auto_monitor(updates=args.updates, timeout_s=args.timeout, as_json=args.json)
     if not 0 <= args.domain_id <= 232:
         raise ConfigError(f"--domain-id {args.domain_id} is outside 0..232")
     os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
     from slam_bench.nodes.monitor import run_monitor  # rclpy only once the domain is set
 
-    return run_monitor(updates=args.updates, timeout_s=args.timeout)
+    return run_monitor(updates=args.updates, timeout_s=args.timeout, as_json=args.json)

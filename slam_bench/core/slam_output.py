@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from slam_bench.errors import SlamOutputError
+from slam_bench.protocol import SlamInput
 
 # |qx²+qy²+qz²+qw² - 1| above this is not a rotation (tf2's normalisation tolerance): the yaw
 # read from it would be wrong.
@@ -93,7 +94,7 @@ def check_cells(topic: str, data: np.ndarray) -> None:
 COUNT_KEYS = ("scans_received", "odom_received")
 
 
-def check_input_counts(topic: str, counts: Any) -> dict[str, Any]:
+def check_input_counts(topic: str, counts: Any) -> SlamInput:
     """A built-in SLAM's counts of what it received (JSON text already parsed)."""
     if not isinstance(counts, dict):
         raise fail(topic, "not a JSON object of counts")
@@ -101,4 +102,4 @@ def check_input_counts(topic: str, counts: Any) -> dict[str, Any]:
         v = counts.get(key)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
             raise fail(topic, f"{key} is {v!r}, not a count")
-    return counts
+    return cast(SlamInput, counts)

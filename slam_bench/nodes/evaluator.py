@@ -168,8 +168,11 @@ class LiveMetrics:
             pub.publish(
                 Int64(data=int(v[key])) if key == "scans_processed" else Float64(data=float(v[key]))
             )
-        status = {
-            **v,
+        status: protocol.EvaluatorStatus = {
+            "ate_rmse": v["ate_rmse"],
+            "occupied_proportion": v["occupied_proportion"],
+            "map_update_rate": v["map_update_rate"],
+            "scans_processed": v["scans_processed"],
             "maps_received": self.maps_received,
             "sim_time": self.poses.last_stamp,  # of the latest pose
             "wall_elapsed_s": round(time.monotonic() - self.wall_start, 1),

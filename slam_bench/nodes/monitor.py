@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, TextIO, cast
 
 import rclpy
 from rclpy.context import Context
@@ -31,11 +31,12 @@ from std_msgs.msg import String
 from slam_bench import protocol
 from slam_bench.nodes import lifecycle, qos
 from slam_bench.orchestration.live_registry import LiveRun, live_runs, registry_dir
+from slam_bench.protocol import monitor_record
 
 POLL_S = 1.0  # how often the registry of live benchmarks is read again
 
 
-def format_metrics(status: dict[str, Any]) -> str:
+def format_metrics(status: protocol.EvaluatorStatus) -> str:
     def num(key: str, fmt: str) -> str:
         v = status.get(key)
         return "-" if v is None else format(v, fmt)
@@ -47,7 +48,7 @@ def format_metrics(status: dict[str, Any]) -> str:
     )
 
 
-def format_player(status: dict[str, Any]) -> str:
+def format_player(status: protocol.PlayerSummary) -> str:
     last = status.get("last_stamp")
     return (
         f"player {status.get('state', '?'):<16}"
@@ -62,24 +63,26 @@ class MonitorNode(Node):
         out: TextIO,
         context: Context | None = None,
         on_update: Callable[[], None] | None = None,
+        as_json: bool = False,
     ) -> None:
         super().__init__("slam_bench_monitor", context=context)
         self.out = out
+        self.as_json = as_json
         self.on_update = on_update  # set: someone else renders (the multi-run monitor)
         self.tty = out.isatty()
-        self.metrics: dict[str, Any] | None = None
-        self.player: dict[str, Any] | None = None
+        self.metrics: protocol.EvaluatorStatus | None = None
+        self.player: protocol.PlayerSummary | None = None
         self.updates = 0
         latched = qos.latched_qos()
         self.create_subscription(String, protocol.EVALUATOR_STATUS_TOPIC, self._on_metrics, latched)
         self.create_subscription(String, protocol.PLAYER_STATUS_TOPIC, self._on_player, latched)
 
     def _on_metrics(self, msg: String) -> None:
-        self.metrics = _parse(msg.data)
+        self.metrics = cast(protocol.EvaluatorStatus, _parse(msg.data))
         self._render()
 
     def _on_player(self, msg: String) -> None:
-        self.player = _parse(msg.data)
+        self.player = cast(protocol.PlayerSummary, _parse(msg.data))
         self._render()
 
     def lines(self) -> list[str]:
@@ -92,6 +95,10 @@ class MonitorNode(Node):
         self.updates += 1
         if self.on_update is not None:
             self.on_update()
+            return
+        if self.as_json:
+            self.out.write(json.dumps(monitor_record(self.player, self.metrics)) + "\n")
+            self.out.flush()
             return
         lines = self.lines()
         if self.tty:
@@ -111,7 +118,9 @@ def _parse(text: str) -> dict[str, Any]:
     return value if isinstance(value, dict) else {"state": str(value)}
 
 
-def run_monitor(updates: int = 0, timeout_s: float = 0.0, out: TextIO = sys.stdout) -> int:
+def run_monitor(
+    updates: int = 0, timeout_s: float = 0.0, out: TextIO = sys.stdout, as_json: bool = False
+) -> int:
     """Spin until SIGINT, `updates` status messages (0 = no limit) or `timeout_s` (0 = none)."""
     stop = lifecycle.init_ros(None)
     node = None
@@ -123,7 +132,7 @@ def run_monitor(updates: int = 0, timeout_s: float = 0.0, out: TextIO = sys.stdo
         flush=True,
     )
     try:
-        node = MonitorNode(out)
+        node = MonitorNode(out, as_json=as_json)
 
         def done() -> bool:
             return bool(
@@ -155,9 +164,12 @@ class _Watch:
 class AutoMonitor:
     """Every run in flight on this machine, found through the live registry."""
 
-    def __init__(self, out: TextIO, err: TextIO, folder: Path | None = None) -> None:
+    def __init__(
+        self, out: TextIO, err: TextIO, folder: Path | None = None, as_json: bool = False
+    ) -> None:
         self.out, self.err, self.folder = out, err, folder or registry_dir()
-        self.tty = out.isatty()
+        self.as_json = as_json
+        self.tty = out.isatty() and not as_json
         self.watches: dict[tuple[int, int, str], _Watch] = {}
         self.updates = 0
         self._drawn = 0
@@ -220,6 +232,13 @@ class AutoMonitor:
 
     def _render(self) -> None:
         self.updates += 1
+        if self.as_json:  # one object per run, every run again: each block a full picture
+            for w in self.watches.values():
+                rec = monitor_record(w.node.player, w.node.metrics)
+                rec["run"], rec["domain"] = w.run.run, w.run.domain
+                self.out.write(json.dumps(rec) + "\n")
+            self.out.flush()
+            return
         lines = [
             f"{w.run.run} [{w.run.domain}] " + " | ".join(w.node.lines())
             for w in self.watches.values()
@@ -240,11 +259,12 @@ def run_auto_monitor(
     out: TextIO = sys.stdout,
     err: TextIO = sys.stderr,
     folder: Path | None = None,
+    as_json: bool = False,
 ) -> int:
     """Like run_monitor, over every run the live registry lists (see the module docstring)."""
     stop = lifecycle.StopFlag()
     stop.install()
-    monitor = AutoMonitor(out, err, folder)
+    monitor = AutoMonitor(out, err, folder, as_json)
     start = time.monotonic()
     last_poll = -POLL_S
     try:

@@ -2,15 +2,11 @@
 
 `python -m slam_bench.nodes.player --sequence PATH [--reader-options JSON] [--rate R]
  [--start-offset S] [--duration D] [--pose-topic T] [--pose-type TYPE] [--stats-out FILE]
- [--recorder-args JSON] ...`
+ [--poses-out FILE] ...`
 
-With --recorder-args (a JSON list of recorder.py's options; a lockstep benchmark run) the
-recorder runs in this process: its node beside the player's, on the same DDS participant but
-spun in a thread of its own, talking to the player over the same topics and pose stream as from
-a process of its own. It records until SIGINT/SIGTERM (the linger then has no time limit),
-finishes once the player's stream is closed, then evaluates; the exit code is the player's
-(5: the recorder failed: it could not start or write its files), else the evaluation's
-(1: it failed).
+In a benchmark run the player is a node of the run's harness process (nodes/harness.py), beside
+the recorder, to which it hands every pose it receives in memory; run by hand it is a process
+of its own (main below).
 
 - Events go out in log order (Sequence.events()), scans on /scan, odometry on /odom
   (nav_msgs/Odometry odom -> base_link), /tf and /tf_static only where tf2_msgs imports
@@ -38,10 +34,11 @@ finishes once the player's stream is closed, then evaluates; the exit code is th
 - One thread for the player's node: it handles what arrives (answers, maps, ready) while it
   waits, in its own thread (pump()), instead of a spinner thread handing each pose over
   through a lock: a thread switch per scan cost more CPU than the pose itself.
-- --poses-out FILE: every pose received (pose_sources.py, any pose type) as a TUM line, in
-  arrival order, flushed every 0.25 s and at the end (with "tf", the last pose at exit). In a
-  benchmark run the player is the only reader of the SLAM's poses: the recorder reads this file
-  (--poses-from) instead of subscribing, one pose delivery per scan fewer.
+- The poses: every pose received (pose_sources.py, any pose type) goes to the recorder, in
+  arrival order (with "tf", the last pose at the end): handed over in memory in the harness
+  process, or with --poses-out FILE as a TUM line, flushed every 0.25 s and at the end, for a
+  recorder of its own (--poses-from). In a benchmark run the player is the only reader of the
+  SLAM's poses: one pose delivery per scan fewer.
 - Stall: no pose or map for --stall-timeout-sim seconds of sim time (or, in lockstep, of wall
   time) ends the playback with state "stalled".
 - Progress: every second while playing, the status topic gets {state, scans_published,
@@ -83,6 +80,7 @@ from slam_bench.datasets.tum import pose_line
 from slam_bench.errors import SlamBenchError, SlamOutputError
 from slam_bench.nodes import cdr, lifecycle, node_log, qos
 from slam_bench.nodes.cdr import header_stamp_ns
+from slam_bench.nodes.pose_intake import PoseInbox
 from slam_bench.nodes.pose_sources import (
     PoseSource,
     frames_from_args,
@@ -154,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=0.0,
         help="after the end, keep /clock advancing this many wall s (or until SIGINT; "
-        "with --recorder-args until SIGINT only: the recorder records until then)",
+        "in the harness process until SIGINT only: the recorder records until then)",
     )
     p.add_argument("--stats-out", default=None, help="JSON file for the playback statistics")
     p.add_argument(
@@ -162,19 +160,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="stream every pose received to this TUM file (the recorder reads it)",
     )
-    p.add_argument(
-        "--recorder-args",
-        default=None,
-        help="JSON list of recorder options: run the recorder in this process "
-        "(its node beside the player's, one DDS participant, its own thread)",
-    )
     return p
 
 
 class PlayerNode(Node):
     """Publishers of the replayed streams and the watchers of the SLAM's answers."""
 
-    def __init__(self, args: argparse.Namespace) -> None:
+    def __init__(self, args: argparse.Namespace, inbox: PoseInbox | None = None) -> None:
         super().__init__("slam_bench_player", **qos.HARNESS_NODE_OPTIONS)
         self.scan_pub = self.create_publisher(LaserScanMsg, args.scan_topic, qos.sensor_qos())
         self.odom_pub = self.create_publisher(Odometry, args.odom_topic, qos.sensor_qos())
@@ -189,18 +181,21 @@ class PlayerNode(Node):
                 TFMessage, protocol.Topics.TF_STATIC, qos.latched_qos()
             )
         self.tf_answers = args.pose_type == protocol.TF_POSE_TYPE
-        # The poses, streamed for the recorder (--poses-out): the player receives every pose
-        # anyway, and a second subscriber (the recorder's) cost ~0.2 ms of CPU per scan.
+        # The poses, for the recorder: handed over in memory (`inbox`, the harness process) or
+        # streamed to a file (--poses-out, a recorder of its own): the player receives every
+        # pose anyway, and a second subscriber (the recorder's) would cost CPU per scan.
+        self.inbox = inbox
         self.stream = open(args.poses_out, "w", encoding="utf-8") if args.poses_out else None
         self.poses_written = 0
-        self.poses_streamed = 0  # of them, flushed to the file
+        self.poses_streamed = 0  # of them, handed over or flushed to the file
         self.stream_flushed = time.monotonic()
+        self.stream_closed = False
         self.poses = PoseSource(
             self,
             args.pose_type,
             args.pose_topic,
             on_answer=self._on_answer,
-            on_pose=self._on_pose if self.stream is not None else None,
+            on_pose=self._on_pose if self.stream is not None or inbox is not None else None,
             frames=frames_from_args(args),
             on_invalid=self._on_invalid,
         )
@@ -273,11 +268,14 @@ class PlayerNode(Node):
         self.slam_fault = self.slam_fault or str(exc)
 
     def _on_pose(self, ns: int, p: Pose2D) -> None:
-        assert self.stream is not None, "on_pose is only set with a stream"
-        self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
         self.poses_written += 1
-        if time.monotonic() - self.stream_flushed >= STREAM_FLUSH_S:
-            self.flush_stream()
+        if self.inbox is not None:
+            self.inbox.put(ns, p)
+            self.poses_streamed = self.poses_written
+        if self.stream is not None:
+            self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
+            if time.monotonic() - self.stream_flushed >= STREAM_FLUSH_S:
+                self.flush_stream()
 
     def flush_stream(self) -> None:
         """What was written reaches the file (the recorder reads complete lines only)."""
@@ -288,9 +286,13 @@ class PlayerNode(Node):
 
     def close_stream(self) -> None:
         """The end: with pose type "tf", the last map->odom pose is final only now."""
-        if self.stream is not None and not self.stream.closed:
+        if self.stream_closed:
+            return
+        self.stream_closed = True
+        if self.stream is not None or self.inbox is not None:
             self.poses.flush()
-            self.flush_stream()
+        self.flush_stream()
+        if self.stream is not None:
             self.stream.close()
 
     def _on_ready(self, name: str, _msg: String) -> None:
@@ -369,7 +371,7 @@ class PlayerNode(Node):
             )
         )
 
-    def publish_status(self, status: dict[str, Any]) -> None:
+    def publish_status(self, status: protocol.PlayerSummary) -> None:
         self.status_pub.publish(String(data=json.dumps(status)))
 
     def wait_answer(self, ns: int, timeout_s: float, stop: lifecycle.StopFlag) -> bool:
@@ -578,7 +580,7 @@ class Playback:
             return True
         return False
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> protocol.PlayerSummary:
         return {
             "state": self.state,
             "reason": self.reason,
@@ -591,7 +593,7 @@ class Playback:
             "last_clock": self.node.clock if self.node.clock > -float("inf") else None,
         }
 
-    def stats(self) -> dict[str, Any]:
+    def stats(self) -> protocol.PlayerStats:
         n = self.node
         lat = np.array(n.latencies_s, dtype=np.float64) * 1e3
         poses, maps = n.poses_received, n.maps_received
@@ -607,7 +609,7 @@ class Playback:
             "scans_timed_out": self.scans_timed_out,
             "clock_messages": n.clock_messages,
             "poses_received": poses,
-            # lines of --poses-out flushed (what the recorder must have read for the end)
+            # poses handed to the recorder (or flushed to --poses-out): what it must hold at the end
             "poses_streamed": n.poses_streamed,
             "maps_received": maps,
             "sequence_duration_s": duration,
@@ -626,7 +628,7 @@ class Playback:
         if self.args.stats_out:
             write_json(Path(self.args.stats_out), self.stats())
 
-    def progress(self) -> dict[str, Any]:
+    def progress(self) -> protocol.PlayerStats:
         """What the stats file holds while playing (the orchestrator's live progress reads it,
         docs/results-layout.md): the summary, sequence time and wall time so far; no latency
         percentiles, which cost O(scans) each."""
@@ -653,6 +655,13 @@ class Playback:
         self.node.flush_stream()
         self._write_stats()
         self.node.publish_status(self.summary())
+
+    def fail_input(self, exc: SlamBenchError) -> int:
+        """The sequence could not be read on the way: said in the stats and on stderr."""
+        self.state, self.reason = PlayerState.FAILED, str(exc)
+        self.finish()
+        print(f"player: error: {exc}", file=sys.stderr)
+        return PlayerExit.INPUT
 
     def linger(self, until_stopped: bool = False) -> None:
         """Keep sim time moving at real-time pace after the end, until --linger s or a signal
@@ -693,7 +702,8 @@ def read_ahead(events: Iterable[Any], batch: int = READ_AHEAD_EVENTS) -> Iterato
         yield from chunk
 
 
-def _open(args: argparse.Namespace) -> Any:
+def open_from_args(args: argparse.Namespace) -> Any:
+    """The sequence of --sequence with --reader-options."""
     from slam_bench.datasets.open import open_sequence
 
     try:
@@ -705,61 +715,13 @@ def _open(args: argparse.Namespace) -> Any:
     return open_sequence(args.sequence, hash_sources=False, **options)
 
 
-def _recorder_args(args: argparse.Namespace) -> argparse.Namespace | None:
-    """--recorder-args parsed and checked by the recorder's own parser (None without it)."""
-    if args.recorder_args is None:
-        return None
-    from slam_bench.nodes import recorder
-
-    try:
-        argv = json.loads(args.recorder_args)
-    except ValueError as exc:
-        raise SlamBenchError(f"--recorder-args is not valid JSON: {exc}") from None
-    if not isinstance(argv, list) or not all(isinstance(a, str) for a in argv):
-        raise SlamBenchError("--recorder-args must be a JSON list of strings")
-    try:
-        return recorder.parse_args(argv)
-    except (ValueError, SlamBenchError) as exc:
-        raise SlamBenchError(f"--recorder-args: {exc}") from None
-    except SystemExit:  # argparse has said what is wrong on stderr
-        raise SlamBenchError("--recorder-args: not the recorder's options") from None
-
-
-class _InProcessRecording:
-    """The recorder as a node of this process (--recorder-args; a lockstep benchmark run): one
-    Python, rclpy and DDS participant fewer per run (~0.4 s of CPU at start and at the end);
-    the recorder's topics and the player's pose stream, which it reads as it would from
-    another process, are delivered inside the process. Its node spins in a thread of its own
-    (lifecycle.BackgroundSpin): in the player's, a map stored or a state file written would
-    delay the player's handling of the answer that came meanwhile, and so the per-scan
-    latency it measures."""
-
-    def __init__(self, args: argparse.Namespace, stop: lifecycle.StopFlag) -> None:
-        from slam_bench.nodes.recorder import Recording
-
-        self.recording = Recording(args)
-        # a recorder that fails stops the playback: what is played unrecorded measures nothing
-        self.spin = lifecycle.BackgroundSpin(self.recording.node, "recorder", on_error=stop.set)
-
-    def failed_while_playing(self) -> BaseException | None:
-        """The error that stopped the recorder's thread, if any."""
-        return self.spin.error
-
-    def finish(self) -> None:
-        """The player has stopped and closed its stream: the recorder's end, here."""
-        error = self.spin.close()
-        if error is not None:
-            self.recording.fail(error)
-        self.recording.finish()
-
-
 def main(argv: list[str] | None = None) -> int:
+    """The player alone (by hand, or with a recorder of its own reading --poses-out): a
+    benchmark run composes it with the recorder in nodes/harness.py."""
     argv = sys.argv if argv is None else argv
-    ros_argv = rclpy.utilities.remove_ros_args(argv)
-    args = build_parser().parse_args(ros_argv[1:])
+    args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     try:
-        recorder_args = _recorder_args(args)
-        seq = _open(args)
+        seq = open_from_args(args)
         validate_pose_type(args.pose_type)
     except (SlamBenchError, TypeError) as exc:
         print(f"player: error: {exc}", file=sys.stderr)
@@ -767,52 +729,33 @@ def main(argv: list[str] | None = None) -> int:
     stop = lifecycle.init_ros(argv)
     node = PlayerNode(args)
     playback = Playback(node, args, stop)
-    recording: _InProcessRecording | None = None
     code: int = PlayerExit.OK
     try:
-        if recorder_args is not None:
-            try:
-                recording = _InProcessRecording(recorder_args, stop)
-            except (SlamBenchError, OSError) as exc:  # an unreadable --reference, a folder
-                playback.state, playback.reason = PlayerState.FAILED, f"recorder: {exc}"
-                playback.finish()
-                print(f"recorder: error: {exc}", file=sys.stderr)
-                return PlayerExit.RECORDER  # (the finally below still shuts down)
-        code = playback.run(read_ahead(seq.events()), seq.laser_pose)
-        failed = recording.failed_while_playing() if recording is not None else None
-        if failed is not None:
-            playback.state, playback.reason = PlayerState.FAILED, f"recorder: {failed}"
-            code = PlayerExit.RECORDER
-        playback.finish()
-        st = playback.stats()
-        node_log.info(
-            node,
-            f"{st['state']}: {st['scans_published']} scans, {st['poses_received']} poses, "
-            f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}",
-        )
+        code = play(playback, seq)
         if code == PlayerExit.OK and playback.state == PlayerState.FINISHED:
-            playback.linger(until_stopped=recording is not None)
+            playback.linger()
     except SlamBenchError as exc:
-        playback.state, playback.reason = PlayerState.FAILED, str(exc)
-        playback.finish()
-        print(f"player: error: {exc}", file=sys.stderr)
-        code = PlayerExit.INPUT
+        code = playback.fail_input(exc)
     finally:
         stop.set()
         try:
-            node.close_stream()  # before the recorder's end: it reads the stream to its end
-            if recording is not None:
-                recording.finish()
+            node.close_stream()
         finally:
             node.spinner.shutdown(timeout_sec=0.5)
-            if recording is not None:
-                recording.spin.close()  # (done already, unless close_stream failed)
-                recording.recording.node.destroy_node()
             lifecycle.shutdown(node)
-    if recording is not None:
-        done = recording.recording
-        evaluated = PlayerExit.RECORDER if done.error is not None else done.evaluate()
-        return code if code != PlayerExit.OK else evaluated
+    return code
+
+
+def play(playback: Playback, seq: Any) -> int:
+    """Play the sequence, write the final stats and log their summary: the exit code."""
+    code = playback.run(read_ahead(seq.events()), seq.laser_pose)
+    playback.finish()
+    st = playback.stats()
+    node_log.info(
+        playback.node,
+        f"{st['state']}: {st['scans_published']} scans, {st['poses_received']} poses, "
+        f"RTF {st['real_time_factor']}, latency {st['per_scan_latency_ms']}",
+    )
     return code
 
 

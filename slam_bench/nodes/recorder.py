@@ -10,9 +10,10 @@
 - every pose (pose_sources.py: a pose message, or map->odom TF composed with the player's
   odom->base_link) -> a line streamed to logs/recorder.trajectory.partial.tum (flushed every
   0.25 s, so a killed run keeps what it had), and trajectory.tum written atomically at the end;
-  with --poses-from FILE (a benchmark run: the player's --poses-out stream) the poses are read
-  from that file every 0.25 s instead of subscribed to: the player receives them anyway, and
-  each more subscriber of the pose output cost ~0.2 ms of CPU per scan here;
+  in a benchmark run (nodes/harness.py) the player hands them over in memory instead of the
+  recorder subscribing: the player receives them anyway, and each more subscriber of the pose
+  output costs CPU per scan; by hand, --poses-from FILE reads a player's --poses-out stream
+  every 0.25 s;
 - at the end (SIGINT/SIGTERM): map.pgm + map.yaml (the last map) and map_evolution.gif (up to
   --gif-max-frames updates on one canvas, downscaled as they arrived: map_evolution.py), then
   exit 0;
@@ -75,7 +76,7 @@ from slam_bench.nodes.evaluator import (
     run_final_evaluation,
 )
 from slam_bench.nodes.map_evolution import MapEvolution
-from slam_bench.nodes.pose_intake import PoseIntake
+from slam_bench.nodes.pose_intake import PoseInbox, PoseIntake
 from slam_bench.nodes.pose_sources import frames_from_args, validate_pose_type
 from slam_bench.nodes.ros_conversions import checked_grid, checked_path_poses
 from slam_bench.results import layout
@@ -136,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class RecorderNode(Node):
-    def __init__(self, args: argparse.Namespace) -> None:
+    def __init__(self, args: argparse.Namespace, inbox: PoseInbox | None = None) -> None:
         super().__init__("slam_bench_recorder", **qos.HARNESS_NODE_OPTIONS)
         self.args = args
         self.dir = Path(args.output_dir)
@@ -149,14 +150,20 @@ class RecorderNode(Node):
         self.slam_fault: str | None = None  # the SLAM's first malformed message: run failed
         self.frames = frames_from_args(args)
         self.slam_seen: float | None = None  # monotonic s when the SLAM's /scan reader appeared
-        # the poses: the player's stream with --poses-from (a benchmark run), else subscribed
+        # the poses: handed over by the player in the same process (a benchmark run, `inbox`),
+        # streamed by another process (--poses-from), else subscribed
         self.intake = PoseIntake(
-            self, args, "recorder", on_pose=self._stream_pose, also_ready=self._map_matched
+            self,
+            args,
+            "recorder",
+            on_pose=self._stream_pose,
+            also_ready=self._map_matched,
+            inbox=inbox,
         )
         self.pose_log = self.intake.log
         self.stream = (
             open(self.dir / layout.LOGS_DIR / PARTIAL_TRAJECTORY, "w", encoding="utf-8")
-            if self.intake.subscribed
+            if self.intake.streams_own_file
             else None
         )
         self.maps_log = open(
@@ -173,7 +180,7 @@ class RecorderNode(Node):
         self.create_subscription(
             PathMsg, args.final_trajectory_topic, self._on_final, qos.map_qos(1)
         )
-        self.slam_input: dict | None = None  # a built-in SLAM's counts of what it received
+        self.slam_input: protocol.SlamInput | None = None  # a built-in SLAM's counts
         self.create_subscription(
             String, protocol.SLAM_INPUT_TOPIC, self._on_slam_input, qos.latched_qos()
         )
@@ -223,8 +230,9 @@ class RecorderNode(Node):
             self.write_state(done=False)
 
     def _stream_pose(self, ns: int, p: Pose2D) -> None:
-        """A subscribed pose (already in the log) -> the partial TUM file a killed run keeps."""
-        assert self.stream is not None, "own poses are streamed"
+        """A pose from the topic or the player (already in the log) -> the partial TUM file a
+        killed run keeps."""
+        assert self.stream is not None, "poses not on disk yet are streamed"
         self.stream.write(pose_line(ns, p.x, p.y, p.yaw))
 
     def _fault(self, exc: SlamOutputError) -> None:
@@ -302,28 +310,26 @@ class RecorderNode(Node):
         self._state_written = self._counts()
         if not done and not (self.dir / layout.LOGS_DIR).is_dir():
             return  # the run folder was deleted: writing would recreate it (the run has failed)
-        write_json(  # rewritten 4 times a second while poses come: an fsync only at the end
-            self.dir / layout.LOGS_DIR / STATE_FILE,
-            {
-                "done": done,
-                "maps": self.budget.received,
-                "last_map_stamp": self.last_map_stamp,
-                # pose messages (or map->odom transforms) received, comparable with the player's
-                # poses_received; trajectory_poses: what trajectory.tum holds so far
-                "poses": self.intake.received(),
-                "trajectory_poses": len(self.pose_log),
-                "last_pose_stamp": self.pose_log.last_stamp,
-                "map_write_s": round(self.map_write_s, 3),
-                # poses of the SLAM's final trajectory (None: it published none)
-                "final_trajectory_poses": None if self.final is None else len(self.final),
-                "map_storage": self.budget.summary(),
-                "slam_input": self.slam_input,
-                # the SLAM's first malformed map, final trajectory or input counts: its topic
-                # and field (the run has failed); null while everything was usable
-                "slam_fault": self.slam_fault,
-            },
-            durable=done,
-        )
+        state: protocol.RecorderState = {
+            "done": done,
+            "maps": self.budget.received,
+            "last_map_stamp": self.last_map_stamp,
+            # pose messages (or map->odom transforms) received, comparable with the player's
+            # poses_received; trajectory_poses: what trajectory.tum holds so far
+            "poses": self.intake.received(),
+            "trajectory_poses": len(self.pose_log),
+            "last_pose_stamp": self.pose_log.last_stamp,
+            "map_write_s": round(self.map_write_s, 3),
+            # poses of the SLAM's final trajectory (None: it published none)
+            "final_trajectory_poses": None if self.final is None else len(self.final),
+            "map_storage": self.budget.summary(),
+            "slam_input": self.slam_input,
+            # the SLAM's first malformed map, final trajectory or input counts: its topic
+            # and field (the run has failed); null while everything was usable
+            "slam_fault": self.slam_fault,
+        }
+        # rewritten 4 times a second while poses come: an fsync only at the end
+        write_json(self.dir / layout.LOGS_DIR / STATE_FILE, state, durable=done)
 
     def finish(self) -> None:
         """Flush everything: trajectory.tum, the final map, the GIF, the state file."""
@@ -386,13 +392,13 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 class Recording:
     """A recorder node from its start to its evaluation, in its own process (main below) or in
-    the player's (player --recorder-args): whoever spins it calls finish() once spinning has
-    stopped, shuts ROS down, then calls evaluate()."""
+    the run's harness process (nodes/harness.py): whoever spins it calls finish() once spinning
+    has stopped, shuts ROS down, then calls evaluate()."""
 
-    def __init__(self, args: argparse.Namespace) -> None:
+    def __init__(self, args: argparse.Namespace, inbox: PoseInbox | None = None) -> None:
         self.args = args
         self.opencv_threads = _opencv_threads(1)
-        self.node = RecorderNode(args)
+        self.node = RecorderNode(args, inbox)
         self.error: str | None = None  # why the files could not be written
 
     def finish(self) -> None:
@@ -415,14 +421,16 @@ class Recording:
             traceback.print_exception(exc, file=sys.stderr)
         print(f"recorder: error: {exc}", file=sys.stderr)
 
-    def evaluate(self) -> int:
-        """metrics.json (with --evaluate): 0 written, 1 the evaluation failed, 2 the recorder
-        could not write its files (nothing to evaluate)."""
+    def evaluate(self) -> protocol.RecorderExit:
+        """metrics.json (with --evaluate): OK written, EVALUATION the evaluation failed, FILES
+        the recorder could not write its files (nothing to evaluate)."""
         _opencv_threads(self.opencv_threads)  # the final evaluation's large maps gain from them
         if self.error is not None:
-            return 2
+            return protocol.RecorderExit.FILES
         _return_free_heap()
-        return run_final_evaluation(self.args, "recorder") if self.args.evaluate else 0
+        if not self.args.evaluate:
+            return protocol.RecorderExit.OK
+        return protocol.RecorderExit(run_final_evaluation(self.args, "recorder"))
 
 
 def _return_free_heap() -> None:

@@ -1,9 +1,9 @@
 """Which benchmarks run on this machine, and which ROS domains their runs use right now, so
 that `slam-bench monitor` can find them without being told a domain id.
 
-Each orchestrator keeps one file, REGISTRY_DIR/<pid>.json:
-  {"pid", "create_time", "output", "started", "runs": [{"domain", "run", "since"}]}
-rewritten atomically whenever a run starts or ends and removed when the orchestrator ends.
+Each orchestrator keeps one file, REGISTRY_DIR/<pid>.json (protocol.LiveEntry; its runs
+protocol.LiveRunEntry), rewritten atomically whenever a run starts or ends and removed when
+the orchestrator ends.
 A file whose process is gone (an orchestrator killed with SIGKILL) is ignored by readers and
 removed by the next orchestrator that registers. REGISTRY_DIR is under the system temp dir
 (tempfile.gettempdir(): TMPDIR moves it, which is how tests keep to themselves); it is
@@ -23,6 +23,7 @@ from pathlib import Path
 
 import psutil
 
+from slam_bench.protocol import LiveEntry, LiveRunEntry
 from slam_bench.results import atomic
 
 REGISTRY_NAME = "slam_bench-live"
@@ -47,16 +48,19 @@ def _create_time(pid: int) -> float | None:
         return None
 
 
-def _alive(doc: dict) -> bool:
-    """The file's orchestrator still runs (same pid AND start time: pids get reused)."""
+def _live_pid(doc: dict[str, object]) -> int | None:
+    """The file's orchestrator's pid if it still runs (same pid AND start time: pids get
+    reused), else None."""
     pid, created = doc.get("pid"), doc.get("create_time")
     if not isinstance(pid, int) or not isinstance(created, (int, float)):
-        return False
+        return None
     now = _create_time(pid)
-    return now is not None and abs(now - created) < 1.0
+    return pid if now is not None and abs(now - created) < 1.0 else None
 
 
-def _read(path: Path) -> dict | None:
+def _read(path: Path) -> dict[str, object] | None:
+    """A registry file as JSON, unchecked (any user may have written it): readers check each
+    field they take."""
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -71,14 +75,14 @@ def live_runs(folder: Path | None = None) -> tuple[list[LiveRun], int]:
     benchmarks = 0
     for path in sorted(folder.glob("*.json")) if folder.is_dir() else []:
         doc = _read(path)
-        if doc is None or not _alive(doc):
+        pid = None if doc is None else _live_pid(doc)
+        if doc is None or pid is None:
             continue
         benchmarks += 1
-        for r in doc.get("runs") or []:
+        entries = doc.get("runs")
+        for r in entries if isinstance(entries, list) else []:
             if isinstance(r, dict) and isinstance(r.get("domain"), int):
-                runs.append(
-                    LiveRun(doc["pid"], str(doc.get("output")), r["domain"], str(r.get("run")))
-                )
+                runs.append(LiveRun(pid, str(doc.get("output")), r["domain"], str(r.get("run"))))
     return runs, benchmarks
 
 
@@ -89,12 +93,13 @@ class LiveRegistry:
         self.folder = folder or registry_dir()
         self.path = self.folder / f"{os.getpid()}.json"
         self._lock = threading.Lock()
-        self._runs: dict[int, dict] = {}
-        self._doc = {
+        self._runs: dict[int, LiveRunEntry] = {}
+        self._doc: LiveEntry = {
             "pid": os.getpid(),
             "create_time": _create_time(os.getpid()),
             "output": str(output),
             "started": time.time(),
+            "runs": [],
         }
         try:
             self.folder.mkdir(exist_ok=True)
@@ -125,7 +130,10 @@ class LiveRegistry:
 
     def _write(self) -> None:
         with self._lock:
-            doc = dict(self._doc, runs=sorted(self._runs.values(), key=lambda r: r["domain"]))
+            doc: LiveEntry = {
+                **self._doc,
+                "runs": sorted(self._runs.values(), key=lambda r: r["domain"]),
+            }
             try:
                 atomic.write_json(self.path, doc)
             except OSError:
@@ -134,7 +142,7 @@ class LiveRegistry:
     def _remove_dead(self) -> None:
         for path in self.folder.glob("*.json") if self.folder.is_dir() else []:
             doc = _read(path)
-            if path != self.path and (doc is None or not _alive(doc)):
+            if path != self.path and (doc is None or _live_pid(doc) is None):
                 try:
                     path.unlink()
                 except OSError:

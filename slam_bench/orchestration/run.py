@@ -2,13 +2,9 @@
 resources.json. `execute_run(spec)` is the single function every executor calls.
 
 Processes (each in its own process group, ROS_DOMAIN_ID = spec.domain_id, discovery on
-localhost, logs in logs/<name>.stdout.log / .stderr.log), started in this order:
-recorder, SLAM, player (the player itself waits until the SLAM subscribes). The recorder is the
-evaluator too (recorder.py --evaluate): one process fewer per run, whose start-up (Python,
-rclpy, numpy, a DDS participant) cost about as much CPU as the evaluator's work. In lockstep
-(rate 0) the recorder runs inside the player's process (player --recorder-args), one more
-start-up and participant saved: there the player waits for each map to be stored anyway; at a
-rate it stays a process of its own, so storing a large map never delays a timed send.
+localhost, logs in logs/<name>.stdout.log / .stderr.log), started in this order: the SLAM, then
+the harness (nodes/harness.py: the player and the recorder, which is the evaluator too, as
+nodes of one process, in every playback mode; the player waits until the SLAM subscribes).
 
 Outcomes (never raised; recorded in run.json and the RunResult):
 - the player never starts playing (SLAM never subscribes to /scan): failed, "startup timeout";
@@ -55,12 +51,15 @@ from slam_bench.orchestration.subreaper import (
     supervisor_id,
 )
 from slam_bench.protocol import (
-    PLAYER_POSE_STREAM,
     PLAYER_STATS,
     RECORDER_PARTIAL_TRAJECTORY,
     RECORDER_STATE,
     PlayerExit,
     PlayerState,
+    PlayerStats,
+    RecorderState,
+    Resources,
+    read_record,
     shortfall_text,
 )
 from slam_bench.protocol import input_shortfall as protocol_input_shortfall
@@ -69,7 +68,8 @@ from slam_bench.results.atomic import write_json
 
 PARAMS_FILE = "slam.params.yaml"  # in logs/
 POLL_S = 0.05
-HARNESS_PROCESSES = ("player", "recorder")  # the recorder evaluates too; lockstep: player only
+HARNESS = "harness"  # the player, the recorder and its evaluator: one process (nodes/harness.py)
+HARNESS_PROCESSES = (HARNESS,)
 # The player is the one reader of the SLAM's poses: it streams them to a file the recorder
 # (and the evaluator in it) reads, as each more subscriber cost ~0.2 ms of CPU per scan here.
 HARNESS_POSE_READERS = 1
@@ -173,7 +173,7 @@ def _cpu_seconds(pid: int | None) -> float | None:
     return float(t.user + t.system)
 
 
-def input_shortfall(player: dict[str, Any], recorder: dict[str, Any]) -> str | None:
+def input_shortfall(player: PlayerStats, recorder: RecorderState) -> str | None:
     """Why the SLAM's input was not what the player sent, or None: a built-in SLAM reports how
     many scans and odometry messages it received (recorder state `slam_input`); fewer than the
     player published means some were lost on the way (best-effort input, a full socket) or
@@ -196,8 +196,7 @@ def _node(module: str) -> list[str]:
 
 
 def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str, list[str]]:
-    """argv of the processes (recorder, SLAM, player; in lockstep SLAM, player), in start
-    order."""
+    """argv of the processes (the SLAM, the harness), in start order."""
     alg, seq, lim = spec.algorithm, spec.sequence, spec.limits
     logs = run_dir / layout.LOGS_DIR
     # The harness nodes need no sim time (they read stamps from the messages): without it they
@@ -221,7 +220,7 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     for src, dst in alg.remappings.items():
         slam += ["-r", f"{src}:={dst}"]
     player = [
-        *_node("player"),
+        *_node("harness"),
         "--sequence",
         str(seq.path),
         "--reader-options",
@@ -243,8 +242,6 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
         "recorder",
         "--stats-out",
         str(logs / PLAYER_STATS),
-        "--poses-out",
-        str(logs / PLAYER_POSE_STREAM),
     ]
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
@@ -258,19 +255,9 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
         str(int(spec.map_budget_bytes)),
         "--max-map-cells",
         str(int(lim.max_map_mb * 1e6)),
-        "--poses-from",
-        str(logs / PLAYER_POSE_STREAM),
         *evaluation,
     ]
-    if records_in_player(spec):
-        return {"slam": slam, "player": [*player, "--recorder-args", json.dumps(recorder)]}
-    return {"recorder": [*_node("recorder"), *recorder], "slam": slam, "player": player}
-
-
-def records_in_player(spec: RunSpec) -> bool:
-    """Lockstep (rate 0): the recorder is a node of the player's process (see the module
-    docstring)."""
-    return spec.rate <= 0
+    return {"slam": slam, HARNESS: [*player, "--recorder-args", json.dumps(recorder)]}
 
 
 def _clear_previous(run_dir: Path) -> None:
@@ -278,7 +265,7 @@ def _clear_previous(run_dir: Path) -> None:
     for name in _RESULT_FILES:
         (run_dir / name).unlink(missing_ok=True)
     shutil.rmtree(run_dir / layout.MAPS_DIR, ignore_errors=True)
-    for name in (PLAYER_STATS, RECORDER_STATE, RECORDER_PARTIAL_TRAJECTORY, PLAYER_POSE_STREAM):
+    for name in (PLAYER_STATS, RECORDER_STATE, RECORDER_PARTIAL_TRAJECTORY):
         (run_dir / layout.LOGS_DIR / name).unlink(missing_ok=True)
     for log in (run_dir / layout.LOGS_DIR).glob("*.std*.log"):  # a process this run may not have
         log.unlink(missing_ok=True)
@@ -312,11 +299,11 @@ class _Supervisor:
     def elapsed(self) -> float:
         return time.monotonic() - self.t0
 
-    def player_stats(self) -> dict[str, Any] | None:
-        return _read_json(self.logs / PLAYER_STATS)
+    def player_stats(self) -> PlayerStats | None:
+        return read_record(self.logs / PLAYER_STATS, PlayerStats)
 
-    def recorder_state(self) -> dict[str, Any] | None:
-        return _read_json(self.logs / RECORDER_STATE)
+    def recorder_state(self) -> RecorderState | None:
+        return read_record(self.logs / RECORDER_STATE, RecorderState)
 
     def slam_fault(self) -> str | None:
         """The SLAM's first malformed message (core/slam_output.py), as the player (poses) or
@@ -428,11 +415,9 @@ class _Supervisor:
         cmds = build_commands(spec, self.run_dir, params_path)
         env = _child_env(spec, self.logs, self.token)
         harness_env = {**env, **HARNESS_ONLY_ENV}
-        if "recorder" in cmds:
-            self._start("recorder", cmds["recorder"], harness_env)
         self._start("slam", cmds["slam"], env)
         self.timings["slam_started_s"] = round(self.elapsed(), 3)
-        self._start("player", cmds["player"], harness_env)
+        self._start(HARNESS, cmds[HARNESS], harness_env)
 
     def wait_playback(self) -> bool:
         """Until the sequence has been played; False when the run failed on the way."""
@@ -452,12 +437,12 @@ class _Supervisor:
                 self.timings["playback_finished_s"] = round(self.elapsed(), 3)
                 self.cpu_at_playback.append(self._harness_cpu_now())
                 return True
-            code = self.procs["player"].poll()
+            code = self.procs[HARNESS].poll()
             if code is not None:
                 return self._player_ended(code, self.player_stats() or {})
             if state in ENDED_STATES:  # final already: the player may still be recording
                 return self._player_ended(None, stats or {})
-            if self._check_crashes(("slam", "recorder")):
+            if self._check_crashes(("slam",)):
                 return False
             if not started and self.elapsed() > backstop:
                 self.outcome.fail(
@@ -467,7 +452,7 @@ class _Supervisor:
                 return False
             time.sleep(POLL_S)
 
-    def _player_ended(self, code: int | None, stats: dict[str, Any]) -> bool:
+    def _player_ended(self, code: int | None, stats: PlayerStats) -> bool:
         """The outcome of a playback that did not finish (code None: the player has said so in
         its stats but is still finishing the recording in its process)."""
         state, why = stats.get("state"), stats.get("reason")
@@ -488,7 +473,7 @@ class _Supervisor:
         elif code is None:
             self.outcome.fail(layout.STATUS_FAILED, f"the player failed: {why or state}")
         else:
-            tail = self.procs["player"].stderr_tail()
+            tail = self.procs[HARNESS].stderr_tail()
             self.outcome.fail(
                 layout.STATUS_FAILED,
                 f"the player exited with code {code}" + (f": {tail}" if tail else ""),
@@ -502,10 +487,10 @@ class _Supervisor:
         counts (else they may come after the stop, and the run goes unchecked)."""
         stats = self.player_stats() or {}
         last = stats.get("last_stamp")
-        poses = int(stats.get("poses_streamed", stats.get("poses_received")) or 0)
+        poses = stats.get("poses_streamed", 0)
         counts = is_builtin_command(self.spec.algorithm.command)  # a built-in reports its input
-        # in lockstep the player records until it is stopped: an exit now is the recorder failing
-        watched = ("slam", "player") if records_in_player(self.spec) else ("slam",)
+        # the harness records until it is stopped: an exit now is the recorder failing
+        watched = ("slam", HARNESS)
         deadline = time.monotonic() + self.spec.limits.final_map_grace_s
         while time.monotonic() < deadline:
             if self._check_limits() or self._check_slam_fault() or self._check_crashes(watched):
@@ -523,13 +508,13 @@ class _Supervisor:
         self.timings["final_map_s"] = None  # none arrived: the last map published is used
 
     @staticmethod
-    def _counts_complete(player: dict[str, Any], state: dict[str, Any]) -> bool:
+    def _counts_complete(player: PlayerStats, state: RecorderState) -> bool:
         """A built-in's counts are in, and short of nothing: a message still on its way when
         the player finished is counted when it arrives (the SLAM publishes them again)."""
         return isinstance(state.get("slam_input"), dict) and input_shortfall(player, state) is None
 
     def teardown(self) -> None:
-        """Player, recorder (flush, then metrics; in lockstep both are the player), SLAM; then
+        """The harness (the player, then the recorder's flush and metrics), the SLAM; then
         anything left."""
         quick = self.stop_event is not None and self.stop_event.is_set()
         t = time.monotonic()
@@ -539,13 +524,9 @@ class _Supervisor:
         # evaluate, fails the evaluation fast)
         evaluation = 10.0 if quick else EVALUATOR_S
         recorder = RECORDER_FLUSH_S + evaluation
-        waits = {
-            "player": recorder if records_in_player(self.spec) else 5.0,
-            "recorder": recorder,
-            "slam": 5.0,
-        }
+        waits = {HARNESS: recorder, "slam": 5.0}
         gone = self.folder_gone()  # no flush, no evaluation: their files would recreate it
-        for name in ("player", "recorder", "slam"):
+        for name in (HARNESS, "slam"):
             proc = self.procs.get(name)
             if proc is None:
                 continue
@@ -575,10 +556,9 @@ class _Supervisor:
     def check_outputs(self) -> None:
         """Promote the streamed trajectory if the recorder could not flush; judge the files."""
         traj = self.run_dir / layout.TRAJECTORY
-        for name in (PLAYER_POSE_STREAM, RECORDER_PARTIAL_TRAJECTORY):
-            partial = self.logs / name
-            if not traj.is_file() and partial.is_file() and partial.stat().st_size > 0:
-                shutil.copyfile(partial, traj)
+        partial = self.logs / RECORDER_PARTIAL_TRAJECTORY
+        if not traj.is_file() and partial.is_file() and partial.stat().st_size > 0:
+            shutil.copyfile(partial, traj)
         if self.outcome.failed or self._check_slam_fault():  # a fault in the last moments too
             return
         if not traj.is_file() or traj.stat().st_size == 0:
@@ -591,8 +571,8 @@ class _Supervisor:
                 f"the SLAM published no map on {self.spec.algorithm.map_topic}",
             )
         elif not (self.run_dir / layout.METRICS_JSON).is_file():
-            # the evaluator runs in the recorder, which runs in the player in lockstep
-            ev = self.procs.get("recorder") or self.procs.get("player")
+            # the evaluator runs in the recorder, in the harness process
+            ev = self.procs.get(HARNESS)
             tail = ev.stderr_tail(prefix="recorder:") if ev else ""
             self.outcome.fail(
                 layout.STATUS_FAILED, "evaluation failed" + (f": {tail}" if tail else "")
@@ -616,7 +596,7 @@ class _Supervisor:
         ]
         return max(found) if found else None
 
-    def resources(self) -> dict[str, Any]:
+    def resources(self) -> Resources:
         stats = self.player_stats() or {}
         rec = self.recorder_state() or {}
         slam = self.procs.get("slam")
@@ -629,7 +609,7 @@ class _Supervisor:
         harness = {n: self.procs[n].cpu_seconds for n in HARNESS_PROCESSES if n in self.procs}
         harness_total = sum(v for v in harness.values() if v is not None) if harness else None
         slam_cpu = max(cpu) if cpu else None
-        lat = stats.get("per_scan_latency_ms") or {}
+        lat: dict[str, Any] = dict(stats.get("per_scan_latency_ms") or {})
         return {
             "wall_time_s": round(self.elapsed(), 3),
             "cpu_seconds": slam_cpu,
@@ -671,7 +651,7 @@ class _Supervisor:
             out[n] = round(end - start, 3) if start is not None and end is not None else None
         return out
 
-    def write_run_json(self, status: str, reason: str | None, resources: dict[str, Any]) -> None:
+    def write_run_json(self, status: str, reason: str | None, resources: Resources) -> None:
         write_run_json(
             self.run_dir,
             self.spec,

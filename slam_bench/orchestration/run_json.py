@@ -12,6 +12,7 @@ from typing import Any
 
 from slam_bench.orchestration.processes import ManagedProcess
 from slam_bench.orchestration.run_spec import RunSpec
+from slam_bench.protocol import PlayerStats, RecorderState
 from slam_bench.results import layout
 from slam_bench.results.atomic import write_json
 
@@ -26,8 +27,8 @@ def write_run_json(
     wall_time_s: float = 0.0,
     timings: dict[str, Any] | None = None,
     processes: Mapping[str, ManagedProcess] | None = None,
-    player: dict[str, Any] | None = None,
-    recorder: dict[str, Any] | None = None,
+    player: PlayerStats | None = None,
+    recorder: RecorderState | None = None,
     shm_files_removed: int = 0,
     escaped_processes_killed: int = 0,
 ) -> None:

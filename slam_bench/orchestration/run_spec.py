@@ -87,7 +87,7 @@ class RunResult:
     reason: str | None
     dir: str
     metrics: dict[str, Any] = field(default_factory=dict)
-    resources: dict[str, Any] = field(default_factory=dict)
+    resources: protocol.Resources = field(default_factory=lambda: protocol.Resources())
     wall_time_s: float = 0.0
     exit_codes: dict[str, int | None] = field(default_factory=dict)
 

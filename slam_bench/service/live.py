@@ -4,65 +4,39 @@
   Each job's orchestrate runs with its own TMPDIR, so the registry folder under it lists that
   job's runs only (ROS domain leases stay machine-wide: they live in /tmp itself).
 - Live topic metrics (scans processed, ATE so far, occupied proportion, map update rate, sim
-  time; the player's state and scans sent): `slam-bench monitor` itself, run as a child of the
-  job with the same TMPDIR, so it joins exactly that job's runs. The service never imports
-  rclpy; it reads the monitor's log lines (one line per run per update, the monitor's pipe
-  format: `RUN [DOMAIN] player STATE scans sent N  last stamp T | scans N  maps N  ATE X m
-  occupied X  map rate X Hz  sim t X s`).
+  time; the player's state and scans sent): `slam-bench monitor --json` itself, run as a child
+  of the job with the same TMPDIR, so it joins exactly that job's runs. The service never
+  imports rclpy; it reads the monitor's log lines (one JSON object per run per update,
+  protocol.MonitorRecord).
 - Finished runs: results.json, which the orchestrator rewrites after every run.
 """
 
 from __future__ import annotations
 
 import json
-import re
 import threading
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from slam_bench.orchestration.live_registry import REGISTRY_NAME, live_runs
+from slam_bench.protocol import MonitorRecord
 from slam_bench.results import layout
 
 __all__ = ["MonitorLog", "NOT_RUN", "never_ran", "parse_monitor_line", "snapshot"]
 
 NOT_RUN = "not_run"  # a run of a job that ended before it (cancelled runs say "cancelled")
 
-_LINE = re.compile(r"^(?P<run>\S+) \[(?P<domain>\d+)\] (?P<player>player .*?) \| (?P<metrics>.*)$")
-_PLAYER = re.compile(r"player (?P<state>\S+)\s+scans sent\s+(?P<sent>\d+)")
-_METRICS = re.compile(
-    r"scans\s+(?P<scans>\d+)\s+maps\s+(?P<maps>\d+)\s+ATE (?P<ate>\S+) m\s+occupied (?P<occ>\S+)"
-    r"\s+map rate (?P<rate>\S+) Hz\s+sim t (?P<sim>\S+) s"
-)
 
-
-def _num(text: str) -> float | None:
+def parse_monitor_line(line: str) -> MonitorRecord | None:
+    """One `slam-bench monitor --json` line; None for other lines (the monitor's messages go to
+    stderr, but a half-written or foreign line must not stop the page)."""
     try:
-        return float(text)
+        rec = json.loads(line)
     except ValueError:
-        return None  # the monitor prints '-' for a value not known yet
-
-
-def parse_monitor_line(line: str) -> dict[str, Any] | None:
-    """One monitor line as {run, domain, player_state, scans_sent, scans_processed, maps,
-    ate_rmse, occupied_proportion, map_update_rate, sim_time}; None for other lines."""
-    m = _LINE.match(line.rstrip("\n"))
-    if m is None:
         return None
-    out: dict[str, Any] = {"run": m["run"], "domain": int(m["domain"])}
-    p = _PLAYER.match(m["player"])
-    if p is not None:
-        out.update(player_state=p["state"], scans_sent=int(p["sent"]))
-    q = _METRICS.match(m["metrics"])
-    if q is not None:
-        out.update(
-            scans_processed=int(q["scans"]),
-            maps=int(q["maps"]),
-            ate_rmse=_num(q["ate"]),
-            occupied_proportion=_num(q["occ"]),
-            map_update_rate=_num(q["rate"]),
-            sim_time=_num(q["sim"]),
-        )
-    return out
+    if not isinstance(rec, dict) or not isinstance(rec.get("run"), str):
+        return None
+    return cast(MonitorRecord, rec)
 
 
 class MonitorLog:
@@ -73,9 +47,9 @@ class MonitorLog:
         self._offset = 0
         self._partial = b""
         self._lock = threading.Lock()
-        self.latest: dict[str, dict[str, Any]] = {}
+        self.latest: dict[str, MonitorRecord] = {}
 
-    def read(self) -> dict[str, dict[str, Any]]:
+    def read(self) -> dict[str, MonitorRecord]:
         with self._lock:
             try:
                 with open(self.path, "rb") as fh:

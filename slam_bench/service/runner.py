@@ -230,7 +230,7 @@ class Runner:
         if self.live_metrics:
             monitor = ManagedProcess(
                 "monitor",
-                [sys.executable, "-m", "slam_bench", "monitor"],
+                [sys.executable, "-m", "slam_bench", "monitor", "--json"],
                 env,
                 logs,
                 cwd=folder.root,

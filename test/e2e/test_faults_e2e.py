@@ -158,7 +158,7 @@ def test_faults_end_only_their_own_runs(tmp_path: Path) -> None:
     child_pid = int(stderr.split("child pid ")[1].split(")")[0])
     assert not alive(slam_pid) and not alive(child_pid)
     assert group_members(slam_pid) == []
-    # lockstep: the recorder runs in the player's process, and still wrote its files
+    # the recorder runs in the harness process with the player, and still wrote its files
     state = json.loads((hang_dir / "logs" / "recorder.state.json").read_text())
     assert state["done"] is True and state["poses"] >= 15, state
     assert (hang_dir / layout.TRAJECTORY).is_file()
@@ -249,7 +249,7 @@ def test_sigterm_mid_benchmark_then_resume(tmp_path: Path) -> None:
         stats = out / "synth" / "odom" / "run-2" / layout.LOGS_DIR / protocol.PLAYER_STATS
         _wait_for(lambda: _playing(stats), 60, "the second run to play")
         tree = psutil.Process(proc.pid).children(recursive=True)
-        assert len(tree) >= 3, log_path.read_text()  # player, recorder (+ evaluator), SLAM
+        assert len(tree) >= 2, log_path.read_text()  # the harness (player, recorder), the SLAM
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=90) == 143, log_path.read_text()
     finally:
@@ -322,7 +322,7 @@ def test_orchestrate_killed_outright_takes_its_runs_with_it(tmp_path: Path) -> N
         stats = out / "synth" / "odom" / "run-1" / layout.LOGS_DIR / protocol.PLAYER_STATS
         _wait_for(lambda: _playing(stats), 90, "the run to play")
         tree = psutil.Process(proc.pid).children(recursive=True)
-        assert len(tree) >= 3  # player, recorder (+ evaluator), SLAM
+        assert len(tree) >= 2  # the harness (player, recorder), the SLAM
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
         _wait_for(

@@ -37,7 +37,7 @@ def test_gmapping_node_through_the_harness(prepared) -> None:
         odom = odometry_ate(entry.spec.sequence)
         assert slam is not None and slam < odom, (slam, odom)
         assert Path(result.dir, layout.FINAL_MAP_PGM).is_file()
-        assert result.resources["peak_rss_bytes"] > 0
+        assert (result.resources.get("peak_rss_bytes") or 0) > 0
         trajectories.append(Path(result.dir, layout.TRAJECTORY).read_text())
     # the seed reaches the node: the two iterations' filters drew differently
     assert trajectories[0] != trajectories[1]

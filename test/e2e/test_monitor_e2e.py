@@ -3,6 +3,7 @@ evaluator's live metrics and the player's state as they change (domain 28)."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -26,23 +27,18 @@ DOMAIN = 28
 def monitored_run(tmp_path_factory: pytest.TempPathFactory):
     synth = generate(tmp_path_factory.mktemp("synth"), SyntheticOptions(length=12.0, seed=3))
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
-    monitor = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "slam_bench",
-            "monitor",
-            "--domain-id",
-            str(DOMAIN),
-            "--timeout",
-            "240",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        start_new_session=True,
-    )
+    base = [sys.executable, "-m", "slam_bench", "monitor", "--domain-id", str(DOMAIN)]
+    monitors = {
+        fmt: subprocess.Popen(
+            [*base, "--timeout", "240", *extra],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            start_new_session=True,
+        )
+        for fmt, extra in (("table", []), ("json", ["--json"]))
+    }
     try:
         out = tmp_path_factory.mktemp("results") / "synthetic" / "odom_slam" / "run-1"
         spec = RunSpec(
@@ -61,22 +57,27 @@ def monitored_run(tmp_path_factory: pytest.TempPathFactory):
         )
         result = execute_run(spec)
     finally:
-        os.killpg(monitor.pid, signal.SIGINT)
-        try:
-            stdout, stderr = monitor.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(monitor.pid, signal.SIGKILL)
-            stdout, stderr = monitor.communicate()
-    return result, stdout, stderr
+        outputs = {fmt: _stop(proc) for fmt, proc in monitors.items()}
+    # (the run, the table's stdout and stderr, `monitor --json`'s stdout and stderr)
+    return (result, *outputs["table"], *outputs["json"])
+
+
+def _stop(monitor: subprocess.Popen[str]) -> tuple[str, str]:
+    os.killpg(monitor.pid, signal.SIGINT)
+    try:
+        return monitor.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(monitor.pid, signal.SIGKILL)
+        return monitor.communicate()
 
 
 def test_the_run_itself_is_ok(monitored_run) -> None:
-    result, _, _ = monitored_run
+    result = monitored_run[0]
     assert result.status == layout.STATUS_OK, result.reason
 
 
 def test_monitor_shows_live_metrics_that_change(monitored_run) -> None:
-    _, stdout, stderr = monitored_run
+    _, stdout, stderr, _, _ = monitored_run
     # Each update is one line (not a tty): "player <state> ... | scans N  maps M  ATE ...";
     # updates that arrive before the evaluator's first status read "player ... | metrics -".
     metric_lines = [
@@ -100,7 +101,7 @@ def test_monitor_shows_live_metrics_that_change(monitored_run) -> None:
 
 
 def test_monitor_sees_the_player_finish(monitored_run) -> None:
-    _, stdout, _ = monitored_run
+    _, stdout, _, _, _ = monitored_run
     player_states = [
         line.split()[1]
         for line in stdout.splitlines()
@@ -110,3 +111,16 @@ def test_monitor_sees_the_player_finish(monitored_run) -> None:
         player_states[:5]
     )
     assert player_states[-1] == "finished", player_states[-5:]
+
+
+def test_monitor_json_lines_are_records_that_change(monitored_run) -> None:
+    """--json: one protocol.MonitorRecord per line (what the service's live page reads), the
+    same run seen as the table shows it: scans counted up, the player ends "finished"."""
+    _, _, _, stdout, stderr = monitored_run
+    records = [json.loads(line) for line in stdout.splitlines()]
+    assert records, f"no JSON lines; stderr={stderr!r}"
+    scans = [r["scans_processed"] for r in records if "scans_processed" in r]
+    assert len(set(scans)) >= 2 and max(scans) > 100, scans
+    assert records[-1]["player_state"] == "finished", records[-3:]
+    ates = [r["ate_rmse"] for r in records if r.get("ate_rmse") is not None]
+    assert ates and all(0.0 <= a < 5.0 for a in ates)

@@ -56,9 +56,9 @@ def test_run_is_ok(run) -> None:
     assert result.status == layout.STATUS_OK, result.reason
     assert result.dir == str(out)
     rj = json.loads((out / layout.RUN_JSON).read_text())
-    # lockstep: the recorder (and the evaluator in it) runs in the player's process
-    assert rj["status"] == "ok" and set(rj["exit_codes"]) == {"slam", "player"}
-    assert "--recorder-args" in rj["commands"]["player"]
+    # the recorder (and the evaluator in it) runs in the harness process with the player
+    assert rj["status"] == "ok" and set(rj["exit_codes"]) == {"slam", "harness"}
+    assert "--recorder-args" in rj["commands"]["harness"]
     assert all(code == 0 for code in rj["exit_codes"].values()), rj["exit_codes"]
     assert rj["commands"]["slam"][:4] == builtin_command("odom_slam")
     for proc in rj["processes"].values():
@@ -168,8 +168,8 @@ def test_resources(run) -> None:
     assert r["per_scan_latency_ms"]["median"] > 0
     assert r["sequence_duration_s"] > 10 and r["real_time_factor"] > 0
     assert r["harness_cpu_seconds"] > 0
-    assert set(r["harness_cpu_by_process"]) == {"player"}
-    assert r["harness_cpu_by_process"]["player"] == r["harness_cpu_seconds"]
-    for name in ("player", "slam"):
+    assert set(r["harness_cpu_by_process"]) == {"harness"}
+    assert r["harness_cpu_by_process"]["harness"] == r["harness_cpu_seconds"]
+    for name in ("harness", "slam"):
         assert (out / layout.LOGS_DIR / f"{name}.stdout.log").is_file()
         assert (out / layout.LOGS_DIR / f"{name}.stderr.log").is_file()

@@ -19,7 +19,7 @@ from slam_bench.results import layout
 
 pytestmark = pytest.mark.e2e
 
-DOMAIN_BASE = 140  # this file's ROS_DOMAIN_IDs: 140..141
+DOMAIN_BASE = 6  # this file's ROS_DOMAIN_IDs: 6..7
 LIMITS = {
     "startup_timeout_s": 60,
     "stall_timeout_sim_s": 12,
@@ -93,13 +93,13 @@ def test_slam_output_is_capped_and_malformed_messages_fail_their_run(tmp_path: P
     for mode, reason in EXPECTED.items():
         run = runs[mode]
         assert (run["status"], run["reason"]) == ("failed", reason), (mode, log)
-        err = (out / "synth" / mode / "run-1" / "logs" / "player.stderr.log").read_text()
+        err = (out / "synth" / mode / "run-1" / "logs" / "harness.stderr.log").read_text()
         assert "Traceback" not in err, (mode, err)
 
 
-def test_at_a_rate_the_recorder_and_player_processes_say_it_too(tmp_path: Path) -> None:
-    """rate > 0: the recorder is a process of its own (its state file carries the map's
-    fault), and the player's paced loop ends at the malformed pose."""
+def test_at_a_rate_the_recorder_and_player_say_it_too(tmp_path: Path) -> None:
+    """rate > 0: the recorder's thread in the harness process (its state file carries the map's
+    fault) and the player's paced loop (it ends at the malformed pose) say it as in lockstep."""
     doc = {
         "iterations": 1,
         "jobs": 2,
@@ -116,12 +116,10 @@ def test_at_a_rate_the_recorder_and_player_processes_say_it_too(tmp_path: Path) 
     assert {r["algorithm"]: r["reason"] for r in runs} == {
         m: EXPECTED[m] for m in ("badmap", "nanpose")
     }
-    assert {r["algorithm"]: r["exit_codes"]["recorder"] for r in runs} == {
-        "badmap": 0,  # it stopped taking maps and wrote what it had
-        "nanpose": 0,
-    }
-    player = {r["algorithm"]: r["exit_codes"]["player"] for r in runs}
-    assert player["nanpose"] == 6 and player["badmap"] in (0, None), player
+    # the harness process (player and recorder): the player's SLAM_OUTPUT code for a bad pose;
+    # for a bad map the recorder stopped taking maps and wrote what it had
+    harness = {r["algorithm"]: r["exit_codes"]["harness"] for r in runs}
+    assert harness["nanpose"] == 6 and harness["badmap"] in (0, None), harness
 
 
 def test_pose_source_refuses_a_malformed_map_to_odom_and_takes_the_rest() -> None:

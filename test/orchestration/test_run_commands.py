@@ -1,7 +1,7 @@
-"""Which harness processes a run starts (run.build_commands): in lockstep the recorder is a
-node of the player's process (its options in --recorder-args, checked by the recorder's own
-parser); at a rate it is a process of its own, started first. Marked e2e: the recorder's
-module imports rclpy, and the player is run as a process for its one-line errors."""
+"""Which processes a run starts (run.build_commands): the SLAM, then the harness, whose player
+and recorder are nodes of one process in every playback mode (the recorder's options in
+--recorder-args, checked by the recorder's own parser). Marked e2e: the recorder's module imports
+rclpy, and the harness is run as a process for its one-line errors."""
 
 from __future__ import annotations
 
@@ -35,23 +35,20 @@ def _spec(tmp_path: Path, rate: float) -> RunSpec:
     )
 
 
-def test_lockstep_records_in_the_player(tmp_path: Path) -> None:
-    cmds = build_commands(_spec(tmp_path, 0.0), tmp_path / "run", tmp_path / "p.yaml")
-    assert list(cmds) == ["slam", "player"]
-    player = cmds["player"]
-    args = recorder.parse_args(json.loads(player[player.index("--recorder-args") + 1]))
+@pytest.mark.parametrize("rate", [0.0, 1.0])
+def test_the_harness_process_composes_player_and_recorder_in_every_mode(
+    tmp_path: Path, rate: float
+) -> None:
+    cmds = build_commands(_spec(tmp_path, rate), tmp_path / "run", tmp_path / "p.yaml")
+    assert list(cmds) == ["slam", "harness"]
+    harness = cmds["harness"]
+    assert harness[1:3] == ["-m", "slam_bench.nodes.harness"]
+    assert harness[harness.index("--rate") + 1] == repr(rate)
+    args = recorder.parse_args(json.loads(harness[harness.index("--recorder-args") + 1]))
     assert args.output_dir == str(tmp_path / "run") and args.evaluate
     assert args.reference == str(tmp_path / "gt.tum")
-    assert args.poses_from == player[player.index("--poses-out") + 1]
-
-
-def test_at_a_rate_the_recorder_is_its_own_process(tmp_path: Path) -> None:
-    cmds = build_commands(_spec(tmp_path, 1.0), tmp_path / "run", tmp_path / "p.yaml")
-    assert list(cmds) == ["recorder", "slam", "player"]
-    assert "--recorder-args" not in cmds["player"]
-    assert cmds["recorder"][2] == "slam_bench.nodes.recorder"
-    args = recorder.parse_args(cmds["recorder"][3:])
-    assert args.evaluate and args.output_dir == str(tmp_path / "run")
+    # the poses are handed over in memory: no file between the two
+    assert args.poses_from is None and "--poses-out" not in harness
 
 
 @pytest.mark.parametrize(
@@ -76,7 +73,7 @@ def test_bad_recorder_args_are_one_line(tmp_path: Path, value: str, said: str) -
         [
             sys.executable,
             "-m",
-            "slam_bench.nodes.player",
+            "slam_bench.nodes.harness",
             "--sequence",
             str(tmp_path / "none.bag"),
             "--recorder-args",
@@ -89,11 +86,11 @@ def test_bad_recorder_args_are_one_line(tmp_path: Path, value: str, said: str) -
     )
     assert proc.returncode == 2
     last = proc.stderr.strip().splitlines()[-1]
-    assert last.startswith(f"player: error: {said}"), proc.stderr
+    assert last.startswith(f"harness: error: {said}"), proc.stderr
     assert "Traceback" not in proc.stderr
 
 
-def test_a_recorder_that_cannot_start_fails_the_player_in_one_line(tmp_path: Path) -> None:
+def test_a_recorder_that_cannot_start_fails_the_harness_in_one_line(tmp_path: Path) -> None:
     """An unreadable --reference inside --recorder-args: exit 5 (the recorder failed), its
     reason in the stats file and one recorder: line on stderr, no traceback."""
     from slam_bench.datasets.synthetic import SyntheticOptions, generate
@@ -117,7 +114,7 @@ def test_a_recorder_that_cannot_start_fails_the_player_in_one_line(tmp_path: Pat
         [
             sys.executable,
             "-m",
-            "slam_bench.nodes.player",
+            "slam_bench.nodes.harness",
             "--sequence",
             str(seq.bag),
             "--stats-out",

@@ -6,17 +6,18 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import cast
 
 from slam_bench.orchestration.builtins import builtin_command
 from slam_bench.orchestration.run import _Supervisor, input_shortfall
 from slam_bench.orchestration.run_spec import AlgorithmSpec, RunSpec, SequenceSpec
-from slam_bench.protocol import PLAYER_STATS, RECORDER_STATE
+from slam_bench.protocol import PLAYER_STATS, RECORDER_STATE, PlayerStats, RecorderState, SlamInput
 from slam_bench.results import layout
 
-PLAYER = {"scans_published": 918, "odom_published": 1149}
+PLAYER: PlayerStats = {"scans_published": 918, "odom_published": 1149}
 
 
-def _state(scans: int, odom: int) -> dict:
+def _state(scans: int, odom: int) -> RecorderState:
     return {
         "slam_input": {"scans_received": scans, "odom_received": odom, "reliability": "best_effort"}
     }
@@ -45,12 +46,13 @@ def test_lost_scans_and_odometry_are_both_said() -> None:
 
 
 def test_unreadable_counts_do_not_fail_the_run() -> None:
-    # the recorder keeps a message it could not parse as {"unreadable": ...}
-    assert input_shortfall(PLAYER, {"slam_input": {"unreadable": "x"}}) is None
+    # an older recorder kept a message it could not parse as {"unreadable": ...}
+    older = cast(RecorderState, {"slam_input": {"unreadable": "x"}})
+    assert input_shortfall(PLAYER, older) is None
     assert input_shortfall({}, _state(1, 1)) is None  # no player stats: nothing to compare
 
 
-def _finished_run(tmp_path: Path, slam_input: dict | None) -> _Supervisor:
+def _finished_run(tmp_path: Path, slam_input: SlamInput | None) -> _Supervisor:
     """A run folder as a finished run leaves it (files only, no process), judged."""
     spec = RunSpec(
         sequence=SequenceSpec(name="s", path=str(tmp_path / "s.bag")),

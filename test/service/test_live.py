@@ -1,4 +1,4 @@
-"""The live page's data: the monitor's pipe-format lines parsed back into numbers, joined with
+"""The live page's data: the monitor's JSON lines (`--json`) read back, joined with
 the live registry (runs in flight) and results.json (finished runs)."""
 
 from __future__ import annotations
@@ -7,16 +7,30 @@ import json
 from pathlib import Path
 
 from slam_bench.orchestration.live_registry import REGISTRY_NAME, LiveRegistry
+from slam_bench.protocol import EvaluatorStatus, PlayerSummary, monitor_record
 from slam_bench.service.live import MonitorLog, parse_monitor_line, snapshot
 
-# Lines as `slam-bench monitor` prints them to a pipe (copied from a real run's log).
-RUNNING = (
-    "tiny/odom_slam/run-2 [87] player playing          scans sent     22  last stamp"
-    " 1304000002.105 | scans     20  maps    1  ATE 0.031 m  occupied 0.0488  map rate"
-    " 0.53 Hz  sim t 1304000002.1 s"
+# Lines as `slam-bench monitor --json` writes them, from the statuses a real run published
+# (the player's latched status, the evaluator's live metrics), through the monitor's own
+# protocol.monitor_record.
+PLAYER: PlayerSummary = {"state": "playing", "scans_published": 22, "last_stamp": 1304000002.105}
+METRICS: EvaluatorStatus = {
+    "scans_processed": 20,
+    "maps_received": 1,
+    "ate_rmse": 0.031,
+    "occupied_proportion": 0.0488,
+    "map_update_rate": 0.53,
+    "sim_time": 1304000002.1,
+}
+RUNNING = json.dumps(
+    {"run": "tiny/odom_slam/run-2", "domain": 87, **monitor_record(PLAYER, METRICS)}
 )
-EARLY = (
-    "tiny/odom_slam/run-1 [86] player starting         scans sent      0  last stamp - | metrics -"
+EARLY = json.dumps(
+    {
+        "run": "tiny/odom_slam/run-1",
+        "domain": 86,
+        **monitor_record({"state": "starting", "scans_published": 0}, None),
+    }
 )
 
 
@@ -27,6 +41,7 @@ def test_monitor_lines_parse_back_into_numbers() -> None:
         "domain": 87,
         "player_state": "playing",
         "scans_sent": 22,
+        "last_stamp": 1304000002.105,
         "scans_processed": 20,
         "maps": 1,
         "ate_rmse": 0.031,
@@ -40,8 +55,11 @@ def test_monitor_lines_parse_back_into_numbers() -> None:
         "domain": 86,
         "player_state": "starting",
         "scans_sent": 0,
+        "last_stamp": None,
     }
     assert parse_monitor_line("monitor: watching tiny/odom_slam/run-1 of ...") is None
+    assert parse_monitor_line(RUNNING[:40]) is None  # a line the monitor is still writing
+    assert parse_monitor_line('{"domain": 3}') is None  # not a run's line
 
 
 def test_snapshot_joins_registry_monitor_and_results(tmp_path: Path) -> None:

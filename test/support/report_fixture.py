@@ -139,11 +139,11 @@ def _write_run(root: Path, seq: str, alg: str, it: int, ref, rng: np.random.Gene
         "".join(f"[{alg}] scan {i} matched\n" for i in range(120))
         + ("Segmentation fault (core dumped)\n" if failed else "")
     )
-    (d / layout.LOGS_DIR / "player.stdout.log").write_text("player: 301 scans replayed\n")
+    (d / layout.LOGS_DIR / "harness.stdout.log").write_text("player: 301 scans replayed\n")
     run_json = {
         "status": "failed" if failed else "ok",
         "reason": "SLAM process exited with code -11 (SIGSEGV) at scan 142" if failed else None,
-        "exit_codes": {alg: -11 if failed else 0, "player": 0},
+        "exit_codes": {alg: -11 if failed else 0, "harness": 0},
     }
     (d / layout.RUN_JSON).write_text(json.dumps(run_json))
     if failed:
