@@ -52,7 +52,7 @@ def _replay(sequence: str, mode: str) -> float:
                 "0",
             ]
         )
-        seq = P._open(args)
+        seq = P.open_from_args(args)
         stop = lifecycle.init_ros([])
         node = P.PlayerNode(args)
         for pub in (node.scan_pub, node.odom_pub, node.clock_pub, node.tf_pub):

@@ -73,7 +73,7 @@ class PlayerExit(IntEnum):
     INPUT = 2  # bad input (the sequence could not be read): the one-line error is on stderr
     STALLED = 3  # no pose or map for the stall timeout
     STARTUP = 4  # the SLAM never subscribed to the scan topic (or never answered the first scan)
-    RECORDER = 5  # the recorder in the player's process (lockstep) could not write its files
+    RECORDER = 5  # the recorder in the harness process could not start or write its files
     SLAM_OUTPUT = 6  # the SLAM sent a malformed pose (stats `slam_fault` names topic and field)
 
 

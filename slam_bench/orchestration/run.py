@@ -12,8 +12,8 @@ Outcomes (never raised; recorded in run.json and the RunResult):
 - no pose or map for stall_timeout_sim_s of sim time (the player sees it): timeout, "stalled";
 - wall_timeout_s exceeded: timeout; stop_event set: failed, "stopped";
 - the sequence ends: wait up to final_map_grace_s for a map stamped at or after the last scan
-  (and for a built-in SLAM's input counts), then SIGINT player, recorder (it flushes, then
-  computes metrics.json; in lockstep inside the player's process), SLAM, in that order;
+  (and for a built-in SLAM's input counts), then SIGINT the harness (the player stops, the
+  recorder flushes, then computes metrics.json), then the SLAM;
   ok if a trajectory, a final map and metrics.json exist and a built-in SLAM received every
   scan and odometry message the player sent, failed otherwise.
 Teardown always sends SIGINT, SIGTERM, SIGKILL to each group, kills whatever still carries the

@@ -1,6 +1,6 @@
 """One real benchmark run, end to end: player -> odom_slam -> recorder (+ evaluator) -> files,
-over real DDS (domain 20), on a short synthetic sequence (~15 m), in lockstep: the recorder
-runs in the player's process, the SLAM in its own.
+over real DDS (domain 20), on a short synthetic sequence (~15 m), in lockstep: the player and
+the recorder are nodes of the harness process, the SLAM runs in its own.
 Checks every per-run file of results/layout.py exists and holds something sensible."""
 
 from __future__ import annotations
