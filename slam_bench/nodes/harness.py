@@ -31,11 +31,10 @@ from slam_bench.nodes.player import (
     Playback,
     PlayerNode,
     build_parser,
-    open_from_args,
+    open_checked,
     play,
 )
 from slam_bench.nodes.pose_intake import PoseInbox
-from slam_bench.nodes.pose_sources import validate_pose_type
 from slam_bench.protocol import PlayerExit, PlayerState
 
 
@@ -87,10 +86,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv if argv is None else argv
     try:
         args, recorder_args = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-        seq = open_from_args(args)
-        validate_pose_type(args.pose_type)
-    except (SlamBenchError, TypeError) as exc:
+    except SlamBenchError as exc:
         print(f"harness: error: {exc}", file=sys.stderr)
+        return PlayerExit.INPUT
+    seq = open_checked(args, "harness")
+    if seq is None:
         return PlayerExit.INPUT
     stop = lifecycle.init_ros(argv)
     inbox = PoseInbox()

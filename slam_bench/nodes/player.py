@@ -715,16 +715,24 @@ def open_from_args(args: argparse.Namespace) -> Any:
     return open_sequence(args.sequence, hash_sources=False, **options)
 
 
+def open_checked(args: argparse.Namespace, prog: str) -> Any | None:
+    """The sequence to play, its pose type checked; None after a one-line error on stderr."""
+    try:
+        seq = open_from_args(args)
+        validate_pose_type(args.pose_type)
+    except (SlamBenchError, TypeError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return None
+    return seq
+
+
 def main(argv: list[str] | None = None) -> int:
     """The player alone (by hand, or with a recorder of its own reading --poses-out): a
     benchmark run composes it with the recorder in nodes/harness.py."""
     argv = sys.argv if argv is None else argv
     args = build_parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    try:
-        seq = open_from_args(args)
-        validate_pose_type(args.pose_type)
-    except (SlamBenchError, TypeError) as exc:
-        print(f"player: error: {exc}", file=sys.stderr)
+    seq = open_checked(args, "player")
+    if seq is None:
         return PlayerExit.INPUT
     stop = lifecycle.init_ros(argv)
     node = PlayerNode(args)
