@@ -58,7 +58,7 @@ STOP_GRACE_S = 120.0  # after a stop, how long to wait for the workers' teardown
 class Delivery:
     """How a worker gets its run folder to the output folder (see the module docstring)."""
 
-    mode: str = "auto"  # config.DASK_RESULTS
+    mode: str = "auto"  # config_schema.DASK_RESULTS
     marker: str | None = None  # name of the share marker in the output folder
     token: str | None = None
 

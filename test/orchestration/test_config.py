@@ -237,3 +237,45 @@ def test_orchestrate_refuses_a_huge_matrix_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].endswith("more than max_runs 10,000"), err
     assert not out.exists()
+
+
+def test_of_several_problems_the_one_checked_first_is_told(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One line tells one problem: an entry's name before its other keys, the top level in its
+    order of checks (not the file's), limits and metrics in the file's order."""
+    doc = base_doc(tmp_path)
+    doc["sequences"][0] = {"name": "a/b", "pth": "seq.bag"}
+    assert "sequences[0].name 'a/b' must be letters" in config_error(tmp_path, doc)
+    doc["sequences"][0] = {}
+    assert config_error(tmp_path, doc).endswith("sequences[0] is missing 'name'")
+    doc = {**base_doc(tmp_path), "max_runs": 0}
+    doc["sequences"].append(dict(doc["sequences"][0]))
+    assert config_error(tmp_path, doc).endswith("duplicate name 'rec' in sequences")
+    rest = {k: x for k, x in base_doc(tmp_path).items() if k != "algorithms"}
+    doc = {"algorithms": [{"name": "x", "builtin": "none_such"}], **rest, "jobs": 0}
+    assert "jobs must be a positive integer" in config_error(tmp_path, doc)
+    doc = {**base_doc(tmp_path), "limits": {"wall_timeout_s": -1, "startup_timeout_s": 0}}
+    assert "limits.wall_timeout_s must be > 0" in config_error(tmp_path, doc)
+    metrics = {"corners": {"x": {}}, "ate": {"alignment": "best"}}
+    doc = {**base_doc(tmp_path), "metrics": metrics}
+    assert "metrics.corners.x must be a number, string or list" in config_error(tmp_path, doc)
+    doc["metrics"] = dict(reversed(metrics.items()))
+    assert "metrics.ate.alignment must be one of se2, none" in config_error(tmp_path, doc)
+    monkeypatch.setenv(DOMAIN_BASE_ENV, "ten")
+    assert "unknown key 'iteratons'" in config_error(
+        tmp_path, {**base_doc(tmp_path), "iteratons": 1}
+    )
+    assert (
+        config_error(tmp_path, base_doc(tmp_path)) == f"{DOMAIN_BASE_ENV}='ten': must be an integer"
+    )
+
+
+def test_metric_parameters_keep_the_files_order(tmp_path: Path) -> None:
+    """results.json's effective config shows them as written (max_gap_s as a number)."""
+    doc = {**base_doc(tmp_path), "metrics": {"ate": {"max_gap_s": 2, "alignment": "none"}}}
+    cfg = load_config(write(tmp_path, doc))
+    assert list(cfg.to_dict()["metrics"]["ate"].items()) == [
+        ("max_gap_s", 2.0),
+        ("alignment", "none"),
+    ]

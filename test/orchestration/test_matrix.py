@@ -57,3 +57,48 @@ def test_failed_result_names_the_run(tmp_path: Path) -> None:
     assert entry.error == "seq.bag: not a bag"
     r = failed_result(entry.spec, "x")
     assert (r.sequence, r.algorithm, r.iteration, r.status) == ("rec", "odom", 1, "failed")
+
+
+PINNED_CONFIG = """\
+rate: 2
+metrics:
+  ate: {alignment: none, max_gap_s: 2}
+  rpe: {delta: 1}
+sequences:
+  - name: rec
+    path: seq.bag
+    topics: {scan: /base_scan, odom: /odom}
+    frames: {base: base_link}
+    start_offset: 1
+    duration: 30
+  - name: syn
+    synthetic: {length: 20, seed: 4}
+algorithms:
+  - odom_slam
+  - name: tiny
+    builtin: tiny_slam
+    parameters: {resolution: 0.05, ns: {beams: [1, 2]}}
+    remappings: {/scan: /base_scan}
+    pose: {topic: /p, type: PoseStamped}
+    map_topic: /m
+    env: {A: 1, B: true}
+    final_trajectory_topic: /t
+"""
+
+
+def test_the_config_hash_of_a_config_is_pinned(tmp_path: Path) -> None:
+    """--resume compares these hashes with those in results folders already written: the same
+    config must give the same hash as every release before (a change here breaks --resume)."""
+    (tmp_path / "seq.bag").write_bytes(b"")
+    (tmp_path / "bench.yaml").write_text(PINNED_CONFIG)
+    cfg = load_config(tmp_path / "bench.yaml")
+    rec = SequenceSpec(name="rec", path="x", input_sha256={"x": "a" * 64})
+    syn = SequenceSpec(name="syn", path="y", input_sha256={"y": "b" * 64})
+    prepared = {n: PreparedSequence(name=n, spec=s) for n, s in (("rec", rec), ("syn", syn))}
+    hashes = {e.key[:2]: e.spec.config_hash[:16] for e in expand(cfg, prepared, tmp_path)}
+    assert hashes == {
+        ("rec", "odom_slam"): "6e39a2854b893061",
+        ("rec", "tiny"): "0eaa4709ac584e7a",
+        ("syn", "odom_slam"): "801bf004ea23b293",
+        ("syn", "tiny"): "a2242f0dfd47df6a",
+    }
