@@ -15,7 +15,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.routing import Match
+from starlette.routing import Match, Mount
 
 from slam_bench.errors import ConfigError, SlamBenchError
 from slam_bench.service.paths import PathRefused
@@ -24,6 +24,7 @@ from slam_bench.service.uploads import BadForm, DiskFull, TooLarge
 __all__ = ["ApiError", "ErrorBody", "errors", "install_error_handlers", "one_line"]
 
 LOG = logging.getLogger("slam_bench.service")
+HTTP_METHODS = ("DELETE", "GET", "HEAD", "OPTIONS", "PATCH", "POST", "PUT")  # as sorted
 
 
 class ApiError(Exception):
@@ -82,13 +83,15 @@ def _status_of(exc: SlamBenchError) -> int:
 
 def _allowed(request: Request) -> str:
     """Every method of the path: Starlette's 405 names only the first route of it that it
-    found (GET and POST /api/jobs are two routes)."""
-    methods: set[str] = set()
-    for route in request.app.router.routes:
-        match, _ = route.matches(request.scope)
-        if match is not Match.NONE:
-            methods.update(getattr(route, "methods", None) or ())
-    return ", ".join(sorted(methods))
+    found (GET and POST /api/jobs are two routes). Asked of the app's routes one method at a
+    time, because an included router matches for its routes (the static files' mount has no
+    methods of its own)."""
+    routes = [r for r in request.app.router.routes if not isinstance(r, Mount)]
+    return ", ".join(
+        method
+        for method in HTTP_METHODS
+        if any(r.matches({**request.scope, "method": method})[0] is Match.FULL for r in routes)
+    )
 
 
 def install_error_handlers(app: FastAPI) -> None:

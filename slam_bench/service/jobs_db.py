@@ -74,22 +74,6 @@ class Job:
     # set when the job ends
     not_run: list[str]
 
-    def public(self) -> dict[str, Any]:
-        """What a client sees (no pid)."""
-        return {
-            "id": self.id,
-            "owner": self.owner,
-            "created": self.created,
-            "state": self.state,
-            "runs": len(self.runs),
-            "not_run": len(self.not_run),
-            "started": self.started,
-            "finished": self.finished,
-            "exit_code": self.exit_code,
-            "message": self.message,
-            "resumed": self.attempts > 1,
-        }
-
 
 class JobStore:
     def __init__(self, path: Path) -> None:

@@ -13,7 +13,7 @@ import math
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,9 +41,6 @@ class SequenceInfo:
     size_bytes: int = 0
     error: str | None = None  # unreadable: why
     pending: bool = False  # not described yet
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 def _length(xy: Any) -> float:

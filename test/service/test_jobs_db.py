@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from slam_bench.service.jobs_db import CANCELLED, CANCELLING, QUEUED, RUNNING, JobStore
+from slam_bench.service.models import JobView
 from slam_bench.service.runner import Runner
 
 
@@ -53,7 +54,7 @@ def test_a_database_from_before_not_run_gains_the_column(tmp_path: Path) -> None
         )
     store = JobStore(tmp_path / "jobs.sqlite")
     old = store.get(1)
-    assert old is not None and old.not_run == [] and old.public()["not_run"] == 0
+    assert old is not None and old.not_run == [] and JobView.of(old).not_run == 0
     cancelled = Runner(store, tmp_path / "jobs", max_jobs=1).cancel(1)
     assert cancelled is not None and cancelled.not_run == ["s/a/run-1", "s/a/run-2"]
     store.close()
