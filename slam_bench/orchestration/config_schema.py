@@ -4,7 +4,10 @@ run_spec.Limits, run_spec.AlgorithmSpec).
 
 Every section refuses keys it does not know (with a "did you mean"), every value goes through
 a check of config_values.py, and config_values.config_error turns the first problem into one
-line. Relative paths are relative to the file (the validation context's `base_dir`).
+line. Of several problems, each section keeps the one its checks meet first (an entry's name,
+then the keys in the order of Section.problem_order), so that a file is told what it was told
+before the schema was declarative. Relative paths are relative to the file (the validation
+context's `base_dir`).
 """
 
 from __future__ import annotations
