@@ -100,6 +100,7 @@ class RunView(BaseModel):
     domain: int | None = Field(None, description="ROS_DOMAIN_ID, while it runs")
     player_state: str | None = None
     scans_sent: int | None = None
+    last_stamp: float | None = Field(None, description="stamp of the last scan sent")
     maps: int | None = None
     map_update_rate: float | None = None
     sim_time: float | None = None

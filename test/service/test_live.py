@@ -102,3 +102,13 @@ def test_snapshot_joins_registry_monitor_and_results(tmp_path: Path) -> None:
     assert rows["tiny/odom_slam/run-2"]["progress"] == 0.25  # 22 of 88 scans sent
     assert rows["tiny/tiny_slam/run-1"] == {"run": "tiny/tiny_slam/run-1", "state": "pending"}
     assert (snap["finished_runs"], snap["total_runs"]) == (1, 3)
+
+
+def test_every_monitor_field_is_described_in_the_api_run_model() -> None:
+    """The live page's rows carry the monitor's records: each of their keys is a documented
+    field of the API's run model (service/models.RunView), not only an extra key."""
+    from slam_bench.protocol import MonitorRecord
+    from slam_bench.service.models import RunView
+
+    keys = MonitorRecord.__required_keys__ | MonitorRecord.__optional_keys__
+    assert keys <= set(RunView.model_fields), keys - set(RunView.model_fields)
