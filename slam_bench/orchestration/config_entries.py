@@ -9,15 +9,17 @@ import dataclasses
 from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
-from pydantic import BeforeValidator, Field, TypeAdapter, ValidationInfo
+from pydantic import BeforeValidator, Field, PlainValidator, TypeAdapter, ValidationInfo
 
 from slam_bench.errors import ConfigError
 from slam_bench.orchestration import config_values as v
+from slam_bench.orchestration import sweep as sw
 from slam_bench.orchestration.child_env import NETWORK_LOOPBACK, widens_discovery
 from slam_bench.orchestration.config_section import (
     NonNegative,
     OptStr,
     PositiveFloat,
+    PositiveInt,
     Section,
     exactly_one,
 )
@@ -180,9 +182,45 @@ def _pose(value: Any) -> dict[str, str]:
     return pose
 
 
+def _sweep(value: Any, info: ValidationInfo) -> tuple[sw.Axis, ...] | None:
+    """Checked against the built-in's own parameters (an external command's are unknown);
+    a swept parameter may not also be fixed in `parameters:`."""
+    if value is None:
+        return None
+    builtin = info.data.get("builtin")
+    known = None
+    if builtin is not None:
+        from slam_bench.orchestration.builtins import builtin_defaults
+
+        known = builtin_defaults(builtin)
+    random = info.data.get("sweep_mode") == "random"
+    axes = sw.parse_axes(value, known, builtin or "the command", random)
+    fixed = info.data.get("parameters") or {}
+    for axis in axes:
+        if axis.name in fixed:
+            raise v.Invalid(f".{axis.name} is also set in 'parameters': a value is fixed or swept")
+    return axes
+
+
+def _check_sweep_keys(data: dict[str, Any]) -> None:
+    """`sweep_mode`, `samples` and `seed` belong to a sweep, `samples` and `seed` to a random
+    one, which needs `samples`."""
+    mode = data.get("sweep_mode", sw.SWEEP_MODES[0])
+    if "sweep_mode" in data:
+        v.at_key("sweep_mode", v.choice(sw.SWEEP_MODES), mode)
+    for key in ("sweep_mode", "samples", "seed"):
+        if key in data and "sweep" not in data:
+            raise v.Invalid(" is only read with 'sweep'", key=key)
+    for key in ("samples", "seed"):
+        if key in data and mode != "random":
+            raise v.Invalid(" is only read with sweep_mode: random", key=key)
+    if mode == "random" and "samples" not in data:
+        raise v.Invalid(" needs 'samples' with sweep_mode: random")
+
+
 class AlgorithmEntry(Section):
-    """An entry of `algorithms:` as written; `spec()` is what a run carries. A key left out
-    takes AlgorithmSpec's default."""
+    """An entry of `algorithms:` as written; `specs()` is what its runs carry (one spec, or one
+    per variant of its sweep). A key left out takes AlgorithmSpec's default."""
 
     none_is_empty: ClassVar[bool] = False
 
@@ -202,6 +240,11 @@ class AlgorithmEntry(Section):
     iterations: Annotated[
         int | None, BeforeValidator(lambda x: x if x is None else v.positive_int(x))
     ] = None
+    sweep_mode: Annotated[str, BeforeValidator(v.choice(sw.SWEEP_MODES))] = sw.SWEEP_MODES[0]
+    samples: PositiveInt = 1
+    seed: Annotated[int, BeforeValidator(v.int_in(0, 2**63 - 1))] = 0
+    # last: its check reads the keys above
+    sweep: Annotated[tuple[sw.Axis, ...] | None, PlainValidator(_sweep)] = None
 
     @classmethod
     def check_first(cls, data: dict[str, Any]) -> None:
@@ -210,12 +253,41 @@ class AlgorithmEntry(Section):
     @classmethod
     def check_entry(cls, data: dict[str, Any]) -> dict[str, Any]:
         exactly_one(data, "builtin", "command")
+        _check_sweep_keys(data)
         return data
+
+    def plan(self) -> sw.Sweep | None:
+        if self.sweep is None:
+            return None
+        return sw.Sweep(self.sweep, self.sweep_mode, self.samples, self.seed)
+
+    def variant_count(self) -> int:
+        """Its algorithms in the matrix, counted without building one."""
+        plan = self.plan()
+        return 1 if plan is None else plan.count()
+
+    def specs(self) -> list[AlgorithmSpec]:
+        """The entry's algorithm, or one per variant of its sweep: the swept values over its
+        `parameters`, named by sweep.variant_name."""
+        plan = self.plan()
+        if plan is None:
+            return [self.spec()]
+        base = self.spec()
+        kinds = plan.kinds()
+        return [
+            dataclasses.replace(
+                base,
+                name=sw.variant_name(self.name, values),
+                parameters={**self.parameters, **values},
+                sweep={"family": self.name, "values": values, "kinds": kinds},
+            )
+            for values in plan.assignments()
+        ]
 
     def spec(self) -> AlgorithmSpec:
         from slam_bench.orchestration.builtins import builtin_command
 
-        given = {
+        given: dict[str, Any] = {
             "pose_topic": self.pose.get("topic"),
             "pose_type": self.pose.get("type"),
             "map_topic": self.map_topic,
@@ -245,4 +317,33 @@ def algorithms(value: Any, info: ValidationInfo) -> list[AlgorithmSpec]:
         items, context={**(info.context or {}), "network": network}
     )
     v.unique([e.name for e in entries], "algorithms")
-    return [e.spec() for e in entries]
+    problem = _too_many_runs(entries, info.data)
+    if problem:
+        raise v.Invalid(problem, whole=True)
+    specs = [spec for e in entries for spec in e.specs()]
+    v.unique([s.name for s in specs], "algorithms (sweep variants included)")
+    return specs
+
+
+def _too_many_runs(entries: list[AlgorithmEntry], data: dict[str, Any]) -> str | None:
+    """The matrix bound, counted before any sweep is expanded (the file's `max_runs` is checked
+    again on the expanded matrix, with --iterations, by BenchmarkConfig.matrix_problem)."""
+    iterations = data.get("iterations", 1)
+    n_seq = len(data.get("sequences") or [None])
+    counts = [e.variant_count() for e in entries]
+    per_alg = [e.iterations if e.iterations is not None else iterations for e in entries]
+    runs = n_seq * sum(c * i for c, i in zip(counts, per_alg))
+    return matrix_size_problem(runs, n_seq, sum(counts), set(per_alg), data.get("max_runs"))
+
+
+def matrix_size_problem(
+    runs: int, n_seq: int, n_alg: int, iterations: set[int], max_runs: int | None
+) -> str | None:
+    """The one line of a matrix larger than `max_runs` (None: within it, or no bound known)."""
+    if max_runs is None or runs <= max_runs:
+        return None
+    per_alg = "/".join(f"{i:,}" for i in sorted(iterations))
+    return (
+        f"the matrix has {runs:,} runs ({n_seq} sequences x {n_alg:,} algorithms x"
+        f" {per_alg} iterations), more than max_runs {max_runs:,}"
+    )

@@ -231,17 +231,13 @@ class BenchmarkConfig(Section):
                 f"domain_base {self.domain_base} + jobs {self.jobs} exceeds the highest safe"
                 f" ROS_DOMAIN_ID {DOMAIN_ID_MAX}"
             )
-        runs = self.run_count()
-        if runs > self.max_runs:
-            per_alg = "/".join(
-                f"{i:,}" for i in sorted({self.iterations_of(a) for a in self.algorithms})
-            )
-            return (
-                f"the matrix has {runs:,} runs ({len(self.sequences)} sequences x"
-                f" {len(self.algorithms)} algorithms x {per_alg} iterations), more than max_runs"
-                f" {self.max_runs:,}"
-            )
-        return None
+        return config_entries.matrix_size_problem(
+            self.run_count(),
+            len(self.sequences),
+            len(self.algorithms),
+            {self.iterations_of(a) for a in self.algorithms},
+            self.max_runs,
+        )
 
     @property
     def source(self) -> Path | None:

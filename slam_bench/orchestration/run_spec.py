@@ -30,6 +30,9 @@ class AlgorithmSpec:
     env: dict[str, str] = field(default_factory=dict)
     builtin: str | None = None  # the built-in's name, where the config said `builtin:`
     iterations: int | None = None  # runs per sequence; None: the benchmark's `iterations`
+    # a variant of a sweep: {family: the entry's name, values: {parameter: value}, kinds:
+    # {parameter: list|linear|log}} (the report plots the family); None: not swept
+    sweep: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
