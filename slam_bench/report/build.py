@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 from slam_bench.report import aggregate as agg
-from slam_bench.report import tables, trajectories
+from slam_bench.report import sweeps, tables, trajectories
 from slam_bench.report.html import Markup, el, href, page
 from slam_bench.report.loading import Results, load_results
 from slam_bench.report.maps_table import maps_table
@@ -25,6 +25,7 @@ SECTIONS = (
     ("accuracy", "Accuracy"),
     ("maps", "Maps"),
     ("metrics", "Map metrics"),
+    ("sweeps", "Parameter sweeps"),  # only where the config swept a parameter
     ("trajectories", "Trajectories"),
     ("resources", "Resources"),
     ("failures", "Failed runs"),
@@ -61,8 +62,10 @@ def _write(results: Results, report_dir: Path) -> None:
     for run in results.runs:
         write_run_page(results, run, report_dir)
     n_ok = sum(r.ok for r in results.runs)
+    swept = _sweep_figures(results, report_dir)
+    shown = [(a, t) for a, t in SECTIONS if a != "sweeps" or swept is not None]
     body = [
-        el("nav", [el("a", title, href=f"#{anchor}") for anchor, title in SECTIONS], class_="toc"),
+        el("nav", [el("a", title, href=f"#{anchor}") for anchor, title in shown], class_="toc"),
         _section(
             "accuracy",
             "Accuracy",
@@ -77,6 +80,7 @@ def _write(results: Results, report_dir: Path) -> None:
         _section(
             "metrics", "Map metrics and RMSE over the runs", _metric_figures(results, report_dir)
         ),
+        swept and _section("sweeps", "Parameter sweeps", swept),
         _section("trajectories", "Trajectories", _trajectory_figures(results, report_dir)),
         _section("resources", "Resources", tables.resources_table(results)),
         _section(
@@ -128,6 +132,58 @@ def _metric_figures(results: Results, report_dir: Path) -> Markup:
         for alg, c in agg.colours(results.algorithms).items()
     ]
     return Markup(el("p", "Colours: ", legend, class_="note") + "".join(figs))
+
+
+def _sweep_figures(results: Results, report_dir: Path) -> Markup | None:
+    """Per swept algorithm: the metrics against each parameter, and for two parameters a heat
+    map per sequence (report/sweeps.py). None without a sweep."""
+    found = sweeps.families(results)
+    if not found:
+        return None
+    out = []
+    for fam in found:
+        folder = images_dir(report_dir) / "sweeps" / fam.name
+        folder.mkdir(parents=True, exist_ok=True)
+        figs = []
+        for param in fam.params:
+            path = folder / f"{param}.png"
+            if sweeps.parameter_plot(results, fam, param, path):
+                figs.append(
+                    _figure(
+                        report_dir,
+                        path,
+                        f"{fam.name}: each headline metric against {param}; a point is the mean"
+                        " over the ok runs with its 95 % Student-t interval (hollow: one run)",
+                    )
+                )
+        for seq in results.sequence_names:
+            path = folder / f"heat-{seq}.png"
+            if sweeps.heat_map(results, fam, seq, path):
+                figs.append(
+                    _figure(
+                        report_dir,
+                        path,
+                        f"{fam.name} on {seq}: the mean of each metric per pair of"
+                        f" {' and '.join(fam.params)}",
+                    )
+                )
+        if not figs:
+            figs.append(el("p", f"{fam.name}: no ok run has a headline metric.", class_="note"))
+        out.append(
+            el(
+                "h3",
+                f"{fam.name}: {len(fam.variants)} variants of {', '.join(fam.params)}",
+                class_="sweep",
+            )
+        )
+        out += figs
+    return Markup("".join(out))
+
+
+def _figure(report_dir: Path, path: Path, caption: str) -> Markup:
+    return el(
+        "figure", el("img", src=href(report_dir, path), alt=caption), el("figcaption", caption)
+    )
 
 
 def _trajectory_figures(results: Results, report_dir: Path) -> Markup:
