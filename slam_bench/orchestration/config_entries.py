@@ -333,14 +333,18 @@ def _too_many_runs(entries: list[AlgorithmEntry], data: dict[str, Any]) -> str |
     counts = [e.variant_count() for e in entries]
     per_alg = [e.iterations if e.iterations is not None else iterations for e in entries]
     runs = n_seq * sum(c * i for c, i in zip(counts, per_alg))
-    return matrix_size_problem(runs, n_seq, sum(counts), set(per_alg), data.get("max_runs"))
+    from slam_bench.orchestration.config_schema import DEFAULT_MAX_RUNS
+
+    # a `max_runs` that failed its own check still bounds the expansion, by the default
+    bound = data.get("max_runs", DEFAULT_MAX_RUNS)
+    return matrix_size_problem(runs, n_seq, sum(counts), set(per_alg), bound)
 
 
 def matrix_size_problem(
-    runs: int, n_seq: int, n_alg: int, iterations: set[int], max_runs: int | None
+    runs: int, n_seq: int, n_alg: int, iterations: set[int], max_runs: int
 ) -> str | None:
-    """The one line of a matrix larger than `max_runs` (None: within it, or no bound known)."""
-    if max_runs is None or runs <= max_runs:
+    """The one line of a matrix larger than `max_runs` (None: within it)."""
+    if runs <= max_runs:
         return None
     per_alg = "/".join(f"{i:,}" for i in sorted(iterations))
     return (

@@ -62,9 +62,14 @@ def _numeric(values: list[Value]) -> bool:
     return all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in values)
 
 
+def _key(value: Value) -> tuple[str, Value]:
+    """A value's identity: True is not 1, nor 1 1.0 (a sweep's list may hold both)."""
+    return (type(value).__name__, value)
+
+
 def _ordered(values: list[Value]) -> list[Value]:
     """Distinct values, numbers ascending, others in the order met."""
-    distinct = list(dict.fromkeys(values))
+    distinct = list({_key(x): x for x in values}.values())
     return sorted(distinct, key=float) if _numeric(distinct) else distinct
 
 
@@ -103,7 +108,7 @@ def parameter_points(
     has it, where there is a mean."""
     out = []
     for value in _ordered([v[param] for v in fam.variants.values()]):
-        algs = [a for a, v in fam.variants.items() if v[param] == value]
+        algs = [a for a, v in fam.variants.items() if _key(v[param]) == _key(value)]
         s = _pooled(results, seq, algs, spec.key)
         if s.mean is not None:
             out.append((value, s))
@@ -123,10 +128,10 @@ def parameter_plot(results: Results, fam: Family, param: str, path: Path) -> boo
     fig = Figure(figsize=(7.0, 2.6 * len(specs)))
     axes = fig.subplots(len(specs), 1, squeeze=False)[:, 0]
     for ax, spec in zip(axes, specs):
-        position = dict(zip(values, xs))
+        position = {_key(value): x for value, x in zip(values, xs)}
         for seq in _sequences(results, spec):
             points = [
-                (position[value], s)
+                (position[_key(value)], s)
                 for value, s in parameter_points(results, fam, param, seq, spec)
             ]
             if points:
@@ -177,7 +182,8 @@ def heat_grid(
     for alg, values in fam.variants.items():
         s = _pooled(results, seq, [alg], spec.key)
         if s.mean is not None:
-            grid[ys.index(values[py]), xs.index(values[px])] = s.mean
+            row = [_key(y) for y in ys].index(_key(values[py]))
+            grid[row, [_key(x) for x in xs].index(_key(values[px]))] = s.mean
     return xs, ys, grid
 
 

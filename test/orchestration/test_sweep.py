@@ -197,6 +197,8 @@ def test_the_bound_counts_the_variants_before_building_them() -> None:
     with pytest.raises(ConfigError, match="the matrix has 2,000 runs"):
         _config(_tiny({"quality": list(range(1, 1001))}), max_runs=1999)
     assert len(_config(_tiny({"quality": list(range(1, 1001))}), max_runs=2000).algorithms) == 1000
+    with pytest.raises(ConfigError, match="more than max_runs 10,000"):  # its own is bad
+        _config(_tiny(huge), max_runs=0)
     with pytest.raises(ConfigError, match="the matrix has 200,000 runs"):
         _config(_tiny({"quality": [1]}, sweep_mode="random", samples=100_000))
 
