@@ -49,3 +49,26 @@ if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! dpkg -s $MRPT_PKGS >/dev/null 2>&
     || echo "setup-env: MRPT's Debian packages could not be installed: the MRPT adapter is not built" >&2
 fi
 "$ROOT/adapters/mrpt/build.sh" "$VENV/bin/python"
+
+# The original SLAMs of the paper, built from their pinned sources (adapters/<name>/build.sh,
+# config/originals.yaml). Optional like MRPT: without the Debian packages their adapters' tests
+# skip. The sources come from a local mirror folder where one is given (SLAM_BENCH_THIRDPARTY;
+# by default shared/thirdparty beside the clone when it exists), else from the upstream
+# repositories; the builds are cached under ~/.cache/slam_bench (SLAM_BENCH_CACHE), keyed by the
+# sources, the bridge and the interpreter, so a second clone on this machine links them in.
+ORIGINALS_PKGS="pybind11-dev python3-dev cmake g++ git"
+# shellcheck disable=SC2086
+if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! dpkg -s $ORIGINALS_PKGS >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  { $SUDO apt-get -o DPkg::Lock::Timeout=900 update -qq \
+    && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=900 install -y -qq $ORIGINALS_PKGS >/dev/null; } \
+    || echo "setup-env: the original SLAMs' build packages could not be installed: their adapters are not built" >&2
+fi
+if [ -z "${SLAM_BENCH_THIRDPARTY:-}" ] && [ -d "$ROOT/../shared/thirdparty" ]; then
+  SLAM_BENCH_THIRDPARTY="$(cd "$ROOT/../shared/thirdparty" && pwd)"
+fi
+export SLAM_BENCH_THIRDPARTY="${SLAM_BENCH_THIRDPARTY:-}"
+for adapter in slam_constructor; do
+  "$ROOT/adapters/$adapter/build.sh" "$VENV/bin/python" \
+    || echo "setup-env: adapters/$adapter was not built (its message above); its tests will fail" >&2
+done
