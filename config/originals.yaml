@@ -6,8 +6,9 @@
 #   slam-bench orchestrate config/originals.yaml --output results-originals
 # The originals run with their own configuration files and defaults (each adapter's README says
 # which); `parameters:` overrides single keys, and a key the original does not read is a
-# start-up error. tinySLAM and vinySLAM match scans by Monte Carlo: 3 iterations each, seeded
-# with the iteration (slam_bench passes `seed`), as the built-ins in config/default.yaml.
+# start-up error. tinySLAM and vinySLAM match scans by Monte Carlo and GMapping is a particle
+# filter: 3 iterations each, seeded with the iteration (slam_bench passes `seed`), as the
+# built-ins in config/default.yaml.
 iterations: 3
 jobs: 2
 rate: 0            # lockstep: every adapter answers each scan with one pose stamped with it
@@ -29,3 +30,7 @@ algorithms:
     command: [../adapters/slam_constructor/slam_constructor_slam, --algorithm, viny]
   - name: viny_slam
     builtin: viny_slam
+  - name: gmapping                 # openslam_gmapping with slam_gmapping's defaults (30 particles)
+    command: [../adapters/gmapping/gmapping_slam]
+  - name: gmapping_slam
+    builtin: gmapping_slam

@@ -68,7 +68,7 @@ if [ -z "${SLAM_BENCH_THIRDPARTY:-}" ] && [ -d "$ROOT/../shared/thirdparty" ]; t
   SLAM_BENCH_THIRDPARTY="$(cd "$ROOT/../shared/thirdparty" && pwd)"
 fi
 export SLAM_BENCH_THIRDPARTY="${SLAM_BENCH_THIRDPARTY:-}"
-for adapter in slam_constructor; do
+for adapter in slam_constructor gmapping; do
   "$ROOT/adapters/$adapter/build.sh" "$VENV/bin/python" \
     || echo "setup-env: adapters/$adapter was not built (its message above); its tests will fail" >&2
 done

@@ -1,0 +1,56 @@
+# The pybind11 extension `gmapping_bridge` on openslam_gmapping (GMapping by Grisetti, Stachniss
+# and Burgard; pinned and fetched by build.sh into a cache, never copied into this repository).
+# Its libraries are built here from its own sources as its catkin CMakeLists lists them, with
+# the export headers that CMakeLists generates (GenerateExportHeader), but static and
+# position-independent, linked into the one extension. Built by build.sh for one interpreter:
+# -DPython_EXECUTABLE=<python> -DGMAPPING_SRC=<the extracted source tree>.
+cmake_minimum_required(VERSION 3.16)
+project(gmapping_bridge CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+if(NOT GMAPPING_SRC)
+  message(FATAL_ERROR "GMAPPING_SRC (the openslam_gmapping source tree) is not set")
+endif()
+
+find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+include(GenerateExportHeader)
+
+set(S ${GMAPPING_SRC})
+set(EXPORT_HEADER_DIR ${CMAKE_CURRENT_BINARY_DIR}/include)
+# library name -> sources, as in openslam_gmapping's CMakeLists.txt (the ones the SLAM needs)
+set(GM_utils utils/stat.cpp utils/movement.cpp)
+set(GM_sensor_base sensor/sensor_base/sensor.cpp sensor/sensor_base/sensorreading.cpp)
+set(GM_sensor_odometry sensor/sensor_odometry/odometrysensor.cpp sensor/sensor_odometry/odometryreading.cpp)
+set(GM_sensor_range sensor/sensor_range/rangesensor.cpp sensor/sensor_range/rangereading.cpp)
+set(GM_log log/configuration.cpp log/carmenconfiguration.cpp log/sensorlog.cpp log/sensorstream.cpp)
+set(GM_scanmatcher scanmatcher/smmap.cpp scanmatcher/scanmatcher.cpp scanmatcher/scanmatcherprocessor.cpp scanmatcher/eig3.cpp)
+set(GM_gridfastslam gridfastslam/gridslamprocessor_tree.cpp gridfastslam/motionmodel.cpp gridfastslam/gridslamprocessor.cpp)
+set(GM_LIBS utils sensor_base sensor_odometry sensor_range log scanmatcher gridfastslam)
+set(GM_DIR_utils utils)
+set(GM_DIR_sensor_base sensor/sensor_base)
+set(GM_DIR_sensor_odometry sensor/sensor_odometry)
+set(GM_DIR_sensor_range sensor/sensor_range)
+set(GM_DIR_log log)
+set(GM_DIR_scanmatcher scanmatcher)
+set(GM_DIR_gridfastslam gridfastslam)
+foreach(lib ${GM_LIBS})
+  list(TRANSFORM GM_${lib} PREPEND ${S}/)
+  add_library(gm_${lib} STATIC ${GM_${lib}})
+  target_include_directories(gm_${lib} SYSTEM PUBLIC ${S}/include ${EXPORT_HEADER_DIR})
+  target_compile_options(gm_${lib} PRIVATE -w)
+  generate_export_header(gm_${lib} BASE_NAME ${lib}
+    EXPORT_FILE_NAME ${EXPORT_HEADER_DIR}/gmapping/${GM_DIR_${lib}}/${lib}_export.h)
+endforeach()
+target_link_libraries(gm_sensor_odometry PUBLIC gm_sensor_base)
+target_link_libraries(gm_sensor_range PUBLIC gm_sensor_base)
+target_link_libraries(gm_log PUBLIC gm_sensor_range gm_sensor_odometry gm_sensor_base)
+target_link_libraries(gm_scanmatcher PUBLIC gm_log gm_sensor_range gm_sensor_odometry gm_sensor_base gm_utils)
+target_link_libraries(gm_gridfastslam PUBLIC gm_scanmatcher gm_log gm_sensor_range gm_sensor_odometry gm_sensor_base gm_utils)
+
+pybind11_add_module(gmapping_bridge src/bridge.cpp)
+target_link_libraries(gmapping_bridge PRIVATE gm_gridfastslam)
