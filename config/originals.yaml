@@ -34,3 +34,9 @@ algorithms:
     command: [../adapters/gmapping/gmapping_slam]
   - name: gmapping_slam
     builtin: gmapping_slam
+  - name: hector                   # hector_slam_lib with mapping_default.launch's values
+    command: [../adapters/hector/hector_slam]
+    iterations: 1                  # deterministic (no random draws, no odometry)
+  - name: hector_slam
+    builtin: hector_slam
+    iterations: 1

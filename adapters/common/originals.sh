@@ -62,11 +62,13 @@ orig_source() {
   mv "$ORIG_SRC.tmp" "$ORIG_SRC"
 }
 
-# The cache key of a build: the pinned commit, the bridge (its CMakeLists.txt and sources) and the
+# The cache key of a build: the pinned commit, the bridge (its CMakeLists.txt and src/) and the
 # interpreter's ABI (its real executable and extension suffix; not the venv, so every clone's venv
-# of one Python shares the build).
+# of one Python shares the build), and ORIG_KEY_EXTRA when a build script sets it (the key of a
+# library it built first, adapters/cartographer).
 orig_key() {
   { echo "$ORIG_COMMIT"
+    echo "${ORIG_KEY_EXTRA:-}"
     cat "$@"
     "$ORIG_PY" -c 'import os, sys, sysconfig; print(os.path.realpath(sys.executable)); print(sysconfig.get_config_var("EXT_SUFFIX"))'
   } | sha256sum | cut -d' ' -f1
@@ -90,19 +92,23 @@ orig_install() {
 }
 
 # The whole build of an adapter's bridge: `orig_build HERE SRC_VAR "$@"` after setting the pin.
-# HERE is the adapter's folder (its CMakeLists.txt and src/*.cpp are the bridge), SRC_VAR the
+# HERE is the adapter's folder (its CMakeLists.txt and everything under src/ are the bridge), SRC_VAR the
 # CMake variable that names the original's source tree. Without the build tools it says so and
-# returns 0 (slam_bench runs without the adapter); a failed build returns 1.
+# returns 0 (slam_bench runs without the adapter); a failed build returns 1. ORIG_CMAKE_ARGS (an
+# array, optional) adds arguments to the bridge's cmake.
 orig_build() {
   local here="$1" src_var="$2"
   shift 2
   orig_parse_args "$@"
+  [ -n "${ORIG_CMAKE_ARGS+set}" ] || ORIG_CMAKE_ARGS=()
   if ! command -v cmake >/dev/null || ! command -v g++ >/dev/null \
      || ! ls /usr/lib/cmake/pybind11/pybind11Config.cmake >/dev/null 2>&1; then
     orig_log "cmake, g++ or pybind11-dev not installed: the bridge is not built"
     return 0
   fi
-  if orig_build_dir "$here/CMakeLists.txt" "$here"/src/*.cpp; then
+  local inputs
+  mapfile -t inputs < <(find "$here/src" -type f | LC_ALL=C sort)
+  if orig_build_dir "$here/CMakeLists.txt" "${inputs[@]}"; then
     orig_source || return 1
     orig_install "$here"
     orig_log "cached build ($ORIG_BUILD)"
@@ -118,7 +124,8 @@ orig_build() {
   done
   mkdir -p "$ORIG_BUILD"
   nice -n 19 cmake -S "$here" -B "$ORIG_BUILD/cmake" -DPython_EXECUTABLE="$ORIG_PY" \
-    -D"$src_var"="$ORIG_SRC" -DCMAKE_BUILD_TYPE=Release >"$ORIG_BUILD/cmake.log" 2>&1 \
+    -D"$src_var"="$ORIG_SRC" -DCMAKE_BUILD_TYPE=Release "${ORIG_CMAKE_ARGS[@]}" \
+    >"$ORIG_BUILD/cmake.log" 2>&1 \
     || { orig_log "cmake failed, see $ORIG_BUILD/cmake.log"; return 1; }
   nice -n 19 cmake --build "$ORIG_BUILD/cmake" -j 2 >"$ORIG_BUILD/build.log" 2>&1 \
     || { orig_log "build failed, see $ORIG_BUILD/build.log"; return 1; }
