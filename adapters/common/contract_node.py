@@ -5,7 +5,12 @@ the final map when slam_bench's player says "finished", exit on SIGINT.
 
 An adapter gives `run` a function that builds its SLAM from the node's parameters; the SLAM
 answers `process` (one scan with the odometry at its stamp: the base pose in the map frame) and
-`map` (OccupancyGrid fields). Like the adapters, this module depends on rclpy, the standard
+`map` (OccupancyGrid fields). A SLAM that takes odometry as a stream and may answer a scan later
+(Cartographer: its sensor collator holds a scan until the odometry after it has arrived) is a
+`StreamingSlam`, run with `run(..., streaming=True)`: every odometry message and every scan goes
+to it as it arrives, each call returns the poses of the scans it resolved, and at the end
+`finish` resolves the rest and `final_trajectory` is published (nav_msgs/Path, reliable and
+transient local) before the final map. Like the adapters, this module depends on rclpy, the standard
 message packages and numpy, and on nothing of slam_bench: it is what a user writing an adapter
 against the contract would write. A configuration problem is one line on stderr and exit code
 2, before the node subscribes to anything (slam_bench records a failed run with that line).
@@ -51,6 +56,33 @@ class Slam(Protocol):
 
     def map(self) -> dict[str, Any] | None:
         """resolution, origin_x, origin_y and data (int8, rows from the bottom), or None."""
+        ...
+
+
+StampedPose = tuple[int, int, float, float, float]  # (sec, nanosec, x, y, yaw) of a scan's stamp
+
+
+class StreamingSlam(Protocol):
+    """What `run(..., streaming=True)` needs of an adapter's SLAM."""
+
+    def add_odometry(self, sec: int, nanosec: int, x: float, y: float, yaw: float) -> list[Any]:
+        """One odometry message (the base's pose in the odom frame); the scans it resolved."""
+        ...
+
+    def add_scan(self, ranges: np.ndarray, scan: Any, laser_pose: list[float]) -> list[Any]:
+        """One sensor_msgs/LaserScan (ranges as float32); the scans resolved (StampedPose)."""
+        ...
+
+    def finish(self) -> list[Any]:
+        """The sequence has ended: the scans still unresolved."""
+        ...
+
+    def final_trajectory(self) -> list[Any]:
+        """After finish: every scan's pose as the SLAM sees it at the end (StampedPose)."""
+        ...
+
+    def map(self) -> dict[str, Any] | None:
+        """As Slam.map."""
         ...
 
 
@@ -119,19 +151,23 @@ class OdometryBuffer:
 
 def run(
     node_name: str,
-    build: Callable[[dict[str, Any]], tuple[Slam, list[str]]],
+    build: Callable[[dict[str, Any]], tuple[Any, list[str]]],
     *,
     map_period_s: float = 2.0,
     map_period_parameter: str = "map_publish_period_s",
     failure: str = "the SLAM failed",
+    streaming: bool = False,
 ) -> int:
     """Runs the node until SIGINT; `build(parameters)` makes the SLAM and its start-up notes
     (logged) or raises ConfigError. The map goes out every `map_period_parameter` (default
-    `map_period_s`) seconds of scan time and when the player reports "finished". Returns the
-    exit code: 0, 2 for a configuration error, 1 when the SLAM throws while processing."""
+    `map_period_s`) seconds of scan time and when the player reports "finished". With
+    `streaming`, the SLAM is a StreamingSlam (module docstring). Returns the exit code: 0, 2 for
+    a configuration error, 1 when the SLAM throws while processing."""
     import rclpy
+    from builtin_interfaces.msg import Time as TimeMsg
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import OccupancyGrid, Odometry
+    from nav_msgs.msg import Path as PathMsg
     from rclpy.clock import Clock, ClockType
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
@@ -164,6 +200,13 @@ def run(
         QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
     )
     map_pub = node.create_publisher(OccupancyGrid, str(params.get("map_topic", "/map")), latched)
+    final_pub = (
+        node.create_publisher(
+            PathMsg, str(params.get("final_trajectory_topic", "/slam/final_trajectory")), latched
+        )
+        if streaming
+        else None
+    )
     odom = OdometryBuffer()
     state: dict[str, Any] = {
         "last_map": None,
@@ -252,10 +295,68 @@ def run(
             state["final_sent"] = True
             publish_map(state["max_msg"])
 
-    node.create_timer(0.1, on_wait_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
-    node.create_subscription(Odometry, "/odom", on_odom, reliable)
-    node.create_subscription(String, "/slam_bench/player/status", on_status, latched)
-    node.create_subscription(LaserScan, "/scan", on_scan, reliable)
+    def pose_msg(p: Any) -> Any:
+        sec, nanosec, x, y, yaw = p
+        pose = PoseStamped()
+        pose.header.stamp = TimeMsg(sec=int(sec), nanosec=int(nanosec))
+        pose.header.frame_id = "map"
+        pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+        pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        return pose
+
+    def publish_resolved(poses: list[Any]) -> None:
+        for p in poses:
+            pose_pub.publish(pose_msg(p))
+
+    def on_odom_streaming(msg: Odometry) -> None:
+        q = msg.pose.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        st = msg.header.stamp
+        p = msg.pose.pose.position
+        publish_resolved(slam.add_odometry(st.sec, st.nanosec, p.x, p.y, yaw))
+
+    def on_scan_streaming(msg: LaserScan) -> None:
+        state["scans"] += 1
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        ranges = (
+            np.frombuffer(memoryview(msg.ranges), dtype=np.float32)
+            if not isinstance(msg.ranges, list)
+            else np.asarray(msg.ranges, dtype=np.float32)
+        )
+        publish_resolved(slam.add_scan(ranges, msg, laser_pose))
+        if state["max_stamp"] is None or t >= state["max_stamp"]:
+            state["max_stamp"], state["max_msg"] = t, msg.header.stamp
+        if state["last_map"] is None or state["max_stamp"] - state["last_map"] >= period:
+            state["last_map"] = state["max_stamp"]
+            publish_map(state["max_msg"])
+
+    def on_status_streaming(msg: String) -> None:
+        # The end: the scans the SLAM still holds, its final trajectory, then the final map.
+        try:
+            finished = json.loads(msg.data).get("state") == "finished"
+        except (ValueError, AttributeError):
+            return
+        if not finished or state["final_sent"] or state["max_msg"] is None:
+            return
+        state["final_sent"] = True
+        publish_resolved(slam.finish())
+        path = PathMsg()
+        path.header.frame_id = "map"
+        path.header.stamp = state["max_msg"]
+        path.poses = [pose_msg(p) for p in slam.final_trajectory()]
+        assert final_pub is not None
+        final_pub.publish(path)
+        publish_map(state["max_msg"])
+
+    if streaming:
+        node.create_subscription(Odometry, "/odom", on_odom_streaming, reliable)
+        node.create_subscription(String, "/slam_bench/player/status", on_status_streaming, latched)
+        node.create_subscription(LaserScan, "/scan", on_scan_streaming, reliable)
+    else:
+        node.create_timer(0.1, on_wait_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        node.create_subscription(Odometry, "/odom", on_odom, reliable)
+        node.create_subscription(String, "/slam_bench/player/status", on_status, latched)
+        node.create_subscription(LaserScan, "/scan", on_scan, reliable)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
