@@ -56,7 +56,11 @@ fi
 # by default shared/thirdparty beside the clone when it exists), else from the upstream
 # repositories; the builds are cached under ~/.cache/slam_bench (SLAM_BENCH_CACHE), keyed by the
 # sources, the bridge and the interpreter, so a second clone on this machine links them in.
-ORIGINALS_PKGS="pybind11-dev python3-dev cmake g++ git libeigen3-dev"
+# Cartographer's library is built against Debian's packages of its dependencies (the first
+# build takes about 11 min on 2 cores at nice 19, docs/originals.md; later runs link the cache).
+ORIGINALS_PKGS="pybind11-dev python3-dev cmake g++ git libeigen3-dev
+  libceres-dev libabsl-dev libprotobuf-dev protobuf-compiler liblua5.3-dev libcairo2-dev
+  libboost-iostreams-dev libgflags-dev libgoogle-glog-dev libgmock-dev"
 # shellcheck disable=SC2086
 if [ "${SLAM_BENCH_SKIP_APT:-0}" != "1" ] && ! dpkg -s $ORIGINALS_PKGS >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
@@ -68,7 +72,7 @@ if [ -z "${SLAM_BENCH_THIRDPARTY:-}" ] && [ -d "$ROOT/../shared/thirdparty" ]; t
   SLAM_BENCH_THIRDPARTY="$(cd "$ROOT/../shared/thirdparty" && pwd)"
 fi
 export SLAM_BENCH_THIRDPARTY="${SLAM_BENCH_THIRDPARTY:-}"
-for adapter in slam_constructor gmapping hector; do
+for adapter in slam_constructor gmapping hector cartographer; do
   "$ROOT/adapters/$adapter/build.sh" "$VENV/bin/python" \
     || echo "setup-env: adapters/$adapter was not built (its message above); its tests will fail" >&2
 done

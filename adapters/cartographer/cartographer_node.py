@@ -35,6 +35,7 @@ import argparse
 import math
 import re
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -173,11 +174,14 @@ class CartographerSlam:
         )  # fmt: skip
 
     def finish(self) -> list[Any]:
-        out = list(self.slam.finish())
-        print(f"{NODE}: finished: {dict(self.slam.stats())}", file=sys.stderr, flush=True)
-        return out
+        return list(self.slam.finish())
 
     def final_trajectory(self) -> list[Any]:
+        start = time.monotonic()
+        self.slam.run_final_optimization()
+        took = time.monotonic() - start
+        stats = dict(self.slam.stats())
+        print(f"{NODE}: final optimisation {took:.1f} s; {stats}", file=sys.stderr, flush=True)
         return list(self.slam.final_trajectory())
 
     def map(self) -> dict[str, Any] | None:

@@ -280,8 +280,8 @@ class Cartographer
 		return takeResolved();
 	}
 
-	// cartographer_node's shutdown: FinishTrajectory (the collator hands over what it held) and
-	// RunFinalOptimization. Returns the poses of the scans resolved then.
+	// cartographer_node's shutdown, first half: FinishTrajectory (the collator hands over what it
+	// held). Returns the poses of the scans resolved then.
 	py::list finish()
 	{
 		if (m_finished) return py::list();
@@ -291,17 +291,20 @@ class Cartographer
 			m_builder->FinishTrajectory(m_trajectory);
 		}
 		resolveUpTo(Time::max());
-		py::list out = takeResolved();
-		{
-			py::gil_scoped_release release;
-			m_builder->pose_graph()->RunFinalOptimization();
-		}
-		return out;
+		return takeResolved();
 	}
 
-	// Every scan in the map frame after the final optimisation: the scan's local pose carried by
-	// the optimised pose of the newest trajectory node at or before it (the first node for scans
-	// before it). [(sec, nsec, x, y, yaw)]
+	// The second half: RunFinalOptimization (it first waits for the pose graph's queued work:
+	// constraint searches a loaded machine has not caught up with).
+	void runFinalOptimization()
+	{
+		py::gil_scoped_release release;
+		m_builder->pose_graph()->RunFinalOptimization();
+	}
+
+	// Every scan in the map frame (after run_final_optimization: the final trajectory): the scan's
+	// local pose carried by the optimised pose of the newest trajectory node at or before it (the
+	// first node for scans before it). [(sec, nsec, x, y, yaw)]
 	py::list finalTrajectory() const
 	{
 		py::list out;
@@ -605,6 +608,7 @@ PYBIND11_MODULE(cartographer_bridge, m)
 			 py::arg("angle_increment"), py::arg("time_increment"), py::arg("range_min"),
 			 py::arg("range_max"), py::arg("sec"), py::arg("nsec"))
 		.def("finish", &Cartographer::finish)
+		.def("run_final_optimization", &Cartographer::runFinalOptimization)
 		.def("final_trajectory", &Cartographer::finalTrajectory)
 		.def("map", &Cartographer::map, py::arg("resolution"))
 		.def("last_range_data", &Cartographer::lastRangeData)
