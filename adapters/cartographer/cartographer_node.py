@@ -202,15 +202,13 @@ def build_slam(bridge: Any, params: dict[str, Any]) -> tuple[CartographerSlam, l
 
 
 def run_node() -> int:
-    try:
-        import cartographer_bridge  # type: ignore[import-not-found]
-    except ImportError as e:
-        print(f"{NODE}: the bridge is not built ({e}); run {HERE}/build.sh", file=sys.stderr)
+    bridge = contract_node.import_bridge("cartographer_bridge", NODE, HERE / "build.sh")
+    if bridge is None:
         return 2
 
     return contract_node.run(
         NODE,
-        lambda params: build_slam(cartographer_bridge, params),
+        lambda params: build_slam(bridge, params),
         map_period_s=1.0,
         map_period_parameter="map_publish_period_sec",
         failure="Cartographer failed",

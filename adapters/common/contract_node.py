@@ -20,11 +20,14 @@ from __future__ import annotations
 
 import bisect
 import difflib
+import importlib
 import json
 import math
 import sys
 import time
 from collections.abc import Callable, Iterable
+from pathlib import Path
+from types import ModuleType
 from typing import Any, Protocol
 
 import numpy as np
@@ -57,6 +60,46 @@ class Slam(Protocol):
     def map(self) -> dict[str, Any] | None:
         """resolution, origin_x, origin_y and data (int8, rows from the bottom), or None."""
         ...
+
+
+class BridgeSlam:
+    """A pybind11 bridge's SLAM behind the `Slam` interface. The bridges take the scan's
+    geometry as plain numbers (ranges, angle_min, angle_increment, range_min, range_max,
+    laser_pose), some with the scan's stamp before them (`stamp`), some with the odometry pose
+    after them (`odometry`): one wrapper for all, instead of one class per adapter."""
+
+    def __init__(self, slam: Any, *, stamp: bool, odometry: bool) -> None:
+        self.slam = slam
+        self.stamp = stamp
+        self.odometry = odometry
+
+    def process(
+        self,
+        t: float,
+        ranges: np.ndarray,
+        scan: Any,
+        laser_pose: list[float],
+        odom: tuple[float, float, float] | None,
+    ) -> tuple[float, float, float]:
+        geometry = (ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max)
+        args = [*((t,) if self.stamp else ()), *geometry, laser_pose]
+        if self.odometry:
+            args.append(odom)
+        x, y, yaw = self.slam.process(*args)
+        return x, y, yaw
+
+    def map(self) -> dict[str, Any] | None:
+        return self.slam.map()
+
+
+def import_bridge(module: str, node: str, build_script: Path) -> ModuleType | None:
+    """The adapter's compiled bridge (its build/ folder on sys.path), or None after a one-line
+    error saying how to build it."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        print(f"{node}: the bridge is not built ({e}); run {build_script}", file=sys.stderr)
+        return None
 
 
 StampedPose = tuple[int, int, float, float, float]  # (sec, nanosec, x, y, yaw) of a scan's stamp

@@ -25,8 +25,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "build"))
 sys.path.insert(0, str(HERE.parent / "common"))
@@ -104,47 +102,14 @@ def build_slam(bridge: Any, params: dict[str, Any]) -> tuple[Any, list[str]]:
     return slam, [f"GMapping (openslam_gmapping) with slam_gmapping's defaults; set: {changed}"]
 
 
-class GmappingSlam:
-    """The bridge's SLAM behind the contract node's interface."""
-
-    def __init__(self, slam: Any) -> None:
-        self.slam = slam
-
-    def process(
-        self,
-        t: float,
-        ranges: np.ndarray,
-        scan: Any,
-        laser_pose: list[float],
-        odom: tuple[float, float, float] | None,
-    ) -> tuple[float, float, float]:
-        return tuple(
-            self.slam.process(
-                t,
-                ranges,
-                scan.angle_min,
-                scan.angle_increment,
-                scan.range_min,
-                scan.range_max,
-                laser_pose,
-                odom,
-            )
-        )
-
-    def map(self) -> dict[str, Any] | None:
-        return self.slam.map()
-
-
 def run_node() -> int:
-    try:
-        import gmapping_bridge  # type: ignore[import-not-found]
-    except ImportError as e:
-        print(f"gmapping_node: the bridge is not built ({e}); run {HERE}/build.sh", file=sys.stderr)
+    bridge = contract_node.import_bridge("gmapping_bridge", "gmapping_node", HERE / "build.sh")
+    if bridge is None:
         return 2
 
-    def build(params: dict[str, Any]) -> tuple[GmappingSlam, list[str]]:
-        slam, notes = build_slam(gmapping_bridge, params)
-        return GmappingSlam(slam), notes
+    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
+        slam, notes = build_slam(bridge, params)
+        return contract_node.BridgeSlam(slam, stamp=True, odometry=True), notes
 
     return contract_node.run(
         "slam_gmapping",

@@ -21,8 +21,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "build"))
 sys.path.insert(0, str(HERE.parent / "common"))
@@ -77,41 +75,14 @@ def build_slam(bridge: Any, params: dict[str, Any]) -> tuple[Any, list[str]]:
     return slam, [f"Hector SLAM with mapping_default.launch's values; set: {changed}"]
 
 
-class HectorSlam:
-    """The bridge's SLAM behind the contract node's interface (odometry unused, as Hector)."""
-
-    def __init__(self, slam: Any) -> None:
-        self.slam = slam
-
-    def process(
-        self,
-        t: float,
-        ranges: np.ndarray,
-        scan: Any,
-        laser_pose: list[float],
-        odom: tuple[float, float, float] | None,
-    ) -> tuple[float, float, float]:
-        return tuple(
-            self.slam.process(
-                ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max,
-                laser_pose,
-            )
-        )  # fmt: skip
-
-    def map(self) -> dict[str, Any] | None:
-        return self.slam.map()
-
-
 def run_node() -> int:
-    try:
-        import hector_bridge  # type: ignore[import-not-found]
-    except ImportError as e:
-        print(f"hector_node: the bridge is not built ({e}); run {HERE}/build.sh", file=sys.stderr)
+    bridge = contract_node.import_bridge("hector_bridge", "hector_node", HERE / "build.sh")
+    if bridge is None:
         return 2
 
-    def build(params: dict[str, Any]) -> tuple[HectorSlam, list[str]]:
-        slam, notes = build_slam(hector_bridge, params)
-        return HectorSlam(slam), notes
+    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
+        slam, notes = build_slam(bridge, params)
+        return contract_node.BridgeSlam(slam, stamp=False, odometry=False), notes
 
     return contract_node.run(
         "hector_mapping",

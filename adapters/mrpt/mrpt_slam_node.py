@@ -38,8 +38,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "build"))
 sys.path.insert(0, str(HERE.parent / "common"))
@@ -177,50 +175,14 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
 
 
 # ---- the ROS node (adapters/common/contract_node.py) -----------------------------------------
-class MrptSlam:
-    """The bridge's SLAM behind the contract node's interface."""
-
-    def __init__(self, slam: Any) -> None:
-        self.slam = slam
-
-    def process(
-        self,
-        t: float,
-        ranges: np.ndarray,
-        scan: Any,
-        laser_pose: list[float],
-        odom: tuple[float, float, float] | None,
-    ) -> tuple[float, float, float]:
-        return tuple(
-            self.slam.process(
-                t,
-                ranges,
-                scan.angle_min,
-                scan.angle_increment,
-                scan.range_min,
-                scan.range_max,
-                laser_pose,
-                odom,
-            )
-        )
-
-    def map(self) -> dict[str, Any] | None:
-        return self.slam.map()
-
-
 def run_node(algorithm: str) -> int:
-    try:
-        import mrpt_bridge  # type: ignore[import-not-found]
-    except ImportError as e:
-        print(
-            f"mrpt_slam_node: the MRPT bridge is not built ({e}); run {HERE}/build.sh",
-            file=sys.stderr,
-        )
+    bridge = contract_node.import_bridge("mrpt_bridge", "mrpt_slam_node", HERE / "build.sh")
+    if bridge is None:
         return 2
 
-    def build(params: dict[str, Any]) -> tuple[MrptSlam, list[str]]:
-        slam, warnings = build_slam(mrpt_bridge, algorithm, params)
-        return MrptSlam(slam), warnings
+    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
+        slam, warnings = build_slam(bridge, algorithm, params)
+        return contract_node.BridgeSlam(slam, stamp=True, odometry=True), warnings
 
     return contract_node.run(f"mrpt_{algorithm}_slam", build, failure="MRPT failed")
 

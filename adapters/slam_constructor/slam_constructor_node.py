@@ -27,8 +27,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "build"))
 sys.path.insert(0, str(HERE.parent / "common"))
@@ -130,49 +128,16 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
     return slam, notes
 
 
-class ConstructorSlam:
-    """The bridge's SLAM behind the contract node's interface."""
-
-    def __init__(self, slam: Any) -> None:
-        self.slam = slam
-
-    def process(
-        self,
-        t: float,
-        ranges: np.ndarray,
-        scan: Any,
-        laser_pose: list[float],
-        odom: tuple[float, float, float] | None,
-    ) -> tuple[float, float, float]:
-        return tuple(
-            self.slam.process(
-                ranges,
-                scan.angle_min,
-                scan.angle_increment,
-                scan.range_min,
-                scan.range_max,
-                laser_pose,
-                odom,
-            )
-        )
-
-    def map(self) -> dict[str, Any] | None:
-        return self.slam.map()
-
-
 def run_node(algorithm: str) -> int:
-    try:
-        import slam_constructor_bridge  # type: ignore[import-not-found]
-    except ImportError as e:
-        print(
-            f"slam_constructor_node: the bridge is not built ({e}); run {HERE}/build.sh",
-            file=sys.stderr,
-        )
+    bridge = contract_node.import_bridge(
+        "slam_constructor_bridge", "slam_constructor_node", HERE / "build.sh"
+    )
+    if bridge is None:
         return 2
 
-    def build(params: dict[str, Any]) -> tuple[ConstructorSlam, list[str]]:
-        slam, notes = build_slam(slam_constructor_bridge, algorithm, params)
-        return ConstructorSlam(slam), notes
+    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
+        slam, notes = build_slam(bridge, algorithm, params)
+        return contract_node.BridgeSlam(slam, stamp=False, odometry=True), notes
 
     return contract_node.run(
         f"{algorithm}_slam_original", build, map_period_s=5.0, failure="slam-constructor failed"
