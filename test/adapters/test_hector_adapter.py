@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 from original_adapters import import_adapter, needs_build_tools
+from scan_cases import scan_geometries, scan_ranges
 
 pytestmark = needs_build_tools
 
@@ -32,24 +33,12 @@ def _ours(ranges: np.ndarray, angle_min: float, inc: float, rmin: float, rmax: f
     return np.stack([laser[0] + c * x[ok] - s * y[ok], laser[1] + s * x[ok] + c * y[ok]], axis=1)
 
 
-@pytest.mark.parametrize(
-    "angle_min, inc, laser",
-    [
-        (-math.pi / 2, math.pi / 180, (0.0, 0.0, 0.0)),  # CARMEN FLASER: 180 deg, 1 deg
-        (-2.356194, 0.004363323, (0.275, 0.0, 0.0)),  # Hokuyo 270 deg, the PR2 offset
-        (-0.3, 0.01, (0.1, -0.05, 0.4)),  # asymmetric, laser turned
-        (1.2, -0.02, (0.0, 0.2, math.pi)),  # clockwise beams, mounted backwards
-    ],
-)
+@scan_geometries
 def test_scan_conversion_matches_the_librarys_own_points(
     angle_min: float, inc: float, laser: tuple[float, float, float]
 ) -> None:
     bridge, node = _adapter()
-    rng = np.random.default_rng(7)
-    ranges = rng.uniform(0.2, 9.0, 181).astype(np.float32)  # some within laser_min_dist
-    ranges[::17] = np.inf  # no return
-    ranges[5::23] = np.nan  # invalid
-    ranges[3::29] = 0.02  # below range_min
+    ranges = scan_ranges(0.2, 9.0)  # some within laser_min_dist
     ranges[7::31] = 10.0  # at range_max: no return
     ranges[11::37] = 12.5  # beyond range_max
     params = node.hector_params(bridge, {})

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mrpt_adapter import import_adapter, needs_mrpt
+from scan_cases import scan_geometries, scan_ranges
 
 pytestmark = needs_mrpt
 
@@ -29,25 +30,12 @@ def _ours(
     return np.stack([laser[0] + c * x - s * y, laser[1] + s * x + c * y], axis=1)
 
 
-@pytest.mark.parametrize(
-    "angle_min, inc, laser",
-    [
-        (-math.pi / 2, math.pi / 180, (0.0, 0.0, 0.0)),  # CARMEN FLASER: 180 deg, 1 deg
-        (-2.356194, 0.004363323, (0.275, 0.0, 0.0)),  # Hokuyo 270 deg, the PR2 offset
-        (-0.3, 0.01, (0.1, -0.05, 0.4)),  # asymmetric, laser turned
-        (1.2, -0.02, (0.0, 0.2, math.pi)),  # clockwise beams, mounted backwards
-    ],
-)
+@scan_geometries
 def test_scan_conversion_matches_mrpts_own_points(
     angle_min: float, inc: float, laser: tuple[float, float, float]
 ) -> None:
     bridge, _ = import_adapter()
-    rng = np.random.default_rng(7)
-    n = 181
-    ranges = rng.uniform(0.5, 9.0, n).astype(np.float32)
-    ranges[::17] = np.inf  # no return
-    ranges[5::23] = np.nan  # invalid
-    ranges[3::29] = 0.02  # below range_min
+    ranges = scan_ranges()
     ranges[7::31] = 10.0  # at range_max: no return
     ranges[11::37] = 12.5  # beyond range_max
     mrpt_pts = bridge.scan_points(ranges, angle_min, inc, 0.1, 10.0, list(laser))
