@@ -102,6 +102,30 @@ def import_bridge(module: str, node: str, build_script: Path) -> ModuleType | No
         return None
 
 
+def run_bridge(
+    node_name: str,
+    module: str,
+    build_script: Path,
+    build: Callable[[ModuleType, dict[str, Any]], tuple[Any, list[str]]],
+    *,
+    stamp: bool,
+    odometry: bool,
+    **options: Any,
+) -> int:
+    """`run` for an adapter whose SLAM is a pybind11 bridge's: the bridge imported (exit 2 with a
+    one-line error when it is not built), `build(bridge, parameters)` making its SLAM, wrapped
+    in a BridgeSlam; `options` go to `run`."""
+    bridge = import_bridge(module, node_name, build_script)
+    if bridge is None:
+        return 2
+
+    def make(params: dict[str, Any]) -> tuple[BridgeSlam, list[str]]:
+        slam, notes = build(bridge, params)
+        return BridgeSlam(slam, stamp=stamp, odometry=odometry), notes
+
+    return run(node_name, make, **options)
+
+
 StampedPose = tuple[int, int, float, float, float]  # (sec, nanosec, x, y, yaw) of a scan's stamp
 
 

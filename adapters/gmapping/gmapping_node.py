@@ -103,17 +103,13 @@ def build_slam(bridge: Any, params: dict[str, Any]) -> tuple[Any, list[str]]:
 
 
 def run_node() -> int:
-    bridge = contract_node.import_bridge("gmapping_bridge", "gmapping_node", HERE / "build.sh")
-    if bridge is None:
-        return 2
-
-    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
-        slam, notes = build_slam(bridge, params)
-        return contract_node.BridgeSlam(slam, stamp=True, odometry=True), notes
-
-    return contract_node.run(
+    return contract_node.run_bridge(
         "slam_gmapping",
-        build,
+        "gmapping_bridge",
+        HERE / "build.sh",
+        build_slam,
+        stamp=True,
+        odometry=True,
         map_period_s=5.0,
         map_period_parameter="map_update_interval",
         failure="GMapping failed",

@@ -76,17 +76,13 @@ def build_slam(bridge: Any, params: dict[str, Any]) -> tuple[Any, list[str]]:
 
 
 def run_node() -> int:
-    bridge = contract_node.import_bridge("hector_bridge", "hector_node", HERE / "build.sh")
-    if bridge is None:
-        return 2
-
-    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
-        slam, notes = build_slam(bridge, params)
-        return contract_node.BridgeSlam(slam, stamp=False, odometry=False), notes
-
-    return contract_node.run(
+    return contract_node.run_bridge(
         "hector_mapping",
-        build,
+        "hector_bridge",
+        HERE / "build.sh",
+        build_slam,
+        stamp=False,
+        odometry=False,  # Hector SLAM uses no odometry
         map_period_s=2.0,
         map_period_parameter="map_pub_period",
         failure="Hector SLAM failed",

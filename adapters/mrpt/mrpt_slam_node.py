@@ -176,15 +176,15 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
 
 # ---- the ROS node (adapters/common/contract_node.py) -----------------------------------------
 def run_node(algorithm: str) -> int:
-    bridge = contract_node.import_bridge("mrpt_bridge", "mrpt_slam_node", HERE / "build.sh")
-    if bridge is None:
-        return 2
-
-    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
-        slam, warnings = build_slam(bridge, algorithm, params)
-        return contract_node.BridgeSlam(slam, stamp=True, odometry=True), warnings
-
-    return contract_node.run(f"mrpt_{algorithm}_slam", build, failure="MRPT failed")
+    return contract_node.run_bridge(
+        f"mrpt_{algorithm}_slam",
+        "mrpt_bridge",
+        HERE / "build.sh",
+        lambda bridge, params: build_slam(bridge, algorithm, params),
+        stamp=True,
+        odometry=True,
+        failure="MRPT failed",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -129,18 +129,15 @@ def build_slam(bridge: Any, algorithm: str, params: dict[str, Any]) -> tuple[Any
 
 
 def run_node(algorithm: str) -> int:
-    bridge = contract_node.import_bridge(
-        "slam_constructor_bridge", "slam_constructor_node", HERE / "build.sh"
-    )
-    if bridge is None:
-        return 2
-
-    def build(params: dict[str, Any]) -> tuple[contract_node.BridgeSlam, list[str]]:
-        slam, notes = build_slam(bridge, algorithm, params)
-        return contract_node.BridgeSlam(slam, stamp=False, odometry=True), notes
-
-    return contract_node.run(
-        f"{algorithm}_slam_original", build, map_period_s=5.0, failure="slam-constructor failed"
+    return contract_node.run_bridge(
+        f"{algorithm}_slam_original",
+        "slam_constructor_bridge",
+        HERE / "build.sh",
+        lambda bridge, params: build_slam(bridge, algorithm, params),
+        stamp=False,
+        odometry=True,
+        map_period_s=5.0,
+        failure="slam-constructor failed",
     )
 
 
