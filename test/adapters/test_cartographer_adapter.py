@@ -139,6 +139,31 @@ def test_the_collator_holds_a_scan_until_the_odometry_after_it() -> None:
     assert stats["scans"] == 21 and stats["local_results"] == 21 and stats["nodes"] >= 5
 
 
+def test_a_scan_the_library_never_sees_is_answered_at_once() -> None:
+    """SensorBridge drops a scan not after the previous one (a log whose stamps go back) and one
+    without points; the contract still wants its pose: the node's extrapolator gives it at once
+    (here the last local pose: its stamp is before the extrapolator's newest)."""
+    bridge, node = _adapter()
+    slam, _ = node.build_slam(bridge, {"options.use_odometry": False})
+    a = np.linspace(-math.pi / 2, math.pi / 2, 181)
+    inc = float(a[1] - a[0])
+    room = _room(0.0, 0.0, 0.0, a)
+    assert [p[:2] for p in slam.add_scan(room, _scan(None, a[0], inc, 100), [0, 0, 0])] == [
+        (100, 0)
+    ]
+    assert [p[:2] for p in slam.add_scan(room, _scan(None, a[0], inc, 101), [0, 0, 0])] == [
+        (101, 0)
+    ]
+    back = slam.add_scan(room, _scan(None, a[0], inc, 100, 500_000_000), [0, 0, 0])
+    assert [p[:2] for p in back] == [(100, 500_000_000)]
+    empty = np.full(181, np.inf, dtype=np.float32)
+    assert [p[:2] for p in slam.add_scan(empty, _scan(None, a[0], inc, 102), [0, 0, 0])] == [
+        (102, 0)
+    ]
+    stats = dict(slam.slam.stats())
+    assert (stats["scans"], stats["local_results"], stats["extrapolated"]) == (4, 2, 2)
+
+
 def test_the_map_is_occupancy_grid_nodes_painting_of_the_submaps() -> None:
     bridge, node = _adapter()
     slam, _ = node.build_slam(bridge, {"options.use_odometry": False, "resolution": 0.05})

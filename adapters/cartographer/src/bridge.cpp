@@ -30,6 +30,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -274,9 +275,17 @@ class Cartographer
 		const Time time = fromRos(sec, nsec) + carto::common::FromSeconds(duration);
 		m_scans.push_back(ScanRecord{time, sec, nsec});
 		++m_scans_received;
-		m_pending.push_back(m_scans.size() - 1);  // resolved by its result, else extrapolated
-		// Node::HandleLaserScanMessage's sampler; SensorBridge drops a scan without points
-		if (m_range_sampler.Pulse() && !points.empty()) handleLaserScan(time, points);
+		// Node::HandleLaserScanMessage's sampler; SensorBridge drops a scan without points and
+		// the subdivisions not after the previous one (a log whose stamps go back)
+		const size_t i = m_scans.size() - 1;
+		m_pending.push_back(i);  // resolved by its result (which may come at once), else extrapolated
+		if (!(m_range_sampler.Pulse() && !points.empty() && handleLaserScan(time, points)))
+		{
+			// the library never sees it: the node's pose now
+			const auto it = std::find(m_pending.begin(), m_pending.end(), i);
+			if (it != m_pending.end()) m_pending.erase(it);
+			if (!m_scans[i].resolved) resolveNow(i);
+		}
 		return takeResolved();
 	}
 
@@ -409,8 +418,10 @@ class Cartographer
 	// SensorBridge::HandleLaserScan and HandleRangefinder: the cloud cut into subdivisions, each
 	// timed by its last point, one not after the previous one dropped, moved into the tracking
 	// frame.
-	void handleLaserScan(Time time, const carto::sensor::TimedPointCloud& points)
+	// Returns whether any subdivision went to the library.
+	bool handleLaserScan(Time time, const carto::sensor::TimedPointCloud& points)
 	{
+		bool added = false;
 		const int n = m_options.num_subdivisions_per_laser_scan;
 		for (int i = 0; i != n; ++i)
 		{
@@ -433,7 +444,9 @@ class Cartographer
 				kScan, carto::sensor::TimedPointCloudData{
 						   sub_time, m_laser.translation().cast<float>(),
 						   carto::sensor::TransformTimedPointCloud(sub, m_laser.cast<float>())});
+			added = true;
 		}
+		return added;
 	}
 
 	void onLocalResult(Time time, const Rigid3d& local_pose, carto::sensor::RangeData range_data)
@@ -462,15 +475,23 @@ class Cartographer
 	{
 		while (!m_pending.empty() && m_scans[m_pending.front()].time < limit)
 		{
-			ScanRecord& s = m_scans[m_pending.front()];
-			if (!m_have_pose) s.local = Rigid3d::Identity();  // the trajectory's start
-			else if (m_options.use_pose_extrapolator && s.time >= m_extrapolator->GetLastPoseTime())
-				s.local = m_extrapolator->ExtrapolatePose(s.time);
-			else s.local = m_last_local;
-			s.resolved = true;
-			m_resolved.push_back(m_pending.front());
+			resolveNow(m_pending.front());
 			m_pending.pop_front();
 		}
+	}
+
+	// A scan without a local SLAM result: the node's extrapolator at its stamp (the newest local
+	// pose for a stamp before it, the trajectory's start before any).
+	void resolveNow(size_t i)
+	{
+		ScanRecord& s = m_scans[i];
+		if (!m_have_pose) s.local = Rigid3d::Identity();
+		else if (m_options.use_pose_extrapolator && s.time >= m_extrapolator->GetLastPoseTime() &&
+				 s.time >= m_extrapolator->GetLastExtrapolatedTime())  // its trackers only advance
+			s.local = m_extrapolator->ExtrapolatePose(s.time);
+		else s.local = m_last_local;
+		s.resolved = true;
+		m_resolved.push_back(i);
 	}
 
 	py::list takeResolved()
