@@ -279,3 +279,23 @@ def test_metric_parameters_keep_the_files_order(tmp_path: Path) -> None:
         ("max_gap_s", 2.0),
         ("alignment", "none"),
     ]
+
+
+SHARED = REPO.parent / "shared" / "datasets"
+RUNNABLE = {  # the shipped configs a user runs as they are (the example-*.yaml name their files)
+    "default.yaml": False,
+    "long-tour.yaml": False,
+    "originals.yaml": True,  # True: it reads the real logs in ../shared/datasets
+    "real-datasets.yaml": True,
+    "third-party.yaml": True,
+}
+
+
+@pytest.mark.parametrize("name", sorted(RUNNABLE))
+def test_the_shipped_benchmark_configs_load(name: str) -> None:
+    """A config the README tells a user to run must pass the loader's checks as shipped (every
+    key known, every path and built-in found), not first fail at `orchestrate`."""
+    if RUNNABLE[name] and not SHARED.is_dir():
+        pytest.skip(f"{name} reads ../shared/datasets, which is not beside this clone")
+    cfg = load_config(REPO / "config" / name)
+    assert cfg.sequences and cfg.algorithms
