@@ -76,6 +76,9 @@ from std_msgs.msg import Int64, String
 from slam_bench import protocol
 from slam_bench.core import wire
 from slam_bench.core.types import LaserScan, OdomSample, Pose2D
+from slam_bench.datasets.perturb import spec as perturb_spec
+from slam_bench.datasets.perturb import stream as perturb_stream
+from slam_bench.datasets.perturb.spec import PerturbSpec
 from slam_bench.datasets.tum import pose_line
 from slam_bench.errors import SlamBenchError, SlamOutputError
 from slam_bench.nodes import cdr, lifecycle, node_log, qos
@@ -160,6 +163,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="stream every pose received to this TUM file (the recorder reads it)",
     )
+    p.add_argument(
+        "--perturb",
+        default=None,
+        help="JSON mapping of perturbation type to parameters (docs/perturbations.md)",
+    )
+    p.add_argument("--perturb-seed", type=int, default=0, help="the perturbations' RNG seed")
+    p.add_argument("--perturb-iteration", type=int, default=0, help="and the run's iteration")
     return p
 
 
@@ -715,11 +725,24 @@ def open_from_args(args: argparse.Namespace) -> Any:
     return open_sequence(args.sequence, hash_sources=False, **options)
 
 
+def perturbation(args: argparse.Namespace) -> PerturbSpec:
+    """The perturbations of --perturb, checked (ConfigError, one line)."""
+    if args.perturb is None:
+        return perturb_spec.NONE
+    try:
+        raw = json.loads(args.perturb)
+    except ValueError as exc:
+        raise SlamBenchError(f"--perturb is not valid JSON: {exc}") from None
+    return perturb_spec.parse(raw, "--perturb")
+
+
 def open_checked(args: argparse.Namespace, prog: str) -> Any | None:
-    """The sequence to play, its pose type checked; None after a one-line error on stderr."""
+    """The sequence to play, its pose type and perturbations checked; None after a one-line
+    error on stderr."""
     try:
         seq = open_from_args(args)
         validate_pose_type(args.pose_type)
+        perturbation(args)
     except (SlamBenchError, TypeError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return None
@@ -756,7 +779,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def play(playback: Playback, seq: Any) -> int:
     """Play the sequence, write the final stats and log their summary: the exit code."""
-    code = playback.run(read_ahead(seq.events()), seq.laser_pose)
+    a, spec = playback.args, perturbation(playback.args)
+    events = perturb_stream.perturb_events(seq.events(), spec, a.perturb_seed, a.perturb_iteration)
+    code = playback.run(read_ahead(events), perturb_stream.laser_pose(spec, seq.laser_pose))
     playback.finish()
     st = playback.stats()
     node_log.info(

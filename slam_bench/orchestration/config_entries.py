@@ -80,6 +80,17 @@ def _reserved(name: str) -> bool:
     return layout.is_reserved_top_level(name)
 
 
+def _perturb(value: Any) -> dict[str, dict[str, float]]:
+    """The perturbations checked now (datasets/perturb/spec.py), kept in canonical form: only the
+    active ones, every parameter filled in, so the hash and run.json name the full perturbation."""
+    from slam_bench.datasets.perturb import spec
+
+    try:
+        return spec.parse(value, where="").canonical()
+    except ConfigError as exc:
+        raise v.Invalid(str(exc)) from None
+
+
 def _preset(value: Any) -> str | None:
     name = v.opt_str(value)
     return None if name is None else v.choice(_presets)(name)
@@ -103,6 +114,9 @@ class SequenceConfig(Section):
     floorplan: Annotated[Path | None, _path(allow_dir=False)] = None
     start_offset: NonNegative = 0.0
     duration: PositiveFloat | None = None
+    perturb: Annotated[dict[str, dict[str, float]], BeforeValidator(_perturb)] = Field(
+        default_factory=dict
+    )
 
     @classmethod
     def check_first(cls, data: dict[str, Any]) -> None:

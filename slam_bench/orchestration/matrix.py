@@ -59,6 +59,8 @@ def run_hash(
                 "start_offset": seq.start_offset,
                 "duration": seq.duration,
                 "inputs": sorted(input_sha256.values()),
+                # only when perturbed, so configs from before it keep their hash
+                **({"perturb": seq.perturb} if seq.perturb else {}),
             },
             "algorithm": {
                 "command": alg.builtin or alg.command,  # a builtin's path may differ per machine
@@ -88,8 +90,12 @@ def expand(
     entries: list[MatrixEntry] = []
     for seq in cfg.sequences:
         prep = prepared[seq.name]
-        seq_spec = prep.spec or SequenceSpec(
-            name=seq.name, path=str(seq.path or ""), reader_options=seq.reader_options()
+        seq_spec = replace(
+            prep.spec
+            or SequenceSpec(
+                name=seq.name, path=str(seq.path or ""), reader_options=seq.reader_options()
+            ),
+            perturb=seq.perturb,
         )
         for alg in cfg.algorithms:
             digest = run_hash(cfg, seq, seq_spec.input_sha256, alg)

@@ -245,6 +245,14 @@ def build_commands(spec: RunSpec, run_dir: Path, params_path: Path) -> dict[str,
     ]
     if spec.duration_s is not None:
         player += ["--duration", repr(float(spec.duration_s))]
+    if seq.perturb:  # the player's RNG per run: (seed, iteration)
+        player += ["--perturb", json.dumps(seq.perturb, sort_keys=True)]
+        player += [
+            "--perturb-seed",
+            str(int(spec.seed)),
+            "--perturb-iteration",
+            str(spec.iteration),
+        ]
     recorder = [
         "--output-dir",
         str(run_dir),

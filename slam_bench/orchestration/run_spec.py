@@ -46,6 +46,8 @@ class SequenceSpec:
     input_sha256: dict[str, str] = field(default_factory=dict)  # path -> sha256
     # base -> laser [x, y, yaw] as read when the sequence was prepared; None = read it per run
     laser_pose: tuple[float, float, float] | None = None
+    # the player's perturbations (docs/perturbations.md), canonical; empty: the stream untouched
+    perturb: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -279,3 +279,28 @@ def test_metric_parameters_keep_the_files_order(tmp_path: Path) -> None:
         ("max_gap_s", 2.0),
         ("alignment", "none"),
     ]
+
+
+@pytest.mark.parametrize(
+    "perturb, said",
+    [
+        (
+            {"range_nosie": {"sigma": 0.1}},
+            "sequences[0] (rec).perturb: unknown perturbation 'range_nosie'"
+            " (did you mean 'range_noise'?)",
+        ),
+        (
+            {"range_noise": {"sigma": -0.1}},
+            "sequences[0] (rec).perturb.range_noise.sigma: must be >= 0, got -0.1",
+        ),
+        (
+            {"beam_dropout": {"fraction": 1.5}},
+            "sequences[0] (rec).perturb.beam_dropout.fraction: must be within [0, 1], got 1.5",
+        ),
+    ],
+)
+def test_perturbations_checked_in_one_line(tmp_path: Path, perturb: dict, said: str) -> None:
+    doc = base_doc(tmp_path)
+    doc["sequences"][0]["perturb"] = perturb
+    msg = config_error(tmp_path, doc)
+    assert msg == f"{tmp_path / 'bench.yaml'}: {said}", msg

@@ -11,7 +11,7 @@ from config_docs import base_doc, write
 from slam_bench.orchestration.config import load_config
 from slam_bench.orchestration.matrix import UNASSIGNED_DOMAIN, expand, failed_result
 from slam_bench.orchestration.prepare import PreparedSequence
-from slam_bench.orchestration.run_spec import SequenceSpec
+from slam_bench.orchestration.run_spec import RunSpec, SequenceSpec
 
 pytestmark = pytest.mark.usefixtures("no_domain_base_env")
 
@@ -102,3 +102,23 @@ def test_the_config_hash_of_a_config_is_pinned(tmp_path: Path) -> None:
         ("syn", "odom_slam"): "801bf004ea23b293",
         ("syn", "tiny"): "a2242f0dfd47df6a",
     }
+
+
+def test_a_perturbation_is_in_the_hash_and_the_spec(tmp_path: Path) -> None:
+    """perturb: changes the hash (a perturbed run is not the clean one for --resume) and rides
+    on the run's sequence spec into run.json; level 0 is the clean run, hash and all."""
+    seq = SequenceSpec(name="rec", path="x", input_sha256={"x": "a" * 64})
+    prepared = {"rec": PreparedSequence(name="rec", spec=seq)}
+
+    def first(perturb: dict | None, name: str) -> RunSpec:
+        doc = base_doc(tmp_path)
+        if perturb is not None:
+            doc["sequences"][0]["perturb"] = perturb
+        return expand(load_config(write(tmp_path, doc, name)), prepared, tmp_path)[0].spec
+
+    clean, zero = first(None, "a.yaml"), first({"range_noise": {"sigma": 0}}, "b.yaml")
+    noisy = first({"range_noise": {"sigma": 0.02}}, "c.yaml")
+    assert clean.config_hash == zero.config_hash and zero.sequence.perturb == {}
+    assert noisy.config_hash != clean.config_hash
+    assert noisy.sequence.perturb == {"range_noise": {"relative": 0.0, "sigma": 0.02}}
+    assert noisy.to_dict()["sequence"]["perturb"] == noisy.sequence.perturb

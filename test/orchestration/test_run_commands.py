@@ -133,3 +133,45 @@ def test_a_recorder_that_cannot_start_fails_the_harness_in_one_line(tmp_path: Pa
     assert len(said) == 1 and "missing.tum" in said[0], proc.stderr
     st = json.loads(stats.read_text())
     assert st["state"] == "failed" and st["reason"].startswith("recorder: ")
+
+
+def test_a_perturbation_reaches_the_player_with_its_seed(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from slam_bench.nodes import player
+
+    clean = _spec(tmp_path, 0.0)
+    assert (
+        "--perturb" not in build_commands(clean, tmp_path / "run", tmp_path / "p.yaml")["harness"]
+    )
+    noisy = replace(
+        clean,
+        sequence=replace(clean.sequence, perturb={"scan_drop": {"fraction": 0.25}}),
+        iteration=3,
+        seed=3,
+    )
+    harness = build_commands(noisy, tmp_path / "run", tmp_path / "p.yaml")["harness"]
+    args = player.build_parser().parse_args(harness[3 : harness.index("--recorder-args")])
+    assert player.perturbation(args).canonical() == {"scan_drop": {"fraction": 0.25}}
+    assert (args.perturb_seed, args.perturb_iteration) == (3, 3)
+
+
+def test_a_bad_perturbation_is_one_line(tmp_path: Path) -> None:
+    from slam_bench.datasets.synthetic import SyntheticOptions, generate
+
+    seq = generate(tmp_path / "seq", SyntheticOptions(length=1.0, beams=90))
+    env = {**os.environ, "PYTHONPATH": str(REPO), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "slam_bench.nodes.harness", "--sequence", str(seq.bag)]
+        + ["--perturb", '{"scan_drop": {"fraction": 2}}']
+        + ["--recorder-args", json.dumps(["--output-dir", str(tmp_path / "run")])],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode != 0
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last == "harness: error: --perturb.scan_drop.fraction: must be within [0, 1], got 2", (
+        proc.stderr
+    )
