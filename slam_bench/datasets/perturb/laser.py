@@ -14,23 +14,36 @@ import numpy as np
 from slam_bench.core.types import LaserScan, Pose2D
 
 
+def _valid(scan: LaserScan) -> np.ndarray:
+    """LaserScan.valid_mask in two comparisons (nan and inf fail them): half its cost."""
+    r = scan.ranges
+    return (r >= np.float32(scan.range_min)) & (r < np.float32(scan.range_max))
+
+
 def range_noise(
     scan: LaserScan, rng: np.random.Generator, sigma: float, relative: float
 ) -> LaserScan:
-    """Gaussian noise on valid ranges: std = sigma + relative * range (metres)."""
+    """Gaussian noise on valid ranges: std = sigma + relative * range (metres).
+
+    One float32 draw per beam, valid or not: cheaper than gathering the valid ones, and the
+    draws of a beam do not depend on which others returned.
+    """
     r = scan.ranges
-    ok = scan.valid_mask()
-    std = sigma + relative * r[ok].astype(np.float64)
-    out = r.copy()
-    out[ok] = (r[ok] + std * rng.standard_normal(int(ok.sum()))).astype(np.float32)
-    np.maximum(out, np.float32(scan.range_min), out=out, where=ok)  # noise never yields "no return"
-    return replace(scan, ranges=out)
+    noise = rng.standard_normal(len(r), dtype=np.float32)
+    if relative:  # ranges capped at range_max first: inf * noise + inf could be inf - inf
+        rr = np.minimum(r, np.float32(scan.range_max))
+        noise *= np.float32(sigma) + np.float32(relative) * rr
+    else:
+        noise *= np.float32(sigma)
+    noise += r
+    np.maximum(noise, np.float32(scan.range_min), out=noise)  # noise never yields "no return"
+    return replace(scan, ranges=np.where(_valid(scan), noise, r))
 
 
 def beam_dropout(scan: LaserScan, rng: np.random.Generator, fraction: float) -> LaserScan:
     """Each beam lost (no return) with probability `fraction`, independently."""
     out = scan.ranges.copy()
-    out[rng.random(len(out)) < fraction] = np.inf
+    out[rng.random(len(out), dtype=np.float32) < fraction] = np.inf
     return replace(scan, ranges=out)
 
 
