@@ -26,6 +26,9 @@ of its own (main below).
   fixed rate with the current time answers every scan at once, so run it with rate > 0.
 - /tf_static: base_link -> the scans' frame (--laser-frame, else the first scan's frame_id) at
   the sequence's laser_pose, latched, just before the first scan.
+- --perturb: the events pass through datasets/perturb (docs/perturbations.md) before anything
+  else sees them, with an RNG per run from --perturb-seed and --perturb-iteration; a
+  mount_error changes the laser pose on /tf_static. Without it the stream is the sequence's.
 - Starts once the SLAM's /scan subscription is matched (polling, no fixed sleep); then waits
   a bounded while (--soft-wait) for the /odom subscription, the pose publisher and the
   "ready" of the --wait-ready nodes (recorder, evaluator: their pose subscription matched),
