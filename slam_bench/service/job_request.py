@@ -84,6 +84,10 @@ class SequenceRequest(TypedDict, total=False):
     floorplan: Path | None
     start_offset: NonNegative
     duration: Positive | None
+    perturb: Annotated[
+        dict[str, dict[str, float]] | None,
+        Field(description="the player's perturbations: type -> parameters (docs/perturbations.md)"),
+    ]
 
 
 class Pose(TypedDict, total=False):
