@@ -89,12 +89,12 @@ def spurious_returns(scan: LaserScan, rng: np.random.Generator, fraction: float)
     A beam without a return gets one nearer than range_max.
     """
     r = scan.ranges
-    hit = rng.random(len(r)) < fraction
-    far = np.where(scan.valid_mask(), r, np.float32(scan.range_max))[hit].astype(np.float64)
+    hit = np.flatnonzero(rng.random(len(r), dtype=np.float32) < fraction)
+    far = r[hit]  # only the hit beams are looked at: a few percent of the scan
+    lo, hi = np.float32(scan.range_min), np.float32(scan.range_max)
+    far = np.where((far >= lo) & (far < hi), far, hi)
     out = r.copy()
-    out[hit] = (scan.range_min + rng.random(int(hit.sum())) * (far - scan.range_min)).astype(
-        np.float32
-    )
+    out[hit] = lo + rng.random(len(hit), dtype=np.float32) * (far - lo)
     return replace(scan, ranges=out)
 
 
