@@ -102,6 +102,26 @@ def import_bridge(module: str, node: str, build_script: Path) -> ModuleType | No
         return None
 
 
+def _ranges(msg: Any) -> np.ndarray:
+    """A LaserScan's ranges as float32, without a copy where rclpy gives a buffer."""
+    if isinstance(msg.ranges, list):
+        return np.asarray(msg.ranges, dtype=np.float32)
+    return np.frombuffer(memoryview(msg.ranges), dtype=np.float32)
+
+
+def _yaw(q: Any) -> float:
+    """The heading of a quaternion (planar motion)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _finished(msg: Any) -> bool:
+    """slam_bench's player status says the sequence has been played."""
+    try:
+        return bool(json.loads(msg.data).get("state") == "finished")
+    except (ValueError, AttributeError):
+        return False
+
+
 def run_bridge(
     node_name: str,
     module: str,
@@ -305,10 +325,10 @@ def run(
     pending: list[tuple[float, Any, float]] = []
 
     def on_odom(msg: Odometry) -> None:
-        q = msg.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        odom.add(t, msg.pose.pose.position.x, msg.pose.pose.position.y, yaw)
+        odom.add(
+            t, msg.pose.pose.position.x, msg.pose.pose.position.y, _yaw(msg.pose.pose.orientation)
+        )
         state["odom_seen"] = True
         while pending and odom.covers(pending[0][0]):
             process(*pending.pop(0)[:2])
@@ -329,33 +349,25 @@ def run(
         if pending and time.monotonic() - pending[0][2] > ODOM_WAIT_S:
             flush()
 
-    def process(t: float, msg: Any) -> None:
-        state["scans"] += 1
-        ranges = (
-            np.frombuffer(memoryview(msg.ranges), dtype=np.float32)
-            if not isinstance(msg.ranges, list)
-            else np.asarray(msg.ranges, dtype=np.float32)
-        )
-        x, y, yaw = slam.process(t, ranges, msg, laser_pose, odom.at(t))
-        pose = PoseStamped()
-        pose.header.stamp = msg.header.stamp
-        pose.header.frame_id = "map"
-        pose.pose.position.x, pose.pose.position.y = float(x), float(y)
-        pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        pose_pub.publish(pose)
+    def scan_seen(t: float, msg: Any) -> None:
+        """The newest scan stamp so far; the map once `period` of scan time has passed."""
         if state["max_stamp"] is None or t >= state["max_stamp"]:
             state["max_stamp"], state["max_msg"] = t, msg.header.stamp
         if state["last_map"] is None or state["max_stamp"] - state["last_map"] >= period:
             state["last_map"] = state["max_stamp"]
             publish_map(state["max_msg"])
 
+    def process(t: float, msg: Any) -> None:
+        state["scans"] += 1
+        x, y, yaw = slam.process(t, _ranges(msg), msg, laser_pose, odom.at(t))
+        st = msg.header.stamp
+        pose_pub.publish(pose_msg((st.sec, st.nanosec, x, y, yaw)))
+        scan_seen(t, msg)
+
     def on_status(msg: String) -> None:
         # slam_bench's player announces the end of the sequence: the final map, stamped with
         # the newest scan stamp (at or after the last scan's, as the harness waits for).
-        try:
-            finished = json.loads(msg.data).get("state") == "finished"
-        except (ValueError, AttributeError):
-            return
+        finished = _finished(msg)
         if finished:
             flush()
         if finished and not state["final_sent"] and state["max_msg"] is not None:
@@ -376,34 +388,20 @@ def run(
             pose_pub.publish(pose_msg(p))
 
     def on_odom_streaming(msg: Odometry) -> None:
-        q = msg.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         st = msg.header.stamp
         p = msg.pose.pose.position
+        yaw = _yaw(msg.pose.pose.orientation)
         publish_resolved(slam.add_odometry(st.sec, st.nanosec, p.x, p.y, yaw))
 
     def on_scan_streaming(msg: LaserScan) -> None:
         state["scans"] += 1
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        ranges = (
-            np.frombuffer(memoryview(msg.ranges), dtype=np.float32)
-            if not isinstance(msg.ranges, list)
-            else np.asarray(msg.ranges, dtype=np.float32)
-        )
-        publish_resolved(slam.add_scan(ranges, msg, laser_pose))
-        if state["max_stamp"] is None or t >= state["max_stamp"]:
-            state["max_stamp"], state["max_msg"] = t, msg.header.stamp
-        if state["last_map"] is None or state["max_stamp"] - state["last_map"] >= period:
-            state["last_map"] = state["max_stamp"]
-            publish_map(state["max_msg"])
+        publish_resolved(slam.add_scan(_ranges(msg), msg, laser_pose))
+        scan_seen(t, msg)
 
     def on_status_streaming(msg: String) -> None:
         # The end: the scans the SLAM still holds, its final trajectory, then the final map.
-        try:
-            finished = json.loads(msg.data).get("state") == "finished"
-        except (ValueError, AttributeError):
-            return
-        if not finished or state["final_sent"] or state["max_msg"] is None:
+        if not _finished(msg) or state["final_sent"] or state["max_msg"] is None:
             return
         state["final_sent"] = True
         publish_resolved(slam.finish())
